@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.18...3.31)
+project(telesar LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+# Eigen 3.4: the cmeel-eigen wheel (a build requirement), else a system Eigen.
+find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+  OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(CMEEL_PREFIX)
+  list(APPEND CMAKE_PREFIX_PATH "${CMEEL_PREFIX}")
+endif()
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# The core: no Python, no MuJoCo.
+add_library(telesar_core STATIC
+  cpp/src/model.cpp
+  cpp/src/kinematics.cpp
+  cpp/src/jacobian.cpp
+  cpp/src/rnea.cpp
+  cpp/src/crba.cpp)
+target_include_directories(telesar_core PUBLIC cpp/include)
+target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
+target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
+
+# The Python module telesar._core.
+find_package(pybind11 CONFIG REQUIRED)
+python_add_library(_core MODULE cpp/bindings/core.cpp WITH_SOABI)
+target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
+install(TARGETS _core DESTINATION telesar)

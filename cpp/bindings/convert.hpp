@@ -1,0 +1,101 @@
+// numpy <-> Eigen at the Python boundary: shape and finiteness checks with
+// messages that name the argument, and row-major outputs.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <cmath>
+#include <string>
+
+#include "telesar/types.hpp"
+
+namespace telesar::py_convert {
+
+namespace py = pybind11;
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// Converts obj to a C-contiguous float64 array or raises ValueError.
+inline Array as_array(const py::handle& obj, const char* name) {
+  if (obj.is_none()) throw py::value_error(std::string(name) + " must be an array of floats, got None");
+  Array a = Array::ensure(obj);
+  if (!a) throw py::value_error(std::string(name) + " must be an array of floats");
+  return a;
+}
+
+inline std::string shape_str(const Array& a) {
+  std::string s = "(";
+  for (py::ssize_t k = 0; k < a.ndim(); ++k) s += (k ? ", " : "") + std::to_string(a.shape(k));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// Raises ValueError naming the first non-finite entry.
+inline void check_finite(const Array& a, const char* name) {
+  const double* d = a.data();
+  for (py::ssize_t k = 0; k < a.size(); ++k)
+    if (!std::isfinite(d[k]))
+      throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(d[k]) +
+                            " at flat index " + std::to_string(k));
+}
+
+// A finite vector of exactly n entries, shape (n,).
+template <typename Vec>
+Vec vector(const py::handle& obj, int n, const char* name) {
+  const Array a = as_array(obj, name);
+  if (a.ndim() != 1 || a.shape(0) != n)
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(n) + ",), got " + shape_str(a));
+  check_finite(a, name);
+  Vec v(n);
+  for (int k = 0; k < n; ++k) v[k] = a.data()[k];
+  return v;
+}
+
+// A finite matrix of shape (rows, cols), read row-major.
+template <typename Mat>
+Mat matrix(const py::handle& obj, int rows, int cols, const char* name) {
+  const Array a = as_array(obj, name);
+  if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
+    throw py::value_error(std::string(name) + " must have shape (" + std::to_string(rows) + ", " +
+                          std::to_string(cols) + "), got " + shape_str(a));
+  check_finite(a, name);
+  Mat m(rows, cols);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) m(r, c) = a.data()[r * cols + c];
+  return m;
+}
+
+// Copies an Eigen vector into a new (n,) array.
+template <typename Vec>
+py::array_t<double> to_numpy(const Vec& v) {
+  py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
+  for (Eigen::Index k = 0; k < v.size(); ++k) out.mutable_data()[k] = v[k];
+  return out;
+}
+
+// Copies an Eigen matrix into a new row-major (rows, cols) array.
+template <typename Mat>
+py::array_t<double> to_numpy_2d(const Mat& m) {
+  py::array_t<double> out({static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())});
+  double* d = out.mutable_data();
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) d[r * m.cols() + c] = m(r, c);
+  return out;
+}
+
+// Homogeneous 4x4 matrix of a pose.
+inline Eigen::Matrix4d homogeneous(const Pose& X) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = X.R;
+  T.topRightCorner<3, 1>() = X.p;
+  return T;
+}
+
+// Pose from a finite 4x4 homogeneous matrix (the last row is checked).
+inline Pose pose(const py::handle& obj, const char* name) {
+  const Eigen::Matrix4d T = matrix<Eigen::Matrix4d>(obj, 4, 4, name);
+  if ((T.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-12)
+    throw py::value_error(std::string(name) + " must be homogeneous: last row (0, 0, 0, 1)");
+  return {T.topLeftCorner<3, 3>(), T.topRightCorner<3, 1>()};
+}
+
+}  // namespace telesar::py_convert

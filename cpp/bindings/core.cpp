@@ -1,0 +1,151 @@
+// telesar._core: the C++ rigid-body core bound to Python.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <vector>
+
+#include "convert.hpp"
+#include "telesar/crba.hpp"
+#include "telesar/jacobian.hpp"
+#include "telesar/kinematics.hpp"
+#include "telesar/rnea.hpp"
+
+namespace py = pybind11;
+namespace cv = telesar::py_convert;
+using telesar::ArmData;
+using telesar::ArmModel;
+using telesar::Link;
+using telesar::VectorXq;
+
+namespace {
+
+// A model with its own workspace: what one Python ArmModel object owns.
+struct Arm {
+  ArmModel model;
+  ArmData data;
+  Arm(std::vector<Link> links, int tool_link, const py::handle& X_BT, const py::handle& gravity)
+      : model(std::move(links), tool_link, cv::pose(X_BT, "X_BT"),
+              cv::vector<telesar::Vector3d>(gravity, 3, "gravity")),
+        data(model) {}
+
+  VectorXq q(const py::handle& obj, const char* name = "q") const { return cv::vector<VectorXq>(obj, model.dof(), name); }
+
+  // Per-joint attribute as a (dof,) array.
+  template <typename F>
+  py::array_t<double> per_joint(F get) const {
+    VectorXq v(model.dof());
+    for (int i = 0; i < model.dof(); ++i) v[i] = get(model.link(i));
+    return cv::to_numpy(v);
+  }
+};
+
+void bind_link(py::module_& m) {
+  py::class_<Link>(m, "Link", "One link of a serial arm and the hinge joint that moves it (SI units).")
+      .def(py::init<>())
+      .def_readwrite("joint_name", &Link::joint_name)
+      .def_property(
+          "X_PB", [](const Link& l) { return cv::homogeneous(l.X_PB); },
+          [](Link& l, const py::handle& T) { l.X_PB = cv::pose(T, "X_PB"); },
+          "(4, 4) pose of the body frame in its parent's frame at q = q_ref")
+      .def_readwrite("axis_B", &Link::axis_B, "(3,) joint axis in the body frame")
+      .def_readwrite("anchor_B", &Link::anchor_B, "(3,) [m] joint position in the body frame")
+      .def_readwrite("q_ref", &Link::q_ref, "[rad] joint angle at which the body is at X_PB")
+      .def_readwrite("mass", &Link::mass, "[kg]")
+      .def_readwrite("com_B", &Link::com_B, "(3,) [m] centre of mass in the body frame")
+      .def_readwrite("I_com_B", &Link::I_com_B, "(3, 3) [kg m^2] inertia about the com, body axes")
+      .def_readwrite("armature", &Link::armature, "[kg m^2] reflected rotor inertia")
+      .def_readwrite("damping", &Link::damping, "[N m s/rad] viscous friction")
+      .def_readwrite("friction_loss", &Link::friction_loss, "[N m] Coulomb friction")
+      .def_readwrite("q_min", &Link::q_min, "[rad]")
+      .def_readwrite("q_max", &Link::q_max, "[rad]")
+      .def_readwrite("tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max");
+}
+
+void bind_arm(py::module_& m) {
+  py::class_<Arm>(m, "ArmModel", "A serial arm of hinge joints with its own workspace.")
+      .def(py::init<std::vector<Link>, int, const py::handle&, const py::handle&>(), py::arg("links"),
+           py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
+      .def_property_readonly("dof", [](const Arm& a) { return a.model.dof(); })
+      .def_property_readonly("links", [](const Arm& a) { return a.model.links(); })
+      .def_property_readonly("tool_link", [](const Arm& a) { return a.model.tool_link(); })
+      .def_property_readonly("X_BT", [](const Arm& a) { return cv::homogeneous(a.model.X_BT()); })
+      .def_property_readonly("gravity", [](const Arm& a) { return cv::to_numpy(a.model.gravity_W()); })
+      .def_property_readonly("joint_names",
+                             [](const Arm& a) {
+                               std::vector<std::string> names;
+                               for (const Link& l : a.model.links()) names.push_back(l.joint_name);
+                               return names;
+                             })
+      .def_property_readonly("lower_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_min; }); })
+      .def_property_readonly("upper_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_max; }); })
+      .def_property_readonly("torque_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.tau_max; }); })
+      .def_property_readonly("armature", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.armature; }); })
+      .def_property_readonly("damping", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.damping; }); })
+      .def_property_readonly("friction_loss", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.friction_loss; }); })
+      .def("tool_pose",
+           [](Arm& a, const py::handle& q) {
+             telesar::forward_kinematics(a.model, a.data, a.q(q));
+             return cv::to_numpy_2d(cv::homogeneous(a.data.X_WT));
+           },
+           py::arg("q"))
+      .def("link_poses",
+           [](Arm& a, const py::handle& q) {
+             telesar::forward_kinematics(a.model, a.data, a.q(q));
+             const int n = a.model.dof();
+             py::array_t<double> out({n, 4, 4});
+             for (int i = 0; i < n; ++i) {
+               const Eigen::Matrix4d T = cv::homogeneous(a.data.X_WB[i]);
+               for (int r = 0; r < 4; ++r)
+                 for (int c = 0; c < 4; ++c) out.mutable_at(i, r, c) = T(r, c);
+             }
+             return out;
+           },
+           py::arg("q"))
+      .def("jacobian",
+           [](Arm& a, const py::handle& q) {
+             telesar::forward_kinematics(a.model, a.data, a.q(q));
+             telesar::tool_jacobian(a.model, a.data);
+             return cv::to_numpy_2d(a.data.J_WT);
+           },
+           py::arg("q"))
+      .def("jacobian_dot_qdot",
+           [](Arm& a, const py::handle& q, const py::handle& qd) {
+             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");
+             telesar::forward_kinematics(a.model, a.data, qv);
+             telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
+             return cv::to_numpy(a.data.Jdot_qd_WT);
+           },
+           py::arg("q"), py::arg("qd"))
+      .def("inverse_dynamics",
+           [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& f_ext) {
+             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd"), qddv = a.q(qdd, "qdd");
+             const telesar::Vector6d F =
+                 f_ext.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(f_ext, 6, "f_ext");
+             telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
+             return cv::to_numpy(a.data.tau);
+           },
+           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none())
+      .def("gravity_torques",
+           [](Arm& a, const py::handle& q) {
+             telesar::gravity_torques(a.model, a.data, a.q(q));
+             return cv::to_numpy(a.data.tau);
+           },
+           py::arg("q"))
+      .def("mass_matrix",
+           [](Arm& a, const py::handle& q) {
+             telesar::crba(a.model, a.data, a.q(q));
+             return cv::to_numpy_2d(a.data.M);
+           },
+           py::arg("q"));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
+  m.attr("MAX_DOF") = telesar::kMaxDof;
+  // std::invalid_argument from the core reaches Python as ValueError.
+  bind_link(m);
+  bind_arm(m);
+}

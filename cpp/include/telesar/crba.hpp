@@ -1,0 +1,13 @@
+// Joint-space mass matrix by the composite-rigid-body algorithm.
+#pragma once
+
+#include "telesar/model.hpp"
+
+namespace telesar {
+
+// M(q) + diag(armature) [kg m^2], dof x dof, symmetric positive definite for
+// a physical arm; equal to MuJoCo's mj_fullM. Runs forward_kinematics(q).
+// Writes data.M and data.Ic_W.
+void crba(const ArmModel& model, ArmData& data, const VectorXq& q);
+
+}  // namespace telesar

@@ -1,0 +1,233 @@
+"""Building an :class:`ArmModel` from MJCF or a ``mujoco.MjModel``.
+
+MuJoCo is used here only to parse and compile the model; the resulting
+:class:`ArmModel` is a pure C++ object. A supported model is a serial chain of
+hinge joints: bodies without joints are welded to their nearest jointed
+ancestor (their inertia is merged into it) and several hinges in one body are
+split into massless links, exactly as MuJoCo composes them.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from telesar import _core
+from telesar.models import ARM_XML
+
+
+@dataclass
+class _Inertia:
+    """Mass [kg], com (3,) [m] and inertia about the com (3, 3) [kg m^2] in one frame."""
+
+    mass: float = 0.0
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def add(self, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
+        """Merges a rigidly attached body (parallel-axis theorem)."""
+        total = self.mass + mass
+        if total <= 0.0:
+            self.inertia = self.inertia + inertia
+            return
+        new_com = (self.mass * self.com + mass * com) / total
+        shifted = np.zeros((3, 3))
+        for m_k, c_k, i_k in ((self.mass, self.com, self.inertia), (mass, com, inertia)):
+            d = c_k - new_com
+            shifted += i_k + m_k * (d @ d * np.eye(3) - np.outer(d, d))
+        self.mass, self.com, self.inertia = total, new_com, shifted
+
+
+def _rotation(quat: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation of a MuJoCo quaternion (w, x, y, z)."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return mat.reshape(3, 3)
+
+
+def _local_pose(m: mujoco.MjModel, body: int) -> np.ndarray:
+    """(4, 4) pose of a body in its parent's frame."""
+    T = np.eye(4)
+    T[:3, :3] = _rotation(m.body_quat[body])
+    T[:3, 3] = m.body_pos[body]
+    return T
+
+
+def _pose_between(m: mujoco.MjModel, ancestor: int, body: int) -> np.ndarray:
+    """(4, 4) pose of ``body`` in ``ancestor``'s frame (ancestor excluded, body included)."""
+    T = np.eye(4)
+    while body != ancestor:
+        T = _local_pose(m, body) @ T
+        body = int(m.body_parentid[body])
+    return T
+
+
+def _name(m: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    return mujoco.mj_id2name(m, obj, i) or f"#{i}"
+
+
+def _check_supported(m: mujoco.MjModel) -> None:
+    """Raises ValueError unless the model is a serial chain of hinge joints."""
+    if m.njnt == 0:
+        raise ValueError("model has no joints; an arm needs at least one hinge joint")
+    for j in range(m.njnt):
+        if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+            kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+            raise ValueError(
+                f"joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' is a {kind} joint; "
+                "only hinge joints are supported"
+            )
+    if m.ntendon:
+        raise ValueError(f"model has {m.ntendon} tendon(s); tendons couple joints and are not supported")
+    if m.neq:
+        raise ValueError(f"model has {m.neq} equality constraint(s); they are not supported")
+    if m.njnt > _core.MAX_DOF:
+        raise ValueError(f"model has {m.njnt} joints; at most {_core.MAX_DOF} are supported")
+    # Each jointed body must descend from the previous one: no branches.
+    bodies = list(dict.fromkeys(int(b) for b in m.jnt_bodyid))
+    for prev, nxt in zip(bodies, bodies[1:]):
+        b = nxt
+        while b not in (prev, 0):
+            b = int(m.body_parentid[b])
+        if b != prev:
+            raise ValueError(
+                "model is not a serial chain: bodies "
+                f"'{_name(m, mujoco.mjtObj.mjOBJ_BODY, prev)}' and "
+                f"'{_name(m, mujoco.mjtObj.mjOBJ_BODY, nxt)}' carry joints on separate branches"
+            )
+
+
+def _jointed_ancestor(m: mujoco.MjModel, body: int) -> int:
+    """Nearest ancestor-or-self of ``body`` that has joints, or 0 (the world)."""
+    while body != 0 and m.body_jntnum[body] == 0:
+        body = int(m.body_parentid[body])
+    return body
+
+
+def _body_inertia(m: mujoco.MjModel, body: int, T_AB: np.ndarray) -> tuple:
+    """Mass, com and inertia of ``body`` expressed in a frame A, given X_AB."""
+    R_BI = _rotation(m.body_iquat[body])
+    I_B = R_BI @ np.diag(m.body_inertia[body]) @ R_BI.T
+    R_AB = T_AB[:3, :3]
+    return float(m.body_mass[body]), T_AB[:3, :3] @ m.body_ipos[body] + T_AB[:3, 3], R_AB @ I_B @ R_AB.T
+
+
+def _torque_limit(m: mujoco.MjModel, j: int) -> float:
+    """Symmetric torque bound [N m] of joint j from its actuators and actuatorfrcrange."""
+    bounds = []
+    total, any_actuator = 0.0, False
+    for k in range(m.nu):
+        if m.actuator_trntype[k] != mujoco.mjtTrn.mjTRN_JOINT or m.actuator_trnid[k, 0] != j:
+            continue
+        any_actuator = True
+        gear = abs(m.actuator_gear[k, 0])
+        limit = np.inf
+        if m.actuator_forcelimited[k]:
+            limit = min(abs(m.actuator_forcerange[k]))
+        is_motor = (
+            m.actuator_gaintype[k] == mujoco.mjtGain.mjGAIN_FIXED
+            and m.actuator_biastype[k] == mujoco.mjtBias.mjBIAS_NONE
+        )
+        if is_motor and m.actuator_ctrllimited[k]:
+            limit = min(limit, abs(m.actuator_gainprm[k, 0]) * min(abs(m.actuator_ctrlrange[k])))
+        total += gear * limit
+    if any_actuator:
+        bounds.append(total)
+    if m.jnt_actfrclimited[j]:
+        bounds.append(min(abs(m.jnt_actfrcrange[j])))
+    tau_max = min(bounds, default=np.inf)
+    if not tau_max > 0.0:
+        raise ValueError(
+            f"joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' has a torque range that excludes "
+            "zero or is asymmetric about it; not supported"
+        )
+    return float(tau_max)
+
+
+def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
+    """The links, tool link, X_BT (4, 4) and gravity (3,) [m/s^2] of an MjModel."""
+    _check_supported(m)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tool_site)
+    if site < 0:
+        names = [_name(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in range(m.nsite)]
+        raise ValueError(f"unknown site '{tool_site}'; the model has sites {names}")
+
+    # Link index of each jointed body: its last joint carries the body's mass.
+    last_link = {int(m.jnt_bodyid[j]): j for j in range(m.njnt)}
+    inertias = {b: _Inertia() for b in last_link}
+    for b in range(1, m.nbody):
+        owner = _jointed_ancestor(m, b)
+        if owner:
+            inertias[owner].add(*_body_inertia(m, b, _pose_between(m, owner, b)))
+
+    links, prev_body = [], 0
+    for j in range(m.njnt):
+        body = int(m.jnt_bodyid[j])
+        link = _core.Link()
+        link.joint_name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        first_in_body = j == m.body_jntadr[body]
+        link.X_PB = _pose_between(m, prev_body, body) if first_in_body else np.eye(4)
+        link.axis_B = m.jnt_axis[j]
+        link.anchor_B = m.jnt_pos[j]
+        link.q_ref = float(m.qpos0[m.jnt_qposadr[j]])
+        if last_link[body] == j:
+            inertia = inertias[body]
+            link.mass, link.com_B, link.I_com_B = inertia.mass, inertia.com, inertia.inertia
+        dof = m.jnt_dofadr[j]
+        link.armature = float(m.dof_armature[dof])
+        link.damping = float(m.dof_damping[dof])
+        link.friction_loss = float(m.dof_frictionloss[dof])
+        if m.jnt_limited[j]:
+            link.q_min, link.q_max = (float(x) for x in m.jnt_range[j])
+        link.tau_max = _torque_limit(m, j)
+        links.append(link)
+        prev_body = body
+
+    site_body = int(m.site_bodyid[site])
+    owner = _jointed_ancestor(m, site_body)
+    if owner == 0:
+        raise ValueError(f"site '{tool_site}' is not moved by any joint")
+    X_BT = _pose_between(m, owner, site_body)
+    T_site = np.eye(4)
+    T_site[:3, :3] = _rotation(m.site_quat[site])
+    T_site[:3, 3] = m.site_pos[site]
+    gravity = np.zeros(3)
+    if not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY:
+        gravity = np.array(m.opt.gravity, dtype=float)
+    return links, last_link[owner], X_BT @ T_site, gravity
+
+
+class ArmModel(_core.ArmModel):
+    """A serial arm of hinge joints (C++ core) with MJCF/MuJoCo constructors.
+
+    All quantities are in the world frame W. 6-vectors are [linear; angular];
+    the Jacobian maps qd to [tool-point velocity; angular velocity]; a wrench
+    ``f_ext`` is [force [N]; torque [N m] about the tool-site origin] exerted by
+    the environment on the tool.
+    """
+
+    @classmethod
+    def from_mujoco(cls, model: mujoco.MjModel, tool_site: str = "tool") -> ArmModel:
+        """Builds the arm of a compiled ``mujoco.MjModel`` with its tool at ``tool_site``."""
+        if not isinstance(model, mujoco.MjModel):
+            raise ValueError(f"model must be a mujoco.MjModel, got {type(model).__name__}")
+        links, tool_link, X_BT, gravity = links_from_mujoco(model, tool_site)
+        return cls(links, tool_link, X_BT, gravity)
+
+    @classmethod
+    def from_mjcf(cls, path: str | os.PathLike, tool_site: str = "tool") -> ArmModel:
+        """Builds the arm of an MJCF file with its tool at ``tool_site``."""
+        if not os.path.isfile(path):
+            raise ValueError(f"no MJCF file at '{path}'")
+        return cls.from_mujoco(mujoco.MjModel.from_xml_path(os.fspath(path)), tool_site)
+
+    def __repr__(self) -> str:
+        return f"ArmModel(dof={self.dof}, joints={self.joint_names})"
+
+
+def load_arm() -> ArmModel:
+    """The bundled 7-DOF slave arm (``telesar/models/telesar_arm.xml``), tool site ``tool``."""
+    return ArmModel.from_mjcf(ARM_XML)

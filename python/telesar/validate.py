@@ -1,0 +1,113 @@
+"""Cross-check of the C++ core against MuJoCo on random states.
+
+For every state the core's answer is compared with MuJoCo's own functions
+(``site_xpos``/``site_xmat``, ``mj_jacSite``, ``mj_jacDot``, ``mj_rne``,
+``mj_inverse``, ``mj_fullM``, ``mj_applyFT``); the error of one quantity in
+one state is ``max|core - mujoco| / max|mujoco|``, and the report keeps the
+largest over all states.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+
+from telesar.model import ArmModel
+
+QUANTITIES = (
+    "tool_position",
+    "tool_rotation",
+    "jacobian",
+    "jacobian_dot_qdot",
+    "inverse_dynamics_rne",
+    "inverse_dynamics_inverse",
+    "gravity_torques",
+    "mass_matrix",
+)
+
+# mj_inverse then returns M qacc + bias: no springs, dampers or constraints.
+_NO_PASSIVE_OR_CONSTRAINT = (
+    mujoco.mjtDisableBit.mjDSBL_SPRING
+    | mujoco.mjtDisableBit.mjDSBL_DAMPER
+    | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+)
+
+
+def _relative_error(ours: np.ndarray, reference: np.ndarray) -> float:
+    scale = max(float(np.max(np.abs(reference))), 1e-12)
+    return float(np.max(np.abs(np.asarray(ours) - reference))) / scale
+
+
+def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Dense (nv, nv) mass matrix from ``mj_fullM`` (signature of MuJoCo 3 or 4)."""
+    M = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, M)
+    except TypeError:
+        mujoco.mj_fullM(model, M, data.qM)
+    return M
+
+
+def random_state(arm: ArmModel, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
+    """q within the joint limits (else [-pi, pi]) [rad], qd [rad/s], qdd [rad/s^2], wrench [N; N m]."""
+    lo = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
+    hi = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
+    q = rng.uniform(lo, hi)
+    qd = rng.normal(0.0, 2.0, arm.dof)
+    qdd = rng.normal(0.0, 10.0, arm.dof)
+    f_ext = np.concatenate([rng.normal(0.0, 20.0, 3), rng.normal(0.0, 2.0, 3)])
+    return q, qd, qdd, f_ext
+
+
+def compare_with_mujoco(
+    model: mujoco.MjModel, tool_site: str = "tool", n_states: int = 1000, seed: int = 0
+) -> dict[str, float]:
+    """Largest relative error of each quantity in ``QUANTITIES`` over ``n_states`` random states."""
+    arm = ArmModel.from_mujoco(model, tool_site)
+    inv_model = copy.copy(model)
+    inv_model.opt.disableflags |= _NO_PASSIVE_OR_CONSTRAINT
+    data, inv_data = mujoco.MjData(model), mujoco.MjData(inv_model)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, tool_site)
+    body = int(model.site_bodyid[site])
+    rng = np.random.default_rng(seed)
+    worst = dict.fromkeys(QUANTITIES, 0.0)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    rne, qfrc_ext = np.zeros(model.nv), np.zeros(model.nv)
+
+    def record(name: str, ours: np.ndarray, reference: np.ndarray) -> None:
+        worst[name] = max(worst[name], _relative_error(ours, reference))
+
+    for _ in range(n_states):
+        q, qd, qdd, f_ext = random_state(arm, rng)
+        data.qpos[:], data.qvel[:] = q, qd
+        mujoco.mj_forward(model, data)
+        data.qacc[:] = qdd
+        p_tool = data.site_xpos[site].copy()
+
+        # Kinematics: pose, Jacobian and Jdot qd at the tool site.
+        T = arm.tool_pose(q)
+        record("tool_position", T[:3, 3], p_tool)
+        record("tool_rotation", T[:3, :3], data.site_xmat[site].reshape(3, 3))
+        mujoco.mj_jacSite(model, data, jacp, jacr, site)
+        record("jacobian", arm.jacobian(q), np.vstack([jacp, jacr]))
+        mujoco.mj_jacDot(model, data, jacp, jacr, p_tool, body)
+        record("jacobian_dot_qdot", arm.jacobian_dot_qdot(q, qd), np.vstack([jacp, jacr]) @ qd)
+
+        # Dynamics: the wrench enters through MuJoCo's own J^T F (mj_applyFT).
+        qfrc_ext[:] = 0.0
+        mujoco.mj_applyFT(model, data, f_ext[:3], f_ext[3:], p_tool, body, qfrc_ext)
+        tau = arm.inverse_dynamics(q, qd, qdd, f_ext)
+        mujoco.mj_rne(model, data, 1, rne)
+        record("inverse_dynamics_rne", tau, rne + model.dof_armature * qdd - qfrc_ext)
+        inv_data.qpos[:], inv_data.qvel[:], inv_data.qacc[:] = q, qd, qdd
+        mujoco.mj_inverse(inv_model, inv_data)
+        record("inverse_dynamics_inverse", tau, inv_data.qfrc_inverse - qfrc_ext)
+        record("mass_matrix", arm.mass_matrix(q), full_mass_matrix(model, data))
+        data.qvel[:] = 0.0
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_rne(model, data, 0, rne)
+        record("gravity_torques", arm.gravity_torques(q), rne)
+    return worst
+
