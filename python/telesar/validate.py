@@ -62,10 +62,18 @@ def random_state(arm: ArmModel, rng: np.random.Generator) -> tuple[np.ndarray, .
 
 
 def compare_with_mujoco(
-    model: mujoco.MjModel, tool_site: str = "tool", n_states: int = 1000, seed: int = 0
+    model: mujoco.MjModel,
+    tool_site: str = "tool",
+    n_states: int = 1000,
+    seed: int = 0,
+    arm: ArmModel | None = None,
 ) -> dict[str, float]:
-    """Largest relative error of each quantity in ``QUANTITIES`` over ``n_states`` random states."""
-    arm = ArmModel.from_mujoco(model, tool_site)
+    """Largest relative error of each quantity in ``QUANTITIES`` over ``n_states`` random states.
+
+    ``arm`` defaults to ``ArmModel.from_mujoco(model, tool_site)``; pass another
+    to check a core model against this MuJoCo model.
+    """
+    arm = ArmModel.from_mujoco(model, tool_site) if arm is None else arm
     inv_model = copy.copy(model)
     inv_model.opt.disableflags |= _NO_PASSIVE_OR_CONSTRAINT
     data, inv_data = mujoco.MjData(model), mujoco.MjData(inv_model)
