@@ -1,0 +1,137 @@
+"""The Python boundary of telesar._core: shapes, non-finite values, bad models."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import telesar
+from telesar import _core
+
+DOF = 7
+GOOD = np.zeros(DOF)
+
+
+@pytest.fixture
+def calls(arm):
+    """(name, callable(q, qd, qdd, f_ext)) for every method that takes joint vectors."""
+    return {
+        "tool_pose": lambda q, qd, qdd, f: arm.tool_pose(q),
+        "link_poses": lambda q, qd, qdd, f: arm.link_poses(q),
+        "jacobian": lambda q, qd, qdd, f: arm.jacobian(q),
+        "jacobian_dot_qdot": lambda q, qd, qdd, f: arm.jacobian_dot_qdot(q, qd),
+        "inverse_dynamics": lambda q, qd, qdd, f: arm.inverse_dynamics(q, qd, qdd, f),
+        "gravity_torques": lambda q, qd, qdd, f: arm.gravity_torques(q),
+        "mass_matrix": lambda q, qd, qdd, f: arm.mass_matrix(q),
+    }
+
+
+def test_output_shapes_and_layout(arm):
+    q = np.linspace(-0.3, 0.3, DOF)
+    assert arm.tool_pose(q).shape == (4, 4)
+    assert arm.link_poses(q).shape == (DOF, 4, 4)
+    J = arm.jacobian(q)
+    assert J.shape == (6, DOF) and J.flags.c_contiguous
+    assert arm.jacobian_dot_qdot(q, q).shape == (6,)
+    assert arm.inverse_dynamics(q, q, q).shape == (DOF,)
+    assert arm.gravity_torques(q).shape == (DOF,)
+    assert arm.mass_matrix(q).shape == (DOF, DOF)
+
+
+def test_array_likes_accepted(arm):
+    q = [0, 0.1, 0.2, 1, 0, 0, 0]  # ints and floats in a list
+    np.testing.assert_array_equal(arm.tool_pose(q), arm.tool_pose(np.asarray(q, float)))
+    np.testing.assert_array_equal(arm.tool_pose(tuple(q)), arm.tool_pose(np.asarray(q, float)))
+    strided = np.zeros(2 * DOF)[::2]
+    np.testing.assert_array_equal(arm.gravity_torques(strided), arm.gravity_torques(GOOD))
+    np.testing.assert_array_equal(arm.inverse_dynamics(GOOD, GOOD, GOOD, None),
+                                  arm.inverse_dynamics(GOOD, GOOD, GOOD))
+
+
+@pytest.mark.parametrize("arg", ["q", "qd", "qdd"])
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        (np.zeros(6), r"must have shape \(7,\), got \(6,\)"),
+        (np.zeros((7, 1)), r"must have shape \(7,\), got \(7, 1\)"),
+        (np.float64(0.0), r"must have shape \(7,\), got \(\)"),
+        ([0, 0, 0, np.nan, 0, 0, 0], "must be finite, got nan at flat index 3"),
+        ([0, 0, 0, 0, 0, 0, np.inf], "must be finite, got inf at flat index 6"),
+        (["a"] * 7, "must be an array of floats"),
+        (None, "must be an array of floats, got None"),
+    ],
+)
+def test_bad_joint_vectors_raise_value_error(calls, arg, bad, message):
+    args = {"q": GOOD, "qd": GOOD, "qdd": GOOD}
+    args[arg] = bad
+    uses = {"q": list(calls), "qd": ["jacobian_dot_qdot", "inverse_dynamics"],
+            "qdd": ["inverse_dynamics"]}[arg]
+    for name in uses:
+        with pytest.raises(ValueError, match=f"^{arg} {message}"):
+            calls[name](args["q"], args["qd"], args["qdd"], None)
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [(np.zeros(3), r"f_ext must have shape \(6,\)"), ([0, 0, np.nan, 0, 0, 0], "f_ext must be finite")],
+)
+def test_bad_wrench_raises_value_error(arm, bad, message):
+    with pytest.raises(ValueError, match=message):
+        arm.inverse_dynamics(GOOD, GOOD, GOOD, bad)
+
+
+def _one_link(**overrides) -> _core.Link:
+    link = _core.Link()
+    link.joint_name = "j"
+    link.mass = 1.0
+    link.I_com_B = np.eye(3) * 0.01
+    for key, value in overrides.items():
+        setattr(link, key, value)
+    return link
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"axis_B": np.zeros(3)}, "joint axis"),
+        ({"axis_B": np.array([np.nan, 0, 1])}, "joint axis"),
+        ({"mass": -1.0}, "mass"),
+        ({"mass": np.inf}, "mass"),
+        ({"I_com_B": np.diag([1.0, 1.0, -1.0])}, "positive semi-definite"),
+        ({"I_com_B": np.array([[1.0, 0.5, 0], [0, 1.0, 0], [0, 0, 1.0]])}, "symmetric"),
+        ({"com_B": np.array([0, np.nan, 0])}, "centre of mass"),
+        ({"armature": -0.1}, "armature"),
+        ({"q_min": 1.0, "q_max": -1.0}, "q_min <= q_max"),
+        ({"tau_max": 0.0}, "tau_max"),
+        ({"q_ref": np.nan}, "q_ref"),
+    ],
+)
+def test_bad_links_rejected(overrides, message):
+    with pytest.raises(ValueError, match=f"link 0 \\('j'\\): .*{message}"):
+        _core.ArmModel([_one_link(**overrides)], 0, np.eye(4), [0, 0, -9.81])
+
+
+def test_bad_model_arguments_rejected():
+    link = _one_link()
+    with pytest.raises(ValueError, match="number of joints"):
+        _core.ArmModel([], 0, np.eye(4), [0, 0, -9.81])
+    with pytest.raises(ValueError, match="tool_link"):
+        _core.ArmModel([link], 1, np.eye(4), [0, 0, -9.81])
+    with pytest.raises(ValueError, match="gravity must be finite"):
+        _core.ArmModel([link], 0, np.eye(4), [0, np.nan, -9.81])
+    with pytest.raises(ValueError, match="X_BT must be homogeneous"):
+        _core.ArmModel([link], 0, np.ones((4, 4)), [0, 0, -9.81])
+    skewed = np.eye(4)
+    skewed[0, 1] = 0.5
+    with pytest.raises(ValueError, match="X_BT is not a finite rigid transform"):
+        _core.ArmModel([link], 0, skewed, [0, 0, -9.81])
+    with pytest.raises(ValueError, match=r"X_PB must have shape \(4, 4\)"):
+        link.X_PB = np.eye(3)
+    with pytest.raises(ValueError, match="number of joints"):
+        _core.ArmModel([link] * (telesar.MAX_DOF + 1), 0, np.eye(4), [0, 0, -9.81])
+
+
+def test_axis_is_normalised():
+    arm = _core.ArmModel([_one_link(axis_B=np.array([0.0, 0.0, 2.0]))], 0, np.eye(4), [0, 0, 0])
+    np.testing.assert_allclose(arm.links[0].axis_B, [0, 0, 1])
+    np.testing.assert_allclose(arm.jacobian([0.3])[3:, 0], [0, 0, 1])

@@ -1,0 +1,142 @@
+"""The MJCF builder (telesar.model) and the bundled slave arm."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import telesar
+
+JOINTS = ["shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow",
+          "wrist_roll", "wrist_pitch", "wrist_yaw"]
+FIG4_Q = np.array([0.0, 0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0])  # elbow bent 90 deg
+
+
+def _xml(body: str, extra: str = "") -> str:
+    return f"<mujoco><worldbody>{body}</worldbody>{extra}</mujoco>"
+
+
+ONE_LINK = '<body><joint name="a" axis="0 1 0"/><geom size="0.05"/><site name="tool"/></body>'
+
+
+def test_bundled_arm_layout(arm):
+    assert arm.dof == 7
+    assert arm.joint_names == JOINTS
+    assert repr(arm).startswith("ArmModel(dof=7")
+    model = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    # Human link lengths: shoulder-elbow 0.30 m, elbow-wrist 0.26 m, wrist-tool 0.10 m.
+    data = mujoco.MjData(model)
+    data.qpos[:] = FIG4_Q
+    mujoco.mj_kinematics(model, data)
+    p_elbow, p_wrist, p_tool = (data.site_xpos[model.site(n).id] for n in ("elbow", "wrist", "tool"))
+    anchors = arm.link_poses(FIG4_Q)[:, :3, 3]
+    np.testing.assert_allclose(np.linalg.norm(p_elbow - anchors[0]), 0.30, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(p_wrist - p_elbow), 0.26, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(p_tool - p_wrist), 0.10, atol=1e-12)
+    # Fig. 4: forearm and hand point forward (+x) from the elbow, 0.30 m below the shoulder.
+    tool = arm.tool_pose(FIG4_Q)[:3, 3]
+    np.testing.assert_allclose(tool - anchors[0], [0.36, 0.0, -0.30], atol=1e-12)
+
+
+def test_bundled_arm_limits_and_drives(arm):
+    lo, hi = np.degrees(arm.lower_limits), np.degrees(arm.upper_limits)
+    assert np.all(lo < 0.0 + 1e-9) and np.all(hi > 0.0)
+    assert np.all(hi - lo > 40.0) and np.all(hi - lo <= 360.0)
+    assert lo[3] == 0.0 and 140.0 < hi[3] < 150.0  # elbow flexion 0..145 deg
+    assert np.all((lo <= np.degrees(FIG4_Q)) & (np.degrees(FIG4_Q) <= hi))
+    np.testing.assert_array_equal(arm.torque_limits, [40, 40, 20, 20, 4, 4, 4])
+    assert np.all(arm.armature > 0) and np.all(arm.damping > 0)
+    np.testing.assert_array_equal(arm.friction_loss, [1.0, 1.0, 1.0, 0.5, 0.2, 0.2, 0.2])
+
+
+def test_bundled_arm_force_torque_sensor():
+    model = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    site = model.site("ft_sensor").id
+    kinds = {model.sensor(i).name: model.sensor_type[i] for i in range(model.nsensor)
+             if model.sensor_objid[i] == site and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE}
+    assert kinds == {"wrist_force": mujoco.mjtSensor.mjSENS_FORCE,
+                     "wrist_torque": mujoco.mjtSensor.mjSENS_TORQUE}
+    # The sensor sits on the welded hand, child of the last wrist link.
+    hand = model.site_bodyid[site]
+    assert model.body_jntnum[hand] == 0
+    assert model.body(model.body_parentid[hand]).name == "wrist_yaw_link"
+    assert model.site_bodyid[model.site("tool").id] == hand
+
+
+def test_fig4_posture_is_not_singular(arm):
+    J = arm.jacobian(FIG4_Q)
+    assert np.linalg.matrix_rank(J) == 6
+    J6 = np.delete(J, JOINTS.index("shoulder_yaw"), axis=1)  # the paper's 6x6 Jacobian
+    assert np.linalg.cond(J6) < 50.0
+
+
+def test_scene_holds_the_same_arm(arm):
+    scene = telesar.ArmModel.from_mjcf(telesar.SCENE_XML)
+    rng = np.random.default_rng(0)
+    for q in rng.uniform(arm.lower_limits, arm.upper_limits, (20, 7)):
+        np.testing.assert_array_equal(scene.tool_pose(q), arm.tool_pose(q))
+        np.testing.assert_array_equal(scene.mass_matrix(q), arm.mass_matrix(q))
+
+
+def test_welded_bodies_are_merged(arm):
+    model = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    moving = [b for b in range(model.nbody) if b > 0 and model.body_weldid[b] != 0]
+    assert sum(link.mass for link in arm.links) == pytest.approx(model.body_mass[moving].sum())
+    assert arm.links[-1].mass == pytest.approx(0.1 + 0.45)  # wrist flange + hand
+
+
+def test_from_mujoco_and_from_mjcf_agree(arm):
+    other = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_path(str(telesar.ARM_XML)))
+    q = np.linspace(-0.5, 0.5, 7)
+    np.testing.assert_array_equal(other.inverse_dynamics(q, q, q), arm.inverse_dynamics(q, q, q))
+
+
+def test_gravity_disabled_flag():
+    xml = '<mujoco><option><flag gravity="disable"/></option>' + ONE_LINK.join(
+        ["<worldbody>", "</worldbody>"]) + "</mujoco>"
+    arm = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    np.testing.assert_array_equal(arm.gravity, [0, 0, 0])
+
+
+@pytest.mark.parametrize(
+    ("xml", "message"),
+    [
+        (_xml('<body><freejoint/><geom size="0.1"/><site name="tool"/></body>'), "free joint"),
+        (_xml('<body><joint type="ball"/><geom size="0.1"/><site name="tool"/></body>'), "ball joint"),
+        (_xml('<body><joint type="slide"/><geom size="0.1"/><site name="tool"/></body>'), "slide joint"),
+        (_xml('<body><geom size="0.1"/><site name="tool"/></body>'), "no joints"),
+        (_xml(ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>'),
+         "not a serial chain"),
+        (_xml(ONE_LINK, '<tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>'),
+         "tendon"),
+        (_xml(ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>',
+              '<equality><joint joint1="a" joint2="b"/></equality>'), "equality"),
+        (_xml(ONE_LINK.replace('name="tool"', 'name="other"')), "unknown site 'tool'"),
+        (_xml(ONE_LINK.replace('<site name="tool"/>', "") + '<site name="tool"/>'),
+         "not moved by any joint"),
+        (_xml(ONE_LINK, '<actuator><motor joint="a" ctrlrange="0 5"/></actuator>'), "torque range"),
+    ],
+)
+def test_unsupported_models_are_rejected(xml, message):
+    with pytest.raises(ValueError, match=message):
+        telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_too_many_joints_rejected():
+    n = telesar.MAX_DOF + 1
+    body = "".join(f'<body pos="0 0 -0.1"><joint name="j{i}"/><geom size="0.01"/>' for i in range(n))
+    xml = _xml(body + '<site name="tool"/>' + "</body>" * n)
+    with pytest.raises(ValueError, match=f"at most {telesar.MAX_DOF}"):
+        telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+
+
+def test_bad_sources_rejected(tmp_path):
+    with pytest.raises(ValueError, match="no MJCF file"):
+        telesar.ArmModel.from_mjcf(tmp_path / "missing.xml")
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><body>")
+    with pytest.raises(ValueError):
+        telesar.ArmModel.from_mjcf(broken)
+    with pytest.raises(ValueError, match="mujoco.MjModel"):
+        telesar.ArmModel.from_mujoco("telesar_arm.xml")
