@@ -10,9 +10,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from arm_factory import random_arm_xml  # noqa: E402
-
 import telesar  # noqa: E402
+
+from arm_factory import random_arm_xml  # noqa: E402
 
 RANDOM_SEEDS = range(24)
 MODEL_CASES = ["telesar_arm"] + [f"random_{seed}" for seed in RANDOM_SEEDS]

@@ -44,8 +44,9 @@ def test_array_likes_accepted(arm):
     np.testing.assert_array_equal(arm.tool_pose(tuple(q)), arm.tool_pose(np.asarray(q, float)))
     strided = np.zeros(2 * DOF)[::2]
     np.testing.assert_array_equal(arm.gravity_torques(strided), arm.gravity_torques(GOOD))
-    np.testing.assert_array_equal(arm.inverse_dynamics(GOOD, GOOD, GOOD, None),
-                                  arm.inverse_dynamics(GOOD, GOOD, GOOD))
+    np.testing.assert_array_equal(
+        arm.inverse_dynamics(GOOD, GOOD, GOOD, None), arm.inverse_dynamics(GOOD, GOOD, GOOD)
+    )
 
 
 @pytest.mark.parametrize("arg", ["q", "qd", "qdd"])
@@ -64,8 +65,11 @@ def test_array_likes_accepted(arm):
 def test_bad_joint_vectors_raise_value_error(calls, arg, bad, message):
     args = {"q": GOOD, "qd": GOOD, "qdd": GOOD}
     args[arg] = bad
-    uses = {"q": list(calls), "qd": ["jacobian_dot_qdot", "inverse_dynamics"],
-            "qdd": ["inverse_dynamics"]}[arg]
+    uses = {
+        "q": list(calls),
+        "qd": ["jacobian_dot_qdot", "inverse_dynamics"],
+        "qdd": ["inverse_dynamics"],
+    }[arg]
     for name in uses:
         with pytest.raises(ValueError, match=f"^{arg} {message}"):
             calls[name](args["q"], args["qd"], args["qdd"], None)
@@ -73,7 +77,10 @@ def test_bad_joint_vectors_raise_value_error(calls, arg, bad, message):
 
 @pytest.mark.parametrize(
     ("bad", "message"),
-    [(np.zeros(3), r"f_ext must have shape \(6,\)"), ([0, 0, np.nan, 0, 0, 0], "f_ext must be finite")],
+    [
+        (np.zeros(3), r"f_ext must have shape \(6,\)"),
+        ([0, 0, np.nan, 0, 0, 0], "f_ext must be finite"),
+    ],
 )
 def test_bad_wrench_raises_value_error(arm, bad, message):
     with pytest.raises(ValueError, match=message):

@@ -5,10 +5,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from conftest import mj_model_of
 
 import telesar
 from telesar.validate import random_state
+
+from conftest import mj_model_of
 
 CASES = ["telesar_arm", "random_0", "random_9", "random_20"]
 
@@ -43,8 +44,11 @@ def test_rnea_is_mass_matrix_plus_bias(case):
         tau = arm.inverse_dynamics(q, qd, qdd, f_ext)
         expected = arm.mass_matrix(q) @ qdd + bias - arm.jacobian(q).T @ f_ext
         np.testing.assert_allclose(tau, expected, atol=1e-10 * max(1.0, np.abs(tau).max()))
-        np.testing.assert_allclose(arm.inverse_dynamics(q, np.zeros(arm.dof), np.zeros(arm.dof)),
-                                   arm.gravity_torques(q), atol=1e-12)
+        np.testing.assert_allclose(
+            arm.inverse_dynamics(q, np.zeros(arm.dof), np.zeros(arm.dof)),
+            arm.gravity_torques(q),
+            atol=1e-12,
+        )
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -65,7 +69,7 @@ def test_kinetic_energy_rate_is_power():
     for _ in range(30):
         q, qd, qdd = random_state(arm, rng)[:3]
 
-        def kinetic(t):
+        def kinetic(t, q=q, qd=qd, qdd=qdd):
             qt, qdt = q + qd * t + 0.5 * qdd * t**2, qd + qdd * t
             return 0.5 * qdt @ arm.mass_matrix(qt) @ qdt
 

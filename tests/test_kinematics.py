@@ -5,10 +5,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from conftest import mj_model_of
 
 import telesar
 from telesar.validate import random_state
+
+from conftest import mj_model_of
 
 FD_CASES = ["telesar_arm", "random_2", "random_13", "random_21"]
 
@@ -59,7 +60,7 @@ def test_tool_acceleration_is_j_qdd_plus_jdot_qd():
     for _ in range(50):
         q0, qd0, qdd0 = random_state(arm, rng)[:3]
 
-        def twist(t):
+        def twist(t, q0=q0, qd0=qd0, qdd0=qdd0):
             return arm.jacobian(q0 + qd0 * t + 0.5 * qdd0 * t**2) @ (qd0 + qdd0 * t)
 
         fd = (twist(h) - twist(-h)) / (2 * h)
@@ -97,10 +98,14 @@ def test_planar_two_link_closed_form():
     arm = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
     for q1, q2 in np.random.default_rng(0).uniform(-np.pi, np.pi, (20, 2)):
         p = arm.tool_pose([q1, q2])[:3, 3]
-        expected = [-(l1 * np.sin(q1) + l2 * np.sin(q1 + q2)), 0.0,
-                    -(l1 * np.cos(q1) + l2 * np.cos(q1 + q2))]
+        expected = [
+            -(l1 * np.sin(q1) + l2 * np.sin(q1 + q2)),
+            0.0,
+            -(l1 * np.cos(q1) + l2 * np.cos(q1 + q2)),
+        ]
         np.testing.assert_allclose(p, expected, atol=1e-15)
         J = arm.jacobian([q1, q2])
         np.testing.assert_allclose(J[4], [1.0, 1.0], atol=1e-15)
-        np.testing.assert_allclose(J[0], [-(l1 * np.cos(q1) + l2 * np.cos(q1 + q2)),
-                                          -l2 * np.cos(q1 + q2)], atol=1e-15)
+        np.testing.assert_allclose(
+            J[0], [-(l1 * np.cos(q1) + l2 * np.cos(q1 + q2)), -l2 * np.cos(q1 + q2)], atol=1e-15
+        )

@@ -8,9 +8,16 @@ import pytest
 
 import telesar
 
-JOINTS = ["shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow",
-          "wrist_roll", "wrist_pitch", "wrist_yaw"]
-FIG4_Q = np.array([0.0, 0.0, 0.0, np.pi / 2, 0.0, 0.0, 0.0])  # elbow bent 90 deg
+JOINTS = [
+    "shoulder_pitch",
+    "shoulder_roll",
+    "shoulder_yaw",
+    "elbow",
+    "wrist_roll",
+    "wrist_pitch",
+    "wrist_yaw",
+]
+FIG4_Q = telesar.keyframe("fig4")
 
 
 def _xml(body: str, extra: str = "") -> str:
@@ -29,7 +36,9 @@ def test_bundled_arm_layout(arm):
     data = mujoco.MjData(model)
     data.qpos[:] = FIG4_Q
     mujoco.mj_kinematics(model, data)
-    p_elbow, p_wrist, p_tool = (data.site_xpos[model.site(n).id] for n in ("elbow", "wrist", "tool"))
+    p_elbow, p_wrist, p_tool = (
+        data.site_xpos[model.site(n).id] for n in ("elbow", "wrist", "tool")
+    )
     anchors = arm.link_poses(FIG4_Q)[:, :3, 3]
     np.testing.assert_allclose(np.linalg.norm(p_elbow - anchors[0]), 0.30, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(p_wrist - p_elbow), 0.26, atol=1e-12)
@@ -37,6 +46,13 @@ def test_bundled_arm_layout(arm):
     # Fig. 4: forearm and hand point forward (+x) from the elbow, 0.30 m below the shoulder.
     tool = arm.tool_pose(FIG4_Q)[:3, 3]
     np.testing.assert_allclose(tool - anchors[0], [0.36, 0.0, -0.30], atol=1e-12)
+
+
+def test_keyframes():
+    np.testing.assert_array_equal(telesar.keyframe("hanging"), np.zeros(7))
+    np.testing.assert_array_equal(FIG4_Q, [0, 0, 0, np.pi / 2, 0, 0, 0])
+    with pytest.raises(ValueError, match="unknown keyframe 'nope'"):
+        telesar.keyframe("nope")
 
 
 def test_bundled_arm_limits_and_drives(arm):
@@ -53,10 +69,15 @@ def test_bundled_arm_limits_and_drives(arm):
 def test_bundled_arm_force_torque_sensor():
     model = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
     site = model.site("ft_sensor").id
-    kinds = {model.sensor(i).name: model.sensor_type[i] for i in range(model.nsensor)
-             if model.sensor_objid[i] == site and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE}
-    assert kinds == {"wrist_force": mujoco.mjtSensor.mjSENS_FORCE,
-                     "wrist_torque": mujoco.mjtSensor.mjSENS_TORQUE}
+    kinds = {
+        model.sensor(i).name: model.sensor_type[i]
+        for i in range(model.nsensor)
+        if model.sensor_objid[i] == site and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE
+    }
+    assert kinds == {
+        "wrist_force": mujoco.mjtSensor.mjSENS_FORCE,
+        "wrist_torque": mujoco.mjtSensor.mjSENS_TORQUE,
+    }
     # The sensor sits on the welded hand, child of the last wrist link.
     hand = model.site_bodyid[site]
     assert model.body_jntnum[hand] == 0
@@ -93,8 +114,11 @@ def test_from_mujoco_and_from_mjcf_agree(arm):
 
 
 def test_gravity_disabled_flag():
-    xml = '<mujoco><option><flag gravity="disable"/></option>' + ONE_LINK.join(
-        ["<worldbody>", "</worldbody>"]) + "</mujoco>"
+    xml = (
+        '<mujoco><option><flag gravity="disable"/></option>'
+        + ONE_LINK.join(["<worldbody>", "</worldbody>"])
+        + "</mujoco>"
+    )
     arm = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
     np.testing.assert_array_equal(arm.gravity, [0, 0, 0])
 
@@ -103,18 +127,35 @@ def test_gravity_disabled_flag():
     ("xml", "message"),
     [
         (_xml('<body><freejoint/><geom size="0.1"/><site name="tool"/></body>'), "free joint"),
-        (_xml('<body><joint type="ball"/><geom size="0.1"/><site name="tool"/></body>'), "ball joint"),
-        (_xml('<body><joint type="slide"/><geom size="0.1"/><site name="tool"/></body>'), "slide joint"),
+        (
+            _xml('<body><joint type="ball"/><geom size="0.1"/><site name="tool"/></body>'),
+            "ball joint",
+        ),
+        (
+            _xml('<body><joint type="slide"/><geom size="0.1"/><site name="tool"/></body>'),
+            "slide joint",
+        ),
         (_xml('<body><geom size="0.1"/><site name="tool"/></body>'), "no joints"),
-        (_xml(ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>'),
-         "not a serial chain"),
-        (_xml(ONE_LINK, '<tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>'),
-         "tendon"),
-        (_xml(ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>',
-              '<equality><joint joint1="a" joint2="b"/></equality>'), "equality"),
+        (
+            _xml(ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>'),
+            "not a serial chain",
+        ),
+        (
+            _xml(ONE_LINK, '<tendon><fixed name="t"><joint joint="a" coef="1"/></fixed></tendon>'),
+            "tendon",
+        ),
+        (
+            _xml(
+                ONE_LINK + '<body pos="1 0 0"><joint name="b"/><geom size="0.1"/></body>',
+                '<equality><joint joint1="a" joint2="b"/></equality>',
+            ),
+            "equality",
+        ),
         (_xml(ONE_LINK.replace('name="tool"', 'name="other"')), "unknown site 'tool'"),
-        (_xml(ONE_LINK.replace('<site name="tool"/>', "") + '<site name="tool"/>'),
-         "not moved by any joint"),
+        (
+            _xml(ONE_LINK.replace('<site name="tool"/>', "") + '<site name="tool"/>'),
+            "not moved by any joint",
+        ),
         (_xml(ONE_LINK, '<actuator><motor joint="a" ctrlrange="0 5"/></actuator>'), "torque range"),
     ],
 )
@@ -125,7 +166,9 @@ def test_unsupported_models_are_rejected(xml, message):
 
 def test_too_many_joints_rejected():
     n = telesar.MAX_DOF + 1
-    body = "".join(f'<body pos="0 0 -0.1"><joint name="j{i}"/><geom size="0.01"/>' for i in range(n))
+    body = "".join(
+        f'<body pos="0 0 -0.1"><joint name="j{i}"/><geom size="0.01"/>' for i in range(n)
+    )
     xml = _xml(body + '<site name="tool"/>' + "</body>" * n)
     with pytest.raises(ValueError, match=f"at most {telesar.MAX_DOF}"):
         telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from conftest import RANDOM_SEEDS
-from arm_factory import random_arm_xml
 
 import telesar
 from telesar.validate import QUANTITIES, compare_with_mujoco
+
+from arm_factory import random_arm_xml
+from conftest import RANDOM_SEEDS
 
 TOLERANCE = 1e-9  # relative
 
@@ -36,9 +37,16 @@ def test_comparison_detects_a_wrong_model():
 
 def test_random_arms_cover_every_feature():
     # The generator must exercise what the builder supports.
-    seen = {"two_hinges_in_a_body": 0, "tool_before_last_joint": 0, "joint_ref": 0,
-            "welded_body": 0, "fullinertia": 0, "unlimited_joint": 0, "nine_joints": 0,
-            "three_joints": 0}
+    seen = {
+        "two_hinges_in_a_body": 0,
+        "tool_before_last_joint": 0,
+        "joint_ref": 0,
+        "welded_body": 0,
+        "fullinertia": 0,
+        "unlimited_joint": 0,
+        "nine_joints": 0,
+        "three_joints": 0,
+    }
     for seed in RANDOM_SEEDS:
         xml = random_arm_xml(seed)
         model = mujoco.MjModel.from_xml_string(xml)

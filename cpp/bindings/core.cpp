@@ -88,7 +88,8 @@ void bind_arm(py::module_& m) {
              telesar::forward_kinematics(a.model, a.data, a.q(q));
              return cv::to_numpy_2d(cv::homogeneous(a.data.X_WT));
            },
-           py::arg("q"))
+           py::arg("q"),
+           "X_WT (4, 4): homogeneous pose of the tool in the world for q (dof,) [rad].")
       .def("link_poses",
            [](Arm& a, const py::handle& q) {
              telesar::forward_kinematics(a.model, a.data, a.q(q));
@@ -101,14 +102,16 @@ void bind_arm(py::module_& m) {
              }
              return out;
            },
-           py::arg("q"))
+           py::arg("q"),
+           "X_WB (dof, 4, 4): pose of every link's body frame in the world for q (dof,) [rad].")
       .def("jacobian",
            [](Arm& a, const py::handle& q) {
              telesar::forward_kinematics(a.model, a.data, a.q(q));
              telesar::tool_jacobian(a.model, a.data);
              return cv::to_numpy_2d(a.data.J_WT);
            },
-           py::arg("q"))
+           py::arg("q"),
+           "J_WT (6, dof): maps qd to [tool-point velocity [m/s]; angular velocity [rad/s]] in W.")
       .def("jacobian_dot_qdot",
            [](Arm& a, const py::handle& q, const py::handle& qd) {
              const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");
@@ -116,7 +119,8 @@ void bind_arm(py::module_& m) {
              telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
              return cv::to_numpy(a.data.Jdot_qd_WT);
            },
-           py::arg("q"), py::arg("qd"))
+           py::arg("q"), py::arg("qd"),
+           "(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2]: tool acceleration = J qdd + Jdot qd (classical).")
       .def("inverse_dynamics",
            [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& f_ext) {
              const VectorXq qv = a.q(q), qdv = a.q(qd, "qd"), qddv = a.q(qdd, "qdd");
@@ -125,19 +129,22 @@ void bind_arm(py::module_& m) {
              telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
              return cv::to_numpy(a.data.tau);
            },
-           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none())
+           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
+           "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force [N]; torque [N m] about the tool origin] in W, by the environment on the tool.")
       .def("gravity_torques",
            [](Arm& a, const py::handle& q) {
              telesar::gravity_torques(a.model, a.data, a.q(q));
              return cv::to_numpy(a.data.tau);
            },
-           py::arg("q"))
+           py::arg("q"),
+           "G(q) (dof,) [N m]: torques that hold the arm still against gravity.")
       .def("mass_matrix",
            [](Arm& a, const py::handle& q) {
              telesar::crba(a.model, a.data, a.q(q));
              return cv::to_numpy_2d(a.data.M);
            },
-           py::arg("q"));
+           py::arg("q"),
+           "M(q) + diag(armature) (dof, dof) [kg m^2], as MuJoCo's mj_fullM.");
 }
 
 }  // namespace

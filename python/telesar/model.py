@@ -81,14 +81,16 @@ def _check_supported(m: mujoco.MjModel) -> None:
                 "only hinge joints are supported"
             )
     if m.ntendon:
-        raise ValueError(f"model has {m.ntendon} tendon(s); tendons couple joints and are not supported")
+        raise ValueError(
+            f"model has {m.ntendon} tendon(s); tendons couple joints and are not supported"
+        )
     if m.neq:
         raise ValueError(f"model has {m.neq} equality constraint(s); they are not supported")
     if m.njnt > _core.MAX_DOF:
         raise ValueError(f"model has {m.njnt} joints; at most {_core.MAX_DOF} are supported")
     # Each jointed body must descend from the previous one: no branches.
     bodies = list(dict.fromkeys(int(b) for b in m.jnt_bodyid))
-    for prev, nxt in zip(bodies, bodies[1:]):
+    for prev, nxt in zip(bodies, bodies[1:], strict=False):
         b = nxt
         while b not in (prev, 0):
             b = int(m.body_parentid[b])
@@ -112,7 +114,11 @@ def _body_inertia(m: mujoco.MjModel, body: int, T_AB: np.ndarray) -> tuple:
     R_BI = _rotation(m.body_iquat[body])
     I_B = R_BI @ np.diag(m.body_inertia[body]) @ R_BI.T
     R_AB = T_AB[:3, :3]
-    return float(m.body_mass[body]), T_AB[:3, :3] @ m.body_ipos[body] + T_AB[:3, 3], R_AB @ I_B @ R_AB.T
+    return (
+        float(m.body_mass[body]),
+        T_AB[:3, :3] @ m.body_ipos[body] + T_AB[:3, 3],
+        R_AB @ I_B @ R_AB.T,
+    )
 
 
 def _torque_limit(m: mujoco.MjModel, j: int) -> float:

@@ -51,7 +51,8 @@ def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 def random_state(arm: ArmModel, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
-    """q within the joint limits (else [-pi, pi]) [rad], qd [rad/s], qdd [rad/s^2], wrench [N; N m]."""
+    """A random state: q (dof,) within the joint limits, else in [-pi, pi] [rad],
+    qd (dof,) [rad/s], qdd (dof,) [rad/s^2] and a wrench (6,) [N; N m]."""
     lo = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     hi = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
     q = rng.uniform(lo, hi)
@@ -118,4 +119,3 @@ def compare_with_mujoco(
         mujoco.mj_rne(model, data, 0, rne)
         record("gravity_torques", arm.gravity_torques(q), rne)
     return worst
-

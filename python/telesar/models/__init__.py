@@ -2,6 +2,19 @@
 
 from pathlib import Path
 
+import mujoco
+import numpy as np
+
 MODELS_DIR = Path(__file__).resolve().parent
 ARM_XML = MODELS_DIR / "telesar_arm.xml"  # the 7-DOF slave arm
 SCENE_XML = MODELS_DIR / "scene.xml"  # the arm with floor, light and camera
+
+
+def keyframe(name: str, path: Path | str = ARM_XML) -> np.ndarray:
+    """Joint angles (nq,) [rad] of the MJCF keyframe ``name`` (e.g. "fig4", "hanging")."""
+    model = mujoco.MjModel.from_xml_path(str(path))
+    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, name)
+    if key < 0:
+        names = [model.key(k).name for k in range(model.nkey)]
+        raise ValueError(f"unknown keyframe '{name}'; the model has {names}")
+    return model.key_qpos[key].copy()

@@ -86,6 +86,13 @@
     <motor name="wrist_yaw" joint="wrist_yaw" ctrlrange="-4 4"/>
   </actuator>
 
+  <!-- Named postures [rad]: "hanging" (the basic posture) and "fig4" (the paper's Fig. 4:
+       arm hanging, elbow bent 90 deg, forearm forward). -->
+  <keyframe>
+    <key name="hanging" qpos="0 0 0 0 0 0 0"/>
+    <key name="fig4" qpos="0 0 0 1.5707963267948966 0 0 0"/>
+  </keyframe>
+
   <sensor>
     <jointpos name="shoulder_pitch_pos" joint="shoulder_pitch"/>
     <jointpos name="shoulder_roll_pos" joint="shoulder_roll"/>

@@ -1,0 +1,96 @@
+"""The ``telesar`` command line.
+
+telesar info [--model PATH] [--tool-site NAME]       the arm: joints, limits, tool pose
+telesar validate [--model PATH] [--states N] [--seed S]   the core against MuJoCo
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import mujoco
+import numpy as np
+
+from telesar.model import ArmModel
+from telesar.models import ARM_XML
+from telesar.validate import compare_with_mujoco
+
+TOLERANCE = 1e-9  # relative agreement required by `telesar validate`
+
+
+def _load(args: argparse.Namespace) -> tuple[mujoco.MjModel, ArmModel]:
+    model = mujoco.MjModel.from_xml_path(str(args.model))
+    return model, ArmModel.from_mujoco(model, args.tool_site)
+
+
+def _print_pose(label: str, T: np.ndarray) -> None:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, T[:3, :3].reshape(9))
+    print(
+        f"{label}: position [m] {np.array2string(T[:3, 3], precision=4)}"
+        f"  quat (w x y z) {np.array2string(quat, precision=4)}"
+    )
+
+
+def info(args: argparse.Namespace) -> int:
+    """Prints the joints, limits, drives and tool pose of an arm."""
+    model, arm = _load(args)
+    print(
+        f"{args.model}: {arm.dof} hinge joints, tool site '{args.tool_site}', "
+        f"mass {sum(link.mass for link in arm.links):.3f} kg, gravity {arm.gravity} m/s^2"
+    )
+    header = (
+        f"{'joint':<16}{'min [deg]':>10}{'max [deg]':>10}{'tau_max [Nm]':>14}"
+        f"{'armature':>10}{'damping':>9}{'friction':>10}"
+    )
+    print(header)
+    print("-" * len(header))
+    for i, name in enumerate(arm.joint_names):
+        print(
+            f"{name:<16}{np.degrees(arm.lower_limits[i]):>10.1f}"
+            f"{np.degrees(arm.upper_limits[i]):>10.1f}{arm.torque_limits[i]:>14.1f}"
+            f"{arm.armature[i]:>10.3f}{arm.damping[i]:>9.2f}{arm.friction_loss[i]:>10.2f}"
+        )
+    for k in range(model.nkey):
+        q = model.key_qpos[k]
+        _print_pose(f"tool pose at keyframe '{model.key(k).name}'", arm.tool_pose(q))
+    if model.nkey == 0:
+        _print_pose("tool pose at q = 0", arm.tool_pose(np.zeros(arm.dof)))
+    return 0
+
+
+def validate(args: argparse.Namespace) -> int:
+    """Compares the core with MuJoCo on random states; non-zero exit if any error > 1e-9."""
+    model, _ = _load(args)
+    errors = compare_with_mujoco(model, args.tool_site, args.states, args.seed)
+    print(f"{args.model}: {args.states} random states, seed {args.seed}")
+    print(f"{'quantity':<28}{'max relative error':>20}")
+    for name, error in errors.items():
+        print(f"{name:<28}{error:>20.2e}{'' if error <= TOLERANCE else '  FAIL'}")
+    return 0 if all(e <= TOLERANCE for e in errors.values()) else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="telesar", description=__doc__.split("\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    for name, func, help_text in (
+        ("info", info, "print the arm's joints, limits and tool pose"),
+        ("validate", validate, "check the C++ core against MuJoCo"),
+    ):
+        sub = commands.add_parser(name, help=help_text)
+        sub.add_argument("--model", default=ARM_XML, help="MJCF file (default: the bundled arm)")
+        sub.add_argument("--tool-site", default="tool", help="site of the tool (default: tool)")
+        sub.set_defaults(func=func)
+    commands.choices["validate"].add_argument("--states", type=int, default=1000)
+    commands.choices["validate"].add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"telesar {args.command}: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
