@@ -1,5 +1,7 @@
 #include "telesar/crba.hpp"
 
+#include <array>
+
 #include "telesar/kinematics.hpp"
 
 namespace telesar {
@@ -44,10 +46,12 @@ void crba(const ArmModel& model, ArmData& data, const VectorXq& q) {
     if (i + 1 < n) data.Ic_W[i] += data.Ic_W[i + 1];
   }
   // M_ij = S_j^T Ic_i S_i for j <= i.
+  std::array<Vector6d, kMaxDof> S;
+  for (int i = 0; i < n; ++i) S[i] = joint_twist(data, i, p_WO);
   for (int i = 0; i < n; ++i) {
-    const Vector6d F = data.Ic_W[i] * joint_twist(data, i, p_WO);
+    const Vector6d F = data.Ic_W[i] * S[i];
     for (int j = 0; j <= i; ++j) {
-      data.M(j, i) = joint_twist(data, j, p_WO).dot(F);
+      data.M(j, i) = S[j].dot(F);
       data.M(i, j) = data.M(j, i);
     }
     data.M(i, i) += model.link(i).armature;
