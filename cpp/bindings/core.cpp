@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "arm.hpp"
 #include "convert.hpp"
 #include "telesar/crba.hpp"
 #include "telesar/jacobian.hpp"
@@ -17,28 +18,9 @@ using telesar::ArmData;
 using telesar::ArmModel;
 using telesar::Link;
 using telesar::VectorXq;
+using telesar::py_convert::Arm;
 
 namespace {
-
-// A model with its own workspace: what one Python ArmModel object owns.
-struct Arm {
-  ArmModel model;
-  ArmData data;
-  Arm(std::vector<Link> links, int tool_link, const py::handle& X_BT, const py::handle& gravity)
-      : model(std::move(links), tool_link, cv::pose(X_BT, "X_BT"),
-              cv::vector<telesar::Vector3d>(gravity, 3, "gravity")),
-        data(model) {}
-
-  VectorXq q(const py::handle& obj, const char* name = "q") const { return cv::vector<VectorXq>(obj, model.dof(), name); }
-
-  // Per-joint attribute as a (dof,) array.
-  template <typename F>
-  py::array_t<double> per_joint(F get) const {
-    VectorXq v(model.dof());
-    for (int i = 0; i < model.dof(); ++i) v[i] = get(model.link(i));
-    return cv::to_numpy(v);
-  }
-};
 
 void bind_link(py::module_& m) {
   py::class_<Link>(m, "Link", "One link of a serial arm and the hinge joint that moves it (SI units).")
@@ -149,10 +131,13 @@ void bind_arm(py::module_& m) {
 
 }  // namespace
 
+void bind_control(py::module_& m);  // bind_control.cpp
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
   m.attr("MAX_DOF") = telesar::kMaxDof;
   // std::invalid_argument from the core reaches Python as ValueError.
   bind_link(m);
   bind_arm(m);
+  bind_control(m);
 }

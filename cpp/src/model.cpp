@@ -1,9 +1,11 @@
 #include "telesar/model.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
+
+#include "telesar/checks.hpp"
+#include "telesar/so3.hpp"
 
 namespace telesar {
 namespace {
@@ -11,12 +13,6 @@ namespace {
 // Throws std::invalid_argument with "<where>: <what>".
 [[noreturn]] void fail(const std::string& where, const std::string& what) {
   throw std::invalid_argument(where + ": " + what);
-}
-
-// Checks that R is a rotation matrix to 1e-9.
-bool is_rotation(const Matrix3d& R) {
-  return R.allFinite() && (R.transpose() * R - Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-9 &&
-         std::abs(R.determinant() - 1.0) < 1e-9;
 }
 
 // Validates one link and normalises its axis; names the link in errors.
@@ -32,12 +28,9 @@ void check_link(Link& link, int i) {
   if (!std::isfinite(link.mass) || link.mass < 0.0) fail(where, "mass must be finite and >= 0");
   if (!link.com_B.allFinite()) fail(where, "centre of mass is not finite");
   if (!link.I_com_B.allFinite()) fail(where, "inertia is not finite");
-  if ((link.I_com_B - link.I_com_B.transpose()).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + link.I_com_B.norm()))
-    fail(where, "inertia is not symmetric");
+  if (!is_symmetric(link.I_com_B)) fail(where, "inertia is not symmetric");
   link.I_com_B = 0.5 * (link.I_com_B + link.I_com_B.transpose()).eval();
-  const Eigen::SelfAdjointEigenSolver<Matrix3d> eig(link.I_com_B, Eigen::EigenvaluesOnly);
-  if (eig.eigenvalues().minCoeff() < -1e-12 * (1.0 + link.I_com_B.norm()))
-    fail(where, "inertia is not positive semi-definite");
+  if (!is_psd(link.I_com_B)) fail(where, "inertia is not positive semi-definite");
   if (!std::isfinite(link.armature) || link.armature < 0.0) fail(where, "armature must be finite and >= 0");
   if (!std::isfinite(link.damping) || link.damping < 0.0) fail(where, "damping must be finite and >= 0");
   if (!std::isfinite(link.friction_loss) || link.friction_loss < 0.0)

@@ -6,8 +6,13 @@ namespace telesar {
 
 void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd,
           const VectorXq& qdd, const Vector6d& F_ext_WT) {
-  // Forward pass: gravity enters as an upward acceleration of the world.
   forward_kinematics(model, data, q);
+  rnea_from_kinematics(model, data, qd, qdd, F_ext_WT);
+}
+
+void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& qdd,
+                          const Vector6d& F_ext_WT) {
+  // Forward pass: gravity enters as an upward acceleration of the world.
   forward_motion(model, data, qd, qdd, -model.gravity_W());
 
   // Backward pass: wrench each link receives through its joint, about its anchor.

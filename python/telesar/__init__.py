@@ -1,8 +1,24 @@
 """telesar: impedance control of a 7-DOF anthropomorphic slave arm for teleexistence."""
 
-from telesar._core import MAX_DOF, Link
+from telesar._core import MAX_DOF, ImpedanceStep, Link, WristSensor
+from telesar.control import STRATEGIES, ImpedanceController
 from telesar.model import ArmModel, load_arm
 from telesar.models import ARM_XML, SCENE_XML, keyframe
+from telesar.wrist_sensor import load_wrist_sensor, wrist_sensor_from_mujoco
 
-__all__ = ["ARM_XML", "MAX_DOF", "SCENE_XML", "ArmModel", "Link", "keyframe", "load_arm"]
+__all__ = [
+    "ARM_XML",
+    "MAX_DOF",
+    "SCENE_XML",
+    "STRATEGIES",
+    "ArmModel",
+    "ImpedanceController",
+    "ImpedanceStep",
+    "Link",
+    "WristSensor",
+    "keyframe",
+    "load_arm",
+    "load_wrist_sensor",
+    "wrist_sensor_from_mujoco",
+]
 __version__ = "0.1.0"

@@ -10,63 +10,21 @@ split into massless links, exactly as MuJoCo composes them.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from telesar import _core
+from telesar.mjcf import (
+    Inertia,
+    body_inertia,
+    jointed_ancestor,
+    name,
+    pose_between,
+    site_id,
+    site_pose,
+)
 from telesar.models import ARM_XML
-
-
-@dataclass
-class _Inertia:
-    """Mass [kg], com (3,) [m] and inertia about the com (3, 3) [kg m^2] in one frame."""
-
-    mass: float = 0.0
-    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-
-    def add(self, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
-        """Merges a rigidly attached body (parallel-axis theorem)."""
-        total = self.mass + mass
-        if total <= 0.0:
-            self.inertia = self.inertia + inertia
-            return
-        new_com = (self.mass * self.com + mass * com) / total
-        shifted = np.zeros((3, 3))
-        for m_k, c_k, i_k in ((self.mass, self.com, self.inertia), (mass, com, inertia)):
-            d = c_k - new_com
-            shifted += i_k + m_k * (d @ d * np.eye(3) - np.outer(d, d))
-        self.mass, self.com, self.inertia = total, new_com, shifted
-
-
-def _rotation(quat: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation of a MuJoCo quaternion (w, x, y, z)."""
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
-    return mat.reshape(3, 3)
-
-
-def _local_pose(m: mujoco.MjModel, body: int) -> np.ndarray:
-    """(4, 4) pose of a body in its parent's frame."""
-    T = np.eye(4)
-    T[:3, :3] = _rotation(m.body_quat[body])
-    T[:3, 3] = m.body_pos[body]
-    return T
-
-
-def _pose_between(m: mujoco.MjModel, ancestor: int, body: int) -> np.ndarray:
-    """(4, 4) pose of ``body`` in ``ancestor``'s frame (ancestor excluded, body included)."""
-    T = np.eye(4)
-    while body != ancestor:
-        T = _local_pose(m, body) @ T
-        body = int(m.body_parentid[body])
-    return T
-
-
-def _name(m: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
-    return mujoco.mj_id2name(m, obj, i) or f"#{i}"
 
 
 def _check_supported(m: mujoco.MjModel) -> None:
@@ -77,7 +35,7 @@ def _check_supported(m: mujoco.MjModel) -> None:
         if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
             kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
             raise ValueError(
-                f"joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' is a {kind} joint; "
+                f"joint '{name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' is a {kind} joint; "
                 "only hinge joints are supported"
             )
     if m.ntendon:
@@ -97,28 +55,9 @@ def _check_supported(m: mujoco.MjModel) -> None:
         if b != prev:
             raise ValueError(
                 "model is not a serial chain: bodies "
-                f"'{_name(m, mujoco.mjtObj.mjOBJ_BODY, prev)}' and "
-                f"'{_name(m, mujoco.mjtObj.mjOBJ_BODY, nxt)}' carry joints on separate branches"
+                f"'{name(m, mujoco.mjtObj.mjOBJ_BODY, prev)}' and "
+                f"'{name(m, mujoco.mjtObj.mjOBJ_BODY, nxt)}' carry joints on separate branches"
             )
-
-
-def _jointed_ancestor(m: mujoco.MjModel, body: int) -> int:
-    """Nearest ancestor-or-self of ``body`` that has joints, or 0 (the world)."""
-    while body != 0 and m.body_jntnum[body] == 0:
-        body = int(m.body_parentid[body])
-    return body
-
-
-def _body_inertia(m: mujoco.MjModel, body: int, T_AB: np.ndarray) -> tuple:
-    """Mass, com and inertia of ``body`` expressed in a frame A, given X_AB."""
-    R_BI = _rotation(m.body_iquat[body])
-    I_B = R_BI @ np.diag(m.body_inertia[body]) @ R_BI.T
-    R_AB = T_AB[:3, :3]
-    return (
-        float(m.body_mass[body]),
-        T_AB[:3, :3] @ m.body_ipos[body] + T_AB[:3, 3],
-        R_AB @ I_B @ R_AB.T,
-    )
 
 
 def _torque_limit(m: mujoco.MjModel, j: int) -> float:
@@ -147,7 +86,7 @@ def _torque_limit(m: mujoco.MjModel, j: int) -> float:
     tau_max = min(bounds, default=np.inf)
     if not tau_max > 0.0:
         raise ValueError(
-            f"joint '{_name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' has a torque range that excludes "
+            f"joint '{name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' has a torque range that excludes "
             "zero or is asymmetric about it; not supported"
         )
     return float(tau_max)
@@ -156,26 +95,23 @@ def _torque_limit(m: mujoco.MjModel, j: int) -> float:
 def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
     """The links, tool link, X_BT (4, 4) and gravity (3,) [m/s^2] of an MjModel."""
     _check_supported(m)
-    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tool_site)
-    if site < 0:
-        names = [_name(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in range(m.nsite)]
-        raise ValueError(f"unknown site '{tool_site}'; the model has sites {names}")
+    site = site_id(m, tool_site)
 
     # Link index of each jointed body: its last joint carries the body's mass.
     last_link = {int(m.jnt_bodyid[j]): j for j in range(m.njnt)}
-    inertias = {b: _Inertia() for b in last_link}
+    inertias = {b: Inertia() for b in last_link}
     for b in range(1, m.nbody):
-        owner = _jointed_ancestor(m, b)
+        owner = jointed_ancestor(m, b)
         if owner:
-            inertias[owner].add(*_body_inertia(m, b, _pose_between(m, owner, b)))
+            inertias[owner].add(*body_inertia(m, b, pose_between(m, owner, b)))
 
     links, prev_body = [], 0
     for j in range(m.njnt):
         body = int(m.jnt_bodyid[j])
         link = _core.Link()
-        link.joint_name = _name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        link.joint_name = name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
         first_in_body = j == m.body_jntadr[body]
-        link.X_PB = _pose_between(m, prev_body, body) if first_in_body else np.eye(4)
+        link.X_PB = pose_between(m, prev_body, body) if first_in_body else np.eye(4)
         link.axis_B = m.jnt_axis[j]
         link.anchor_B = m.jnt_pos[j]
         link.q_ref = float(m.qpos0[m.jnt_qposadr[j]])
@@ -193,17 +129,14 @@ def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
         prev_body = body
 
     site_body = int(m.site_bodyid[site])
-    owner = _jointed_ancestor(m, site_body)
+    owner = jointed_ancestor(m, site_body)
     if owner == 0:
         raise ValueError(f"site '{tool_site}' is not moved by any joint")
-    X_BT = _pose_between(m, owner, site_body)
-    T_site = np.eye(4)
-    T_site[:3, :3] = _rotation(m.site_quat[site])
-    T_site[:3, 3] = m.site_pos[site]
+    X_BT = pose_between(m, owner, site_body) @ site_pose(m, site)
     gravity = np.zeros(3)
     if not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY:
         gravity = np.array(m.opt.gravity, dtype=float)
-    return links, last_link[owner], X_BT @ T_site, gravity
+    return links, last_link[owner], X_BT, gravity
 
 
 class ArmModel(_core.ArmModel):

@@ -13,6 +13,10 @@ namespace telesar {
 void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd,
           const VectorXq& qdd, const Vector6d& F_ext_WT);
 
+// The same when forward_kinematics(q) has already run on data.
+void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& qdd,
+                          const Vector6d& F_ext_WT);
+
 // G(q) [N m]: the torques that hold the arm still against gravity.
 // Writes data.tau.
 void gravity_torques(const ArmModel& model, ArmData& data, const VectorXq& q);

@@ -1,0 +1,153 @@
+#include "telesar/impedance.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "telesar/checks.hpp"
+#include "telesar/jacobian.hpp"
+#include "telesar/kinematics.hpp"
+#include "telesar/rnea.hpp"
+#include "telesar/so3.hpp"
+
+namespace telesar {
+namespace {
+
+void require(bool ok, const std::string& name, const char* what) {
+  if (!ok) throw std::invalid_argument(name + " must be " + what);
+}
+
+}  // namespace
+
+ImpedanceController::ImpedanceController(const ArmModel& model, Redundancy redundancy, int joint,
+                                         double singular_threshold, double max_damping)
+    : model_(model),
+      data_(model_),
+      redundancy_(redundancy),
+      joint_(joint),
+      inverse_(singular_threshold, max_damping),
+      J_task_(6, model.dof()) {
+  const int task_dof = redundancy == Redundancy::kJointPd ? model.dof() - 1 : model.dof();
+  if (task_dof < 6)
+    throw std::invalid_argument("impedance control needs at least 6 joints for the task, the arm has " +
+                                std::to_string(model.dof()));
+  if (redundancy == Redundancy::kJointPd && (joint < 0 || joint >= model.dof()))
+    throw std::invalid_argument("PD joint index out of range");
+  set_gains(ImpedanceGains{});
+  J_task_.resize(6, task_dof);
+  out_.tau = VectorXq::Zero(model.dof());
+  out_.tau_request = VectorXq::Zero(model.dof());
+  out_.qdd_star = VectorXq::Zero(model.dof());
+  out_.xdd_star.setZero();
+  out_.error_WT.setZero();
+  out_.V_WT.setZero();
+  out_.F_ext_WT.setZero();
+}
+
+void ImpedanceController::set_gains(const ImpedanceGains& g) {
+  require(is_pd(g.Md), "Md", "finite, symmetric and positive definite");
+  require(is_pd(g.Bd), "Bd", "finite, symmetric and positive definite");
+  require(is_psd(g.Kd), "Kd", "finite, symmetric and positive semi-definite");
+  require(is_pd(g.Md_rot), "Md_rot", "finite, symmetric and positive definite");
+  require(is_pd(g.Bd_rot), "Bd_rot", "finite, symmetric and positive definite");
+  require(is_psd(g.Kd_rot), "Kd_rot", "finite, symmetric and positive semi-definite");
+  gains_ = g;
+  Md_inv_ = g.Md.inverse();
+  Md_rot_inv_ = g.Md_rot.inverse();
+}
+
+void ImpedanceController::set_joint_pd(double kp, double kd) {
+  require(std::isfinite(kp) && kp > 0.0, "kp", "finite and > 0");
+  require(std::isfinite(kd) && kd > 0.0, "kd", "finite and > 0");
+  kp_ = kp;
+  kd_ = kd;
+}
+
+void ImpedanceController::set_wrist_sensor(const WristSensor& sensor) {
+  check_wrist_sensor(sensor);
+  sensor_ = sensor;
+  has_sensor_ = true;
+}
+
+const ImpedanceStep& ImpedanceController::fail_safe() {
+  out_.finite = false;
+  out_.tau.setZero();
+  out_.qdd_star.setZero();
+  out_.saturated = 0;
+  return out_;
+}
+
+bool ImpedanceController::begin(const VectorXq& q, const VectorXq& qd, const ImpedanceTarget& target) {
+  out_.finite = true;
+  const bool ok = q.allFinite() && qd.allFinite() && target.X_WT0.R.allFinite() && target.X_WT0.p.allFinite() &&
+                  target.V_WT0.allFinite() && target.A_WT0.allFinite() && std::isfinite(target.q_joint0) &&
+                  std::isfinite(target.qd_joint0);
+  if (ok) forward_kinematics(model_, data_, q);
+  return ok;
+}
+
+const ImpedanceStep& ImpedanceController::step(const VectorXq& q, const VectorXq& qd, const Vector6d& F_ext_WT,
+                                               const ImpedanceTarget& target) {
+  if (!begin(q, qd, target) || !F_ext_WT.allFinite()) return fail_safe();
+  out_.F_ext_WT = F_ext_WT;
+  return finish(q, qd, target);
+}
+
+const ImpedanceStep& ImpedanceController::step_from_sensor(const VectorXq& q, const VectorXq& qd,
+                                                           const Vector6d& wrench_S, const ImpedanceTarget& target) {
+  if (!has_sensor_ || !begin(q, qd, target) || !wrench_S.allFinite()) return fail_safe();
+  out_.F_ext_WT = estimate_external_wrench(model_, sensor_, data_, qd, out_.qdd_star, wrench_S);
+  return finish(q, qd, target);
+}
+
+const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const VectorXq& qd,
+                                                 const ImpedanceTarget& target) {
+  const int n = model_.dof();
+  const Vector6d& F_ext_WT = out_.F_ext_WT;
+
+  // Measured tool pose and twist, and the pose error on SO(3).
+  tool_jacobian(model_, data_);
+  const Matrix6Xq& J = data_.J_WT;
+  out_.V_WT = J * qd;
+  out_.error_WT.head<3>() = data_.X_WT.p - target.X_WT0.p;
+  out_.error_WT.tail<3>() = rotation_vector(data_.X_WT.R * target.X_WT0.R.transpose());
+
+  // Eq. (2) solved for the acceleration: xdd* = xdd0 + Md^-1 (F_ext - Bd (xd - xd0) - Kd e).
+  const Vector6d dV = out_.V_WT - target.V_WT0;
+  out_.xdd_star.head<3>() = target.A_WT0.head<3>() +
+                            Md_inv_ * (F_ext_WT.head<3>() - gains_.Bd * dV.head<3>() - gains_.Kd * out_.error_WT.head<3>());
+  out_.xdd_star.tail<3>() = target.A_WT0.tail<3>() +
+                            Md_rot_inv_ * (F_ext_WT.tail<3>() - gains_.Bd_rot * dV.tail<3>() -
+                                           gains_.Kd_rot * out_.error_WT.tail<3>());
+
+  // qdd* = J^-1 (xdd* - Jdot qd), with the PD joint's own acceleration moved to the right side.
+  tool_jacobian_dot_qdot(model_, data_, qd);
+  Vector6d b = out_.xdd_star - data_.Jdot_qd_WT;
+  if (redundancy_ == Redundancy::kJointPd) {
+    const double qdd_j = kp_ * (target.q_joint0 - q[joint_]) + kd_ * (target.qd_joint0 - qd[joint_]);
+    b -= J.col(joint_) * qdd_j;
+    for (int i = 0, c = 0; i < n; ++i)
+      if (i != joint_) J_task_.col(c++) = J.col(i);
+    const VectorXq& x = inverse_.solve(J_task_, b);
+    for (int i = 0, c = 0; i < n; ++i) out_.qdd_star[i] = (i == joint_) ? qdd_j : x[c++];
+  } else {
+    out_.qdd_star = inverse_.solve(J, b);
+  }
+  out_.sigma_min = inverse_.sigma_min();
+  out_.damping = inverse_.lambda();
+
+  // Newton-Euler with the measured wrench (eq. 1), then the torque limits.
+  rnea_from_kinematics(model_, data_, qd, out_.qdd_star, F_ext_WT);
+  out_.tau_request = data_.tau;
+  if (!out_.tau_request.allFinite()) return fail_safe();
+  out_.saturated = 0;
+  for (int i = 0; i < n; ++i) {
+    const double limit = model_.link(i).tau_max;
+    const double t = out_.tau_request[i];
+    out_.tau[i] = t > limit ? limit : (t < -limit ? -limit : t);
+    if (out_.tau[i] != t) out_.saturated |= (1u << i);
+  }
+  return out_;
+}
+
+}  // namespace telesar
