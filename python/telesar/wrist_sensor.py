@@ -67,19 +67,17 @@ def wrist_sensor_from_mujoco(
 def sensor_slices(m: mujoco.MjModel, sensor_site: str = "ft_sensor") -> tuple[slice, slice]:
     """Where the force and torque of ``sensor_site`` lie in ``MjData.sensordata``."""
     site = site_id(m, sensor_site)
+    kinds = {int(mujoco.mjtSensor.mjSENS_FORCE): "force", int(mujoco.mjtSensor.mjSENS_TORQUE): "torque"}
     found = {}
     for i in range(m.nsensor):
-        if m.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE and m.sensor_objid[i] == site:
-            kind = m.sensor_type[i]
+        on_site = m.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE and m.sensor_objid[i] == site
+        if on_site and int(m.sensor_type[i]) in kinds:
             adr = int(m.sensor_adr[i])
-            if kind in (mujoco.mjtSensor.mjSENS_FORCE, mujoco.mjtSensor.mjSENS_TORQUE):
-                found[kind] = slice(adr, adr + 3)
-    missing = [k for k in ("force", "torque")
-               if getattr(mujoco.mjtSensor, f"mjSENS_{k.upper()}") not in found]  # fmt: skip
+            found[kinds[int(m.sensor_type[i])]] = slice(adr, adr + 3)
+    missing = [k for k in ("force", "torque") if k not in found]
     if missing:
         raise ValueError(f"site '{sensor_site}' has no {' or '.join(missing)} sensor")
-    return found[mujoco.mjtSensor.mjSENS_FORCE], found[mujoco.mjtSensor.mjSENS_TORQUE]
-
+    return found["force"], found["torque"]
 
 def load_wrist_sensor() -> _core.WristSensor:
     """The wrist sensor of the bundled arm (site ``ft_sensor``)."""

@@ -1,0 +1,189 @@
+"""The impedance controller's law in isolation, its redundancy strategies and its guards."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import telesar
+
+FIG4_Q = telesar.keyframe("fig4")
+YAW = 2  # shoulder_yaw
+
+
+def _unlimited(arm: telesar.ArmModel) -> telesar.ArmModel:
+    """The same arm with torque limits out of the way."""
+    links = arm.links
+    for link in links:
+        link.tau_max = 1e9
+    return telesar.ArmModel(links, arm.tool_link, arm.X_BT, arm.gravity)
+
+
+def _rotation_vector(R: np.ndarray) -> np.ndarray:
+    quat, vec = np.zeros(4), np.zeros(3)
+    mujoco.mju_mat2Quat(quat, R.reshape(9))
+    mujoco.mju_quat2Vel(vec, quat, 1.0)
+    return vec
+
+
+def _spd(rng: np.random.Generator, scale: float) -> np.ndarray:
+    A = rng.normal(size=(3, 3))
+    return scale * (A @ A.T / 3 + np.eye(3))
+
+
+def _forward_dynamics(arm, q, qd, tau, f_ext):
+    """qdd of the arm (its own model as the plant) under tau and the wrench f_ext."""
+    bias = arm.inverse_dynamics(q, qd, np.zeros(arm.dof))
+    return np.linalg.solve(arm.mass_matrix(q), tau - bias + arm.jacobian(q).T @ f_ext)
+
+
+@pytest.mark.parametrize("strategy", list(telesar.STRATEGIES))
+def test_cartesian_acceleration_is_the_target_law(strategy):
+    arm = _unlimited(telesar.load_arm())
+    ctrl = telesar.ImpedanceController(arm, strategy)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        gains = {k: _spd(rng, s) for k, s in
+                 (("Md", 1.5), ("Bd", 20), ("Kd", 300), ("Md_rot", 0.02), ("Bd_rot", 1), ("Kd_rot", 10))}
+        ctrl.set_impedance(**gains)
+        q = FIG4_Q + rng.normal(0, 0.3, 7)
+        qd = rng.normal(0, 0.5, 7)
+        f_ext = rng.normal(0, [10, 10, 10, 1, 1, 1])
+        x0 = arm.tool_pose(q + rng.normal(0, 0.05, 7))
+        xd0, xdd0 = rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)
+        tau = ctrl.step(q, qd, f_ext, x0, xd0, xdd0, q_joint0=0.2, qd_joint0=0.1)
+
+        # The law, written out here: xdd* = xdd0 + Md^-1 (F - Bd (xd - xd0) - Kd e).
+        T = arm.tool_pose(q)
+        e = np.concatenate([T[:3, 3] - x0[:3, 3], _rotation_vector(T[:3, :3] @ x0[:3, :3].T)])
+        dv = arm.jacobian(q) @ qd - xd0
+        expected = xdd0 + np.concatenate([
+            np.linalg.solve(gains["Md"], f_ext[:3] - gains["Bd"] @ dv[:3] - gains["Kd"] @ e[:3]),
+            np.linalg.solve(gains["Md_rot"],
+                            f_ext[3:] - gains["Bd_rot"] @ dv[3:] - gains["Kd_rot"] @ e[3:]),
+        ])  # fmt: skip
+        np.testing.assert_allclose(ctrl.last.xdd_star, expected, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ctrl.last.error, e, atol=1e-12)
+
+        # On the arm itself the commanded torque produces exactly that acceleration.
+        qdd = _forward_dynamics(arm, q, qd, tau, f_ext)
+        xdd = arm.jacobian(q) @ qdd + arm.jacobian_dot_qdot(q, qd)
+        assert np.max(np.abs(xdd - expected)) <= 1e-9 * max(1.0, np.abs(expected).max())
+        np.testing.assert_allclose(qdd, ctrl.last.qdd_star, atol=1e-9)
+        if strategy == "shoulder_yaw_pd":
+            kp, kd = ctrl.joint_pd
+            np.testing.assert_allclose(qdd[YAW], kp * (0.2 - q[YAW]) + kd * (0.1 - qd[YAW]))
+
+
+def test_pseudo_inverse_is_minimum_norm():
+    arm = _unlimited(telesar.load_arm())
+    ctrl = telesar.ImpedanceController(arm, "pseudo_inverse")
+    q, qd = FIG4_Q + 0.1, np.full(7, 0.2)
+    ctrl.step(q, qd, np.zeros(6), arm.tool_pose(q + 0.02))
+    J = arm.jacobian(q)
+    b = ctrl.last.xdd_star - arm.jacobian_dot_qdot(q, qd)
+    np.testing.assert_allclose(ctrl.last.qdd_star, np.linalg.pinv(J) @ b, atol=1e-10)
+
+
+def test_yaw_motion_is_compensated():
+    # The hand at its target, at rest, while the PD drives shoulder yaw away from q_yaw.
+    arm = _unlimited(telesar.load_arm())
+    ctrl = telesar.ImpedanceController(arm, "shoulder_yaw_pd")
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        q = FIG4_Q + rng.normal(0, 0.2, 7)
+        qd = np.zeros(7)
+        tau = ctrl.step(q, qd, np.zeros(6), arm.tool_pose(q), q_joint0=q[YAW] + 0.3)
+        qdd = _forward_dynamics(arm, q, qd, tau, np.zeros(6))
+        assert abs(qdd[YAW]) > 100.0  # kp * 0.3 = 120 rad/s^2
+        np.testing.assert_allclose(arm.jacobian(q) @ qdd, np.zeros(6), atol=1e-9)
+
+
+def test_singular_postures_give_bounded_finite_torques():
+    arm = telesar.load_arm()
+    # Elbow straight: singular for both; wrist pitch at 90 deg: only without shoulder yaw.
+    straight, gimbal = np.zeros(7), np.array([0, 0, 0, np.pi / 2, 0, np.pi / 2, 0])
+    postures = {"shoulder_yaw_pd": [straight, gimbal], "pseudo_inverse": [straight]}
+    for strategy, singular in postures.items():
+        ctrl = telesar.ImpedanceController(arm, strategy)
+        for q in singular:
+            x0 = arm.tool_pose(q)
+            x0[:3, 3] += [0.05, -0.03, 0.02]  # a target the singular arm cannot reach directly
+            tau = ctrl.step(q, np.full(7, 0.1), [20, -5, 3, 0.5, 0, 0], x0)
+            step = ctrl.last
+            assert step.sigma_min < ctrl.singular_threshold
+            assert 0 < step.damping <= ctrl.max_damping
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= arm.torque_limits)
+            assert np.all(np.abs(step.qdd_star) < 1e4)
+
+
+def test_damping_is_zero_away_from_singularities():
+    ctrl = telesar.ImpedanceController(telesar.load_arm())
+    ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), telesar.load_arm().tool_pose(FIG4_Q))
+    assert ctrl.last.damping == 0.0 and ctrl.last.sigma_min > 0.1
+
+
+def test_saturation_is_reported():
+    arm = telesar.load_arm()
+    ctrl = telesar.ImpedanceController(arm)
+    x0 = arm.tool_pose(FIG4_Q)
+    x0[:3, 3] += [0.0, 0.0, 0.5]  # 0.5 m away: 150 N of spring force
+    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)
+    step = ctrl.last
+    assert step.saturated.any()
+    np.testing.assert_array_equal(np.abs(tau[step.saturated]), arm.torque_limits[step.saturated])
+    assert np.all(np.abs(step.tau_request[step.saturated]) > arm.torque_limits[step.saturated])
+    np.testing.assert_array_equal(tau[~step.saturated], step.tau_request[~step.saturated])
+
+
+@pytest.mark.parametrize(
+    ("gains", "message"),
+    [
+        ({"Md": -1.5}, "Md must be finite, symmetric and positive definite"),
+        ({"Md": np.zeros(3)}, "Md must be"),
+        ({"Bd": [1.0, 0.0, 1.0]}, "Bd must be"),
+        ({"Kd": -300.0}, "Kd must be finite, symmetric and positive semi-definite"),
+        ({"Kd": [[300, 10, 0], [0, 300, 0], [0, 0, 300]]}, "Kd must be"),
+        ({"Md_rot": np.nan}, "Md_rot must be finite"),
+        ({"Bd_rot": np.inf}, "Bd_rot must be finite"),
+        ({"Kd_rot": np.ones((2, 2))}, r"Kd_rot must have shape \(3, 3\)"),
+        ({"Md": np.ones(4)}, r"Md must be a scalar, shape \(3,\) or shape \(3, 3\)"),
+    ],
+)
+def test_bad_gains_rejected_and_previous_kept(gains, message):
+    ctrl = telesar.ImpedanceController(telesar.load_arm())
+    ctrl.set_impedance(Md=2.0, Kd=0.0)  # Kd = 0 is a valid free-floating hand
+    with pytest.raises(ValueError, match=message):
+        ctrl.set_impedance(**gains)
+    np.testing.assert_array_equal(ctrl.Md, 2.0 * np.eye(3))
+    np.testing.assert_array_equal(ctrl.Kd, np.zeros((3, 3)))
+
+
+def test_bad_inputs_rejected():
+    arm = telesar.load_arm()
+    ctrl = telesar.ImpedanceController(arm)
+    x0, z = arm.tool_pose(FIG4_Q), np.zeros(7)
+    bad = [
+        ({"q": [np.nan] * 7}, "q must be finite"),
+        ({"qd": np.zeros(6)}, r"qd must have shape \(7,\)"),
+        ({"f_ext": [0, 0, np.inf, 0, 0, 0]}, "f_ext must be finite"),
+        ({"x0": np.eye(3)}, r"x0 must have shape \(4, 4\)"),
+        ({"x0": np.diag([2.0, 1, 1, 1])}, "x0 must hold a rotation"),
+        ({"xd0": [np.nan] * 6}, "xd0 must be finite"),
+        ({"q_joint0": np.nan}, "q_joint0 and qd_joint0 must be finite"),
+    ]
+    for override, message in bad:
+        args = {"q": FIG4_Q, "qd": z, "f_ext": np.zeros(6), "x0": x0} | override
+        with pytest.raises(ValueError, match=message):
+            ctrl.step(**args)
+    with pytest.raises(ValueError, match="no wrist sensor"):
+        ctrl.step_from_sensor(FIG4_Q, z, np.zeros(6), x0)
+    with pytest.raises(ValueError, match="kp must be finite and > 0"):
+        ctrl.set_joint_pd(-1.0, 10.0)
+    with pytest.raises(ValueError, match="unknown strategy 'jacobian_transpose'"):
+        telesar.ImpedanceController(arm, "jacobian_transpose")
+    with pytest.raises(ValueError, match="unknown pd_joint 'elbow_yaw'"):
+        telesar.ImpedanceController(arm, pd_joint="elbow_yaw")
+    with pytest.raises(ValueError, match="singularity threshold"):
+        telesar.ImpedanceController(arm, singular_threshold=0.0)
