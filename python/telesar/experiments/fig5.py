@@ -1,0 +1,106 @@
+"""Experiment 3.1 / Fig. 5: the hand pushed about 3 cm, let go, compared with the target impedance.
+
+From the Fig. 4 posture (arm hanging, elbow bent 90 deg; target x0 = that tool
+pose; shoulder yaw held at 0 by PD) the arm settles, then a simulated hand pushes
+the tool along x, y or z, holds it and lets go at t = 0. The tool's true motion
+along the pushed axis, measured from where it rested before the push (= x0 in the
+ideal profile; off it by the model's gravity error over Kd in the realistic one),
+is compared with the free response of Md xdd + Bd xd + Kd x = 0 from the measured
+state at t = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesar import analysis
+from telesar.control import ImpedanceController
+from telesar.models import keyframe
+from telesar.sim import ClosedLoop, MujocoArm, PushingHand
+
+# The paper's cases [SI units].
+MD = 1.5  # [kg]
+KD = 300.0  # [N/m]
+BD_VALUES = (7.5, 30.0)  # [N s/m]
+AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+PUSH_DISTANCE = 0.03  # [m]
+SETTLE = 2.0  # [s] at rest before the push starts
+RECORD = 2.0  # [s] after release
+TIMEOUT = 10.0  # [s] the push must have been let go by then
+
+
+@dataclass
+class Fig5Case:
+    """One push: its settings, time series (t = 0 at release) and metrics."""
+
+    axis: str
+    Bd: float
+    profile: str
+    t: np.ndarray  # (n,) [s]
+    x_measured: np.ndarray  # (n,) [m] displacement from the rest position along the axis
+    x_theory: np.ndarray  # (n,) [m]
+    off_axis: np.ndarray  # (n,) [m] distance from the axis line through the rest position
+    rest_offset: float  # [m] distance of the rest position from the target x0
+    real_time_factor: float
+    saturated_ticks: int
+    metrics: dict
+
+
+def run_case(axis: str, Bd: float, profile: str = "ideal", Md: float = MD, Kd: float = KD,
+             control_rate: float = 1000.0) -> Fig5Case:  # fmt: skip
+    """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller."""
+    if axis not in AXES:
+        raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
+    plant = MujocoArm(profile, control_rate)
+    controller = ImpedanceController(plant.arm, "shoulder_yaw_pd")
+    controller.set_impedance(Md=Md, Bd=Bd, Kd=Kd)
+    loop = ClosedLoop(plant, controller)
+    q0 = keyframe("fig4")
+    plant.reset(q0)
+    X0 = plant.arm.tool_pose(q0)
+    u = np.asarray(AXES[axis])
+
+    # Settle, push, hold, let go, record.
+    times, positions = [], []
+    while plant.time < SETTLE - 0.5 * plant.dt:
+        loop.tick(X0)
+    x0 = plant.tool_position()  # rest position
+    hand = PushingHand(u, x0, PUSH_DISTANCE)
+    while hand.release_time is None or plant.time < hand.release_time + RECORD - 0.5 * plant.dt:
+        if plant.time > TIMEOUT:
+            raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
+        plant.push(hand.force(plant.time, plant.tool_position(), plant.tool_velocity()))
+        loop.tick(X0)
+        if hand.release_time is not None:
+            times.append(plant.time - hand.release_time)
+            positions.append(plant.tool_position() - x0)
+    t = np.array(times)
+    d = np.array(positions)
+    x = d @ u
+    # Theory from the measured state at release (velocity by the first sample's difference).
+    v0 = (x[1] - x[0]) / (t[1] - t[0])
+    x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t - t[0])
+    off_axis = np.linalg.norm(d - np.outer(x, u), axis=1)
+    rest_offset = float(np.linalg.norm(x0 - X0[:3, 3]))
+    metrics = {
+        "axis": axis, "Md": Md, "Bd": Bd, "Kd": Kd, "profile": plant.profile.name,
+        "initial_displacement_m": float(x[0]),
+        "overshoot_measured": analysis.overshoot(x),
+        "overshoot_theory": analysis.overshoot(x_theory),
+        "rms_error_vs_theory": analysis.rms_error(x, x_theory),
+        "settling_time_s": analysis.settling_time(t, x),
+        "settling_time_theory_s": analysis.settling_time(t, x_theory),
+        "damping_ratio": analysis.damping_ratio(Md, Bd, Kd),
+        "off_axis_drift_m": float(off_axis.max()),
+        "rest_offset_from_target_m": rest_offset,
+        "saturated_ticks": loop.saturated_ticks,
+    }  # fmt: skip
+    return Fig5Case(axis, Bd, plant.profile.name, t, x, x_theory, off_axis, rest_offset,
+                    loop.real_time_factor, loop.saturated_ticks, metrics)  # fmt: skip
+
+
+def cases(profiles: list[str]) -> list[tuple[str, float, str]]:
+    """(axis, Bd, profile) of every case of the experiment, in figure order."""
+    return [(a, b, p) for p in profiles for b in BD_VALUES for a in AXES]

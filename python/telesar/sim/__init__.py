@@ -1,0 +1,9 @@
+"""MuJoCo simulation of the slave arm: physics profiles, the plant, the human hand, the loop."""
+
+from telesar.sim.human import PushingHand
+from telesar.sim.loop import ClosedLoop
+from telesar.sim.plant import ArmReading, MujocoArm
+from telesar.sim.profiles import Profile, apply_profile, get_profile, load_profiles
+
+__all__ = ["ArmReading", "ClosedLoop", "MujocoArm", "Profile", "PushingHand", "apply_profile",
+           "get_profile", "load_profiles"]  # fmt: skip

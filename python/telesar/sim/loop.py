@@ -1,0 +1,42 @@
+"""The closed loop: plant readings -> impedance controller -> plant torques, one tick at a time."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from telesar._core import ImpedanceStep
+from telesar.control import ImpedanceController
+from telesar.sim.plant import MujocoArm
+
+
+class ClosedLoop:
+    """Runs ``controller`` on ``plant`` from the wrist sensor reading, and times itself."""
+
+    def __init__(self, plant: MujocoArm, controller: ImpedanceController) -> None:
+        if not controller.has_wrist_sensor:
+            controller.set_wrist_sensor(plant.wrist_sensor)
+        self.plant, self.controller = plant, controller
+        self.ticks = 0
+        self.saturated_ticks = 0
+        self.wall_time = 0.0  # [s] spent in tick()
+
+    def tick(self, x0: np.ndarray, xd0: np.ndarray | None = None, q_joint0: float = 0.0,
+             qd_joint0: float = 0.0) -> ImpedanceStep:  # fmt: skip
+        """One control period towards the target pose x0 (4, 4); returns what the controller did."""
+        start = time.perf_counter()
+        reading = self.plant.read()
+        tau = self.controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, x0, xd0,
+                                               None, q_joint0, qd_joint0)  # fmt: skip
+        self.plant.step(tau)
+        self.wall_time += time.perf_counter() - start
+        self.ticks += 1
+        step = self.controller.last
+        self.saturated_ticks += bool(step.saturated.any())
+        return step
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second spent in the loop."""
+        return self.ticks * self.plant.dt / self.wall_time if self.wall_time > 0 else float("nan")

@@ -1,0 +1,148 @@
+"""The MuJoCo slave arm as a plant: torques in, sensor readings out.
+
+The controller sees only what sensors give: joint encoders (optionally
+quantised, velocity from encoder differences through a low-pass filter), the
+wrist force/torque sensor (optionally noisy) and all of it optionally some
+ticks late. Torques are held over a control period (zero-order hold) while
+MuJoCo integrates at the profile's finer timestep.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from telesar.model import ArmModel
+from telesar.models import SCENE_XML
+from telesar.sim.profiles import Profile, apply_profile, get_profile
+from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
+
+
+@dataclass(frozen=True)
+class ArmReading:
+    """What the controller receives in one tick."""
+
+    t: float  # [s] time the reading was taken
+    q: np.ndarray  # (dof,) [rad] joint encoders
+    qd: np.ndarray  # (dof,) [rad/s] joint velocities
+    wrench_S: np.ndarray  # (6,) [N; N m] wrist F/T reading, sensor frame
+
+
+class MujocoArm:
+    """The bundled arm (or any MJCF arm with a wrist F/T sensor) simulated under a profile.
+
+    Args:
+        profile: "ideal", "realistic" or a :class:`Profile`.
+        control_rate: [Hz] control ticks per second; a whole number of physics steps each.
+        xml: the MJCF scene; the controller's model (``arm``, ``wrist_sensor``) is built
+            from the nominal file, the plant from it with the profile applied.
+    """
+
+    def __init__(
+        self,
+        profile: str | Profile = "ideal",
+        control_rate: float = 1000.0,
+        xml: str = str(SCENE_XML),
+        tool_site: str = "tool",
+        sensor_site: str = "ft_sensor",
+    ) -> None:
+        self.profile = get_profile(profile)
+        nominal = mujoco.MjModel.from_xml_path(xml)
+        self.arm = ArmModel.from_mujoco(nominal, tool_site)
+        self.wrist_sensor = wrist_sensor_from_mujoco(nominal, sensor_site, tool_site)
+        self.model = mujoco.MjModel.from_xml_path(xml)
+        apply_profile(self.model, self.profile)
+        self.data = mujoco.MjData(self.model)
+        substeps = round(1.0 / (control_rate * self.model.opt.timestep))
+        if not (control_rate > 0 and substeps >= 1 and
+                abs(substeps * self.model.opt.timestep * control_rate - 1.0) < 1e-9):  # fmt: skip
+            raise ValueError(
+                f"control period 1/{control_rate} s is not a whole number of physics steps "
+                f"of {self.model.opt.timestep} s"
+            )
+        self.substeps = substeps
+        self.dt = substeps * self.model.opt.timestep  # [s] control period
+        self._force, self._torque = sensor_slices(self.model, sensor_site)
+        self._tool = self.model.site(tool_site).id
+        self._hand = int(self.model.site_bodyid[self._tool])
+        self._dofs = [int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)]
+        self._rng = np.random.default_rng(self.profile.seed + 1000)
+        self.reset(np.zeros(self.arm.dof))
+
+    def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        """Puts the arm at q (dof,) [rad] with velocity qd (default 0), time 0, no force."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = q
+        self.data.qvel[:] = 0.0 if qd is None else qd
+        mujoco.mj_forward(self.model, self.data)
+        self._counts_prev = self._encoder(self.data.qpos)
+        self._qd_filtered = self.data.qvel.copy()
+        self._readings: deque[ArmReading] = deque(maxlen=self.profile.delay_ticks + 1)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def _encoder(self, q: np.ndarray) -> np.ndarray:
+        counts = self.profile.encoder_counts_per_rev
+        return q.copy() if counts == 0 else np.round(q * counts / (2 * np.pi)) * (2 * np.pi / counts)
+
+    def _sense(self) -> ArmReading:
+        """The sensors now, with the profile's quantisation and noise."""
+        p = self.profile
+        q = self._encoder(self.data.qpos)
+        if p.velocity_from_encoders:
+            raw = (q - self._counts_prev) / self.dt
+            alpha = 1.0 if p.velocity_filter_hz == 0 else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
+            self._qd_filtered += alpha * (raw - self._qd_filtered)
+            qd = self._qd_filtered.copy()
+        else:
+            qd = self.data.qvel.copy()
+        self._counts_prev = q
+        wrench = np.concatenate([self.data.sensordata[self._force], self.data.sensordata[self._torque]])
+        wrench += self._rng.normal(0.0, [p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)
+        return ArmReading(self.time, q, qd, wrench)
+
+    def read(self) -> ArmReading:
+        """The reading of this tick, ``delay_ticks`` old (the oldest available at start)."""
+        self._readings.append(self._sense())
+        return self._readings[0]
+
+    def step(self, tau: np.ndarray) -> None:
+        """Applies joint torques tau (dof,) [N m] for one control period.
+
+        Raises ValueError, sending nothing, if tau is not finite or exceeds the torque limits.
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.arm.dof,):
+            raise ValueError(f"tau must have shape ({self.arm.dof},), got {tau.shape}")
+        if not np.all(np.isfinite(tau)):
+            raise ValueError("tau must be finite")
+        if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
+            raise ValueError("tau exceeds the torque limits")
+        self.data.ctrl[:] = tau
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+
+    def push(self, force_W: np.ndarray) -> None:
+        """Applies a force (3,) [N] (world frame) at the tool point until changed."""
+        r = self.data.site_xpos[self._tool] - self.data.xipos[self._hand]
+        self.data.xfrc_applied[self._hand, :3] = force_W
+        self.data.xfrc_applied[self._hand, 3:] = np.cross(r, force_W)
+
+    def applied_wrench(self) -> np.ndarray:
+        """(6,) the wrench applied by ``push`` [N; N m about the tool point], world frame."""
+        return np.concatenate([self.data.xfrc_applied[self._hand, :3], np.zeros(3)])
+
+    def tool_position(self) -> np.ndarray:
+        """(3,) [m] true tool position (the plant's, not the controller's estimate)."""
+        return self.data.site_xpos[self._tool].copy()
+
+    def tool_velocity(self) -> np.ndarray:
+        """(3,) [m/s] true tool velocity."""
+        jacp = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self.data, jacp, None, self._tool)
+        return jacp @ self.data.qvel
