@@ -31,7 +31,12 @@ def main() -> None:
     f_ext = np.zeros(6)
     d.qpos[:], d.qvel[:], d.qacc[:] = q, qd, qdd
     site = m.site("tool").id
-    jacp, jacr, rne, M = np.zeros((3, m.nv)), np.zeros((3, m.nv)), np.zeros(m.nv), np.zeros((m.nv, m.nv))
+    jacp, jacr, rne, M = (
+        np.zeros((3, m.nv)),
+        np.zeros((3, m.nv)),
+        np.zeros(m.nv),
+        np.zeros((m.nv, m.nv)),
+    )
     try:
         mujoco.mj_fullM(m, d, M)
         full_m = lambda: mujoco.mj_fullM(m, d, M)  # noqa: E731

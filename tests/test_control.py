@@ -44,8 +44,17 @@ def test_cartesian_acceleration_is_the_target_law(strategy):
     ctrl = telesar.ImpedanceController(arm, strategy)
     rng = np.random.default_rng(0)
     for _ in range(200):
-        gains = {k: _spd(rng, s) for k, s in
-                 (("Md", 1.5), ("Bd", 20), ("Kd", 300), ("Md_rot", 0.02), ("Bd_rot", 1), ("Kd_rot", 10))}
+        gains = {
+            k: _spd(rng, s)
+            for k, s in (
+                ("Md", 1.5),
+                ("Bd", 20),
+                ("Kd", 300),
+                ("Md_rot", 0.02),
+                ("Bd_rot", 1),
+                ("Kd_rot", 10),
+            )
+        }
         ctrl.set_impedance(**gains)
         q = FIG4_Q + rng.normal(0, 0.3, 7)
         qd = rng.normal(0, 0.5, 7)
@@ -58,11 +67,16 @@ def test_cartesian_acceleration_is_the_target_law(strategy):
         T = arm.tool_pose(q)
         e = np.concatenate([T[:3, 3] - x0[:3, 3], _rotation_vector(T[:3, :3] @ x0[:3, :3].T)])
         dv = arm.jacobian(q) @ qd - xd0
-        expected = xdd0 + np.concatenate([
-            np.linalg.solve(gains["Md"], f_ext[:3] - gains["Bd"] @ dv[:3] - gains["Kd"] @ e[:3]),
-            np.linalg.solve(gains["Md_rot"],
-                            f_ext[3:] - gains["Bd_rot"] @ dv[3:] - gains["Kd_rot"] @ e[3:]),
-        ])  # fmt: skip
+        expected = xdd0 + np.concatenate(
+            [
+                np.linalg.solve(
+                    gains["Md"], f_ext[:3] - gains["Bd"] @ dv[:3] - gains["Kd"] @ e[:3]
+                ),
+                np.linalg.solve(
+                    gains["Md_rot"], f_ext[3:] - gains["Bd_rot"] @ dv[3:] - gains["Kd_rot"] @ e[3:]
+                ),
+            ]
+        )
         np.testing.assert_allclose(ctrl.last.xdd_star, expected, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(ctrl.last.error, e, atol=1e-12)
 

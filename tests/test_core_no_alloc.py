@@ -24,10 +24,18 @@ def _eigen_include() -> Path:
 def test_algorithms_do_not_allocate(tmp_path):
     exe = tmp_path / "no_alloc"
     compile_cmd = [
-        "g++", "-std=c++17", "-O1", "-Wall", "-Wextra",
-        f"-I{ROOT / 'cpp' / 'include'}", f"-I{_eigen_include()}",
-        str(ROOT / "tests" / "cpp" / "no_alloc.cpp"), *map(str, SOURCES), "-o", str(exe),
-    ]  # fmt: skip
+        "g++",
+        "-std=c++17",
+        "-O1",
+        "-Wall",
+        "-Wextra",
+        f"-I{ROOT / 'cpp' / 'include'}",
+        f"-I{_eigen_include()}",
+        str(ROOT / "tests" / "cpp" / "no_alloc.cpp"),
+        *map(str, SOURCES),
+        "-o",
+        str(exe),
+    ]
     subprocess.run(compile_cmd, check=True, capture_output=True, text=True)
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr

@@ -12,7 +12,9 @@ def damping_ratio(Md: float, Bd: float, Kd: float) -> float:
     return Bd / (2.0 * np.sqrt(Md * Kd)) if Kd > 0 else np.inf
 
 
-def free_response(Md: float, Bd: float, Kd: float, x0: float, v0: float, t: np.ndarray) -> np.ndarray:
+def free_response(
+    Md: float, Bd: float, Kd: float, x0: float, v0: float, t: np.ndarray
+) -> np.ndarray:
     """x(t) [m] of Md xdd + Bd xd + Kd x = 0 from x(0) = x0 [m], xd(0) = v0 [m/s] (closed form).
 
     Md [kg] > 0, Bd [N s/m] >= 0, Kd [N/m] >= 0, not both Bd and Kd zero.

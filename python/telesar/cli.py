@@ -71,6 +71,44 @@ def validate(args: argparse.Namespace) -> int:
     return 0 if all(e <= TOLERANCE for e in errors.values()) else 1
 
 
+def _progress(done: int, total: int, label: str) -> None:
+    """A progress bar on stderr."""
+    width = 30
+    filled = width * done // total
+    end = "\n" if done == total else ""
+    print(
+        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<24}",
+        end=end,
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def fig5(args: argparse.Namespace) -> int:
+    """Runs the Fig. 5 push experiment; writes figure, CSVs and metrics; prints a summary."""
+    from telesar.experiments.fig5 import run_fig5
+
+    profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
+    results = run_fig5(args.out, profiles, _progress)
+    print(
+        f"{'profile':<10}{'axis':<5}{'Bd':>6}{'x(0) [mm]':>10}{'overshoot':>10}{'theory':>8}"
+        f"{'rms err':>9}{'settle [s]':>11}{'off-axis [mm]':>14}"
+    )
+    for case in results:
+        m = case.metrics
+        settle = "-" if m["settling_time_s"] is None else f"{m['settling_time_s']:.3f}"
+        print(
+            f"{case.profile:<10}{case.axis:<5}{case.Bd:>6g}"
+            f"{m['initial_displacement_m'] * 1e3:>10.2f}{m['overshoot_measured']:>10.3f}"
+            f"{m['overshoot_theory']:>8.3f}"
+            f"{m['rms_error_vs_theory']:>9.4f}{settle:>11}{m['off_axis_drift_m'] * 1e3:>14.2f}"
+        )
+    rtf = sum(c.real_time_factor for c in results) / len(results)
+    print(f"real-time factor of the control loop: {rtf:.1f} (simulated s per wall-clock s)")
+    print(f"wrote {args.out}/fig5.png, fig5_metrics.json and {len(results)} CSV files")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="telesar", description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -84,6 +122,10 @@ def main(argv: list[str] | None = None) -> int:
         sub.set_defaults(func=func)
     commands.choices["validate"].add_argument("--states", type=int, default=1000)
     commands.choices["validate"].add_argument("--seed", type=int, default=0)
+    sub = commands.add_parser("fig5", help="the paper's Fig. 5: push, let go, compare with theory")
+    sub.add_argument("--out", required=True, help="output folder")
+    sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
+    sub.set_defaults(func=fig5)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

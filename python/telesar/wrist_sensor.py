@@ -67,7 +67,10 @@ def wrist_sensor_from_mujoco(
 def sensor_slices(m: mujoco.MjModel, sensor_site: str = "ft_sensor") -> tuple[slice, slice]:
     """Where the force and torque of ``sensor_site`` lie in ``MjData.sensordata``."""
     site = site_id(m, sensor_site)
-    kinds = {int(mujoco.mjtSensor.mjSENS_FORCE): "force", int(mujoco.mjtSensor.mjSENS_TORQUE): "torque"}
+    kinds = {
+        int(mujoco.mjtSensor.mjSENS_FORCE): "force",
+        int(mujoco.mjtSensor.mjSENS_TORQUE): "torque",
+    }
     found = {}
     for i in range(m.nsensor):
         on_site = m.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_SITE and m.sensor_objid[i] == site
@@ -78,6 +81,7 @@ def sensor_slices(m: mujoco.MjModel, sensor_site: str = "ft_sensor") -> tuple[sl
     if missing:
         raise ValueError(f"site '{sensor_site}' has no {' or '.join(missing)} sensor")
     return found["force"], found["torque"]
+
 
 def load_wrist_sensor() -> _core.WristSensor:
     """The wrist sensor of the bundled arm (site ``ft_sensor``)."""

@@ -11,7 +11,11 @@ state at t = 0.
 
 from __future__ import annotations
 
+import csv
+import json
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -48,8 +52,14 @@ class Fig5Case:
     metrics: dict
 
 
-def run_case(axis: str, Bd: float, profile: str = "ideal", Md: float = MD, Kd: float = KD,
-             control_rate: float = 1000.0) -> Fig5Case:  # fmt: skip
+def run_case(
+    axis: str,
+    Bd: float,
+    profile: str = "ideal",
+    Md: float = MD,
+    Kd: float = KD,
+    control_rate: float = 1000.0,
+) -> Fig5Case:
     """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller."""
     if axis not in AXES:
         raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
@@ -68,24 +78,30 @@ def run_case(axis: str, Bd: float, profile: str = "ideal", Md: float = MD, Kd: f
         loop.tick(X0)
     x0 = plant.tool_position()  # rest position
     hand = PushingHand(u, x0, PUSH_DISTANCE)
-    while hand.release_time is None or plant.time < hand.release_time + RECORD - 0.5 * plant.dt:
+    while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
         if plant.time > TIMEOUT:
             raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
-        plant.push(hand.force(plant.time, plant.tool_position(), plant.tool_velocity()))
-        loop.tick(X0)
+        p_tool, v_tool = plant.tool_position(), plant.tool_velocity()
+        plant.push(hand.force(plant.time, p_tool, v_tool))
         if hand.release_time is not None:
+            if not times:
+                v0 = float(u @ v_tool)  # [m/s] at release
             times.append(plant.time - hand.release_time)
-            positions.append(plant.tool_position() - x0)
+            positions.append(p_tool - x0)
+        loop.tick(X0)
     t = np.array(times)
     d = np.array(positions)
     x = d @ u
-    # Theory from the measured state at release (velocity by the first sample's difference).
-    v0 = (x[1] - x[0]) / (t[1] - t[0])
-    x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t - t[0])
+    # Theory from the measured state at release.
+    x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t)
     off_axis = np.linalg.norm(d - np.outer(x, u), axis=1)
     rest_offset = float(np.linalg.norm(x0 - X0[:3, 3]))
     metrics = {
-        "axis": axis, "Md": Md, "Bd": Bd, "Kd": Kd, "profile": plant.profile.name,
+        "axis": axis,
+        "Md": Md,
+        "Bd": Bd,
+        "Kd": Kd,
+        "profile": plant.profile.name,
         "initial_displacement_m": float(x[0]),
         "overshoot_measured": analysis.overshoot(x),
         "overshoot_theory": analysis.overshoot(x_theory),
@@ -96,11 +112,59 @@ def run_case(axis: str, Bd: float, profile: str = "ideal", Md: float = MD, Kd: f
         "off_axis_drift_m": float(off_axis.max()),
         "rest_offset_from_target_m": rest_offset,
         "saturated_ticks": loop.saturated_ticks,
-    }  # fmt: skip
-    return Fig5Case(axis, Bd, plant.profile.name, t, x, x_theory, off_axis, rest_offset,
-                    loop.real_time_factor, loop.saturated_ticks, metrics)  # fmt: skip
+    }
+    return Fig5Case(
+        axis,
+        Bd,
+        plant.profile.name,
+        t,
+        x,
+        x_theory,
+        off_axis,
+        rest_offset,
+        loop.real_time_factor,
+        loop.saturated_ticks,
+        metrics,
+    )
 
 
 def cases(profiles: list[str]) -> list[tuple[str, float, str]]:
     """(axis, Bd, profile) of every case of the experiment, in figure order."""
     return [(a, b, p) for p in profiles for b in BD_VALUES for a in AXES]
+
+
+def write_case_csv(case: Fig5Case, out: Path) -> Path:
+    """``fig5_<axis>_Bd<value>_<profile>.csv``: t [s], x_measured [m], x_theory [m]."""
+    path = out / f"fig5_{case.axis}_Bd{case.Bd:g}_{case.profile}.csv"
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["t", "x_measured", "x_theory"])
+        for row in zip(case.t, case.x_measured, case.x_theory, strict=True):
+            writer.writerow([f"{v:.9g}" for v in row])
+    return path
+
+
+def run_fig5(
+    out: Path | str, profiles: list[str], progress: Callable[[int, int, str], None] | None = None
+) -> list[Fig5Case]:
+    """Runs every case for ``profiles``; writes fig5.png, the CSVs and fig5_metrics.json to out."""
+    from telesar.plots import plot_fig5
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    todo = cases(profiles)
+    results = []
+    for i, (axis, Bd, profile) in enumerate(todo):
+        if progress:
+            progress(i, len(todo), f"{profile} {axis} Bd={Bd:g}")
+        results.append(run_case(axis, Bd, profile))
+        write_case_csv(results[-1], out)
+    if progress:
+        progress(len(todo), len(todo), "done")
+    plot_fig5(results, out / "fig5.png")
+    metrics = {
+        "cases": [c.metrics for c in results],
+        "real_time_factor": float(np.mean([c.real_time_factor for c in results])),
+    }
+    (out / "fig5_metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return results

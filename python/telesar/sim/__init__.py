@@ -5,5 +5,13 @@ from telesar.sim.loop import ClosedLoop
 from telesar.sim.plant import ArmReading, MujocoArm
 from telesar.sim.profiles import Profile, apply_profile, get_profile, load_profiles
 
-__all__ = ["ArmReading", "ClosedLoop", "MujocoArm", "Profile", "PushingHand", "apply_profile",
-           "get_profile", "load_profiles"]  # fmt: skip
+__all__ = [
+    "ArmReading",
+    "ClosedLoop",
+    "MujocoArm",
+    "Profile",
+    "PushingHand",
+    "apply_profile",
+    "get_profile",
+    "load_profiles",
+]

@@ -20,8 +20,14 @@ class PushingHand:
     STIFFNESS = 2000.0  # [N/m] of the human hand
     DAMPING = 40.0  # [N s/m]
 
-    def __init__(self, axis: np.ndarray, x0: np.ndarray, distance: float = 0.03,
-                 speed: float = 0.05, hold: float = 1.0) -> None:  # fmt: skip
+    def __init__(
+        self,
+        axis: np.ndarray,
+        x0: np.ndarray,
+        distance: float = 0.03,
+        speed: float = 0.05,
+        hold: float = 1.0,
+    ) -> None:
         axis = np.asarray(axis, dtype=float)
         if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) == 0:
             raise ValueError("axis must be a finite non-zero (3,) vector")

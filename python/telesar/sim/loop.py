@@ -22,13 +22,19 @@ class ClosedLoop:
         self.saturated_ticks = 0
         self.wall_time = 0.0  # [s] spent in tick()
 
-    def tick(self, x0: np.ndarray, xd0: np.ndarray | None = None, q_joint0: float = 0.0,
-             qd_joint0: float = 0.0) -> ImpedanceStep:  # fmt: skip
+    def tick(
+        self,
+        x0: np.ndarray,
+        xd0: np.ndarray | None = None,
+        q_joint0: float = 0.0,
+        qd_joint0: float = 0.0,
+    ) -> ImpedanceStep:
         """One control period towards the target pose x0 (4, 4); returns what the controller did."""
         start = time.perf_counter()
         reading = self.plant.read()
-        tau = self.controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, x0, xd0,
-                                               None, q_joint0, qd_joint0)  # fmt: skip
+        tau = self.controller.step_from_sensor(
+            reading.q, reading.qd, reading.wrench_S, x0, xd0, None, q_joint0, qd_joint0
+        )
         self.plant.step(tau)
         self.wall_time += time.perf_counter() - start
         self.ticks += 1

@@ -57,8 +57,11 @@ class MujocoArm:
         apply_profile(self.model, self.profile)
         self.data = mujoco.MjData(self.model)
         substeps = round(1.0 / (control_rate * self.model.opt.timestep))
-        if not (control_rate > 0 and substeps >= 1 and
-                abs(substeps * self.model.opt.timestep * control_rate - 1.0) < 1e-9):  # fmt: skip
+        if not (
+            control_rate > 0
+            and substeps >= 1
+            and abs(substeps * self.model.opt.timestep * control_rate - 1.0) < 1e-9
+        ):
             raise ValueError(
                 f"control period 1/{control_rate} s is not a whole number of physics steps "
                 f"of {self.model.opt.timestep} s"
@@ -88,21 +91,30 @@ class MujocoArm:
 
     def _encoder(self, q: np.ndarray) -> np.ndarray:
         counts = self.profile.encoder_counts_per_rev
-        return q.copy() if counts == 0 else np.round(q * counts / (2 * np.pi)) * (2 * np.pi / counts)
+        return (
+            q.copy() if counts == 0 else np.round(q * counts / (2 * np.pi)) * (2 * np.pi / counts)
+        )
 
     def _sense(self) -> ArmReading:
-        """The sensors now, with the profile's quantisation and noise."""
+        """The sensors now (torque of the last tick still applied), quantised and noisy."""
         p = self.profile
+        mujoco.mj_forward(self.model, self.data)
         q = self._encoder(self.data.qpos)
         if p.velocity_from_encoders:
             raw = (q - self._counts_prev) / self.dt
-            alpha = 1.0 if p.velocity_filter_hz == 0 else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
+            alpha = (
+                1.0
+                if p.velocity_filter_hz == 0
+                else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
+            )
             self._qd_filtered += alpha * (raw - self._qd_filtered)
             qd = self._qd_filtered.copy()
         else:
             qd = self.data.qvel.copy()
         self._counts_prev = q
-        wrench = np.concatenate([self.data.sensordata[self._force], self.data.sensordata[self._torque]])
+        wrench = np.concatenate(
+            [self.data.sensordata[self._force], self.data.sensordata[self._torque]]
+        )
         wrench += self._rng.normal(0.0, [p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)
         return ArmReading(self.time, q, qd, wrench)
 

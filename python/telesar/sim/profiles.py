@@ -47,9 +47,12 @@ def _check(name: str, values: dict) -> Profile:
         raise ValueError(f"profile '{name}': missing keys {sorted(missing)}")
     for key, kind in expected.items():
         value = values[key]
-        ok = {"str": isinstance(value, str), "bool": isinstance(value, bool),
-              "int": isinstance(value, int) and not isinstance(value, bool),
-              "float": isinstance(value, (int, float)) and not isinstance(value, bool)}[kind]  # fmt: skip
+        ok = {
+            "str": isinstance(value, str),
+            "bool": isinstance(value, bool),
+            "int": isinstance(value, int) and not isinstance(value, bool),
+            "float": isinstance(value, (int, float)) and not isinstance(value, bool),
+        }[kind]
         if not ok:
             raise ValueError(f"profile '{name}': {key} must be a {kind}, got {value!r}")
         if kind in ("int", "float") and not (np.isfinite(value) and value >= 0):

@@ -1,0 +1,76 @@
+"""The Fig. 5 experiment end to end: `telesar fig5`, its files and the numbers that must hold."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+from telesar.cli import main
+
+
+@pytest.fixture(scope="module")
+def fig5_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fig5")
+    summary = io.StringIO()
+    with contextlib.redirect_stdout(summary), contextlib.redirect_stderr(io.StringIO()):
+        assert main(["fig5", "--out", str(out), "--profile", "all"]) == 0
+    return out, json.loads((out / "fig5_metrics.json").read_text()), summary.getvalue()
+
+
+def _ideal(metrics):
+    return [c for c in metrics["cases"] if c["profile"] == "ideal"]
+
+
+def test_files_written(fig5_run):
+    out, metrics, summary = fig5_run
+    assert (out / "fig5.png").stat().st_size > 20_000
+    assert len(metrics["cases"]) == 12
+    keys = {
+        "axis",
+        "Md",
+        "Bd",
+        "Kd",
+        "profile",
+        "initial_displacement_m",
+        "overshoot_measured",
+        "overshoot_theory",
+        "rms_error_vs_theory",
+        "settling_time_s",
+    }
+    for case in metrics["cases"]:
+        assert keys <= set(case)
+        path = out / f"fig5_{case['axis']}_Bd{case['Bd']:g}_{case['profile']}.csv"
+        with open(path) as f:
+            rows = list(csv.reader(f))
+        assert rows[0] == ["t", "x_measured", "x_theory"]
+        data = np.array(rows[1:], dtype=float)
+        assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(2.0)
+        assert data[0, 1] == pytest.approx(case["initial_displacement_m"])
+    assert "real-time factor" in summary and summary.count("ideal") >= 6
+
+
+def test_ideal_profile_matches_theory(fig5_run):
+    _, metrics, _ = fig5_run
+    for case in _ideal(metrics):
+        label = f"{case['axis']} Bd={case['Bd']}"
+        assert 0.028 < case["initial_displacement_m"] < 0.034, label
+        assert case["rms_error_vs_theory"] <= 0.02, label
+        assert abs(case["overshoot_measured"] - case["overshoot_theory"]) <= 0.03, label
+        assert case["off_axis_drift_m"] < 1e-3, label
+        assert case["saturated_ticks"] == 0, label
+        expected = 0.57 if case["Bd"] == 7.5 else 0.04
+        assert case["overshoot_theory"] == pytest.approx(expected, abs=0.01), label
+
+
+def test_realistic_profile_runs_and_deviates(fig5_run):
+    _, metrics, _ = fig5_run
+    real = [c for c in metrics["cases"] if c["profile"] == "realistic"]
+    assert len(real) == 6
+    for case, ideal in zip(real, _ideal(metrics), strict=True):
+        assert np.isfinite(case["rms_error_vs_theory"])
+        assert case["rms_error_vs_theory"] > ideal["rms_error_vs_theory"]  # friction shows

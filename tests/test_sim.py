@@ -1,0 +1,181 @@
+"""The MuJoCo plant, its physics profiles, the pushing hand and the closed loop (telesar.sim)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+import telesar
+from telesar.sim import (
+    ClosedLoop,
+    MujocoArm,
+    PushingHand,
+    apply_profile,
+    get_profile,
+    load_profiles,
+)
+
+FIG4_Q = telesar.keyframe("fig4")
+
+
+def test_profiles_file_and_values():
+    profiles = load_profiles()
+    assert set(profiles) == {"ideal", "realistic"}
+    ideal, real = profiles["ideal"], profiles["realistic"]
+    assert not ideal.friction and not ideal.damping and ideal.mass_perturbation == 0
+    assert real.friction and real.damping and real.mass_perturbation == 0.10
+    assert real.com_perturbation == 0.005 and real.delay_ticks == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[p]\nfriction = true\n", "missing keys"),
+        ("[p]\nbogus = 1\n", "unknown keys"),
+        ("[p\n", "cannot read profiles"),
+    ],
+)
+def test_broken_profiles_rejected(tmp_path, text, message):
+    path = tmp_path / "profiles.toml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_profiles(path)
+
+
+def test_bad_profile_values_rejected(tmp_path):
+    good = (telesar.sim.profiles.PROFILES_TOML).read_text()
+    for old, new, message in [
+        ("delay_ticks = 0", "delay_ticks = -1", "delay_ticks must be finite"),
+        ("friction = false", "friction = 1", "friction must be a bool"),
+        ("physics_timestep = 0.0005 ", "physics_timestep = 0.0 ", "physics_timestep must be > 0"),
+    ]:
+        path = tmp_path / "p.toml"
+        path.write_text(good.replace(old, new, 1))
+        with pytest.raises(ValueError, match=f"profile 'ideal': {message}"):
+            load_profiles(path)
+    with pytest.raises(ValueError, match="unknown profile 'lunar'"):
+        get_profile("lunar")
+
+
+def test_realistic_plant_is_perturbed_within_bounds():
+    nominal = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    plant = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    apply_profile(plant, get_profile("realistic"))
+    moving = nominal.body_weldid != 0
+    ratio = plant.body_mass[moving] / nominal.body_mass[moving]
+    assert np.all(np.abs(ratio - 1) <= 0.10) and np.abs(ratio - 1).max() > 0.03
+    shift = np.abs(plant.body_ipos - nominal.body_ipos)[moving]
+    assert shift.max() <= 0.005 and shift.max() > 0.002
+    np.testing.assert_array_equal(plant.dof_frictionloss, nominal.dof_frictionloss)
+    ideal = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    apply_profile(ideal, get_profile("ideal"))
+    assert not ideal.dof_frictionloss.any() and not ideal.dof_damping.any()
+    np.testing.assert_array_equal(ideal.body_mass, nominal.body_mass)
+
+
+def test_sensor_models():
+    real = MujocoArm("realistic")
+    real.reset(FIG4_Q + 0.01)
+    first = real.read()
+    quantum = 2 * np.pi / real.profile.encoder_counts_per_rev
+    np.testing.assert_allclose(first.q / quantum, np.round(first.q / quantum), atol=1e-6)
+    assert 0 < np.abs(first.q - real.data.qpos).max() <= quantum / 2 + 1e-15
+    real.step(np.zeros(7))
+    second = real.read()  # one tick late: still the first reading
+    assert second.t == first.t == 0.0
+    assert real.read().t == pytest.approx(real.dt)
+    # F/T noise: the std of many readings of a still arm.
+    real.reset(FIG4_Q)
+    wrenches = np.array([real.read().wrench_S for _ in range(400)])
+    np.testing.assert_allclose(wrenches[:, :3].std(axis=0), 0.05, rtol=0.25)
+    ideal = MujocoArm("ideal")
+    ideal.reset(FIG4_Q + 0.01, np.full(7, 0.1))
+    reading = ideal.read()
+    np.testing.assert_array_equal(reading.q, ideal.data.qpos)
+    np.testing.assert_array_equal(reading.qd, ideal.data.qvel)
+
+
+def test_unsafe_torques_are_never_applied():
+    plant = MujocoArm("ideal")
+    plant.reset(FIG4_Q)
+    plant.step(np.ones(7))
+    before = plant.data.ctrl.copy()
+    for tau, message in [
+        (np.full(7, np.nan), "finite"),
+        (np.full(7, 100.0), "torque limits"),
+        (np.zeros(6), "shape"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            plant.step(tau)
+        np.testing.assert_array_equal(plant.data.ctrl, before)
+    with pytest.raises(ValueError, match="whole number of physics steps"):
+        MujocoArm("ideal", control_rate=3000.0)
+
+
+def test_pushing_hand_phases():
+    x0 = np.zeros(3)
+    hand = PushingHand([2.0, 0, 0], x0, distance=0.03, speed=0.05, hold=0.5)
+    assert hand.force(0.0, x0, np.zeros(3))[0] == 0.0  # the spring starts slack
+    f = hand.force(0.1, x0, np.zeros(3))
+    np.testing.assert_allclose(f, [PushingHand.STIFFNESS * 0.005, 0, 0])
+    assert np.all(
+        hand.force(0.2, np.array([0.02, 0, 0]), np.array([1.0, 0, 0])) == 0
+    )  # never pulls
+    hand.force(0.3, np.array([0.031, 0, 0]), np.zeros(3))
+    assert hand.phase == "holding"
+    hand.force(0.81, np.array([0.031, 0, 0]), np.zeros(3))
+    assert hand.phase == "released" and hand.release_time == 0.81
+    assert not hand.force(0.9, np.zeros(3), np.zeros(3)).any()
+    with pytest.raises(ValueError, match="axis"):
+        PushingHand([0, 0, 0], x0)
+
+
+@pytest.mark.parametrize("profile", ["ideal", "realistic"])
+def test_estimated_force_tracks_the_push(profile):
+    # The controller's F_ext from the wrist sensor against the force the hand applies.
+    plant = MujocoArm(profile)
+    controller = telesar.ImpedanceController(plant.arm)
+    loop = ClosedLoop(plant, controller)
+    plant.reset(FIG4_Q)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    hand = PushingHand([0, 1.0, 0], X0[:3, 3])
+    errors = []
+    while hand.phase != "released":
+        plant.push(hand.force(plant.time, plant.tool_position(), plant.tool_velocity()))
+        step = loop.tick(X0)
+        if hand.phase == "holding":
+            errors.append(np.abs(step.f_ext - plant.applied_wrench()).max())
+    bound = {"ideal": 0.1, "realistic": 1.0}[profile]  # [N]: hand mass error 10 % of 4.4 N
+    assert np.max(errors) < bound
+    assert loop.real_time_factor > 1.0 and loop.ticks == round(plant.time / plant.dt)
+
+
+def test_plant_alone_matches_the_nominal_model_when_ideal():
+    # Ideal plant, computed torques for a chosen qdd: MuJoCo produces that qdd.
+    plant = MujocoArm(dataclasses.replace(get_profile("ideal"), physics_timestep=0.001))
+    plant.reset(FIG4_Q, np.full(7, 0.2))
+    qdd = np.linspace(-1, 1, 7)
+    tau = plant.arm.inverse_dynamics(FIG4_Q, np.full(7, 0.2), qdd)
+    plant.data.ctrl[:] = tau
+    mujoco.mj_forward(plant.model, plant.data)
+    np.testing.assert_allclose(plant.data.qacc, qdd, atol=1e-9)
+
+
+def test_hand_holds_while_shoulder_yaw_moves():
+    # Closed loop, ideal plant: yaw target swept 0 -> 0.4 rad; the hand must stay at x0.
+    plant = MujocoArm("ideal")
+    controller = telesar.ImpedanceController(plant.arm, "shoulder_yaw_pd")
+    loop = ClosedLoop(plant, controller)
+    plant.reset(FIG4_Q)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    drift = 0.0
+    while plant.time < 1.5:
+        s = min(plant.time / 1.0, 1.0)
+        yaw = 0.4 * (10 * s**3 - 15 * s**4 + 6 * s**5)  # minimum-jerk sweep [rad]
+        loop.tick(X0, q_joint0=yaw)
+        drift = max(drift, np.linalg.norm(plant.tool_position() - X0[:3, 3]))
+    assert abs(plant.data.qpos[2] - 0.4) < 0.01
+    assert drift < 1e-3
