@@ -1,4 +1,4 @@
-"""The core's algorithms never allocate: a C++ program counts operator new calls."""
+"""The control tick in C++: no allocation (operator new is counted) and the NaN fail-safe."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _eigen_include() -> Path:
 
 
 @pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
-def test_algorithms_do_not_allocate(tmp_path):
+def test_tick_does_not_allocate_and_fails_safe(tmp_path):
     exe = tmp_path / "no_alloc"
     compile_cmd = [
         "g++",
@@ -40,3 +40,4 @@ def test_algorithms_do_not_allocate(tmp_path):
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "allocations=0" in run.stdout
+    assert "failsafe=1 failsafe_f=1 recovers=1 needs_sensor=1" in run.stdout

@@ -1,11 +1,14 @@
-// Counts heap allocations made by the core's algorithms after set-up: must be 0.
-// Built and run by tests/test_core_no_alloc.py.
+// The control tick's C++ guarantees: no heap allocation after set-up in any
+// algorithm or controller step, and the fail-safe on non-finite inputs.
+// Built and run by tests/test_core_no_alloc.py; exit 0 on success.
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
 
 #include "telesar/crba.hpp"
+#include "telesar/impedance.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
@@ -53,7 +56,19 @@ int main() {
   Vector6d F;
   F << 1, 2, 3, 0.1, 0.2, 0.3;
 
-  // The algorithms, many times: no allocation allowed.
+  ImpedanceController pd(model, Redundancy::kJointPd, 2);
+  ImpedanceController pinv(model, Redundancy::kPseudoInverse, -1);
+  WristSensor sensor;
+  sensor.hand_mass = 0.4;
+  sensor.hand_com_S = Vector3d(0.0, 0.0, -0.04);
+  sensor.hand_I_com_S = Eigen::Vector3d(1e-3, 1e-3, 5e-4).asDiagonal();
+  pd.set_wrist_sensor(sensor);
+  ImpedanceTarget target;
+  forward_kinematics(model, data, q);
+  target.X_WT0 = data.X_WT;
+  target.X_WT0.p += Vector3d(0.01, -0.02, 0.005);
+
+  // The algorithms and controller ticks, many times: no allocation allowed.
   const long before = g_allocations.load();
   double checksum = 0.0;
   for (int k = 0; k < 1000; ++k) {
@@ -66,8 +81,24 @@ int main() {
     gravity_torques(model, data, q);
     crba(model, data, q);
     checksum += data.M.sum() + data.J_WT.sum() + data.Jdot_qd_WT.sum();
+    checksum += pd.step(q, qd, F, target).tau.sum() + pinv.step(q, qd, F, target).tau.sum();
+    checksum += pd.step_from_sensor(q, qd, F, target).tau.sum();
   }
   const long allocations = g_allocations.load() - before;
   std::printf("allocations=%ld checksum=%.6f\n", allocations, checksum);
-  return allocations == 0 ? 0 : 1;
+
+  // A non-finite input: zero torque, flagged; a finite tick afterwards recovers.
+  VectorXq q_bad = q;
+  q_bad[3] = std::nan("");
+  const ImpedanceStep& bad = pd.step(q_bad, qd, F, target);
+  const bool failsafe = !bad.finite && bad.tau.isZero(0.0);
+  Vector6d F_bad = F;
+  F_bad[0] = INFINITY;
+  const bool failsafe_f = !pinv.step(q, qd, F_bad, target).finite && pinv.last().tau.isZero(0.0);
+  const bool recovers = pd.step(q, qd, F, target).finite && pd.last().tau.allFinite();
+  ImpedanceController no_sensor(model, Redundancy::kJointPd, 2);
+  const bool needs_sensor = !no_sensor.step_from_sensor(q, qd, F, target).finite;
+  std::printf("failsafe=%d failsafe_f=%d recovers=%d needs_sensor=%d\n", failsafe, failsafe_f, recovers,
+              needs_sensor);
+  return allocations == 0 && failsafe && failsafe_f && recovers && needs_sensor ? 0 : 1;
 }
