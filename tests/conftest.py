@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -23,6 +24,14 @@ def mj_model_of(case: str) -> mujoco.MjModel:
     if case == "telesar_arm":
         return mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
     return mujoco.MjModel.from_xml_string(random_arm_xml(int(case.removeprefix("random_"))))
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (3,) [rad] of a rotation matrix, by MuJoCo's own quaternion functions."""
+    quat, vec = np.zeros(4), np.zeros(3)
+    mujoco.mju_mat2Quat(quat, np.asarray(R, dtype=float).reshape(9))
+    mujoco.mju_quat2Vel(vec, quat, 1.0)
+    return vec
 
 
 @pytest.fixture(params=MODEL_CASES)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
 import telesar
+
+from conftest import rotation_vector
 
 FIG4_Q = telesar.keyframe("fig4")
 YAW = 2  # shoulder_yaw
@@ -18,13 +19,6 @@ def _unlimited(arm: telesar.ArmModel) -> telesar.ArmModel:
     for link in links:
         link.tau_max = 1e9
     return telesar.ArmModel(links, arm.tool_link, arm.X_BT, arm.gravity)
-
-
-def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    quat, vec = np.zeros(4), np.zeros(3)
-    mujoco.mju_mat2Quat(quat, R.reshape(9))
-    mujoco.mju_quat2Vel(vec, quat, 1.0)
-    return vec
 
 
 def _spd(rng: np.random.Generator, scale: float) -> np.ndarray:
@@ -65,7 +59,7 @@ def test_cartesian_acceleration_is_the_target_law(strategy):
 
         # The law, written out here: xdd* = xdd0 + Md^-1 (F - Bd (xd - xd0) - Kd e).
         T = arm.tool_pose(q)
-        e = np.concatenate([T[:3, 3] - x0[:3, 3], _rotation_vector(T[:3, :3] @ x0[:3, :3].T)])
+        e = np.concatenate([T[:3, 3] - x0[:3, 3], rotation_vector(T[:3, :3] @ x0[:3, :3].T)])
         dv = arm.jacobian(q) @ qd - xd0
         expected = xdd0 + np.concatenate(
             [

@@ -9,17 +9,9 @@ import pytest
 import telesar
 from telesar.validate import random_state
 
-from conftest import mj_model_of
+from conftest import mj_model_of, rotation_vector
 
 FD_CASES = ["telesar_arm", "random_2", "random_13", "random_21"]
-
-
-def _rotation_log(R: np.ndarray) -> np.ndarray:
-    """Rotation vector (3,) of a rotation matrix."""
-    quat, vec = np.zeros(4), np.zeros(3)
-    mujoco.mju_mat2Quat(quat, R.reshape(9))
-    mujoco.mju_quat2Vel(vec, quat, 1.0)
-    return vec
 
 
 @pytest.mark.parametrize("case", FD_CASES)
@@ -35,7 +27,7 @@ def test_jacobian_is_the_derivative_of_the_tool_pose(case):
             dq[i] = h
             T_plus, T_minus = arm.tool_pose(q + dq), arm.tool_pose(q - dq)
             v = (T_plus[:3, 3] - T_minus[:3, 3]) / (2 * h)
-            w = _rotation_log(T_plus[:3, :3] @ T_minus[:3, :3].T) / (2 * h)
+            w = rotation_vector(T_plus[:3, :3] @ T_minus[:3, :3].T) / (2 * h)
             np.testing.assert_allclose(J[:3, i], v, atol=1e-8)
             np.testing.assert_allclose(J[3:, i], w, atol=1e-8)
 
