@@ -1,0 +1,128 @@
+"""The elbow sensor: a 3-axis accelerometer on the operator's upper arm, and the swivel estimate.
+
+Reading: the specific force at the sensor, f_S = R_WS^T (a_S - g) [m/s^2], in
+the sensor frame, plus a constant bias and white noise, at the sensor's rate.
+
+Estimate: the master gives the hand pose, hence the wrist centre W; with the
+shoulder S and the operator's segment lengths the elbow lies on a circle
+E(psi). For each psi the upper arm's orientation is fixed (its axis towards
+S - E, the elbow axis normal to the plane S, E, W), so gravity has a predicted
+direction in the sensor frame; the estimate is the psi whose prediction
+matches the measured direction (Gauss-Newton in psi).
+
+Where gravity cannot see psi the estimator holds and says so:
+  - the shoulder-wrist axis near vertical: rotating about it leaves gravity's
+    direction unchanged (sensitivity |d g_S / d psi| -> 0);
+  - the elbow straight: the upper arm's rotation about its axis is undefined;
+  - the arm accelerating: |f_S| far from g, gravity's direction is corrupted.
+The update is blended by a weight in [0, 1] from these (1: full update, 0:
+hold); the output is low-pass filtered and never NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesar.model import ArmModel
+from telesar.teleop.operator import OPERATOR_XML, OperatorMotion
+from telesar.teleop.swivel import ArmGeometry, elbow_on_circle
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+class ElbowAccelerometer:
+    """The simulated sensor on the operator's ``elbow_sensor`` site."""
+
+    def __init__(self, motion: OperatorMotion, rate: float = 100.0, noise: float = 0.02,
+                 bias: tuple[float, float, float] = (0.05, -0.03, 0.04), seed: int = 0) -> None:  # fmt: skip
+        self.site = ArmModel.from_mjcf(OPERATOR_XML, "elbow_sensor")
+        self.motion, self.period, self.noise = motion, 1.0 / rate, noise
+        self.bias = np.asarray(bias, dtype=float)
+        dt = motion.t[1] - motion.t[0]
+        self._qd = np.gradient(motion.q, dt, axis=0)
+        self._qdd = np.gradient(self._qd, dt, axis=0)
+        self._rng = np.random.default_rng(seed)
+        self._last_time, self._last = -np.inf, None
+
+    def true_specific_force(self, t: float) -> np.ndarray:
+        """(3,) [m/s^2] f_S at time t without bias or noise."""
+        m = self.motion
+        q, qd, qdd = (np.array([np.interp(t, m.t, a[:, j]) for j in range(a.shape[1])])
+                      for a in (m.q, self._qd, self._qdd))  # fmt: skip
+        a_S = self.site.jacobian(q)[:3] @ qdd + self.site.jacobian_dot_qdot(q, qd)[:3]
+        R = self.site.tool_pose(q)[:3, :3]
+        return R.T @ (a_S - self.site.gravity)
+
+    def sample(self, t: float) -> np.ndarray:
+        """The reading at time t [s], held between samples."""
+        if self._last is None or t >= self._last_time + self.period - 1e-9:
+            noise = self._rng.normal(0.0, self.noise, 3)
+            self._last_time, self._last = t, self.true_specific_force(t) + self.bias + noise
+        return self._last
+
+
+@dataclass
+class SwivelEstimate:
+    psi: float  # [rad] filtered estimate
+    weight: float  # [0, 1] how much this update moved it (0: held)
+    observable: bool
+
+
+class SwivelEstimator:
+    """Operator's swivel angle from the accelerometer and the hand pose (operator frame)."""
+
+    def __init__(self, geometry: ArmGeometry, min_sensitivity: float = 0.15,
+                 full_sensitivity: float = 0.35, accel_tolerance: float = 1.5,
+                 filter_hz: float = 8.0, psi0: float = 0.0) -> None:  # fmt: skip
+        self.geometry = geometry
+        self.min_sensitivity, self.full_sensitivity = min_sensitivity, full_sensitivity
+        self.accel_tolerance, self.filter_hz = accel_tolerance, filter_hz
+        self.psi = self._raw = psi0
+
+    def predicted(self, X_hand: np.ndarray, psi: float) -> np.ndarray | None:
+        """Unit (3,) direction of -g in the upper-arm frame at swivel psi; None if undefined."""
+        g = self.geometry
+        S, W = g.shoulder, g.wrist_from_hand(X_hand)
+        if (
+            not g.upper_arm_length - g.forearm_length
+            < np.linalg.norm(W - S)
+            < g.upper_arm_length + g.forearm_length
+        ):
+            return None
+        E = elbow_on_circle(S, W, psi, g.upper_arm_length, g.forearm_length)
+        z = (S - E) / np.linalg.norm(S - E)
+        normal = np.cross(E - S, W - E)
+        if np.linalg.norm(normal) < 1e-3 * g.upper_arm_length * g.forearm_length:
+            return None  # elbow straight
+        y = -normal / np.linalg.norm(normal)
+        R = np.column_stack([np.cross(y, z), y, z])
+        return R.T @ np.array([0.0, 0.0, 1.0])
+
+    def update(self, X_hand: np.ndarray, f_S: np.ndarray, dt: float) -> SwivelEstimate:
+        """One update from the hand pose (4, 4) and the reading f_S (3,) [m/s^2], dt [s] since the last."""
+        f_S = np.asarray(f_S, dtype=float)
+        weight, psi = 0.0, self._raw
+        norm = float(np.linalg.norm(f_S)) if np.all(np.isfinite(f_S)) else 0.0
+        if np.all(np.isfinite(X_hand)) and norm > 1e-6:
+            measured = f_S / norm
+            for _ in range(3):  # Gauss-Newton on the direction mismatch
+                h = 1e-5
+                p0, pp, pm = (self.predicted(X_hand, psi + d) for d in (0.0, h, -h))
+                if p0 is None or pp is None or pm is None:
+                    break
+                slope = (pp - pm) / (2 * h)
+                sensitivity = float(np.linalg.norm(slope))
+                if sensitivity < 1e-9:
+                    break
+                psi = psi + float(slope @ (measured - p0)) / sensitivity**2
+            else:
+                span = self.full_sensitivity - self.min_sensitivity
+                weight = float(np.clip((sensitivity - self.min_sensitivity) / span, 0.0, 1.0))
+                weight *= float(np.clip(1.0 - abs(norm - GRAVITY) / self.accel_tolerance, 0.0, 1.0))
+        if weight > 0.0 and np.isfinite(psi):
+            self._raw += weight * (np.angle(np.exp(1j * (psi - self._raw))))
+        alpha = 1.0 - np.exp(-2 * np.pi * self.filter_hz * max(dt, 0.0))
+        self.psi += alpha * (self._raw - self.psi)
+        return SwivelEstimate(float(self.psi), weight, weight > 0.0)
