@@ -35,8 +35,14 @@ GRAVITY = 9.81  # [m/s^2]
 class ElbowAccelerometer:
     """The simulated sensor on the operator's ``elbow_sensor`` site."""
 
-    def __init__(self, motion: OperatorMotion, rate: float = 100.0, noise: float = 0.02,
-                 bias: tuple[float, float, float] = (0.05, -0.03, 0.04), seed: int = 0) -> None:  # fmt: skip
+    def __init__(
+        self,
+        motion: OperatorMotion,
+        rate: float = 100.0,
+        noise: float = 0.02,
+        bias: tuple[float, float, float] = (0.05, -0.03, 0.04),
+        seed: int = 0,
+    ) -> None:
         self.site = ArmModel.from_mjcf(OPERATOR_XML, "elbow_sensor")
         self.motion, self.period, self.noise = motion, 1.0 / rate, noise
         self.bias = np.asarray(bias, dtype=float)
@@ -49,8 +55,10 @@ class ElbowAccelerometer:
     def true_specific_force(self, t: float) -> np.ndarray:
         """(3,) [m/s^2] f_S at time t without bias or noise."""
         m = self.motion
-        q, qd, qdd = (np.array([np.interp(t, m.t, a[:, j]) for j in range(a.shape[1])])
-                      for a in (m.q, self._qd, self._qdd))  # fmt: skip
+        q, qd, qdd = (
+            np.array([np.interp(t, m.t, a[:, j]) for j in range(a.shape[1])])
+            for a in (m.q, self._qd, self._qdd)
+        )
         a_S = self.site.jacobian(q)[:3] @ qdd + self.site.jacobian_dot_qdot(q, qd)[:3]
         R = self.site.tool_pose(q)[:3, :3]
         return R.T @ (a_S - self.site.gravity)
@@ -73,9 +81,15 @@ class SwivelEstimate:
 class SwivelEstimator:
     """Operator's swivel angle from the accelerometer and the hand pose (operator frame)."""
 
-    def __init__(self, geometry: ArmGeometry, min_sensitivity: float = 0.15,
-                 full_sensitivity: float = 0.35, accel_tolerance: float = 1.5,
-                 filter_hz: float = 8.0, psi0: float = 0.0) -> None:  # fmt: skip
+    def __init__(
+        self,
+        geometry: ArmGeometry,
+        min_sensitivity: float = 0.15,
+        full_sensitivity: float = 0.35,
+        accel_tolerance: float = 1.5,
+        filter_hz: float = 8.0,
+        psi0: float = 0.0,
+    ) -> None:
         self.geometry = geometry
         self.min_sensitivity, self.full_sensitivity = min_sensitivity, full_sensitivity
         self.accel_tolerance, self.filter_hz = accel_tolerance, filter_hz
@@ -101,7 +115,7 @@ class SwivelEstimator:
         return R.T @ np.array([0.0, 0.0, 1.0])
 
     def update(self, X_hand: np.ndarray, f_S: np.ndarray, dt: float) -> SwivelEstimate:
-        """One update from the hand pose (4, 4) and the reading f_S (3,) [m/s^2], dt [s] since the last."""
+        """One update from the hand pose (4, 4), the reading f_S (3,) [m/s^2] and dt [s]."""
         f_S = np.asarray(f_S, dtype=float)
         weight, psi = 0.0, self._raw
         norm = float(np.linalg.norm(f_S)) if np.all(np.isfinite(f_S)) else 0.0

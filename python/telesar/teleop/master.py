@@ -28,8 +28,15 @@ class MasterArm:
     scale: positions scaled about the master origin before the calibration.
     """
 
-    def __init__(self, rate: float = 1000.0, counts_per_rev: int = 2**17, noise_counts: float = 0.5,
-                 calibration: np.ndarray | None = None, scale: float = 1.0, seed: int = 0) -> None:  # fmt: skip
+    def __init__(
+        self,
+        rate: float = 1000.0,
+        counts_per_rev: int = 2**17,
+        noise_counts: float = 0.5,
+        calibration: np.ndarray | None = None,
+        scale: float = 1.0,
+        seed: int = 0,
+    ) -> None:
         if not (rate > 0 and counts_per_rev > 0 and noise_counts >= 0 and scale > 0):
             raise ValueError("rate, counts_per_rev and scale must be > 0, noise_counts >= 0")
         self.model = ArmModel.from_mjcf(ARM_XML)

@@ -131,7 +131,9 @@ def from_csv(path) -> OperatorMotion:
     for i, (w, x, y, z) in enumerate(
         sample[:, 3:7] / np.linalg.norm(sample[:, 3:7], axis=1)[:, None]
     ):
-        hand[i, :3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                           [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                           [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]  # fmt: skip
+        hand[i, :3, :3] = [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
     return _solve(t - t[0], hand, sample[:, 7])

@@ -64,8 +64,11 @@ class ArmGeometry:
 
     @classmethod
     def from_mjcf(cls, path, hand_site: str = "tool") -> ArmGeometry:
-        return cls(ArmModel.from_mjcf(path, hand_site), ArmModel.from_mjcf(path, "elbow"),
-                   ArmModel.from_mjcf(path, "wrist"))  # fmt: skip
+        return cls(
+            ArmModel.from_mjcf(path, hand_site),
+            ArmModel.from_mjcf(path, "elbow"),
+            ArmModel.from_mjcf(path, "wrist"),
+        )
 
     @property
     def shoulder(self) -> np.ndarray:
@@ -115,8 +118,14 @@ def _rotation_vector(R: np.ndarray) -> np.ndarray:
     return angle * v / (2 * np.sin(angle))
 
 
-def solve_ik(geometry: ArmGeometry, X_target: np.ndarray, psi: float, q0: np.ndarray,
-             tolerance: float = 1e-10, iterations: int = 30) -> tuple[np.ndarray, bool]:  # fmt: skip
+def solve_ik(
+    geometry: ArmGeometry,
+    X_target: np.ndarray,
+    psi: float,
+    q0: np.ndarray,
+    tolerance: float = 1e-10,
+    iterations: int = 30,
+) -> tuple[np.ndarray, bool]:
     """Joint angles (dof,) [rad] with the hand at X_target (4, 4) and swivel psi [rad].
 
     Damped Newton from q0 on [position; orientation; swivel]; returns (q, converged).
@@ -124,11 +133,13 @@ def solve_ik(geometry: ArmGeometry, X_target: np.ndarray, psi: float, q0: np.nda
     q = np.array(q0, dtype=float)
     for _ in range(iterations):
         T = geometry.hand.tool_pose(q)
-        error = np.concatenate([
-            X_target[:3, 3] - T[:3, 3],
-            _rotation_vector(X_target[:3, :3] @ T[:3, :3].T),
-            [np.angle(np.exp(1j * (psi - geometry.swivel(q))))],
-        ])  # fmt: skip
+        error = np.concatenate(
+            [
+                X_target[:3, 3] - T[:3, 3],
+                _rotation_vector(X_target[:3, :3] @ T[:3, :3].T),
+                [np.angle(np.exp(1j * (psi - geometry.swivel(q))))],
+            ]
+        )
         if np.max(np.abs(error)) < tolerance:
             return q, True
         A = np.vstack([geometry.hand.jacobian(q), geometry.swivel_gradient(q)])
