@@ -24,6 +24,7 @@ add_library(telesar_core STATIC
   cpp/src/crba.cpp
   cpp/src/damped_inverse.cpp
   cpp/src/wrist_sensor.cpp
+  cpp/src/momentum_observer.cpp
   cpp/src/impedance.cpp)
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)

@@ -96,6 +96,7 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("error", [](const ImpedanceStep& s) { return cv::to_numpy(s.error_WT); })
       .def_property_readonly("twist", [](const ImpedanceStep& s) { return cv::to_numpy(s.V_WT); })
       .def_property_readonly("f_ext", [](const ImpedanceStep& s) { return cv::to_numpy(s.F_ext_WT); })
+      .def_property_readonly("tau_disturbance", [](const ImpedanceStep& s) { return cv::to_numpy(s.tau_disturbance); })
       .def_property_readonly("saturated", [](const ImpedanceStep& s) { return saturated(s, static_cast<int>(s.tau.size())); })
       .def_readonly("sigma_min", &ImpedanceStep::sigma_min)
       .def_readonly("damping", &ImpedanceStep::damping)
@@ -134,6 +135,20 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("joint", &ImpedanceController::joint)
       .def_property_readonly("singular_threshold", [](const ImpedanceController& c) { return c.inverse().threshold(); })
       .def_property_readonly("max_damping", [](const ImpedanceController& c) { return c.inverse().max_damping(); })
+      .def("set_disturbance_observer", &ImpedanceController::set_disturbance_observer, py::arg("gain"),
+           py::arg("dt"), py::arg("torque_delay") = 0,
+           "Compensate friction and model errors with a momentum observer of bandwidth gain [1/s];\n"
+           "dt [s]: control period; torque_delay: ticks by which readings lag the torque sent.")
+      .def(
+          "set_disturbance_limits",
+          [](ImpedanceController& c, const py::handle& limit) {
+            c.set_disturbance_limits(cv::vector<VectorXq>(limit, c.model().dof(), "limit"));
+          },
+          py::arg("limit"), "Per-joint bound [N m] of the observer's compensation.")
+      .def("disable_disturbance_observer", &ImpedanceController::disable_disturbance_observer)
+      .def_property_readonly("has_disturbance_observer", &ImpedanceController::has_disturbance_observer)
+      .def_property_readonly("disturbance_limits",
+                             [](const ImpedanceController& c) { return cv::to_numpy(c.disturbance_limits()); })
       .def("set_wrist_sensor", &ImpedanceController::set_wrist_sensor, py::arg("sensor"))
       .def_property_readonly("has_wrist_sensor", &ImpedanceController::has_wrist_sensor)
       .def_property_readonly("last", [](const ImpedanceController& c) { return c.last(); })

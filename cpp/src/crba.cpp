@@ -36,6 +36,10 @@ Vector6d joint_twist(const ArmData& data, int i, const Vector3d& p_WO) {
 
 void crba(const ArmModel& model, ArmData& data, const VectorXq& q) {
   forward_kinematics(model, data, q);
+  crba_from_kinematics(model, data);
+}
+
+void crba_from_kinematics(const ArmModel& model, ArmData& data) {
   const int n = model.dof();
   // Spatial quantities about O = the first anchor (not the world origin, far
   // from the arm, which would cost digits). Composite inertias about one

@@ -1,5 +1,6 @@
 #include "telesar/impedance.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,7 @@ ImpedanceController::ImpedanceController(const ArmModel& model, Redundancy redun
       redundancy_(redundancy),
       joint_(joint),
       inverse_(singular_threshold, max_damping),
+      observer_(model, 1.0),
       J_task_(6, model.dof()) {
   const int task_dof = redundancy == Redundancy::kJointPd ? model.dof() - 1 : model.dof();
   if (task_dof < 6)
@@ -42,6 +44,26 @@ ImpedanceController::ImpedanceController(const ArmModel& model, Redundancy redun
   out_.error_WT.setZero();
   out_.V_WT.setZero();
   out_.F_ext_WT.setZero();
+  out_.tau_disturbance = VectorXq::Zero(model.dof());
+  disturbance_limit_ = VectorXq(model.dof());
+  for (int i = 0; i < model.dof(); ++i)
+    disturbance_limit_[i] = std::max(3.0 * model.link(i).friction_loss, 0.5);
+  for (VectorXq& tau : tau_history_) tau = VectorXq::Zero(model.dof());
+}
+
+void ImpedanceController::set_disturbance_observer(double gain, double dt, int torque_delay) {
+  require(std::isfinite(dt) && dt > 0.0, "dt", "finite and > 0");
+  require(torque_delay >= 0 && torque_delay < kHistory - 1, "torque_delay", "in [0, 6]");
+  observer_ = MomentumObserver(model_, gain);
+  observer_dt_ = dt;
+  torque_delay_ = torque_delay;
+  observer_on_ = true;
+}
+
+void ImpedanceController::set_disturbance_limits(const VectorXq& limit) {
+  require(limit.size() == model_.dof() && limit.allFinite() && (limit.array() >= 0.0).all(), "limit",
+          "finite, >= 0, one per joint");
+  disturbance_limit_ = limit;
 }
 
 void ImpedanceController::set_gains(const ImpedanceGains& g) {
@@ -73,7 +95,11 @@ const ImpedanceStep& ImpedanceController::fail_safe() {
   out_.finite = false;
   out_.tau.setZero();
   out_.qdd_star.setZero();
+  out_.tau_disturbance.setZero();
   out_.saturated = 0;
+  observer_.reset();
+  history_head_ = (history_head_ + 1) % kHistory;
+  tau_history_[history_head_].setZero();
   return out_;
 }
 
@@ -112,6 +138,14 @@ const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const Vector
   out_.error_WT.head<3>() = data_.X_WT.p - target.X_WT0.p;
   out_.error_WT.tail<3>() = rotation_vector(data_.X_WT.R * target.X_WT0.R.transpose());
 
+  // Friction and model errors seen by the momentum observer (bounded).
+  out_.tau_disturbance.setZero();
+  if (observer_on_) {
+    const VectorXq& tau_applied = tau_history_[(history_head_ - torque_delay_ + kHistory) % kHistory];
+    const VectorXq& r = observer_.update(model_, data_, qd, tau_applied, F_ext_WT, observer_dt_);
+    out_.tau_disturbance = r.cwiseMax(-disturbance_limit_).cwiseMin(disturbance_limit_);
+  }
+
   // Eq. (2) solved for the acceleration: xdd* = xdd0 + Md^-1 (F_ext - Bd (xd - xd0) - Kd e).
   const Vector6d dV = out_.V_WT - target.V_WT0;
   out_.xdd_star.head<3>() = target.A_WT0.head<3>() +
@@ -136,9 +170,9 @@ const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const Vector
   out_.sigma_min = inverse_.sigma_min();
   out_.damping = inverse_.lambda();
 
-  // Newton-Euler with the measured wrench (eq. 1), then the torque limits.
+  // Newton-Euler with the measured wrench (eq. 1), minus the disturbance, then the torque limits.
   rnea_from_kinematics(model_, data_, qd, out_.qdd_star, F_ext_WT);
-  out_.tau_request = data_.tau;
+  out_.tau_request = data_.tau - out_.tau_disturbance;
   if (!out_.tau_request.allFinite()) return fail_safe();
   out_.saturated = 0;
   for (int i = 0; i < n; ++i) {
@@ -147,6 +181,8 @@ const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const Vector
     out_.tau[i] = t > limit ? limit : (t < -limit ? -limit : t);
     if (out_.tau[i] != t) out_.saturated |= (1u << i);
   }
+  history_head_ = (history_head_ + 1) % kHistory;
+  tau_history_[history_head_] = out_.tau;
   return out_;
 }
 

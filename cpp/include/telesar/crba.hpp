@@ -10,4 +10,7 @@ namespace telesar {
 // Writes data.M and data.Ic_W.
 void crba(const ArmModel& model, ArmData& data, const VectorXq& q);
 
+// The same when forward_kinematics(q) has already run on data.
+void crba_from_kinematics(const ArmModel& model, ArmData& data);
+
 }  // namespace telesar

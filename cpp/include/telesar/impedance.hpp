@@ -11,10 +11,12 @@
 // first order in the orientation error.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "telesar/damped_inverse.hpp"
 #include "telesar/model.hpp"
+#include "telesar/momentum_observer.hpp"
 #include "telesar/wrist_sensor.hpp"
 
 namespace telesar {
@@ -54,6 +56,7 @@ struct ImpedanceStep {
   Vector6d error_WT;       // e = x - x0 [m; rad]
   Vector6d V_WT;           // measured tool twist J qd [m/s; rad/s]
   Vector6d F_ext_WT;       // external wrench used [N; N m about the tool], world
+  VectorXq tau_disturbance;  // [N m] observer's estimate subtracted from tau (0 when off)
   std::uint32_t saturated = 0;  // bit i set: joint i hit its torque limit
   double sigma_min = 0.0;  // smallest singular value of the J that was inverted
   double damping = 0.0;    // damped-inverse lambda used (0 away from singularities)
@@ -72,6 +75,17 @@ class ImpedanceController {
   // PD of the redundant joint as an acceleration law: qdd_j* = kp e + kd ed
   // [1/s^2, 1/s]; both finite and > 0.
   void set_joint_pd(double kp, double kd);
+
+  // Compensates friction and model errors with a momentum observer of bandwidth
+  // gain [1/s]; dt [s] is the control period; the readings reach the
+  // controller torque_delay ticks late. The compensation of joint i is bounded
+  // by limit[i] [N m] (default: max(3 friction_loss_i, 0.5 N m)), so that a
+  // contact away from the hand is not pushed through.
+  void set_disturbance_observer(double gain, double dt, int torque_delay = 0);
+  void set_disturbance_limits(const VectorXq& limit);
+  void disable_disturbance_observer() { observer_on_ = false; }
+  bool has_disturbance_observer() const { return observer_on_; }
+  const VectorXq& disturbance_limits() const { return disturbance_limit_; }
 
   // Gives the controller a wrist force/torque sensor (validated).
   void set_wrist_sensor(const WristSensor& sensor);
@@ -113,6 +127,14 @@ class ImpedanceController {
   DampedInverse inverse_;
   WristSensor sensor_;
   bool has_sensor_ = false;
+  MomentumObserver observer_;
+  bool observer_on_ = false;
+  double observer_dt_ = 1e-3;
+  int torque_delay_ = 0;
+  VectorXq disturbance_limit_;
+  static constexpr int kHistory = 8;
+  std::array<VectorXq, kHistory> tau_history_;  // sent torques, newest at history_head_
+  int history_head_ = 0;
   Matrix6Xq J_task_;
   ImpedanceStep out_;
 };

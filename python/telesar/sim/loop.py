@@ -26,14 +26,16 @@ class ClosedLoop:
         self,
         x0: np.ndarray,
         xd0: np.ndarray | None = None,
+        xdd0: np.ndarray | None = None,
         q_joint0: float = 0.0,
         qd_joint0: float = 0.0,
     ) -> ImpedanceStep:
-        """One control period towards the target pose x0 (4, 4); returns what the controller did."""
+        """One control period towards the target pose x0 (4, 4), twist xd0 (6,), acceleration
+        xdd0 (6,) and PD-joint target q_joint0 [rad], qd_joint0 [rad/s]; returns the step."""
         start = time.perf_counter()
         reading = self.plant.read()
         tau = self.controller.step_from_sensor(
-            reading.q, reading.qd, reading.wrench_S, x0, xd0, None, q_joint0, qd_joint0
+            reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
         )
         self.plant.step(tau)
         self.wall_time += time.perf_counter() - start

@@ -1,0 +1,143 @@
+"""Unilateral master-slave teleoperation in simulation: operator -> master + elbow sensor -> slave.
+
+Each slave tick (the plant's control rate): the operator's joints at t, the
+master's reading of the hand (slave world frame), the elbow sensor's swivel
+estimate and its mapping to the shoulder-yaw target at the sensor's rate, and
+the impedance controller with x0 = the master's hand pose. The target's
+velocity and acceleration (xd0, xdd0) come from a critically damped tracking
+filter on the master's position (feed-forward; the impedance about the moving
+target stays Md, Bd, Kd). At engagement the target moves from the slave's
+own pose to the master's along a minimum-jerk blend, so the torque does not jump.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from telesar.control import ImpedanceController
+from telesar.models import keyframe
+from telesar.sim import ClosedLoop, MujocoArm
+from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
+from telesar.teleop.mapping import PaperMapping, SwivelMapping, slave_geometry
+from telesar.teleop.master import MasterArm
+from telesar.teleop.operator import OperatorMotion, minimum_jerk, operator_geometry
+
+ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
+FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
+MD, KD = 1.5, 300.0  # [kg], [N/m] the slave's target impedance
+BD = 30.0  # [N s/m] chosen: damping ratio 0.71, no visible overshoot (Fig. 5)
+
+
+def _slerp_blend(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
+    """Pose s of the way from X_a to X_b (position linear, rotation geodesic)."""
+    from telesar.teleop.swivel import _rotation_vector
+
+    X = np.eye(4)
+    X[:3, 3] = (1 - s) * X_a[:3, 3] + s * X_b[:3, 3]
+    w = s * _rotation_vector(X_b[:3, :3] @ X_a[:3, :3].T)
+    angle = np.linalg.norm(w)
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / max(angle, 1e-300)
+    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K if angle > 0 else np.eye(3)
+    X[:3, :3] = R @ X_a[:3, :3]
+    return X
+
+
+@dataclass
+class TeleopLog:
+    """Time series of one run, one row per slave tick."""
+
+    t: list = field(default_factory=list)  # [s]
+    master: list = field(default_factory=list)  # (3,) [m] master's hand position, slave frame
+    target: list = field(default_factory=list)  # (3,) [m] x0 given to the controller
+    slave: list = field(default_factory=list)  # (3,) [m] slave's true tool position
+    slave_R: list = field(default_factory=list)  # (3, 3) slave's true tool orientation
+    operator_swivel: list = field(default_factory=list)  # [rad]
+    estimated_swivel: list = field(default_factory=list)  # [rad]
+    slave_swivel: list = field(default_factory=list)  # [rad]
+    yaw_target: list = field(default_factory=list)  # [rad]
+    tau: list = field(default_factory=list)  # (7,) [N m]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+
+def run(
+    motion: OperatorMotion,
+    profile: str = "ideal",
+    strategy: str = "shoulder_yaw_pd",
+    mapping: str | None = "swivel",
+    Bd: float = BD,
+    observer_gain: float | None = None,
+    control_rate: float = 1000.0,
+) -> tuple[TeleopLog, ClosedLoop]:
+    """Runs the whole motion; mapping "paper", "swivel" or None (pseudo-inverse: no yaw)."""
+    plant = MujocoArm(profile, control_rate)
+    controller = ImpedanceController(plant.arm, strategy)
+    controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
+    if observer_gain:
+        controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
+    loop = ClosedLoop(plant, controller)
+    geometry = slave_geometry()
+    q0 = keyframe("fig4")
+    plant.reset(q0)
+    X_start = plant.arm.tool_pose(q0)
+    master = MasterArm(control_rate, seed=plant.profile.seed)
+    sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
+    estimator = SwivelEstimator(operator_geometry())
+    if strategy == "pseudo_inverse":
+        mapper = None
+    elif mapping == "paper":
+        mapper = PaperMapping(geometry, q0)
+    elif mapping == "swivel":
+        mapper = SwivelMapping(geometry)
+    else:
+        raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
+    yaw_index = plant.arm.joint_names.index("shoulder_yaw")
+    yaw_prev = yaw_next = float(q0[yaw_index])
+    next_sensor, p_f, v_f, a_f = 0.0, None, np.zeros(3), np.zeros(3)
+    w = 2 * np.pi * FEEDFORWARD_HZ
+    log = TeleopLog()
+    while plant.time < motion.t[-1]:
+        t = plant.time
+        X_op = operator_geometry().hand.tool_pose(motion.at(t))
+        X_M = master.sample(t, X_op)
+        s = float(minimum_jerk(np.array(t / ENGAGE_TIME)))
+        X0 = _slerp_blend(X_start, X_M, s)
+        # Feed-forward from the filtered target position.
+        if p_f is None:
+            p_f = X0[:3, 3].copy()
+        a_f = w * w * (X0[:3, 3] - p_f) - 2 * w * v_f
+        v_f = v_f + a_f * plant.dt
+        p_f = p_f + v_f * plant.dt
+        xd0 = np.concatenate([v_f, np.zeros(3)])
+        xdd0 = np.concatenate([a_f, np.zeros(3)])
+        # Elbow sensor -> swivel estimate -> yaw target, at the sensor's rate.
+        if t >= next_sensor - 1e-9:
+            X_hand_master = np.linalg.inv(master.calibration) @ X_M
+            X_hand_master[:3, 3] /= master.scale
+            estimate = estimator.update(X_hand_master, sensor.sample(t), sensor.period)
+            if mapper is not None:
+                q_now = plant.data.qpos.copy()
+                yaw_prev = yaw_next
+                wish = mapper(estimate.psi, X0, q_now)
+                yaw_next = (1 - s) * float(q0[yaw_index]) + s * wish
+            next_sensor = t + sensor.period
+        # Ramp the yaw target across the sensor period.
+        frac = min((t - (next_sensor - sensor.period)) / sensor.period, 1.0)
+        yaw = yaw_prev + frac * (yaw_next - yaw_prev)
+        yaw_rate = (yaw_next - yaw_prev) / sensor.period
+        step = loop.tick(X0, xd0, xdd0, yaw, yaw_rate)
+        q_true = plant.data.qpos
+        log.t.append(t)
+        log.master.append(X_M[:3, 3].copy())
+        log.target.append(X0[:3, 3].copy())
+        log.slave.append(plant.tool_position())
+        log.slave_R.append(plant.data.site_xmat[plant._tool].reshape(3, 3).copy())
+        log.operator_swivel.append(float(np.interp(t, motion.t, motion.swivel)))
+        log.estimated_swivel.append(estimate.psi)
+        log.slave_swivel.append(geometry.swivel(q_true))
+        log.yaw_target.append(yaw)
+        log.tau.append(step.tau)
+    return log, loop
