@@ -40,11 +40,13 @@ class PaperMapping:
 
 class SwivelMapping:
     name = "swivel"
+    LIMIT_MARGIN = 0.05  # [rad] kept from every joint limit by the chosen solution
 
     def __init__(self, geometry: ArmGeometry) -> None:
         self.geometry = geometry
         self.yaw = geometry.hand.joint_names.index(YAW)
-        self.lower, self.upper = geometry.hand.lower_limits, geometry.hand.upper_limits
+        self.lower = geometry.hand.lower_limits + self.LIMIT_MARGIN
+        self.upper = geometry.hand.upper_limits - self.LIMIT_MARGIN
         self.clamped = False  # the last call had to pull psi back
         self._q = None
 

@@ -3,8 +3,8 @@
 Scenarios (all from the Fig. 4 posture of the operator's arm, times in s):
   "fig7"    the hand moves back and forth along x: minimum-jerk moves of 5 cm,
             1 s each, with 1.5 s dwells between them (extrema and steady states);
-  "elbow"   the hand held still while the elbow swings out to -30 deg of swivel,
-            back, in to +30 deg and back;
+  "elbow"   the hand held still while the elbow swings out to the side (swivel
+            -30 deg) and back, twice;
   "wave"    a greeting: forearm raised, hand waving side to side while the elbow swings.
 A recorded trajectory plays back from CSV with the columns
   t [s], x, y, z [m] (hand position, operator frame), qw, qx, qy, qz (hand orientation),
@@ -95,7 +95,7 @@ def _scripted(scenario: str) -> OperatorMotion:
         hand[:, 0, 3] += _segments(t, levels, MOVE_TIME, DWELL)
         return _solve(t, hand, np.zeros(len(t)))
     if scenario == "elbow":
-        levels = [0.0, -SWIVEL, 0.0, SWIVEL, 0.0]
+        levels = [0.0, -SWIVEL, 0.0, -SWIVEL, 0.0]
         duration = DWELL + (len(levels) - 1) * (MOVE_TIME + DWELL)
         t = np.arange(0.0, duration, 1.0 / RATE)
         return _solve(

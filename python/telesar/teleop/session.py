@@ -26,6 +26,7 @@ from telesar.teleop.operator import OperatorMotion, minimum_jerk, operator_geome
 
 ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
 FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
+YAW_FILTER_HZ = 10.0  # [Hz] bandwidth of the shoulder-yaw target filter
 MD, KD = 1.5, 300.0  # [kg], [N/m] the slave's target impedance
 BD = 30.0  # [N s/m] chosen: damping ratio 0.71, no visible overshoot (Fig. 5)
 
@@ -95,7 +96,8 @@ def run(
     else:
         raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
     yaw_index = plant.arm.joint_names.index("shoulder_yaw")
-    yaw_prev = yaw_next = float(q0[yaw_index])
+    yaw_wish = yaw = float(q0[yaw_index])
+    yaw_rate = 0.0
     next_sensor, p_f, v_f, a_f = 0.0, None, np.zeros(3), np.zeros(3)
     w = 2 * np.pi * FEEDFORWARD_HZ
     log = TeleopLog()
@@ -119,15 +121,14 @@ def run(
             X_hand_master[:3, 3] /= master.scale
             estimate = estimator.update(X_hand_master, sensor.sample(t), sensor.period)
             if mapper is not None:
-                q_now = plant.data.qpos.copy()
-                yaw_prev = yaw_next
-                wish = mapper(estimate.psi, X0, q_now)
-                yaw_next = (1 - s) * float(q0[yaw_index]) + s * wish
+                wish = mapper(estimate.psi, X0, plant.data.qpos.copy())
+                yaw_wish = (1 - s) * float(q0[yaw_index]) + s * wish
             next_sensor = t + sensor.period
-        # Ramp the yaw target across the sensor period.
-        frac = min((t - (next_sensor - sensor.period)) / sensor.period, 1.0)
-        yaw = yaw_prev + frac * (yaw_next - yaw_prev)
-        yaw_rate = (yaw_next - yaw_prev) / sensor.period
+        # Shoulder-yaw target through a critically damped filter: smooth angle and rate.
+        wy = 2 * np.pi * YAW_FILTER_HZ
+        yaw_acc = wy * wy * (yaw_wish - yaw) - 2 * wy * yaw_rate
+        yaw_rate += yaw_acc * plant.dt
+        yaw += yaw_rate * plant.dt
         step = loop.tick(X0, xd0, xdd0, yaw, yaw_rate)
         q_true = plant.data.qpos
         log.t.append(t)
