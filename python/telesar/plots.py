@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 THEORY_COLOR = "tab:blue"
 MEASURED_COLOR = "tab:red"
@@ -48,6 +49,120 @@ def plot_fig5(cases: Sequence, path: Path | str) -> Path:
         f"Step response of the target impedance (Md = {case.metrics['Md']:g} kg, "
         f"Kd = {case.metrics['Kd']:g} N/m)"
     )
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+VARIANT_COLORS = {"ours": "tab:red", "paper": "tab:orange", "pseudo_inverse": "tab:green"}
+
+
+def _columns(runs: Sequence) -> tuple[list[str], list[str]]:
+    return list(dict.fromkeys(r.profile for r in runs)), list(
+        dict.fromkeys(r.variant for r in runs)
+    )
+
+
+def plot_fig7(runs: Sequence, path: Path | str) -> Path:
+    """Fig. 7: master's hand x (blue) and the slave's (red) against time; below, the error."""
+    profiles, variants = _columns(runs)
+    fig, axes = plt.subplots(
+        2,
+        len(profiles),
+        figsize=(6.5 * len(profiles), 6.0),
+        sharex=True,
+        squeeze=False,
+        gridspec_kw={"height_ratios": [2, 1]},
+    )
+    for col, profile in enumerate(profiles):
+        top, bottom = axes[0][col], axes[1][col]
+        mine = [r for r in runs if r.profile == profile]
+        main = next((r for r in mine if r.variant == "ours"), mine[0])
+        s = main.series
+        x_ref = s["x_master"][0]
+        top.plot(s["t"], (s["x_master"] - x_ref) * 1e3, color=THEORY_COLOR, lw=1.5, label="master")
+        top.plot(
+            s["t"],
+            (s["x_slave"] - x_ref) * 1e3,
+            color=MEASURED_COLOR,
+            lw=1.0,
+            label=f"slave ({main.variant})",
+        )
+        top.set_ylabel("hand x [mm]")
+        top.set_title(
+            f"{profile}: max error {main.metrics['max_error_m'] * 1e3:.2f} mm, "
+            f"steady state {main.metrics['steady_state_error_m'] * 1e3:.2f} mm",
+            fontsize=9,
+        )
+        top.legend(fontsize=8, loc="upper right")
+        for r in mine:
+            bottom.plot(
+                r.series["t"],
+                r.series["error"] * 1e3,
+                lw=0.9,
+                color=VARIANT_COLORS.get(r.variant),
+                label=r.variant,
+            )
+        bottom.set_ylabel("slave - master [mm]")
+        bottom.set_xlabel("time [s]")
+        bottom.legend(fontsize=8, loc="upper right")
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
+    fig.suptitle(
+        "Unilateral master-slave: hand tracking along x (Md 1.5 kg, Bd 30 N s/m, Kd 300 N/m)"
+    )
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_elbow(runs: Sequence, path: Path | str) -> Path:
+    """Operator's and slave's swivel angles against time, and the slave's hand drift."""
+    profiles, variants = _columns(runs)
+    fig, axes = plt.subplots(
+        2,
+        len(profiles),
+        figsize=(6.5 * len(profiles), 6.0),
+        sharex=True,
+        squeeze=False,
+        gridspec_kw={"height_ratios": [2, 1]},
+    )
+    for col, profile in enumerate(profiles):
+        top, bottom = axes[0][col], axes[1][col]
+        mine = [r for r in runs if r.profile == profile]
+        s0 = mine[0].series
+        top.plot(s0["t"], np.degrees(s0["swivel_operator"]), color="k", lw=1.8, label="operator")
+        top.plot(
+            s0["t"],
+            np.degrees(s0["swivel_estimated"]),
+            color="0.5",
+            lw=0.8,
+            ls="--",
+            label="elbow-sensor estimate",
+        )
+        for r in mine:
+            color = VARIANT_COLORS.get(r.variant)
+            top.plot(
+                r.series["t"],
+                np.degrees(r.series["swivel_slave"]),
+                color=color,
+                lw=1.0,
+                label=f"slave: {r.variant}",
+            )
+            bottom.plot(
+                r.series["t"], r.series["hand_drift"] * 1e3, color=color, lw=1.0, label=r.variant
+            )
+        top.set_ylabel("swivel angle [deg]")
+        top.set_title(f"{profile}: the operator's hand held still, the elbow swinging", fontsize=9)
+        top.legend(fontsize=8, loc="lower left")
+        bottom.set_ylabel("slave hand drift [mm]")
+        bottom.set_xlabel("time [s]")
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)

@@ -78,6 +78,14 @@ def _solve(t: np.ndarray, hand: np.ndarray, swivel: np.ndarray) -> OperatorMotio
     return OperatorMotion(t, np.array(qs), hand, swivel)
 
 
+def dwells(scenario: str) -> list[tuple[float, float]]:
+    """(start, end) [s] of the scripted scenario's still phases, in order."""
+    if scenario not in ("fig7", "elbow"):
+        raise ValueError(f"scenario '{scenario}' has no dwells")
+    n_moves = 6 if scenario == "fig7" else 4
+    return [(k * (MOVE_TIME + DWELL), k * (MOVE_TIME + DWELL) + DWELL) for k in range(n_moves + 1)]
+
+
 def scripted(scenario: str) -> OperatorMotion:
     """The operator's motion for "fig7", "elbow" or "wave"."""
     return _scripted(scenario)
