@@ -109,6 +109,44 @@ def fig5(args: argparse.Namespace) -> int:
     return 0
 
 
+def _teleop(kind: str, args: argparse.Namespace) -> int:
+    from telesar.experiments.teleop import run_experiment
+
+    profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
+    runs = run_experiment(kind, args.out, profiles, _progress)
+    keys = {
+        "fig7": ("max_error_m", "steady_state_error_m", "rms_error_m"),
+        "elbow": ("hand_position_drift_m", "swivel_tracking_rms_rad", "swivel_amplitude_rad"),
+    }[kind]
+    print(f"{'profile':<10}{'variant':<16}" + "".join(f"{k:>24}" for k in keys))
+    for r in runs:
+        print(f"{r.profile:<10}{r.variant:<16}" + "".join(f"{r.metrics[k]:>24.5f}" for k in keys))
+    rtf = sum(r.metrics["real_time_factor"] for r in runs) / len(runs)
+    print(f"real-time factor of the control loop: {rtf:.1f}")
+    print(f"wrote {args.out}/{kind}.png, {kind}_metrics.json and {len(runs)} CSV files")
+    return 0
+
+
+def fig7(args: argparse.Namespace) -> int:
+    """Scenario (a): master-slave tracking along x; figure, CSVs, metrics."""
+    return _teleop("fig7", args)
+
+
+def elbow(args: argparse.Namespace) -> int:
+    """Scenario (b): the operator's elbow swings, the hand stays; figure, CSVs, metrics."""
+    return _teleop("elbow", args)
+
+
+def reproduce(args: argparse.Namespace) -> int:
+    """Every experiment in both profiles, the figures and summary.md."""
+    from telesar.experiments.reproduce import reproduce as run_all
+
+    path = run_all(args.out, _progress)
+    print(path.read_text())
+    print(f"wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="telesar", description=__doc__.split("\n")[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -126,6 +164,17 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_argument("--out", required=True, help="output folder")
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
     sub.set_defaults(func=fig5)
+    for name, func, help_text in (
+        ("fig7", fig7, "master-slave tracking along x (Fig. 7)"),
+        ("elbow", elbow, "the elbow experiment"),
+    ):
+        sub = commands.add_parser(name, help=help_text)
+        sub.add_argument("--out", required=True, help="output folder")
+        sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
+        sub.set_defaults(func=func)
+    sub = commands.add_parser("reproduce", help="every experiment of the paper and summary.md")
+    sub.add_argument("--out", required=True, help="output folder")
+    sub.set_defaults(func=reproduce)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

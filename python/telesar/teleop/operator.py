@@ -112,13 +112,17 @@ def _scripted(scenario: str) -> OperatorMotion:
     if scenario == "wave":
         t = np.arange(0.0, 6.0, 1.0 / RATE)
         ramp = minimum_jerk(t / 1.5)
+        wave = ramp * np.sin(2 * np.pi * 1.0 * np.maximum(t - 1.5, 0.0))
         hand = np.repeat(X0[None], len(t), axis=0)
-        hand[:, 0, 3] += -0.08 * ramp
-        hand[:, 2, 3] += 0.30 * ramp  # forearm raised
-        hand[:, 1, 3] += 0.06 * ramp * np.sin(2 * np.pi * 1.0 * np.maximum(t - 1.5, 0.0))
-        return _solve(
-            t, hand, -0.5 * ramp + 0.15 * ramp * np.sin(2 * np.pi * np.maximum(t - 1.5, 0))
-        )
+        hand[:, 0, 3] += -0.12 * ramp
+        hand[:, 1, 3] += -0.05 * ramp + 0.04 * wave
+        hand[:, 2, 3] += 0.28 * ramp  # forearm raised, hand up
+        for i, (r, w) in enumerate(zip(ramp, wave, strict=True)):
+            a, b = -np.pi / 2 * r, 0.1 * w  # pitch the hand up, then rock it side to side
+            Ry = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+            Rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
+            hand[i, :3, :3] = Ry @ Rx @ X0[:3, :3]
+        return _solve(t, hand, -0.4 * ramp + 0.15 * wave)
     raise ValueError(f"unknown scenario '{scenario}'; choose 'fig7', 'elbow' or 'wave'")
 
 

@@ -59,6 +59,7 @@ class TeleopLog:
     slave_swivel: list = field(default_factory=list)  # [rad]
     yaw_target: list = field(default_factory=list)  # [rad]
     tau: list = field(default_factory=list)  # (7,) [N m]
+    q: list = field(default_factory=list)  # (7,) [rad] slave's true joints
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v) for k, v in self.__dict__.items()}
@@ -141,4 +142,5 @@ def run(
         log.slave_swivel.append(geometry.swivel(q_true))
         log.yaw_target.append(yaw)
         log.tau.append(step.tau)
+        log.q.append(q_true.copy())
     return log, loop
