@@ -195,3 +195,43 @@ def test_bad_inputs_rejected():
         telesar.ImpedanceController(arm, pd_joint="elbow_yaw")
     with pytest.raises(ValueError, match="singularity threshold"):
         telesar.ImpedanceController(arm, singular_threshold=0.0)
+
+
+def test_momentum_observer_finds_an_unmodelled_torque():
+    # The arm's own model as the plant, plus a constant joint torque the controller does not
+    # know and a measured tool wrench: the observer recovers the former, not the latter.
+    arm = _unlimited(telesar.load_arm())
+    ctrl = telesar.ImpedanceController(arm)
+    gain, dt = 50.0, 1e-4
+    ctrl.set_disturbance_observer(gain, dt)
+    ctrl.set_disturbance_limits(np.full(7, 10.0))
+    disturbance = np.array([0.8, -0.5, 0.3, 0.4, -0.1, 0.05, 0.1])  # [N m]
+    f_ext = np.array([2.0, -1.0, 3.0, 0.0, 0.1, 0.0])
+    q, qd = FIG4_Q.copy(), np.zeros(7)
+    x0 = arm.tool_pose(FIG4_Q)
+    for _ in range(int(0.2 / dt)):  # 10 time constants
+        tau = ctrl.step(q, qd, f_ext, x0)
+        qdd = _forward_dynamics(arm, q, qd, tau + disturbance, f_ext)
+        qd = qd + qdd * dt
+        q = q + qd * dt
+    # The residual is the disturbance; compensated, the hand stays on target.
+    np.testing.assert_allclose(ctrl.last.tau_disturbance, disturbance, atol=0.02)
+    assert np.linalg.norm(arm.tool_pose(q)[:3, 3] - x0[:3, 3] - f_ext[:3] / 300.0) < 1e-3
+
+
+def test_momentum_observer_compensation_is_bounded():
+    arm = telesar.load_arm()
+    ctrl = telesar.ImpedanceController(arm)
+    ctrl.set_disturbance_observer(50.0, 1e-3)
+    np.testing.assert_array_equal(ctrl.disturbance_limits, np.maximum(3 * arm.friction_loss, 0.5))
+    with pytest.raises(ValueError, match="limit must be finite"):
+        ctrl.set_disturbance_limits(-np.ones(7))
+    with pytest.raises(ValueError, match="observer gain"):
+        ctrl.set_disturbance_observer(0.0, 1e-3)
+    with pytest.raises(ValueError, match="torque_delay"):
+        ctrl.set_disturbance_observer(50.0, 1e-3, torque_delay=-1)
+    # A collision force away from the hand (not on the F/T sensor) is not pushed through:
+    x0 = arm.tool_pose(FIG4_Q)
+    for _ in range(200):
+        ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)  # the arm does not move as commanded
+    assert np.all(np.abs(ctrl.last.tau_disturbance) <= ctrl.disturbance_limits + 1e-12)

@@ -106,6 +106,8 @@ class SwivelEstimator:
         ):
             return None
         E = elbow_on_circle(S, W, psi, g.upper_arm_length, g.forearm_length)
+        if E is None:
+            return None
         z = (S - E) / np.linalg.norm(S - E)
         normal = np.cross(E - S, W - E)
         if np.linalg.norm(normal) < 1e-3 * g.upper_arm_length * g.forearm_length:

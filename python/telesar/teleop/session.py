@@ -73,8 +73,10 @@ def run(
     Bd: float = BD,
     observer_gain: float | None = None,
     control_rate: float = 1000.0,
+    duration: float | None = None,
 ) -> tuple[TeleopLog, ClosedLoop]:
-    """Runs the whole motion; mapping "paper", "swivel" or None (pseudo-inverse: no yaw)."""
+    """Runs the motion (or its first ``duration`` s); mapping "paper", "swivel" or None
+    (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer."""
     plant = MujocoArm(profile, control_rate)
     controller = ImpedanceController(plant.arm, strategy)
     controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
@@ -102,7 +104,8 @@ def run(
     next_sensor, p_f, v_f, a_f = 0.0, None, np.zeros(3), np.zeros(3)
     w = 2 * np.pi * FEEDFORWARD_HZ
     log = TeleopLog()
-    while plant.time < motion.t[-1]:
+    end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
+    while plant.time < end:
         t = plant.time
         X_op = operator_geometry().hand.tool_pose(motion.at(t))
         X_M = master.sample(t, X_op)

@@ -33,13 +33,18 @@ def swivel_angle(S: np.ndarray, E: np.ndarray, W: np.ndarray) -> tuple[float, fl
     return float(np.arctan2(u @ np.cross(r, e), r @ e)), observability
 
 
-def elbow_on_circle(S: np.ndarray, W: np.ndarray, psi: float, l_upper: float, l_fore: float):
-    """Elbow position (3,) [m] at swivel psi for upper-arm and forearm lengths [m]."""
+def elbow_on_circle(
+    S: np.ndarray, W: np.ndarray, psi: float, l_upper: float, l_fore: float
+) -> np.ndarray | None:
+    """Elbow position (3,) [m] at swivel psi for upper-arm and forearm lengths [m];
+    None where psi is undefined (shoulder-wrist axis vertical)."""
     d = np.linalg.norm(W - S)
     u = (W - S) / d
     along = (l_upper**2 - l_fore**2 + d**2) / (2 * d)
     radius = np.sqrt(max(l_upper**2 - along**2, 0.0))
     r = DOWN - (DOWN @ u) * u
+    if np.linalg.norm(r) < 1e-9:
+        return None
     r /= np.linalg.norm(r)
     return S + along * u + radius * (np.cos(psi) * r + np.sin(psi) * np.cross(u, r))
 

@@ -1,0 +1,88 @@
+"""Master-slave experiments end to end: `telesar reproduce`, the numbers that must hold, engagement."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from telesar.cli import main
+from telesar.render import render_strip
+from telesar.teleop import session
+from telesar.teleop.operator import scripted
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        assert main(["reproduce", "--out", str(out)]) == 0
+    fig7 = json.loads((out / "fig7_metrics.json").read_text())["runs"]
+    elbow = json.loads((out / "elbow_metrics.json").read_text())["runs"]
+    return out, fig7, elbow
+
+
+def _run(runs, profile, variant):
+    return next(r for r in runs if r["profile"] == profile and r["variant"] == variant)
+
+
+def test_everything_is_written(reproduced):
+    out, fig7, elbow = reproduced
+    for name in ("fig5.png", "fig7.png", "elbow.png", "summary.md", "fig5_metrics.json"):
+        assert (out / name).stat().st_size > 1000, name
+    assert len(fig7) == len(elbow) == 6
+    for run in fig7:
+        assert {"profile", "strategy", "max_error_m", "steady_state_error_m", "rms_error_m"} <= set(run)
+        assert (out / f"fig7_{run['profile']}_{run['variant']}.csv").exists()
+    for run in elbow:
+        assert {"profile", "strategy", "mapping", "hand_position_drift_m", "hand_orientation_drift_rad",
+                "swivel_amplitude_rad", "swivel_tracking_rms_rad"} <= set(run)
+    summary = (out / "summary.md").read_text()
+    assert "| paper (real arm) | - | shoulder yaw PD | elbow sensor 1:1 | none | 7 | 3 | - |" in summary
+    assert "strip_elbow.png" in summary or "rendering unavailable" in summary
+
+
+def test_fig7_tracking_beats_half_the_papers_error(reproduced):
+    _, fig7, _ = reproduced
+    ours = _run(fig7, "realistic", "ours")
+    assert ours["strategy"] == "shoulder_yaw_pd" and ours["compensation"] == "momentum_observer"
+    assert ours["max_error_m"] <= 0.0035
+    assert ours["steady_state_error_m"] <= 0.0015
+    assert _run(fig7, "ideal", "ours")["max_error_m"] <= 0.0035
+    # Without compensation the friction error is of the paper's size.
+    paper = _run(fig7, "realistic", "paper")
+    assert paper["max_error_m"] > 2 * ours["max_error_m"]
+
+
+@pytest.mark.parametrize("profile", ["ideal", "realistic"])
+def test_slave_follows_the_operators_elbow(reproduced, profile):
+    _, _, elbow = reproduced
+    ours = _run(elbow, profile, "ours")
+    assert ours["mapping"] == "swivel"
+    assert ours["swivel_tracking_rms_rad"] <= np.radians(3.0)
+    assert ours["hand_position_drift_m"] <= 0.002
+    assert ours["swivel_amplitude_rad"] == pytest.approx(np.radians(30.0), abs=1e-6)
+    # The pseudo-inverse keeps the slave's swivel still: its error is the operator's whole motion.
+    pinv = _run(elbow, profile, "pseudo_inverse")
+    assert pinv["swivel_tracking_rms_rad"] > 0.6 * pinv["swivel_amplitude_rad"]
+    assert pinv["hand_position_drift_m"] <= 0.002
+
+
+def test_engagement_has_no_torque_jump(monkeypatch):
+    motion = scripted("fig7")
+    log, _ = session.run(motion, "ideal", observer_gain=50.0, duration=1.2)
+    smooth = np.abs(np.diff(np.array(log.tau), axis=0)).max()
+    assert smooth < 1.0  # [N m] per 1 ms tick
+    monkeypatch.setattr(session, "ENGAGE_TIME", 1e-3)  # jump straight to the master's pose
+    log, _ = session.run(motion, "ideal", observer_gain=50.0, duration=0.2)
+    assert np.abs(np.diff(np.array(log.tau), axis=0)).max() > 3 * smooth
+
+
+def test_render_skips_cleanly_without_opengl(tmp_path, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
+    reason = render_strip(np.zeros((1, 7)), ["x"], tmp_path / "strip.png")
+    assert reason is not None and "rendering unavailable" in reason
+    assert not (tmp_path / "strip.png").exists()
