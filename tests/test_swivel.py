@@ -41,7 +41,9 @@ def test_gradient_matches_finite_differences(geometry):
     for _ in range(10):
         q = telesar.keyframe("fig4") + rng.normal(0, 0.3, 7)
         h = 1e-6
-        fd = [(geometry.swivel(q + h * e) - geometry.swivel(q - h * e)) / (2 * h) for e in np.eye(7)]
+        fd = [
+            (geometry.swivel(q + h * e) - geometry.swivel(q - h * e)) / (2 * h) for e in np.eye(7)
+        ]
         np.testing.assert_allclose(geometry.swivel_gradient(q), fd, atol=1e-7)
 
 

@@ -1,4 +1,4 @@
-"""Master-slave experiments end to end: `telesar reproduce`, the numbers that must hold, engagement."""
+"""Master-slave experiments end to end: `telesar reproduce`, the numbers that must hold."""
 
 from __future__ import annotations
 
@@ -35,13 +35,25 @@ def test_everything_is_written(reproduced):
         assert (out / name).stat().st_size > 1000, name
     assert len(fig7) == len(elbow) == 6
     for run in fig7:
-        assert {"profile", "strategy", "max_error_m", "steady_state_error_m", "rms_error_m"} <= set(run)
+        assert {"profile", "strategy", "max_error_m", "steady_state_error_m", "rms_error_m"} <= set(
+            run
+        )
         assert (out / f"fig7_{run['profile']}_{run['variant']}.csv").exists()
     for run in elbow:
-        assert {"profile", "strategy", "mapping", "hand_position_drift_m", "hand_orientation_drift_rad",
-                "swivel_amplitude_rad", "swivel_tracking_rms_rad"} <= set(run)
+        assert {
+            "profile",
+            "strategy",
+            "mapping",
+            "hand_position_drift_m",
+            "hand_orientation_drift_rad",
+            "swivel_amplitude_rad",
+            "swivel_tracking_rms_rad",
+        } <= set(run)
     summary = (out / "summary.md").read_text()
-    assert "| paper (real arm) | - | shoulder yaw PD | elbow sensor 1:1 | none | 7 | 3 | - |" in summary
+    assert (
+        "| paper (real arm) | - | shoulder yaw PD | elbow sensor 1:1 | none | 7 | 3 | - |"
+        in summary
+    )
     assert "strip_elbow.png" in summary or "rendering unavailable" in summary
 
 
