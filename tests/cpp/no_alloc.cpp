@@ -63,6 +63,7 @@ int main() {
   sensor.hand_com_S = Vector3d(0.0, 0.0, -0.04);
   sensor.hand_I_com_S = Eigen::Vector3d(1e-3, 1e-3, 5e-4).asDiagonal();
   pd.set_wrist_sensor(sensor);
+  pd.set_disturbance_observer(50.0, 1e-3, 1);
   ImpedanceTarget target;
   forward_kinematics(model, data, q);
   target.X_WT0 = data.X_WT;
