@@ -74,3 +74,18 @@ def test_realistic_profile_runs_and_deviates(fig5_run):
     for case, ideal in zip(real, _ideal(metrics), strict=True):
         assert np.isfinite(case["rms_error_vs_theory"])
         assert case["rms_error_vs_theory"] > ideal["rms_error_vs_theory"]  # friction shows
+
+
+def test_observer_brings_the_realistic_response_towards_theory(fig5_run, tmp_path):
+    from telesar.control import OBSERVER_GAIN
+    from telesar.experiments.fig5 import run_case
+
+    _, metrics, _ = fig5_run
+    plain = next(
+        c
+        for c in metrics["cases"]
+        if c["profile"] == "realistic" and c["axis"] == "x" and c["Bd"] == 30.0
+    )
+    compensated = run_case("x", 30.0, "realistic", observer_gain=OBSERVER_GAIN).metrics
+    assert compensated["compensation"] == "momentum_observer"
+    assert compensated["rms_error_vs_theory"] < 0.5 * plain["rms_error_vs_theory"]

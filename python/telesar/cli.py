@@ -89,7 +89,10 @@ def fig5(args: argparse.Namespace) -> int:
     from telesar.experiments.fig5 import run_fig5
 
     profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
-    results = run_fig5(args.out, profiles, _progress)
+    from telesar.control import OBSERVER_GAIN
+
+    gain = {"none": None, "observer": OBSERVER_GAIN}[args.compensation]
+    results = run_fig5(args.out, profiles, _progress, gain)
     print(
         f"{'profile':<10}{'axis':<5}{'Bd':>6}{'x(0) [mm]':>10}{'overshoot':>10}{'theory':>8}"
         f"{'rms err':>9}{'settle [s]':>11}{'off-axis [mm]':>14}"
@@ -163,6 +166,12 @@ def main(argv: list[str] | None = None) -> int:
     sub = commands.add_parser("fig5", help="the paper's Fig. 5: push, let go, compare with theory")
     sub.add_argument("--out", required=True, help="output folder")
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
+    sub.add_argument(
+        "--compensation",
+        choices=["none", "observer"],
+        default="none",
+        help="none: the paper's controller; observer: plus the momentum observer",
+    )
     sub.set_defaults(func=fig5)
     for name, func, help_text in (
         ("fig7", fig7, "master-slave tracking along x (Fig. 7)"),

@@ -12,7 +12,9 @@ from __future__ import annotations
 from telesar import _core
 from telesar.model import ArmModel
 
-# name -> (core strategy, whether it uses a PD joint)
+OBSERVER_GAIN = 50.0  # [1/s] default bandwidth of the friction/model-error momentum observer
+
+# name -> core strategy
 STRATEGIES = {
     "shoulder_yaw_pd": _core.Redundancy.JOINT_PD,  # the paper's: 6-DOF impedance + 1-DOF PD
     "pseudo_inverse": _core.Redundancy.PSEUDO_INVERSE,  # eq. (3), the baseline

@@ -59,13 +59,17 @@ def run_case(
     Md: float = MD,
     Kd: float = KD,
     control_rate: float = 1000.0,
+    observer_gain: float | None = None,
 ) -> Fig5Case:
-    """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller."""
+    """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller, plus the
+    momentum observer of bandwidth ``observer_gain`` [1/s] if given."""
     if axis not in AXES:
         raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
     plant = MujocoArm(profile, control_rate)
     controller = ImpedanceController(plant.arm, "shoulder_yaw_pd")
     controller.set_impedance(Md=Md, Bd=Bd, Kd=Kd)
+    if observer_gain:
+        controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
     loop = ClosedLoop(plant, controller)
     q0 = keyframe("fig4")
     plant.reset(q0)
@@ -112,6 +116,7 @@ def run_case(
         "off_axis_drift_m": float(off_axis.max()),
         "rest_offset_from_target_m": rest_offset,
         "saturated_ticks": loop.saturated_ticks,
+        "compensation": "momentum_observer" if observer_gain else "none",
     }
     return Fig5Case(
         axis,
@@ -145,7 +150,10 @@ def write_case_csv(case: Fig5Case, out: Path) -> Path:
 
 
 def run_fig5(
-    out: Path | str, profiles: list[str], progress: Callable[[int, int, str], None] | None = None
+    out: Path | str,
+    profiles: list[str],
+    progress: Callable[[int, int, str], None] | None = None,
+    observer_gain: float | None = None,
 ) -> list[Fig5Case]:
     """Runs every case for ``profiles``; writes fig5.png, the CSVs and fig5_metrics.json to out."""
     from telesar.plots import plot_fig5
@@ -157,7 +165,7 @@ def run_fig5(
     for i, (axis, Bd, profile) in enumerate(todo):
         if progress:
             progress(i, len(todo), f"{profile} {axis} Bd={Bd:g}")
-        results.append(run_case(axis, Bd, profile))
+        results.append(run_case(axis, Bd, profile, observer_gain=observer_gain))
         write_case_csv(results[-1], out)
     if progress:
         progress(len(todo), len(todo), "done")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from telesar.control import OBSERVER_GAIN
 from telesar.experiments.fig5 import run_fig5
 from telesar.experiments.teleop import VARIANTS, run_experiment
 from telesar.render import render_strip
@@ -50,14 +51,15 @@ def summary(fig5, fig7, elbow, strips) -> str:
         "The paper: at Bd = 7.5 N s/m the tip overshoots as the theory says; at Bd = 30 the "
         "overshoot disappears; measured and theoretical curves differ by modelling errors.",
         "",
-        "| profile | axis | Bd [N s/m] | x(0) [mm] | overshoot | theory | rms error / x(0) "
-        "| settling [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| profile | compensation | axis | Bd [N s/m] | x(0) [mm] | overshoot | theory "
+        "| rms error / x(0) | settling [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for c in fig5:
         m = c.metrics
         lines.append(
-            f"| {c.profile} | {c.axis} | {c.Bd:g} | {_fmt(m['initial_displacement_m'], 1e3)} | "
+            f"| {c.profile} | {m['compensation']} | {c.axis} | {c.Bd:g} | "
+            f"{_fmt(m['initial_displacement_m'], 1e3)} | "
             f"{m['overshoot_measured']:.3f} | {m['overshoot_theory']:.3f} | "
             f"{m['rms_error_vs_theory']:.4f} | {_fmt(m['settling_time_s'], 1, 3)} |"
         )
@@ -107,9 +109,10 @@ def reproduce(out: Path | str, progress: Callable[[int, int, str], None] | None 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     fig5 = run_fig5(out, PROFILES, progress)
+    fig5_observer = run_fig5(out / "fig5_observer", ["realistic"], progress, OBSERVER_GAIN)
     fig7 = run_experiment("fig7", out, PROFILES, progress)
     elbow = run_experiment("elbow", out, PROFILES, progress)
     strips = render_strips(out)
     path = out / "summary.md"
-    path.write_text(summary(fig5, fig7, elbow, strips))
+    path.write_text(summary(fig5 + fig5_observer, fig7, elbow, strips))
     return path

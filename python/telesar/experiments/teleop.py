@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from telesar.control import OBSERVER_GAIN
 from telesar.teleop.operator import dwells, scripted
 from telesar.teleop.session import BD, ENGAGE_TIME, KD, MD, run
 
-OBSERVER_GAIN = 50.0  # [1/s] bandwidth of the friction/model-error observer
 STEADY_WINDOW = 0.5  # [s] the end of each dwell over which the steady-state error is averaged
 
 # name -> (strategy, mapping, observer gain)
