@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
 import telesar
 from telesar import _core
+
+from conftest import rotation_vector
 
 DOF = 7
 GOOD = np.zeros(DOF)
@@ -142,3 +145,20 @@ def test_axis_is_normalised():
     arm = _core.ArmModel([_one_link(axis_B=np.array([0.0, 0.0, 2.0]))], 0, np.eye(4), [0, 0, 0])
     np.testing.assert_allclose(arm.links[0].axis_B, [0, 0, 1])
     np.testing.assert_allclose(arm.jacobian([0.3])[3:, 0], [0, 0, 1])
+
+
+def test_rotation_vector_matches_mujoco():
+    rng = np.random.default_rng(0)
+    for angle in [0.0, 1e-9, 0.3, 2.0, np.pi - 1e-7, np.pi]:
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        quat = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, quat)
+        ours = _core.rotation_vector(R.reshape(3, 3))
+        if angle > np.pi - 1e-6:  # axis sign is arbitrary at pi
+            np.testing.assert_allclose(np.abs(ours), np.abs(angle * axis), atol=1e-6)
+        else:
+            np.testing.assert_allclose(ours, rotation_vector(R.reshape(3, 3)), atol=1e-12)
+    with pytest.raises(ValueError, match="R must be a rotation matrix"):
+        _core.rotation_vector(2 * np.eye(3))

@@ -11,6 +11,7 @@
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
+#include "telesar/so3.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
@@ -137,6 +138,14 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
   m.attr("MAX_DOF") = telesar::kMaxDof;
   // std::invalid_argument from the core reaches Python as ValueError.
+  m.def(
+      "rotation_vector",
+      [](const py::handle& R) {
+        const telesar::Matrix3d M = cv::matrix<telesar::Matrix3d>(R, 3, 3, "R");
+        if (!telesar::is_rotation(M)) throw py::value_error("R must be a rotation matrix");
+        return cv::to_numpy(telesar::rotation_vector(M));
+      },
+      py::arg("R"), "Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).");
   bind_link(m);
   bind_arm(m);
   bind_control(m);

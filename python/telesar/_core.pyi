@@ -17,6 +17,9 @@ Array = npt.NDArray[np.float64]
 
 MAX_DOF: int
 
+def rotation_vector(R: ArrayLike) -> Array:
+    """Rotation vector (3,) [rad] of a rotation matrix (3, 3): the log map of SO(3)."""
+
 class Link:
     """One link of a serial arm and the hinge joint that moves it (SI units)."""
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from telesar._core import rotation_vector
 from telesar.model import ArmModel
 from telesar.models import ARM_XML, keyframe
-from telesar.teleop.swivel import _rotation_vector
 
 LOCKED_JOINT = "shoulder_yaw"
 
@@ -61,7 +61,7 @@ class MasterArm:
         for _ in range(20):
             T = self.model.tool_pose(self.q)
             error = np.concatenate(
-                [X_W[:3, 3] - T[:3, 3], _rotation_vector(X_W[:3, :3] @ T[:3, :3].T)]
+                [X_W[:3, 3] - T[:3, 3], rotation_vector(X_W[:3, :3] @ T[:3, :3].T)]
             )
             if np.max(np.abs(error)) < 1e-11:
                 return

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from telesar._core import rotation_vector
 from telesar.control import ImpedanceController
 from telesar.models import keyframe
 from telesar.sim import ClosedLoop, MujocoArm
@@ -33,11 +34,9 @@ BD = 30.0  # [N s/m] chosen: damping ratio 0.71, no visible overshoot (Fig. 5)
 
 def _slerp_blend(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
     """Pose s of the way from X_a to X_b (position linear, rotation geodesic)."""
-    from telesar.teleop.swivel import _rotation_vector
-
     X = np.eye(4)
     X[:3, 3] = (1 - s) * X_a[:3, 3] + s * X_b[:3, 3]
-    w = s * _rotation_vector(X_b[:3, :3] @ X_a[:3, :3].T)
+    w = s * rotation_vector(X_b[:3, :3] @ X_a[:3, :3].T)
     angle = np.linalg.norm(w)
     K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / max(angle, 1e-300)
     R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K if angle > 0 else np.eye(3)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telesar._core import rotation_vector
 from telesar.model import ArmModel
 
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -112,17 +113,6 @@ class ArmGeometry:
         return grad_E @ self.elbow.jacobian(q)[:3] + grad_W @ self.wrist.jacobian(q)[:3]
 
 
-def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    angle = np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))
-    if angle < 1e-12:
-        return 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if np.pi - angle < 1e-6:
-        w, V = np.linalg.eigh(0.5 * (R + R.T))
-        return angle * V[:, np.argmax(w)]
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return angle * v / (2 * np.sin(angle))
-
-
 def solve_ik(
     geometry: ArmGeometry,
     X_target: np.ndarray,
@@ -141,7 +131,7 @@ def solve_ik(
         error = np.concatenate(
             [
                 X_target[:3, 3] - T[:3, 3],
-                _rotation_vector(X_target[:3, :3] @ T[:3, :3].T),
+                rotation_vector(X_target[:3, :3] @ T[:3, :3].T),
                 [np.angle(np.exp(1j * (psi - geometry.swivel(q))))],
             ]
         )
