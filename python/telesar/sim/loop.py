@@ -21,6 +21,7 @@ class ClosedLoop:
         self.ticks = 0
         self.saturated_ticks = 0
         self.wall_time = 0.0  # [s] spent in tick()
+        self.last_reading = None  # the ArmReading the controller saw last
 
     def tick(
         self,
@@ -33,7 +34,7 @@ class ClosedLoop:
         """One control period towards the target pose x0 (4, 4), twist xd0 (6,), acceleration
         xdd0 (6,) and PD-joint target q_joint0 [rad], qd_joint0 [rad/s]; returns the step."""
         start = time.perf_counter()
-        reading = self.plant.read()
+        reading = self.last_reading = self.plant.read()
         tau = self.controller.step_from_sensor(
             reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
         )

@@ -153,6 +153,10 @@ class MujocoArm:
         """(3,) [m] true tool position (the plant's, not the controller's estimate)."""
         return self.data.site_xpos[self._tool].copy()
 
+    def tool_rotation(self) -> np.ndarray:
+        """(3, 3) true tool orientation in the world."""
+        return self.data.site_xmat[self._tool].reshape(3, 3).copy()
+
     def tool_velocity(self) -> np.ndarray:
         """(3,) [m/s] true tool velocity."""
         jacp = np.zeros((3, self.model.nv))

@@ -44,6 +44,22 @@ def _slerp_blend(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
     return X
 
 
+class TrackingFilter:
+    """Critically damped second-order filter: a smooth copy of a signal with its rate and
+    acceleration (bandwidth ``hz``), integrated at ``dt`` [s]."""
+
+    def __init__(self, value, hz: float, dt: float) -> None:
+        self.value = np.array(value, dtype=float)
+        self.rate = np.zeros_like(self.value)
+        self.acceleration = np.zeros_like(self.value)
+        self.w, self.dt = 2 * np.pi * hz, dt
+
+    def update(self, target) -> None:
+        self.acceleration = self.w**2 * (np.asarray(target) - self.value) - 2 * self.w * self.rate
+        self.rate = self.rate + self.acceleration * self.dt
+        self.value = self.value + self.rate * self.dt
+
+
 @dataclass
 class TeleopLog:
     """Time series of one run, one row per slave tick."""
@@ -98,10 +114,10 @@ def run(
     else:
         raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
     yaw_index = plant.arm.joint_names.index("shoulder_yaw")
-    yaw_wish = yaw = float(q0[yaw_index])
-    yaw_rate = 0.0
-    next_sensor, p_f, v_f, a_f = 0.0, None, np.zeros(3), np.zeros(3)
-    w = 2 * np.pi * FEEDFORWARD_HZ
+    yaw_start = yaw_wish = float(q0[yaw_index])
+    yaw = TrackingFilter(yaw_start, YAW_FILTER_HZ, plant.dt)
+    target = TrackingFilter(X_start[:3, 3], FEEDFORWARD_HZ, plant.dt)
+    next_sensor, q_measured = 0.0, q0
     log = TeleopLog()
     end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
     while plant.time < end:
@@ -110,39 +126,32 @@ def run(
         X_M = master.sample(t, X_op)
         s = float(minimum_jerk(np.array(t / ENGAGE_TIME)))
         X0 = _slerp_blend(X_start, X_M, s)
-        # Feed-forward from the filtered target position.
-        if p_f is None:
-            p_f = X0[:3, 3].copy()
-        a_f = w * w * (X0[:3, 3] - p_f) - 2 * w * v_f
-        v_f = v_f + a_f * plant.dt
-        p_f = p_f + v_f * plant.dt
-        xd0 = np.concatenate([v_f, np.zeros(3)])
-        xdd0 = np.concatenate([a_f, np.zeros(3)])
+        # Feed-forward: the target's velocity and acceleration, filtered.
+        target.update(X0[:3, 3])
+        xd0 = np.concatenate([target.rate, np.zeros(3)])
+        xdd0 = np.concatenate([target.acceleration, np.zeros(3)])
         # Elbow sensor -> swivel estimate -> yaw target, at the sensor's rate.
         if t >= next_sensor - 1e-9:
             X_hand_master = np.linalg.inv(master.calibration) @ X_M
             X_hand_master[:3, 3] /= master.scale
             estimate = estimator.update(X_hand_master, sensor.sample(t), sensor.period)
             if mapper is not None:
-                wish = mapper(estimate.psi, X0, plant.data.qpos.copy())
-                yaw_wish = (1 - s) * float(q0[yaw_index]) + s * wish
+                wish = mapper(estimate.psi, X0, q_measured)
+                yaw_wish = (1 - s) * yaw_start + s * wish
             next_sensor = t + sensor.period
-        # Shoulder-yaw target through a critically damped filter: smooth angle and rate.
-        wy = 2 * np.pi * YAW_FILTER_HZ
-        yaw_acc = wy * wy * (yaw_wish - yaw) - 2 * wy * yaw_rate
-        yaw_rate += yaw_acc * plant.dt
-        yaw += yaw_rate * plant.dt
-        step = loop.tick(X0, xd0, xdd0, yaw, yaw_rate)
+        yaw.update(yaw_wish)
+        step = loop.tick(X0, xd0, xdd0, float(yaw.value), float(yaw.rate))
+        q_measured = loop.last_reading.q
         q_true = plant.data.qpos
         log.t.append(t)
         log.master.append(X_M[:3, 3].copy())
         log.target.append(X0[:3, 3].copy())
         log.slave.append(plant.tool_position())
-        log.slave_R.append(plant.data.site_xmat[plant._tool].reshape(3, 3).copy())
+        log.slave_R.append(plant.tool_rotation())
         log.operator_swivel.append(float(np.interp(t, motion.t, motion.swivel)))
         log.estimated_swivel.append(estimate.psi)
         log.slave_swivel.append(geometry.swivel(q_true))
-        log.yaw_target.append(yaw)
+        log.yaw_target.append(float(yaw.value))
         log.tau.append(step.tau)
         log.q.append(q_true.copy())
     return log, loop
