@@ -49,25 +49,15 @@ def plot_fig5(cases: Sequence, path: Path | str) -> Path:
         f"Step response of the target impedance (Md = {case.metrics['Md']:g} kg, "
         f"Kd = {case.metrics['Kd']:g} N/m)"
     )
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 VARIANT_COLORS = {"ours": "tab:red", "paper": "tab:orange", "pseudo_inverse": "tab:green"}
 
 
-def _columns(runs: Sequence) -> tuple[list[str], list[str]]:
-    return list(dict.fromkeys(r.profile for r in runs)), list(
-        dict.fromkeys(r.variant for r in runs)
-    )
-
-
-def plot_fig7(runs: Sequence, path: Path | str) -> Path:
-    """Fig. 7: master's hand x (blue) and the slave's (red) against time; below, the error."""
-    profiles, variants = _columns(runs)
+def _profile_grid(runs: Sequence):
+    """Profiles of the runs, and a figure with a tall and a short panel per profile."""
+    profiles = list(dict.fromkeys(r.profile for r in runs))
     fig, axes = plt.subplots(
         2,
         len(profiles),
@@ -76,6 +66,21 @@ def plot_fig7(runs: Sequence, path: Path | str) -> Path:
         squeeze=False,
         gridspec_kw={"height_ratios": [2, 1]},
     )
+    return profiles, fig, axes
+
+
+def _save(fig, path: Path | str) -> Path:
+    """Lays out, writes and closes the figure."""
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_fig7(runs: Sequence, path: Path | str) -> Path:
+    """Fig. 7: master's hand x (blue) and the slave's (red) against time; below, the error."""
+    profiles, fig, axes = _profile_grid(runs)
     for col, profile in enumerate(profiles):
         top, bottom = axes[0][col], axes[1][col]
         mine = [r for r in runs if r.profile == profile]
@@ -113,24 +118,12 @@ def plot_fig7(runs: Sequence, path: Path | str) -> Path:
     fig.suptitle(
         "Unilateral master-slave: hand tracking along x (Md 1.5 kg, Bd 30 N s/m, Kd 300 N/m)"
     )
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_elbow(runs: Sequence, path: Path | str) -> Path:
     """Operator's and slave's swivel angles against time, and the slave's hand drift."""
-    profiles, variants = _columns(runs)
-    fig, axes = plt.subplots(
-        2,
-        len(profiles),
-        figsize=(6.5 * len(profiles), 6.0),
-        sharex=True,
-        squeeze=False,
-        gridspec_kw={"height_ratios": [2, 1]},
-    )
+    profiles, fig, axes = _profile_grid(runs)
     for col, profile in enumerate(profiles):
         top, bottom = axes[0][col], axes[1][col]
         mine = [r for r in runs if r.profile == profile]
@@ -163,8 +156,4 @@ def plot_elbow(runs: Sequence, path: Path | str) -> Path:
         bottom.set_xlabel("time [s]")
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
