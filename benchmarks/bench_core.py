@@ -5,6 +5,7 @@
 MuJoCo needs its pipeline stages before each query (kinematics, com
 positions, com velocities, composite inertias); the core's calls do their own
 forward kinematics. Both sides pay the same Python call overhead per function.
+The last row sets a whole controller tick beside one mj_forward of the arm.
 """
 
 from __future__ import annotations
@@ -59,7 +60,18 @@ def main() -> None:
         mujoco.mj_crb(m, d)
         full_m()
 
+    controller = telesar.ImpedanceController(arm)
+    controller.set_disturbance_observer(telesar.control.OBSERVER_GAIN, 1e-3)
+    X0 = arm.tool_pose(q)
+
     cases = [
+        # One whole control tick (FK, J, Jdot qd, damped 6x6 solve, RNEA, observer) against
+        # MuJoCo's forward dynamics of the same arm: the work a simulator does per step.
+        (
+            "impedance tick",
+            lambda: controller.step(q, qd, f_ext, X0),
+            lambda: mujoco.mj_forward(m, d),
+        ),
         ("inverse dynamics", lambda: arm.inverse_dynamics(q, qd, qdd, f_ext), mj_id),
         ("tool Jacobian", lambda: arm.jacobian(q), mj_jac),
         ("mass matrix", lambda: arm.mass_matrix(q), mj_mass),
