@@ -19,7 +19,7 @@ import numpy as np
 
 from telesar.control import OBSERVER_GAIN
 from telesar.teleop.operator import dwells, scripted
-from telesar.teleop.session import BD, ENGAGE_TIME, KD, MD, run
+from telesar.teleop.session import BD, KD, MD, run
 
 STEADY_WINDOW = 0.5  # [s] the end of each dwell over which the steady-state error is averaged
 
@@ -150,4 +150,4 @@ def run_experiment(
     return runs
 
 
-__all__ = ["ENGAGE_TIME", "VARIANTS", "run_elbow", "run_experiment", "run_fig7"]
+__all__ = ["VARIANTS", "run_elbow", "run_experiment", "run_fig7"]
