@@ -30,6 +30,10 @@ def test_bad_model_is_reported_not_raised(capsys, tmp_path):
     assert "telesar info:" in capsys.readouterr().err
     assert main(["info", "--tool-site", "nope"]) == 2
     assert "unknown site 'nope'" in capsys.readouterr().err
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["fig7", "--out", str(blocker / "sub"), "--profile", "ideal"]) == 2
+    assert "telesar fig7:" in capsys.readouterr().err
 
 
 def test_console_entry_point_runs():

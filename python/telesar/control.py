@@ -38,6 +38,10 @@ class ImpedanceController(_core.ImpedanceController):
     Gains default to Md = 1.5 kg, Bd = 30 N s/m, Kd = 300 N/m (translation) and
     0.02 kg m^2, 1 N m s/rad, 10 N m/rad (rotation); PD joint kp = 400 1/s^2,
     kd = 40 1/s (acceleration gains: 20 rad/s, critically damped).
+
+    ``set_disturbance_observer(OBSERVER_GAIN, dt, delay)`` adds a momentum observer
+    that compensates joint friction and model errors (bounded per joint), keeping
+    the measured wrench in the law so the hand's impedance is unchanged.
     """
 
     def __init__(
