@@ -151,7 +151,9 @@ def reproduce(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="telesar", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="telesar", description="telesar: impedance control of a teleexistence slave arm"
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     for name, func, help_text in (
         ("info", info, "print the arm's joints, limits and tool pose"),
