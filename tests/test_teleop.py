@@ -98,3 +98,19 @@ def test_render_skips_cleanly_without_opengl(tmp_path, monkeypatch):
     reason = render_strip(np.zeros((1, 7)), ["x"], tmp_path / "strip.png")
     assert reason is not None and "rendering unavailable" in reason
     assert not (tmp_path / "strip.png").exists()
+
+
+def test_bad_teleop_arguments():
+    from telesar.experiments.teleop import run_experiment, run_fig7
+
+    motion = scripted("fig7")
+    with pytest.raises(ValueError, match="unknown mapping 'telepathy'"):
+        session.run(motion, mapping="telepathy")
+    with pytest.raises(ValueError, match="unknown strategy"):
+        session.run(motion, strategy="jacobian_transpose")
+    with pytest.raises(ValueError, match="unknown profile"):
+        session.run(motion, profile="lunar")
+    with pytest.raises(ValueError, match="unknown variant"):
+        run_fig7("best", "ideal")
+    with pytest.raises(ValueError, match="unknown experiment"):
+        run_experiment("fig9", "/tmp", ["ideal"])

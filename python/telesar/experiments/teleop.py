@@ -39,6 +39,12 @@ class TeleopRun:
     metrics: dict
 
 
+def _variant(variant: str) -> tuple:
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant '{variant}'; choose one of {list(VARIANTS)}")
+    return VARIANTS[variant]
+
+
 def _common(variant: str, profile: str, loop) -> dict:
     strategy, mapping, gain = VARIANTS[variant]
     return {
@@ -57,7 +63,7 @@ def _common(variant: str, profile: str, loop) -> dict:
 
 def run_fig7(variant: str, profile: str) -> TeleopRun:
     """Scenario (a): the master's hand moves back and forth along x; the slave follows."""
-    strategy, mapping, gain = VARIANTS[variant]
+    strategy, mapping, gain = _variant(variant)
     log, loop = run(scripted("fig7"), profile, strategy, mapping, observer_gain=gain)
     a = log.arrays()
     t, error = a["t"], a["slave"][:, 0] - a["master"][:, 0]
@@ -85,7 +91,7 @@ def _angle(R0: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def run_elbow(variant: str, profile: str) -> TeleopRun:
     """Scenario (b): the operator's hand still, the elbow swinging; does the slave's follow?"""
-    strategy, mapping, gain = VARIANTS[variant]
+    strategy, mapping, gain = _variant(variant)
     log, loop = run(scripted("elbow"), profile, strategy, mapping, observer_gain=gain)
     a = log.arrays()
     t = a["t"]
@@ -131,7 +137,9 @@ def run_experiment(
     """Runs "fig7" or "elbow" for every variant and profile; writes the PNG, CSVs and JSON."""
     from telesar.plots import plot_elbow, plot_fig7
 
-    run_one = {"fig7": run_fig7, "elbow": run_elbow}[kind]
+    if kind not in ("fig7", "elbow"):
+        raise ValueError(f"unknown experiment '{kind}'; choose 'fig7' or 'elbow'")
+    run_one = run_fig7 if kind == "fig7" else run_elbow
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     todo = [(v, p) for p in profiles for v in VARIANTS]

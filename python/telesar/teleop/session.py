@@ -92,6 +92,8 @@ def run(
 ) -> tuple[TeleopLog, ClosedLoop]:
     """Runs the motion (or its first ``duration`` s); mapping "paper", "swivel" or None
     (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer."""
+    if strategy != "pseudo_inverse" and mapping not in ("paper", "swivel"):
+        raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
     plant = MujocoArm(profile, control_rate)
     controller = ImpedanceController(plant.arm, strategy)
     controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
@@ -109,10 +111,8 @@ def run(
         mapper = None
     elif mapping == "paper":
         mapper = PaperMapping(geometry, q0)
-    elif mapping == "swivel":
-        mapper = SwivelMapping(geometry)
     else:
-        raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
+        mapper = SwivelMapping(geometry)
     yaw_index = plant.arm.joint_names.index("shoulder_yaw")
     yaw_start = yaw_wish = float(q0[yaw_index])
     yaw = TrackingFilter(yaw_start, YAW_FILTER_HZ, plant.dt)
