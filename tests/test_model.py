@@ -183,3 +183,20 @@ def test_bad_sources_rejected(tmp_path):
         telesar.ArmModel.from_mjcf(broken)
     with pytest.raises(ValueError, match="mujoco.MjModel"):
         telesar.ArmModel.from_mujoco("telesar_arm.xml")
+
+
+def test_pickle_and_deepcopy_round_trip(model_case):
+    import copy
+    import pickle
+
+    _, model = model_case
+    arm = telesar.ArmModel.from_mujoco(model)
+    rng = np.random.default_rng(1)
+    for other in (pickle.loads(pickle.dumps(arm)), copy.deepcopy(arm)):
+        assert type(other) is telesar.ArmModel and other.joint_names == arm.joint_names
+        for _ in range(5):
+            q, qd, qdd = rng.normal(size=(3, arm.dof))
+            np.testing.assert_array_equal(
+                other.inverse_dynamics(q, qd, qdd), arm.inverse_dynamics(q, qd, qdd)
+            )
+            np.testing.assert_array_equal(other.tool_pose(q), arm.tool_pose(q))

@@ -42,13 +42,47 @@ void bind_link(py::module_& m) {
       .def_readwrite("friction_loss", &Link::friction_loss, "[N m] Coulomb friction")
       .def_readwrite("q_min", &Link::q_min, "[rad]")
       .def_readwrite("q_max", &Link::q_max, "[rad]")
-      .def_readwrite("tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max");
+      .def_readwrite("tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max")
+      .def(py::pickle(
+          [](const Link& l) {
+            return py::make_tuple(l.joint_name, cv::homogeneous(l.X_PB), l.axis_B, l.anchor_B, l.q_ref, l.mass,
+                                  l.com_B, l.I_com_B, l.armature, l.damping, l.friction_loss, l.q_min, l.q_max,
+                                  l.tau_max);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 14) throw py::value_error("bad Link state");
+            Link l;
+            l.joint_name = t[0].cast<std::string>();
+            l.X_PB = cv::pose(t[1], "X_PB");
+            l.axis_B = t[2].cast<telesar::Vector3d>();
+            l.anchor_B = t[3].cast<telesar::Vector3d>();
+            l.q_ref = t[4].cast<double>();
+            l.mass = t[5].cast<double>();
+            l.com_B = t[6].cast<telesar::Vector3d>();
+            l.I_com_B = t[7].cast<telesar::Matrix3d>();
+            l.armature = t[8].cast<double>();
+            l.damping = t[9].cast<double>();
+            l.friction_loss = t[10].cast<double>();
+            l.q_min = t[11].cast<double>();
+            l.q_max = t[12].cast<double>();
+            l.tau_max = t[13].cast<double>();
+            return l;
+          }));
 }
 
 void bind_arm(py::module_& m) {
   py::class_<Arm>(m, "ArmModel", "A serial arm of hinge joints with its own workspace.")
       .def(py::init<std::vector<Link>, int, const py::handle&, const py::handle&>(), py::arg("links"),
            py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
+      .def(py::pickle(
+          [](const Arm& a) {
+            return py::make_tuple(a.model.links(), a.model.tool_link(), cv::homogeneous(a.model.X_BT()),
+                                  cv::to_numpy(a.model.gravity_W()));
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 4) throw py::value_error("bad ArmModel state");
+            return Arm(t[0].cast<std::vector<Link>>(), t[1].cast<int>(), t[2], t[3]);
+          }))
       .def_property_readonly("dof", [](const Arm& a) { return a.model.dof(); })
       .def_property_readonly("links", [](const Arm& a) { return a.model.links(); })
       .def_property_readonly("tool_link", [](const Arm& a) { return a.model.tool_link(); })
