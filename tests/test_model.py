@@ -196,7 +196,11 @@ def test_pickle_and_deepcopy_round_trip(model_case):
         assert type(other) is telesar.ArmModel and other.joint_names == arm.joint_names
         for _ in range(5):
             q, qd, qdd = rng.normal(size=(3, arm.dof))
-            np.testing.assert_array_equal(
-                other.inverse_dynamics(q, qd, qdd), arm.inverse_dynamics(q, qd, qdd)
+            # The restored model is re-validated (axes re-normalised): equal to roundoff.
+            np.testing.assert_allclose(
+                other.inverse_dynamics(q, qd, qdd),
+                arm.inverse_dynamics(q, qd, qdd),
+                rtol=1e-13,
+                atol=1e-12,
             )
-            np.testing.assert_array_equal(other.tool_pose(q), arm.tool_pose(q))
+            np.testing.assert_allclose(other.tool_pose(q), arm.tool_pose(q), atol=1e-14)
