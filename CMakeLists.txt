@@ -25,13 +25,15 @@ add_library(telesar_core STATIC
   cpp/src/damped_inverse.cpp
   cpp/src/wrist_sensor.cpp
   cpp/src/momentum_observer.cpp
-  cpp/src/impedance.cpp)
+  cpp/src/impedance.cpp
+  cpp/src/safety.cpp)
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
 target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
 
 # The Python module telesar._core.
 find_package(pybind11 CONFIG REQUIRED)
-python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.cpp WITH_SOABI)
+python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
+  cpp/bindings/bind_safety.cpp WITH_SOABI)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
 install(TARGETS _core DESTINATION telesar)

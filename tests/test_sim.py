@@ -179,3 +179,49 @@ def test_hand_holds_while_shoulder_yaw_moves():
         drift = max(drift, np.linalg.norm(plant.tool_position() - X0[:3, 3]))
     assert abs(plant.data.qpos[2] - 0.4) < 0.01
     assert drift < 1e-3
+
+
+def _supervised(profile="ideal"):
+    plant = MujocoArm(profile)
+    controller = telesar.ImpedanceController(plant.arm)
+    supervisor = telesar.SafetySupervisor(plant.arm, plant.dt)
+    plant.reset(FIG4_Q)
+    return plant, ClosedLoop(plant, controller, supervisor), supervisor
+
+
+def test_supervised_loop_disables_on_a_corrupt_reading():
+    plant, loop, supervisor = _supervised()
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    read = plant.read
+    for k in range(300):
+        if k == 100:  # one encoder frame arrives corrupt
+            reading = read()
+            plant.read = lambda r=reading: dataclasses.replace(r, q=np.full(7, np.nan))
+        elif k == 101:
+            plant.read = read
+        loop.tick(X0)
+        assert np.all(np.isfinite(plant.data.ctrl))
+        assert np.all(np.abs(plant.data.ctrl) <= plant.arm.torque_limits)
+    assert supervisor.state == "disabled" and "non_finite_input" in supervisor.latched
+    assert not plant.data.ctrl.any()
+
+
+def test_supervised_loop_stops_on_an_overload_push():
+    plant, loop, supervisor = _supervised()
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    for _ in range(50):
+        loop.tick(X0)
+    assert supervisor.state == "running"
+    plant.push(np.array([0.0, 0.0, -320.0]))  # [N] well past ISO/TS 15066's 280 N transient
+    ticks = 0
+    while supervisor.state == "running":
+        loop.tick(X0)
+        ticks += 1
+    # A free arm yields to such a push: the hand's own acceleration hides part of the force
+    # from the compensated F/T estimate, and the velocity limit trips first.
+    assert ticks <= 2 and {"force_transient", "velocity_limit"} & set(supervisor.latched)
+    plant.push(np.zeros(3))
+    for _ in range(600):
+        loop.tick(X0)
+        assert np.all(np.abs(plant.data.ctrl) <= plant.arm.torque_limits)
+    assert supervisor.state == "disabled"

@@ -38,13 +38,13 @@ inline void check_finite(const Array& a, const char* name) {
                             " at flat index " + std::to_string(k));
 }
 
-// A finite vector of exactly n entries, shape (n,).
+// A vector of exactly n entries, shape (n,); finite unless allow_nonfinite.
 template <typename Vec>
-Vec vector(const py::handle& obj, int n, const char* name) {
+Vec vector(const py::handle& obj, int n, const char* name, bool allow_nonfinite = false) {
   const Array a = as_array(obj, name);
   if (a.ndim() != 1 || a.shape(0) != n)
     throw py::value_error(std::string(name) + " must have shape (" + std::to_string(n) + ",), got " + shape_str(a));
-  check_finite(a, name);
+  if (!allow_nonfinite) check_finite(a, name);
   Vec v(n);
   for (int k = 0; k < n; ++k) v[k] = a.data()[k];
   return v;

@@ -167,6 +167,7 @@ void bind_arm(py::module_& m) {
 }  // namespace
 
 void bind_control(py::module_& m);  // bind_control.cpp
+void bind_safety(py::module_& m);   // bind_safety.cpp
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
@@ -183,4 +184,5 @@ PYBIND11_MODULE(_core, m) {
   bind_link(m);
   bind_arm(m);
   bind_control(m);
+  bind_safety(m);
 }

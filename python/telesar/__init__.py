@@ -1,6 +1,6 @@
 """telesar: impedance control of a 7-DOF anthropomorphic slave arm for teleexistence."""
 
-from telesar._core import MAX_DOF, ImpedanceStep, Link, WristSensor
+from telesar._core import FAULTS, MAX_DOF, ImpedanceStep, Link, SafetySupervisor, WristSensor
 from telesar.control import STRATEGIES, ImpedanceController
 from telesar.model import ArmModel, load_arm
 from telesar.models import ARM_XML, SCENE_XML, keyframe
@@ -8,9 +8,11 @@ from telesar.wrist_sensor import load_wrist_sensor, wrist_sensor_from_mujoco
 
 __all__ = [
     "ARM_XML",
+    "FAULTS",
     "MAX_DOF",
     "SCENE_XML",
     "STRATEGIES",
+    "SafetySupervisor",
     "ArmModel",
     "ImpedanceController",
     "ImpedanceStep",

@@ -6,18 +6,28 @@ import time
 
 import numpy as np
 
-from telesar._core import ImpedanceStep
+from telesar._core import ImpedanceStep, SafetySupervisor
 from telesar.control import ImpedanceController
 from telesar.sim.plant import MujocoArm
 
 
 class ClosedLoop:
-    """Runs ``controller`` on ``plant`` from the wrist sensor reading, and times itself."""
+    """Runs ``controller`` on ``plant`` from the wrist sensor reading, and times itself.
 
-    def __init__(self, plant: MujocoArm, controller: ImpedanceController) -> None:
+    With a ``supervisor`` (:class:`telesar.SafetySupervisor`) every torque passes it
+    before the plant; a non-finite reading then never reaches the controller: the
+    supervisor gets it and disables the arm.
+    """
+
+    def __init__(
+        self,
+        plant: MujocoArm,
+        controller: ImpedanceController,
+        supervisor: SafetySupervisor | None = None,
+    ) -> None:
         if not controller.has_wrist_sensor:
             controller.set_wrist_sensor(plant.wrist_sensor)
-        self.plant, self.controller = plant, controller
+        self.plant, self.controller, self.supervisor = plant, controller, supervisor
         self.ticks = 0
         self.saturated_ticks = 0
         self.wall_time = 0.0  # [s] spent in tick()
@@ -30,14 +40,22 @@ class ClosedLoop:
         xdd0: np.ndarray | None = None,
         q_joint0: float = 0.0,
         qd_joint0: float = 0.0,
+        external: tuple[str, ...] = (),
     ) -> ImpedanceStep:
         """One control period towards the target pose x0 (4, 4), twist xd0 (6,), acceleration
-        xdd0 (6,) and PD-joint target q_joint0 [rad], qd_joint0 [rad/s]; returns the step."""
+        xdd0 (6,) and PD-joint target q_joint0 [rad], qd_joint0 [rad/s]; ``external``: fault
+        names for the supervisor from outside the loop. Returns the controller's step."""
         start = time.perf_counter()
         reading = self.last_reading = self.plant.read()
-        tau = self.controller.step_from_sensor(
-            reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
-        )
+        finite = all(np.all(np.isfinite(v)) for v in (reading.q, reading.qd, reading.wrench_S))
+        if finite or self.supervisor is None:
+            tau = self.controller.step_from_sensor(
+                reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
+            )
+        if self.supervisor is not None:
+            f_ext = self.controller.last.f_ext if finite else np.full(6, np.nan)
+            command = tau if finite else np.full(self.plant.arm.dof, np.nan)
+            tau = self.supervisor.check(reading.q, reading.qd, command, f_ext, external)
         self.plant.step(tau)
         self.wall_time += time.perf_counter() - start
         self.ticks += 1
