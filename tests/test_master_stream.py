@@ -1,0 +1,105 @@
+"""The UDP master stream on loopback: packets, and every rejection the receiver makes."""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import numpy as np
+import pytest
+
+from telesar.hw.master_stream import PACKET_SIZE, MasterReceiver, MasterSender, decode, encode
+
+Q1 = (1.0, 0.0, 0.0, 0.0)
+P = (0.34, -0.2, 1.1)
+A = (0.0, 0.0, 9.81)
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+@pytest.fixture
+def link():
+    clock = FakeClock()
+    receiver = MasterReceiver(("127.0.0.1", 0), clock=clock)
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    yield receiver, raw, clock
+    receiver.close()
+    raw.close()
+
+
+def _deliver(receiver, raw, *packets):
+    for p in packets:
+        raw.sendto(p, receiver.address)
+    deadline = time.monotonic() + 2.0
+    expected = receiver.accepted + sum(receiver.rejected.values()) + len(packets)
+    while receiver.accepted + sum(receiver.rejected.values()) < expected:
+        receiver.poll()
+        assert time.monotonic() < deadline, "datagrams lost on loopback"
+    return receiver.latest
+
+
+def test_packet_round_trip():
+    packet = encode(7, 1.5, P, Q1, A)
+    assert len(packet) == PACKET_SIZE == 104
+    reason, fields = decode(packet)
+    assert reason is None and fields[3] == 7 and fields[4] == 1.5 and fields[5:8] == P
+
+
+def test_receiver_rejects_and_says_why(link):
+    receiver, raw, clock = link
+    good = [encode(k, 0.01 * k, P, Q1, A) for k in range(1, 6)]
+    assert _deliver(receiver, raw, good[0], good[1]).seq == 2
+    corrupt = bytearray(good[2])
+    corrupt[30] ^= 0xFF
+    far = encode(10, 0.1, (P[0] + 0.6, P[1], P[2]), Q1, A)
+    latest = _deliver(
+        receiver, raw,
+        good[1],  # duplicate
+        good[0],  # out of order
+        b"short",  # malformed
+        b"XXXX" + good[2][4:],  # wrong magic
+        bytes(corrupt),  # bad CRC
+        encode(3, 0.03, (np.nan, 0, 0), Q1, A),  # non-finite
+        encode(3, 0.03, P, (2.0, 0, 0, 0), A),  # not a unit quaternion
+        far,  # 0.6 m jump
+        good[4],
+    )  # fmt: skip
+    assert latest.seq == 5 and receiver.accepted == 3
+    assert receiver.rejected == {"duplicate": 1, "out_of_order": 1, "malformed": 2, "corrupt": 1,
+                                 "invalid": 2, "jump": 1}  # fmt: skip
+
+
+def test_stale_when_the_stream_stops(link):
+    receiver, raw, clock = link
+    assert receiver.stale  # nothing yet
+    _deliver(receiver, raw, encode(1, 0.0, P, Q1, A))
+    clock.t = 0.04
+    assert not receiver.stale
+    clock.t = 0.06
+    assert receiver.stale
+
+
+def test_sender_to_receiver():
+    receiver = MasterReceiver(("127.0.0.1", 0))
+    sender = MasterSender(receiver.address)
+    X = np.eye(4)
+    X[:3, 3] = P
+    try:
+        for _ in range(3):
+            sender.send(X, np.array(A))
+        deadline = time.monotonic() + 2.0
+        while receiver.accepted < 3:
+            receiver.poll()
+            assert time.monotonic() < deadline
+        np.testing.assert_allclose(receiver.latest.position, P)
+        np.testing.assert_allclose(receiver.latest.quaternion, Q1)
+        assert receiver.latest.seq == 3 and not receiver.stale
+    finally:
+        sender.close()
+        receiver.close()
