@@ -225,3 +225,20 @@ def test_supervised_loop_stops_on_an_overload_push():
         loop.tick(X0)
         assert np.all(np.abs(plant.data.ctrl) <= plant.arm.torque_limits)
     assert supervisor.state == "disabled"
+
+
+def test_arm_interface_of_the_simulated_arm():
+    plant = MujocoArm("ideal")
+    plant.reset(FIG4_Q)
+    g = plant.arm.gravity_torques(FIG4_Q)
+    plant.write(g)
+    reading = plant.read()
+    np.testing.assert_allclose(reading.tau, g)  # measured joint torque
+    assert reading.faults == frozenset() and reading.t == pytest.approx(plant.dt)
+    plant.stop()
+    plant.write(g)  # ignored while stopped: the arm starts to fall
+    assert not plant.data.ctrl.any() and plant.read().tau is not None
+    assert abs(plant.data.qvel).max() > 0.0
+    plant.enable()
+    plant.write(g)
+    np.testing.assert_allclose(plant.data.ctrl, g)

@@ -23,16 +23,22 @@ from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
 @dataclass(frozen=True)
 class ArmReading:
-    """What the controller receives in one tick."""
+    """What the controller receives in one tick (the state of the arm interface)."""
 
     t: float  # [s] time the reading was taken
     q: np.ndarray  # (dof,) [rad] joint encoders
     qd: np.ndarray  # (dof,) [rad/s] joint velocities
     wrench_S: np.ndarray  # (6,) [N; N m] wrist F/T reading, sensor frame
+    tau: np.ndarray | None = None  # (dof,) [N m] measured joint torques
+    faults: frozenset[str] = frozenset()  # names from telesar.FAULTS reported by the arm
 
 
 class MujocoArm:
     """The bundled arm (or any MJCF arm with a wrist F/T sensor) simulated under a profile.
+
+    The arm interface every backend implements: ``read()`` a timestamped
+    :class:`ArmReading`, ``write(tau)`` torques for the next control period,
+    ``enable()``, ``stop()`` (drives off: zero torque until enabled again).
 
     Args:
         profile: "ideal", "realistic" or a :class:`Profile`.
@@ -73,6 +79,7 @@ class MujocoArm:
         self._hand = int(self.model.site_bodyid[self._tool])
         self._dofs = [int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)]
         self._rng = np.random.default_rng(self.profile.seed + 1000)
+        self.enabled = True
         self.reset(np.zeros(self.arm.dof))
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
@@ -116,7 +123,7 @@ class MujocoArm:
             [self.data.sensordata[self._force], self.data.sensordata[self._torque]]
         )
         wrench += self._rng.normal(0.0, [p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)
-        return ArmReading(self.time, q, qd, wrench)
+        return ArmReading(self.time, q, qd, wrench, self.data.actuator_force.copy())
 
     def read(self) -> ArmReading:
         """The reading of this tick, ``delay_ticks`` old (the oldest available at start)."""
@@ -135,9 +142,22 @@ class MujocoArm:
             raise ValueError("tau must be finite")
         if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
             raise ValueError("tau exceeds the torque limits")
-        self.data.ctrl[:] = tau
+        self.data.ctrl[:] = tau if self.enabled else 0.0
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
+
+    def write(self, tau: np.ndarray) -> None:
+        """The arm interface's name for :meth:`step`: torques for one control period."""
+        self.step(tau)
+
+    def enable(self) -> None:
+        """Drives on: written torques are applied."""
+        self.enabled = True
+
+    def stop(self) -> None:
+        """Drives off: zero torque until :meth:`enable`."""
+        self.enabled = False
+        self.data.ctrl[:] = 0.0
 
     def push(self, force_W: np.ndarray) -> None:
         """Applies a force (3,) [N] (world frame) at the tool point until changed."""
