@@ -11,6 +11,7 @@ state at t = 0.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 from collections.abc import Callable
@@ -60,9 +61,14 @@ def run_case(
     Kd: float = KD,
     control_rate: float = 1000.0,
     observer_gain: float | None = None,
+    robot_config=None,
 ) -> Fig5Case:
     """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller, plus the
-    momentum observer of bandwidth ``observer_gain`` [1/s] if given."""
+    momentum observer of bandwidth ``observer_gain`` [1/s] if given.
+
+    With ``robot_config`` (a :class:`telesar.hw.RobotConfig`) the controller drives the arm
+    through CanArm and simulated CiA 402 drives on virtual CAN buses (hardware in the loop).
+    """
     if axis not in AXES:
         raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
     plant = MujocoArm(profile, control_rate)
@@ -70,9 +76,33 @@ def run_case(
     controller.set_impedance(Md=Md, Bd=Bd, Kd=Kd)
     if observer_gain:
         controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
-    loop = ClosedLoop(plant, controller)
     q0 = keyframe("fig4")
     plant.reset(q0)
+    with _backend(plant, robot_config) as arm:
+        return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0)
+
+
+@contextlib.contextmanager
+def _backend(plant: MujocoArm, robot_config):
+    """The arm the controller talks to: the plant itself, or CanArm on simulated drives."""
+    if robot_config is None:
+        yield plant
+        return
+    from telesar.hw.can_arm import CanArm
+    from telesar.hw.drive_sim import SimulatedArm
+
+    rig = SimulatedArm(robot_config, plant).start()
+    arm = CanArm(robot_config, plant.arm, plant.wrist_sensor, "virtual", rig.channels)
+    try:
+        arm.enable()
+        yield arm
+    finally:
+        arm.close()
+        rig.close()
+
+
+def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:
+    """Settle, push, hold, let go and record; the metrics against theory."""
     X0 = plant.arm.tool_pose(q0)
     u = np.asarray(AXES[axis])
 
@@ -116,7 +146,8 @@ def run_case(
         "off_axis_drift_m": float(off_axis.max()),
         "rest_offset_from_target_m": rest_offset,
         "saturated_ticks": loop.saturated_ticks,
-        "compensation": "momentum_observer" if observer_gain else "none",
+        "compensation": "momentum_observer" if loop.controller.has_disturbance_observer else "none",
+        "backend": "mujoco" if loop.plant is plant else "can",
     }
     return Fig5Case(
         axis,

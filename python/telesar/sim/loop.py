@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,11 +11,16 @@ from telesar._core import ImpedanceStep, SafetySupervisor
 from telesar.control import ImpedanceController
 from telesar.sim.plant import MujocoArm
 
+if TYPE_CHECKING:
+    pass
+
 
 class ClosedLoop:
     """Runs ``controller`` on ``plant`` from the wrist sensor reading, and times itself.
 
-    With a ``supervisor`` (:class:`telesar.SafetySupervisor`) every torque passes it
+    ``plant`` is any arm interface (read, step): the MuJoCo arm, or a
+    :class:`telesar.hw.can_arm.CanArm` on real or simulated drives. With a
+    ``supervisor`` (:class:`telesar.SafetySupervisor`) every torque passes it
     before the plant; a non-finite reading then never reaches the controller: the
     supervisor gets it and disables the arm.
     """
@@ -55,7 +61,10 @@ class ClosedLoop:
         if self.supervisor is not None:
             f_ext = self.controller.last.f_ext if finite else np.full(6, np.nan)
             command = tau if finite else np.full(self.plant.arm.dof, np.nan)
-            tau = self.supervisor.check(reading.q, reading.qd, command, f_ext, external)
+            faults = sorted(set(external) | set(reading.faults))
+            tau = self.supervisor.check(
+                reading.q, reading.qd, command, f_ext, faults, reading.feedback_age
+            )
         self.plant.step(tau)
         self.wall_time += time.perf_counter() - start
         self.ticks += 1

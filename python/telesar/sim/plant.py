@@ -31,6 +31,7 @@ class ArmReading:
     wrench_S: np.ndarray  # (6,) [N; N m] wrist F/T reading, sensor frame
     tau: np.ndarray | None = None  # (dof,) [N m] measured joint torques
     faults: frozenset[str] = frozenset()  # names from telesar.FAULTS reported by the arm
+    feedback_age: int = 0  # ticks since the oldest value in this reading was fresh
 
 
 class MujocoArm:
