@@ -159,3 +159,49 @@ def test_no_unsafe_frame_is_ever_sent(rig):
         pm = co.unpack_pdo(co.DEFAULT_MAPPING["rpdo1"], bytes(m.data))[0x6071]
         i = next(k for k, j in enumerate(arm.joints) if j.node_id == m.arbitration_id & 0x7F)
         assert abs(pm * arm._torque_unit[i]) <= plant.arm.torque_limits[i] + 1e-9
+
+
+def _faulty(arm, **kwargs):
+    from telesar.hw.faults import FaultyBus
+
+    arm.buses = {name: FaultyBus(bus, **kwargs) for name, bus in arm.buses.items()}
+    return arm.buses
+
+
+@pytest.mark.parametrize("loss", [0.05, 0.10, 0.20])
+def test_random_frame_loss_never_leaves_stale_data_in_use(rig, loss):
+    plant, sim, arm = rig
+    arm.enable()
+    buses = _faulty(arm, drop=loss, duplicate=0.02, truncate=0.02, delay=0.02, seed=7)
+    loop, supervisor = _loop(plant, arm)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    for _ in range(400):
+        loop.tick(X0)
+        age = loop.last_reading.feedback_age
+        # Data older than 3 cycles is never used: the supervisor has stopped by then.
+        assert age <= 3 or supervisor.state != "running"
+        assert np.all(np.abs(plant.data.ctrl) <= plant.arm.torque_limits)
+    counts = sum((b.counts for b in buses.values()), start=__import__("collections").Counter())
+    assert counts["dropped"] > 0 and counts["truncated"] > 0 and counts["duplicated"] > 0
+
+
+@pytest.mark.parametrize(("blackout", "stops"), [(0.002, False), (0.05, True)])
+def test_blackouts(rig, blackout, stops):
+    plant, sim, arm = rig
+    arm.enable()
+    buses = _faulty(arm)
+    loop, supervisor = _loop(plant, arm)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    for _ in range(20):
+        loop.tick(X0)
+    for bus in buses.values():
+        bus.blackout(blackout)
+    start = time.monotonic()
+    ticks = 0
+    while time.monotonic() - start < blackout + 0.02:
+        loop.tick(X0)
+        ticks += 1
+    # A few ms of silence is ridden through on held data; a long one stops the arm.
+    assert (supervisor.state != "running") == stops
+    if stops:
+        assert "feedback_stale" in supervisor.latched

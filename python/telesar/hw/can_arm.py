@@ -82,6 +82,7 @@ class CanArm:
         self._sdo_reply: dict[int, bytes] = {}
         self._node_index = {(j.bus, j.node_id): i for i, j in enumerate(self.joints)}
         self.enabled, self.cycle = False, 0
+        self.malformed = 0  # frames of a wrong length, ignored
 
     # Frames in.
     def _drain(self, deadline: float, until=lambda: False) -> None:
@@ -104,6 +105,9 @@ class CanArm:
         i = self._node_index.get((bus, node))
         ft = self.config.ft_sensor
         if ft is not None and bus == ft.bus and cid in (ft.force_id, ft.torque_id):
+            if len(data) != 6:
+                self.malformed += 1
+                return
             order = "<" if ft.byte_order == "little" else ">"
             counts = np.array(struct.unpack(order + "3h", data[:6]), dtype=float)
             if cid == ft.force_id:
@@ -112,6 +116,10 @@ class CanArm:
                 self.wrench_S[3:], self._ft_fresh[1] = counts * ft.torque_scale, True
         elif i is None:
             return
+        elif kind in (co.TPDO1_BASE, co.TPDO2_BASE) and len(data) != (
+            4 if kind == co.TPDO1_BASE else 8
+        ):
+            self.malformed += 1
         elif kind == co.TPDO1_BASE and len(data) == 4:
             values = co.unpack_pdo(co.DEFAULT_MAPPING["tpdo1"], data)
             self.status[i] = values[0x6041]
