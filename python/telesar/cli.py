@@ -183,13 +183,16 @@ def main(argv: list[str] | None = None) -> int:
         sub.add_argument("--out", required=True, help="output folder")
         sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
         sub.set_defaults(func=func)
+    from telesar.hw.cli import add_parser as add_hw
+
+    add_hw(commands)
     sub = commands.add_parser("reproduce", help="every experiment of the paper and summary.md")
     sub.add_argument("--out", required=True, help="output folder")
     sub.set_defaults(func=reproduce)
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, RuntimeError) as error:
         print(f"telesar {args.command}: {error}", file=sys.stderr)
         return 2
 
