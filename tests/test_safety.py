@@ -145,3 +145,15 @@ def test_bad_configuration_and_inputs(arm):
     with pytest.raises(ValueError, match="unknown external fault 'gremlins'"):
         supervisor.check(FIG4_Q, np.zeros(7), np.zeros(7), external=["gremlins"])
     assert set(telesar.FAULTS) >= {"heartbeat_lost", "position_limit", "torque_rate_limited"}
+
+
+def test_reference_sets_where_the_rate_limit_starts(arm):
+    supervisor = telesar.SafetySupervisor(arm, DT)
+    g = arm.gravity_torques(FIG4_Q)
+    supervisor.set_reference(g)
+    np.testing.assert_allclose(supervisor.check(FIG4_Q, np.zeros(7), g), g)  # no ramp from zero
+    # A reference beyond the limits is clamped to them: the next tick is already there.
+    supervisor.set_reference(np.full(7, 1e3))
+    tau = supervisor.check(FIG4_Q, np.zeros(7), np.full(7, 1e3))
+    np.testing.assert_allclose(tau, arm.torque_limits)
+    assert "torque_rate_limited" not in supervisor.active

@@ -93,6 +93,12 @@ void bind_safety(py::module_& m) {
           "One tick: the torque (dof,) [N m] that may be sent. external: names of faults the bus or\n"
           "loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun').")
       .def("reset", &SafetySupervisor::reset, "Re-enable after a stop; False while a fault is active.")
+      .def(
+          "set_reference",
+          [](SafetySupervisor& s, const py::handle& tau) {
+            s.set_reference(cv::vector<VectorXq>(tau, static_cast<int>(s.torque().size()), "tau"));
+          },
+          py::arg("tau"), "The torque (dof,) [N m] the rate limit starts from (brakes holding it).")
       .def_property_readonly("state",
                              [](const SafetySupervisor& s) {
                                switch (s.state()) {

@@ -110,3 +110,14 @@ bool SafetySupervisor::reset() {
 }
 
 }  // namespace telesar
+
+namespace telesar {
+
+void SafetySupervisor::set_reference(const VectorXq& tau) {
+  for (int i = 0; i < model_.dof(); ++i) {
+    const double limit = model_.link(i).tau_max;
+    tau_[i] = std::isfinite(tau[i]) ? std::clamp(tau[i], -limit, limit) : 0.0;
+  }
+}
+
+}  // namespace telesar

@@ -72,6 +72,10 @@ class SafetySupervisor {
   // Back to kRunning from a stop; refused (false) while a fault is active.
   bool reset();
 
+  // Sets the torque the rate limit starts from (e.g. the gravity torque held by
+  // the brakes before they open); clamped to the limits, non-finite entries 0.
+  void set_reference(const VectorXq& tau);
+
   SafetyState state() const { return state_; }
   std::uint32_t latched() const { return latched_; }  // faults since the last reset
   std::uint32_t active() const { return active_; }    // faults and warnings of the last tick

@@ -81,7 +81,7 @@ class CanArm:
         self._emcy: set[str] = set()
         self._sdo_reply: dict[int, bytes] = {}
         self._node_index = {(j.bus, j.node_id): i for i, j in enumerate(self.joints)}
-        self.enabled, self.cycle = False, 0
+        self.enabled, self.cycle, self._enabled_at = False, 0, 0
         self.malformed = 0  # frames of a wrong length, ignored
 
     # Frames in.
@@ -204,7 +204,7 @@ class CanArm:
         if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
             raise ValueError("tau exceeds the torque limits")
         per_mille = np.clip(np.round(tau / self._torque_unit), -32768, 32767).astype(int)
-        cw = co.CW_ENABLE_OPERATION if self.enabled else co.CW_SHUTDOWN
+        cw = co.CW_ENABLE_OPERATION if self.enabled else co.CW_SWITCH_ON
         for j, pm in zip(self.joints, per_mille, strict=True):
             data = co.pack_pdo(co.DEFAULT_MAPPING["rpdo1"], {0x6040: cw, 0x6071: int(pm)})
             self._send(j.bus, co.RPDO1_BASE + j.node_id, data)

@@ -21,6 +21,7 @@ from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME, _slerp_blend
 
 DEFAULT_CONFIG = Path("robots/telesar.toml")
+HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
 
 
 def add_parser(commands) -> None:
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
 def _control(args, arm, reading, stream, elbow) -> int:
     model = arm.arm
     supervisor = SafetySupervisor(model, arm.dt)
+    supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
     controller = None
     X0 = model.tool_pose(reading.q)
     if args.hw_command in ("impedance", "teleop"):
@@ -96,8 +98,8 @@ def _control(args, arm, reading, stream, elbow) -> int:
                 sender(k * arm.dt)
             reading = arm.read() if k else reading
             faults = set(reading.faults)
-            if controller is None:
-                command = model.gravity_torques(reading.q)
+            if controller is None:  # hand guiding: gravity compensation, light damping
+                command = model.gravity_torques(reading.q) - HAND_GUIDING_DAMPING * reading.qd
             else:
                 if receiver is not None:
                     sample = receiver.poll()

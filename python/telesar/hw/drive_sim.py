@@ -6,7 +6,8 @@ machine (controlword/statusword), an object dictionary written by expedited
 SDO (PDO mappings, mode of operation, heartbeat time; rated torque read
 back), NMT, PDOs on SYNC, a heartbeat and EMCY messages. The plant advances
 one control period on each cycle's first SYNC (lockstep), with each drive's
-target torque when its operation is enabled and zero otherwise. Each drive
+target torque when its operation is enabled and zero otherwise; while no drive
+is enabled the brakes hold the arm. Each drive
 has its own watchdog: no RPDO for ``rpdo_timeout_cycles`` SYNCs, or no SYNC
 for ``sync_timeout`` seconds of wall time, faults it (EMCY 0x8250 / 0x8240)
 and turns its torque off. Faults can be injected: kill a drive, EMCY.
@@ -254,6 +255,10 @@ class SimulatedArm:
             )
 
     def _step_plant(self) -> None:
+        """One control period with the enabled drives' torques; with none enabled the
+        brakes hold the arm and no time passes."""
+        if not any(d.alive and d.enabled for d in self.drives):
+            return
         tau = np.zeros(self.plant.arm.dof)
         for d in self.drives:
             if d.alive and d.enabled:
