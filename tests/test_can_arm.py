@@ -205,3 +205,18 @@ def test_blackouts(rig, blackout, stops):
     assert (supervisor.state != "running") == stops
     if stops:
         assert "feedback_stale" in supervisor.latched
+
+
+def test_fig7_master_slave_through_can_matches_the_direct_run():
+    from telesar.teleop.operator import scripted
+    from telesar.teleop.session import run
+
+    config = load_config(EXAMPLE, telesar.load_arm())
+    motion = scripted("fig7")
+    direct, _ = run(motion, "ideal", observer_gain=50.0, duration=3.0)
+    hil, loop = run(motion, "ideal", observer_gain=50.0, duration=3.0, robot_config=config)
+    a, b = direct.arrays(), hil.arrays()
+    n = min(len(a["t"]), len(b["t"]))
+    assert n >= 2990 and type(loop.plant).__name__ == "CanArm"
+    # Quantisation of the CAN path (encoders, per-mille torque, F/T counts): 0.5 mm.
+    assert np.abs(a["slave"][:n] - b["slave"][:n]).max() < 5e-4

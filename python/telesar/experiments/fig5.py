@@ -11,7 +11,6 @@ state at t = 0.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 from collections.abc import Callable
@@ -22,6 +21,7 @@ import numpy as np
 
 from telesar import analysis
 from telesar.control import ImpedanceController
+from telesar.hw.rig import hil_backend
 from telesar.models import keyframe
 from telesar.sim import ClosedLoop, MujocoArm, PushingHand
 
@@ -78,27 +78,8 @@ def run_case(
         controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
     q0 = keyframe("fig4")
     plant.reset(q0)
-    with _backend(plant, robot_config) as arm:
+    with hil_backend(plant, robot_config) as arm:
         return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0)
-
-
-@contextlib.contextmanager
-def _backend(plant: MujocoArm, robot_config):
-    """The arm the controller talks to: the plant itself, or CanArm on simulated drives."""
-    if robot_config is None:
-        yield plant
-        return
-    from telesar.hw.can_arm import CanArm
-    from telesar.hw.drive_sim import SimulatedArm
-
-    rig = SimulatedArm(robot_config, plant).start()
-    arm = CanArm(robot_config, plant.arm, plant.wrist_sensor, "virtual", rig.channels)
-    try:
-        arm.enable()
-        yield arm
-    finally:
-        arm.close()
-        rig.close()
 
 
 def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:

@@ -42,3 +42,22 @@ def open_arm(
         arm.close()
         if rig is not None:
             rig.close()
+
+
+@contextlib.contextmanager
+def hil_backend(plant: MujocoArm, robot_config=None):
+    """The arm a controller talks to: the plant itself, or (with a robot configuration)
+    an enabled CanArm on simulated drives moving that plant."""
+    if robot_config is None:
+        yield plant
+        return
+    from telesar.hw.drive_sim import SimulatedArm
+
+    rig = SimulatedArm(robot_config, plant).start()
+    arm = CanArm(robot_config, plant.arm, plant.wrist_sensor, "virtual", rig.channels)
+    try:
+        arm.enable()
+        yield arm
+    finally:
+        arm.close()
+        rig.close()

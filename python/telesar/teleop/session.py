@@ -18,6 +18,7 @@ import numpy as np
 
 from telesar._core import rotation_vector
 from telesar.control import ImpedanceController
+from telesar.hw.rig import hil_backend
 from telesar.models import keyframe
 from telesar.sim import ClosedLoop, MujocoArm
 from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
@@ -89,9 +90,11 @@ def run(
     observer_gain: float | None = None,
     control_rate: float = 1000.0,
     duration: float | None = None,
+    robot_config=None,
 ) -> tuple[TeleopLog, ClosedLoop]:
     """Runs the motion (or its first ``duration`` s); mapping "paper", "swivel" or None
-    (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer."""
+    (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer; with
+    ``robot_config`` the slave is driven through CanArm and simulated CAN drives."""
     if strategy != "pseudo_inverse" and mapping not in ("paper", "swivel"):
         raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
     plant = MujocoArm(profile, control_rate)
@@ -99,12 +102,12 @@ def run(
     controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
     if observer_gain:
         controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
-    loop = ClosedLoop(plant, controller)
-    geometry = slave_geometry()
     q0 = keyframe("fig4")
     plant.reset(q0)
-    X_start = plant.arm.tool_pose(q0)
-    master = MasterArm(control_rate, seed=plant.profile.seed)
+    # The operator side is built before the (possibly CAN) arm is enabled: once it is,
+    # the drives' watchdogs expect a SYNC every cycle.
+    geometry = slave_geometry()
+    master = MasterArm(1.0 / plant.dt, seed=plant.profile.seed)
     sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
     estimator = SwivelEstimator(operator_geometry())
     if strategy == "pseudo_inverse":
@@ -113,6 +116,14 @@ def run(
         mapper = PaperMapping(geometry, q0)
     else:
         mapper = SwivelMapping(geometry)
+    with hil_backend(plant, robot_config) as arm:
+        loop = ClosedLoop(arm, controller)
+        return _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, duration, q0)
+
+
+def _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, duration, q0):
+    """The tick loop of :func:`run`."""
+    X_start = plant.arm.tool_pose(q0)
     yaw_index = plant.arm.joint_names.index("shoulder_yaw")
     yaw_start = yaw_wish = float(q0[yaw_index])
     yaw = TrackingFilter(yaw_start, YAW_FILTER_HZ, plant.dt)
