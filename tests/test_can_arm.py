@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import time
-from pathlib import Path
 
 import can
 import numpy as np
@@ -13,11 +12,11 @@ import pytest
 import telesar
 from telesar.hw import cia402 as co
 from telesar.hw.can_arm import CanArm
-from telesar.hw.config import load_config
+from telesar.hw.config import ROBOT_TOML, load_config
 from telesar.hw.drive_sim import SimulatedArm
 from telesar.sim import ClosedLoop, MujocoArm
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
+EXAMPLE = ROBOT_TOML
 FIG4_Q = telesar.keyframe("fig4")
 _channels = itertools.count()
 

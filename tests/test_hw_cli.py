@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from telesar.cli import main
+from telesar.hw.config import ROBOT_TOML
 from telesar.hw.runlog import load_log
 
-CONFIG = str(Path(__file__).resolve().parents[1] / "robots" / "telesar.toml")
+CONFIG = str(ROBOT_TOML)
 
 
 def test_check_reports_every_drive(capsys):

@@ -8,8 +8,9 @@ import pytest
 
 import telesar
 from telesar.hw import bus_load, frame_bits, load_config
+from telesar.hw.config import ROBOT_TOML
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
+EXAMPLE = ROBOT_TOML
 
 
 @pytest.fixture(scope="module")

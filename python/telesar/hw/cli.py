@@ -8,19 +8,19 @@ jitter and overruns and the supervisor's faults at the end.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
 from telesar._core import SafetySupervisor
 from telesar.control import ImpedanceController
+from telesar.hw.config import ROBOT_TOML
 from telesar.hw.rate import RateLoop
 from telesar.hw.rig import open_arm
 from telesar.hw.runlog import RunLog
 from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME, _slerp_blend
 
-DEFAULT_CONFIG = Path("robots/telesar.toml")
+DEFAULT_CONFIG = ROBOT_TOML
 HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
 
 
@@ -90,7 +90,18 @@ def _control(args, arm, reading, stream, elbow) -> int:
     X_start, yaw = X0.copy(), float(reading.q[2])
     X_start_yaw = yaw
     loop = RateLoop(1.0 / arm.dt)
-    columns = ["t", *(f"q{i}" for i in range(model.dof)), *(f"tau{i}" for i in range(model.dof))]
+    columns = [
+        "t",
+        "wall",
+        "x",
+        "y",
+        "z",
+        "x0",
+        "y0",
+        "z0",
+        *(f"q{i}" for i in range(model.dof)),
+        *(f"tau{i}" for i in range(model.dof)),
+    ]
     log = RunLog(args.log, columns) if args.log else None
     try:
         for k in loop.ticks(int(round(args.duration / arm.dt))):
@@ -118,7 +129,9 @@ def _control(args, arm, reading, stream, elbow) -> int:
             )
             arm.write(tau)
             if log:
-                log.append(reading.t, *reading.q, *tau)
+                tool = model.tool_pose(reading.q)[:3, 3]
+                wall = loop.starts[-1] - loop.starts[0]  # [s] since the first tick
+                log.append(reading.t, wall, *tool, *X0[:3, 3], *reading.q, *tau)
     finally:
         if log:
             log.close()

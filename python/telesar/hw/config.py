@@ -1,9 +1,10 @@
 """The robot configuration file (TOML): buses, joints, wrist F/T sensor, control rate.
 
 Every key is validated at load with an error that names it. Example:
-``robots/telesar.toml``. Joint limits default to the arm model's and may only
-narrow them. Each bus's worst-case load is computed (telesar.hw.bus_load) and a
-configuration over ``max_load`` (default 0.8) is refused with what to change.
+``telesar/robots/telesar.toml`` (``ROBOT_TOML``), the bundled arm. Joint limits
+default to the arm model's and may only narrow them. Each bus's worst-case load is
+computed (telesar.hw.bus_load) and a configuration over ``max_load`` (default 0.8)
+is refused with what to change.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import numpy as np
 
 from telesar.hw.bus_load import MAX_LOAD, advice, bus_load
 from telesar.model import ArmModel
+
+ROBOT_TOML = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
 
 if sys.version_info >= (3, 11):
     import tomllib
