@@ -63,10 +63,13 @@ class FakeTime:
 def test_rate_loop_counts_overruns_and_measures_jitter():
     fake = FakeTime()
     loop = RateLoop(1000.0, clock=fake.clock, sleep=fake.sleep)
+    late = []
     for k in loop.ticks(200):
+        late.append(loop.lateness)
         fake.now += 2.5e-3 if k == 100 else 3e-4  # one tick takes 2.5 periods
     stats = loop.stats()
     assert loop.overruns == 1 and stats["ticks"] == 200
+    assert late[101] == pytest.approx(1.5e-3, rel=0.05) and max(late[:100]) < 1e-4
     assert stats["period_mean_s"] == pytest.approx(1e-3, rel=0.02)
     assert stats["jitter_max_s"] == pytest.approx(1.5e-3, rel=0.05)  # the long tick
     with pytest.raises(ValueError, match="rate"):

@@ -22,6 +22,7 @@ from telesar.teleop.session import ENGAGE_TIME, _slerp_blend
 
 DEFAULT_CONFIG = ROBOT_TOML
 HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
+OVERRUN_FAULT = 10  # a tick this many periods late is the supervisor's "overrun" fault
 
 
 def add_parser(commands) -> None:
@@ -109,6 +110,8 @@ def _control(args, arm, reading, stream, elbow) -> int:
                 sender(k * arm.dt)
             reading = arm.read() if k else reading
             faults = set(reading.faults)
+            if loop.lateness > OVERRUN_FAULT * arm.dt:
+                faults.add("overrun")
             if controller is None:  # hand guiding: gravity compensation, light damping
                 command = model.gravity_torques(reading.q) - HAND_GUIDING_DAMPING * reading.qd
             else:

@@ -23,13 +23,15 @@ class RateLoop:
         self.period, self.clock, self.sleep = 1.0 / rate, clock, sleep
         self.starts: list[float] = []
         self.overruns = 0
+        self.lateness = 0.0  # [s] how late the current tick started
 
     def ticks(self, count: int):
         """Runs ``count`` ticks; each yield is the tick's index."""
         deadline = self.clock()
         for k in range(count):
             now = self.clock()
-            if now - deadline > self.period:  # late by more than a period
+            self.lateness = max(now - deadline, 0.0)
+            if self.lateness > self.period:  # late by more than a period
                 self.overruns += 1
                 deadline = now
             while True:
