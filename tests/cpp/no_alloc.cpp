@@ -9,6 +9,7 @@
 
 #include "telesar/crba.hpp"
 #include "telesar/impedance.hpp"
+#include "telesar/safety.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
@@ -64,6 +65,10 @@ int main() {
   sensor.hand_I_com_S = Eigen::Vector3d(1e-3, 1e-3, 5e-4).asDiagonal();
   pd.set_wrist_sensor(sensor);
   pd.set_disturbance_observer(50.0, 1e-3, 1);
+  std::vector<Link> limited = links;
+  for (Link& l : limited) l.tau_max = 50.0;
+  const ArmModel limited_model(limited, 6, Pose{}, Vector3d(0.0, 0.0, -9.81));
+  SafetySupervisor supervisor(limited_model, default_safety_limits(limited_model), 1e-3);
   ImpedanceTarget target;
   forward_kinematics(model, data, q);
   target.X_WT0 = data.X_WT;
@@ -84,6 +89,8 @@ int main() {
     checksum += data.M.sum() + data.J_WT.sum() + data.Jdot_qd_WT.sum();
     checksum += pd.step(q, qd, F, target).tau.sum() + pinv.step(q, qd, F, target).tau.sum();
     checksum += pd.step_from_sensor(q, qd, F, target).tau.sum();
+    checksum += supervisor.check(q, qd, pd.last().tau, F, k % 100 == 0 ? kOverrun : 0u, 0).sum();
+    if (k % 100 == 50) supervisor.reset();
   }
   const long allocations = g_allocations.load() - before;
   std::printf("allocations=%ld checksum=%.6f\n", allocations, checksum);
