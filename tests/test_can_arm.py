@@ -219,3 +219,18 @@ def test_fig7_master_slave_through_can_matches_the_direct_run():
     assert n >= 2990 and type(loop.plant).__name__ == "CanArm"
     # Quantisation of the CAN path (encoders, per-mille torque, F/T counts): 0.5 mm.
     assert np.abs(a["slave"][:n] - b["slave"][:n]).max() < 5e-4
+
+
+def test_heartbeat_loss_is_reported(rig):
+    plant, sim, arm = rig
+    arm.enable()
+    sim.kill("elbow")
+    start = time.monotonic()
+    faults = set()
+    while time.monotonic() - start < 0.5 and "heartbeat_lost" not in faults:
+        reading = arm.read()
+        arm.write(plant.arm.gravity_torques(reading.q))
+        faults = reading.faults
+    elapsed = time.monotonic() - start
+    # Three heartbeat periods (0.3 s) without the elbow's heartbeat.
+    assert "heartbeat_lost" in faults and 0.2 < elapsed < 0.45
