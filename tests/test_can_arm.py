@@ -45,11 +45,18 @@ def test_setup_maps_pdos_and_enables(rig):
     arm.enable()
     for drive in sim.drives:
         assert drive.mapping == {k: list(v) for k, v in co.DEFAULT_MAPPING.items()}
-        assert drive.od[(0x6060, 0)] == co.CST_MODE and drive.enabled
+        assert drive.od[(0x6060, 0)] == co.CST_MODE and drive.status == co.SW_SWITCHED_ON
         assert drive.od[(0x1017, 0)] == 100  # [ms] heartbeat
     reading = arm.read()
+    assert sim.cycles == 0  # switched on, torque off: the brakes hold, no time passes
     np.testing.assert_allclose(reading.q, plant.data.qpos, atol=5e-5)  # encoder resolution
     assert reading.faults == frozenset() and reading.feedback_age == 0
+    # The first write enables operation with its torque: no cycle of zero torque.
+    arm.write(plant.arm.gravity_torques(reading.q))
+    reading = arm.read()
+    assert all(d.enabled for d in sim.drives) and sim.cycles == 1
+    np.testing.assert_allclose(reading.tau, plant.arm.gravity_torques(FIG4_Q), atol=0.05)
+    assert reading.faults == frozenset()
 
 
 def test_rated_torque_mismatch_is_refused(rig):

@@ -15,7 +15,8 @@ CONFIG = str(ROBOT_TOML)
 def test_check_reports_every_drive(capsys):
     assert main(["hw", "check", "--sim", "--config", CONFIG]) == 0
     out = capsys.readouterr().out
-    assert out.count("0x0027") == 7  # every drive in operation enabled
+    assert out.count("0x0023") == 7  # every drive switched on (check enables no torque)
+    assert "faults none" in out
     assert "bus can3: " in out and "load 61%" in out
 
 

@@ -176,22 +176,24 @@ class CanArm:
 
     # The arm interface.
     def enable(self) -> None:
-        """Set-up, NMT start and the CiA 402 state machine to operation enabled."""
+        """Set-up, NMT start and the CiA 402 state machine to switched on; the first
+        write() then enables operation together with its torque."""
         for i in range(len(self.joints)):
             self._setup(i)
         for name in self.buses:
             self._send(name, co.NMT_ID, bytes([co.NMT_START, 0]))
         for i in range(len(self.joints)):
-            for cw in (co.CW_FAULT_RESET, co.CW_SHUTDOWN, co.CW_SWITCH_ON, co.CW_ENABLE_OPERATION):
+            for cw in (co.CW_FAULT_RESET, co.CW_SHUTDOWN, co.CW_SWITCH_ON):
                 self._sdo(i, co.sdo_download(0x6040, 0, cw, 2))
             status = struct.unpack_from("<H", self._sdo(i, co.sdo_upload(0x6041, 0)), 4)[0]
-            if status != co.SW_OPERATION_ENABLED:
+            if status != co.SW_SWITCHED_ON:
                 raise RuntimeError(
-                    f"drive '{self.joints[i].name}' did not enable: statusword 0x{status:04X}"
+                    f"drive '{self.joints[i].name}' did not switch on: statusword 0x{status:04X}"
                 )
-        self.enabled = True
+        # One SYNC with torque off (the brakes hold): the feedback for the first read.
         self._heartbeat[:] = time.monotonic()
-        self.write(np.zeros(len(self.joints)))  # the first SYNC: feedback for the first read
+        self.write(np.zeros(len(self.joints)))
+        self.enabled, self._enabled_at = True, self.cycle
 
     def write(self, tau: np.ndarray) -> None:
         """Target torques (dof,) [N m] for the next cycle, then SYNC on every bus.
@@ -231,15 +233,14 @@ class CanArm:
             faults.add("heartbeat_lost")
         if self._emcy:
             faults.add("emergency")
-        if self.enabled and np.any(
-            (self.status & co.SW_FAULT_BIT) | (self.status & 0x6F != co.SW_OPERATION_ENABLED)
+        # A fault bit, or a drive not in operation once the first enabling write is answered.
+        not_enabled = (self.status & 0x6F) != co.SW_OPERATION_ENABLED
+        waiting = self.cycle <= self._enabled_at + 1
+        if np.any(self.status & co.SW_FAULT_BIT) or (
+            self.enabled and not waiting and np.any(not_enabled)
         ):
             faults.add("drive_fault")
-        age = (
-            int(self._age.max())
-            if need_ft and self._ft_fresh.all() or not need_ft
-            else int(self._age.max()) + 1
-        )
+        age = int(self._age.max()) + (0 if self._ft_fresh.all() or not need_ft else 1)
         return ArmReading(
             self.cycle * self.dt,
             self.q.copy(),

@@ -242,6 +242,11 @@ class SimulatedArm:
             self._send(bus, co.TPDO2_BASE + d.node, co.pack_pdo(d.mapping["tpdo2"], values))
         ft = self.config.ft_sensor
         if ft is not None and ft.bus == bus:
+            if not any(d.alive and d.enabled for d in self.drives):
+                # The brakes hold the arm: their torque is what gravity needs.
+                limits = self.plant.arm.torque_limits
+                hold = self.plant.arm.gravity_torques(self.plant.data.qpos)
+                self.plant.data.ctrl[:] = np.clip(hold, -limits, limits)
             reading = self.plant.read().wrench_S
             order = "<" if ft.byte_order == "little" else ">"
             to_counts = lambda v, s: np.clip(np.round(v / s), -32768, 32767).astype(int)  # noqa: E731
