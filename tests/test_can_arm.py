@@ -139,11 +139,12 @@ def test_host_stall_faults_the_drives_on_their_own(rig):
     X0 = plant.arm.tool_pose(FIG4_Q)
     for _ in range(20):
         loop.tick(X0)
-    time.sleep(0.2)  # the host stalls: no SYNC for 200 ms (drive watchdog: 50 ms)
+    time.sleep(0.3)  # the host stalls: no SYNC for 300 ms (drive watchdog: 100 ms)
     assert all(d.status == co.SW_FAULT for d in sim.drives)
-    # The first reading after the stall is the one queued before it; the next shows the faults.
+    # The drives' EMCY (SYNC timeout) is waiting for the host when it resumes.
     cycles = _run_until_stop(loop, supervisor, X0)
-    assert cycles <= 2 and "drive_fault" in supervisor.latched
+    assert cycles <= 2 and {"emergency", "drive_fault"} & set(supervisor.latched)
+    assert all(code.endswith("0x8240") for code in arm.emergencies())
 
 
 def test_no_unsafe_frame_is_ever_sent(rig):

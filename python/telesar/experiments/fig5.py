@@ -89,12 +89,16 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:
 
     # Settle, push, hold, let go, record.
     times, positions = [], []
-    while plant.time < SETTLE - 0.5 * plant.dt:
+    for _ in range(int(2 * SETTLE / plant.dt)):
+        if plant.time >= SETTLE - 0.5 * plant.dt:
+            break
         loop.tick(X0)
+    else:  # e.g. CAN drives that faulted: the plant no longer advances
+        raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
     x0 = plant.tool_position()  # rest position
     hand = PushingHand(u, x0, PUSH_DISTANCE)
     while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
-        if plant.time > TIMEOUT:
+        if plant.time > TIMEOUT or loop.ticks > 2 * TIMEOUT / plant.dt:
             raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
         p_tool, v_tool = plant.tool_position(), plant.tool_velocity()
         plant.push(hand.force(plant.time, p_tool, v_tool))

@@ -86,7 +86,8 @@ class CanArm:
 
     # Frames in.
     def _drain(self, deadline: float, until=lambda: False) -> None:
-        """Handles received frames until ``until()`` holds or the deadline passes."""
+        """Handles received frames until ``until()`` holds or the deadline passes, then
+        whatever else is already queued (heartbeats, EMCY), so that faults are current."""
         while True:
             got = False
             for name, bus in self.buses.items():
@@ -94,7 +95,7 @@ class CanArm:
                 if msg is not None:
                     got = True
                     self._handle(name, msg)
-            if until() or time.monotonic() > deadline:
+            if (until() or time.monotonic() > deadline) and not got:
                 return
             if not got:
                 time.sleep(5e-5)

@@ -9,7 +9,8 @@ one control period on each cycle's first SYNC (lockstep), with each drive's
 target torque when its operation is enabled and zero otherwise; while no drive
 is enabled the brakes hold the arm. Each drive
 has its own watchdog: no RPDO for ``rpdo_timeout_cycles`` SYNCs, or no SYNC
-for ``sync_timeout`` seconds of wall time, faults it (EMCY 0x8250 / 0x8240)
+for ``sync_timeout`` seconds of wall time (default 0.1 s: a Python host
+may pause for tens of ms), faults it (EMCY 0x8250 / 0x8240)
 and turns its torque off. Faults can be injected: kill a drive, EMCY.
 """
 
@@ -132,7 +133,7 @@ class SimulatedArm:
         plant: MujocoArm,
         channel_prefix: str = "telesar-",
         rpdo_timeout_cycles: int = 5,
-        sync_timeout: float = 0.05,
+        sync_timeout: float = 0.1,
     ) -> None:
         self.config, self.plant = config, plant
         self.buses = {

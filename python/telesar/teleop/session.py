@@ -116,6 +116,8 @@ def run(
         mapper = PaperMapping(geometry, q0)
     else:
         mapper = SwivelMapping(geometry)
+    if mapper is not None:
+        mapper(geometry.swivel(q0), plant.arm.tool_pose(q0), q0)  # warm start, before enabling
     with hil_backend(plant, robot_config) as arm:
         loop = ClosedLoop(arm, controller)
         return _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, duration, q0)
@@ -131,7 +133,11 @@ def _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, durat
     next_sensor, q_measured = 0.0, q0
     log = TeleopLog()
     end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
+    ticks, max_ticks = 0, int(2 * end / plant.dt) + 100
     while plant.time < end:
+        ticks += 1
+        if ticks > max_ticks:  # e.g. CAN drives that faulted: the plant no longer advances
+            raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
         t = plant.time
         X_op = operator_geometry().hand.tool_pose(motion.at(t))
         X_M = master.sample(t, X_op)
