@@ -97,6 +97,17 @@ def test_fig5_push_through_can_matches_the_direct_run():
     assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01
 
 
+def _running(rig):
+    """The rig enabled and held at the Fig. 4 pose for 20 supervised cycles."""
+    plant, sim, arm = rig
+    arm.enable()
+    loop, supervisor = _loop(plant, arm)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    for _ in range(20):
+        loop.tick(X0)
+    return plant, sim, arm, loop, supervisor, X0
+
+
 def _run_until_stop(loop, supervisor, X0, limit=400):
     for k in range(1, limit + 1):
         loop.tick(X0)
@@ -106,12 +117,7 @@ def _run_until_stop(loop, supervisor, X0, limit=400):
 
 
 def test_emergency_is_detected_and_stops(rig):
-    plant, sim, arm = rig
-    arm.enable()
-    loop, supervisor = _loop(plant, arm)
-    X0 = plant.arm.tool_pose(FIG4_Q)
-    for _ in range(20):
-        loop.tick(X0)
+    plant, sim, arm, loop, supervisor, X0 = _running(rig)
     sim.emergency("elbow")
     cycles = _run_until_stop(loop, supervisor, X0)
     assert cycles is not None and cycles <= 2
@@ -120,12 +126,7 @@ def test_emergency_is_detected_and_stops(rig):
 
 
 def test_killed_drive_is_detected_within_four_cycles(rig):
-    plant, sim, arm = rig
-    arm.enable()
-    loop, supervisor = _loop(plant, arm)
-    X0 = plant.arm.tool_pose(FIG4_Q)
-    for _ in range(20):
-        loop.tick(X0)
+    plant, sim, arm, loop, supervisor, X0 = _running(rig)
     sim.kill("shoulder_roll")
     cycles = _run_until_stop(loop, supervisor, X0)
     assert cycles is not None and cycles <= 4  # feedback stale after 3 missed cycles
@@ -133,12 +134,7 @@ def test_killed_drive_is_detected_within_four_cycles(rig):
 
 
 def test_host_stall_faults_the_drives_on_their_own(rig):
-    plant, sim, arm = rig
-    arm.enable()
-    loop, supervisor = _loop(plant, arm)
-    X0 = plant.arm.tool_pose(FIG4_Q)
-    for _ in range(20):
-        loop.tick(X0)
+    plant, sim, arm, loop, supervisor, X0 = _running(rig)
     time.sleep(0.3)  # the host stalls: no SYNC for 300 ms (drive watchdog: 100 ms)
     assert all(d.status == co.SW_FAULT for d in sim.drives)
     # The drives' EMCY (SYNC timeout) is waiting for the host when it resumes.
