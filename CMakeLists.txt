@@ -18,6 +18,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # The core: no Python, no MuJoCo.
 add_library(telesar_core STATIC
   cpp/src/model.cpp
+  cpp/src/model_io.cpp
   cpp/src/kinematics.cpp
   cpp/src/jacobian.cpp
   cpp/src/rnea.cpp

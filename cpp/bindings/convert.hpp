@@ -18,6 +18,8 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 // Converts obj to a C-contiguous float64 array or raises ValueError.
 inline Array as_array(const py::handle& obj, const char* name) {
   if (obj.is_none()) throw py::value_error(std::string(name) + " must be an array of floats, got None");
+  // A C-contiguous float64 ndarray is used as it is (no conversion call).
+  if (Array::check_(obj)) return py::reinterpret_borrow<Array>(obj);
   Array a = Array::ensure(obj);
   if (!a) throw py::value_error(std::string(name) + " must be an array of floats");
   return a;
@@ -46,7 +48,8 @@ Vec vector(const py::handle& obj, int n, const char* name, bool allow_nonfinite 
     throw py::value_error(std::string(name) + " must have shape (" + std::to_string(n) + ",), got " + shape_str(a));
   if (!allow_nonfinite) check_finite(a, name);
   Vec v(n);
-  for (int k = 0; k < n; ++k) v[k] = a.data()[k];
+  const double* d = a.data();
+  for (int k = 0; k < n; ++k) v[k] = d[k];
   return v;
 }
 
@@ -59,8 +62,9 @@ Mat matrix(const py::handle& obj, int rows, int cols, const char* name) {
                           std::to_string(cols) + "), got " + shape_str(a));
   check_finite(a, name);
   Mat m(rows, cols);
+  const double* d = a.data();
   for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) m(r, c) = a.data()[r * cols + c];
+    for (int c = 0; c < cols; ++c) m(r, c) = d[r * cols + c];
   return m;
 }
 
@@ -68,7 +72,8 @@ Mat matrix(const py::handle& obj, int rows, int cols, const char* name) {
 template <typename Vec>
 py::array_t<double> to_numpy(const Vec& v) {
   py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
-  for (Eigen::Index k = 0; k < v.size(); ++k) out.mutable_data()[k] = v[k];
+  double* d = out.mutable_data();
+  for (Eigen::Index k = 0; k < v.size(); ++k) d[k] = v[k];
   return out;
 }
 

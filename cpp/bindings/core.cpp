@@ -10,6 +10,7 @@
 #include "telesar/crba.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
+#include "telesar/model_io.hpp"
 #include "telesar/rnea.hpp"
 #include "telesar/so3.hpp"
 
@@ -83,6 +84,9 @@ void bind_arm(py::module_& m) {
             if (t.size() != 4) throw py::value_error("bad ArmModel state");
             return Arm(t[0].cast<std::vector<Link>>(), t[1].cast<int>(), t[2], t[3]);
           }))
+      .def(
+          "save", [](const Arm& a, const std::string& path) { telesar::save_arm_model(path, a.model); },
+          py::arg("path"), "Writes the model as a text file that C++ programs load (telesar/model_io.hpp).")
       .def_property_readonly("dof", [](const Arm& a) { return a.model.dof(); })
       .def_property_readonly("links", [](const Arm& a) { return a.model.links(); })
       .def_property_readonly("tool_link", [](const Arm& a) { return a.model.tool_link(); })
@@ -133,6 +137,7 @@ void bind_arm(py::module_& m) {
            [](Arm& a, const py::handle& q, const py::handle& qd) {
              const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");
              telesar::forward_kinematics(a.model, a.data, qv);
+             telesar::tool_jacobian(a.model, a.data);
              telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
              return cv::to_numpy(a.data.Jdot_qd_WT);
            },
@@ -183,6 +188,13 @@ PYBIND11_MODULE(_core, m) {
       py::arg("R"), "Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).");
   bind_link(m);
   bind_arm(m);
+  m.def(
+      "read_arm_file",
+      [](const std::string& path) {
+        const telesar::ArmModel a = telesar::load_arm_model(path);
+        return py::make_tuple(a.links(), a.tool_link(), cv::homogeneous(a.X_BT()), cv::to_numpy(a.gravity_W()));
+      },
+      py::arg("path"), "(links, tool_link, X_BT, gravity) of an arm file written by ArmModel.save.");
   bind_control(m);
   bind_safety(m);
 }

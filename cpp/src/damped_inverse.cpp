@@ -5,6 +5,43 @@
 #include <stdexcept>
 
 namespace telesar {
+namespace {
+
+// Cholesky factor L (lower) of a symmetric 6 x 6 A and the inverse of its
+// diagonal; false unless A is positive definite.
+bool cholesky(const Matrix6d& A, Matrix6d& L, Vector6d& inv_diag) {
+  for (int j = 0; j < 6; ++j) {
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    if (!(d > 0.0)) return false;  // also false for NaN
+    L(j, j) = std::sqrt(d);
+    inv_diag[j] = 1.0 / L(j, j);
+    for (int i = j + 1; i < 6; ++i) {
+      double v = A(i, j);
+      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
+      L(i, j) = v * inv_diag[j];
+    }
+  }
+  return true;
+}
+
+// x = (L L^T)^-1 b by forward and back substitution (in locals: no store-reload chains).
+Vector6d cholesky_solve(const Matrix6d& L, const Vector6d& inv_diag, const Vector6d& b) {
+  double x[6];
+  for (int i = 0; i < 6; ++i) {
+    double v = b[i];
+    for (int k = 0; k < i; ++k) v -= L(i, k) * x[k];
+    x[i] = v * inv_diag[i];
+  }
+  for (int i = 5; i >= 0; --i) {
+    double v = x[i];
+    for (int k = i + 1; k < 6; ++k) v -= L(k, i) * x[k];
+    x[i] = v * inv_diag[i];
+  }
+  return Vector6d(x[0], x[1], x[2], x[3], x[4], x[5]);
+}
+
+}  // namespace
 
 DampedInverse::DampedInverse(double threshold, double max_damping)
     : threshold_(threshold), max_damping_(max_damping), eig_(6), x_(VectorXq::Zero(6)) {
@@ -12,22 +49,57 @@ DampedInverse::DampedInverse(double threshold, double max_damping)
     throw std::invalid_argument("singularity threshold must be finite and > 0");
   if (!(std::isfinite(max_damping) && max_damping > 0.0))
     throw std::invalid_argument("max damping must be finite and > 0");
+  v_min_ = Vector6d::Constant(1.0 / std::sqrt(6.0));
 }
 
 const VectorXq& DampedInverse::solve(const Matrix6Xq& J, const Vector6d& b) {
+  // J J^T as a sum of fixed-size outer products (Eigen would take its GEMM path for a run-time depth).
+  JJt_.setZero();
+  for (Eigen::Index i = 0; i < J.cols(); ++i) {
+    const Vector6d c = J.col(i);
+    JJt_.noalias() += c * c.transpose();
+  }
+  // sigma_min >= threshold iff J J^T - threshold^2 I is positive definite.
+  const double t2 = threshold_ * threshold_;
+  if (!cholesky(JJt_ - t2 * Matrix6d::Identity(), L_, L_inv_diag_) || !cholesky(JJt_, L_, L_inv_diag_))
+    return solve_damped(J, b);
+  lambda_ = 0.0;
+  x_.noalias() = J.transpose().lazyProduct(cholesky_solve(L_, L_inv_diag_, b));
+  // One step of inverse iteration; the Rayleigh quotient bounds lambda_min from above.
+  const Vector6d w = cholesky_solve(L_, L_inv_diag_, v_min_);
+  const double norm = w.norm();
+  if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
+  sigma_min_ = std::sqrt(std::max(v_min_.dot(JJt_ * v_min_), t2));
+  return x_;
+}
+
+void DampedInverse::set_eigenvector_estimate(const Vector6d& v) {
+  // Entries that converge to 0 would become subnormal (and 100x slower) tick after tick: flush them.
+  for (int k = 0; k < 6; ++k) v_min_[k] = std::abs(v[k]) < 1e-150 ? 0.0 : v[k];
+}
+
+const VectorXq& DampedInverse::solve_damped(const Matrix6Xq& J, const Vector6d& b) {
   // Singular values of J from the eigenvalues of J J^T (6 x 6, fixed size).
-  const Matrix6d JJt = J * J.transpose();
-  eig_.compute(JJt);
+  eig_.compute(JJt_, Eigen::EigenvaluesOnly);
   const Vector6d& s2 = eig_.eigenvalues();
   sigma_min_ = std::sqrt(std::max(s2.minCoeff(), 0.0));
   const double ratio = sigma_min_ / threshold_;
   const double lambda2 = ratio < 1.0 ? (1.0 - ratio * ratio) * max_damping_ * max_damping_ : 0.0;
   lambda_ = std::sqrt(lambda2);
-  // y = (J J^T + lambda^2 I)^-1 b in the eigenbasis, then x = J^T y.
+  // x = J^T (J J^T + lambda^2 I)^-1 b; the eigenvector estimate follows by inverse iteration.
+  if (cholesky(JJt_ + lambda2 * Matrix6d::Identity(), L_, L_inv_diag_)) {
+    x_.noalias() = J.transpose().lazyProduct(cholesky_solve(L_, L_inv_diag_, b));
+    const Vector6d w = cholesky_solve(L_, L_inv_diag_, v_min_);
+    const double norm = w.norm();
+    if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
+    return x_;
+  }
+  // Not positive definite to rounding (or not finite): solve in the eigenbasis.
+  eig_.compute(JJt_);
   const Matrix6d& V = eig_.eigenvectors();
   Vector6d y = V.transpose() * b;
-  for (int k = 0; k < 6; ++k) y[k] /= std::max(s2[k] + lambda2, 1e-300);
-  x_ = J.transpose() * (V * y);
+  for (int k = 0; k < 6; ++k) y[k] /= std::max(eig_.eigenvalues()[k] + lambda2, 1e-300);
+  x_.noalias() = J.transpose().lazyProduct(V * y);
   return x_;
 }
 

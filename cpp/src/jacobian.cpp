@@ -1,6 +1,5 @@
 #include "telesar/jacobian.hpp"
 
-#include "telesar/kinematics.hpp"
 
 namespace telesar {
 
@@ -17,14 +16,27 @@ void tool_jacobian(const ArmModel& model, ArmData& data) {
 }
 
 void tool_jacobian_dot_qdot(const ArmModel& model, ArmData& data, const VectorXq& qd) {
-  // Tool-link motion with qdd = 0 and a still world.
-  forward_motion(model, data, qd, VectorXq::Zero(model.dof()), Vector3d::Zero());
+  // d/dt of column i: axis_i turns at omega_i, the anchor moves at v_anchor_i, the tool at
+  // v_T = J qd; so Jdot_i = [(omega_i x a_i) x (p_T - anchor_i) + a_i x (v_T - v_anchor_i); omega_i x a_i].
   const int k = model.tool_link();
-  const Vector3d& omega = data.omega_W[k];
-  const Vector3d& alpha = data.alpha_W[k];
-  const Vector3d r = data.X_WT.p - data.anchor_W[k];
-  data.Jdot_qd_WT.head<3>() = data.a_anchor_W[k] + alpha.cross(r) + omega.cross(omega.cross(r));
-  data.Jdot_qd_WT.tail<3>() = alpha;
+  const Vector3d p_WT = data.X_WT.p;
+  Vector3d v_T = Vector3d::Zero();
+  for (int i = 0; i <= k; ++i) v_T += data.J_WT.col(i).head<3>() * qd[i];
+  Vector3d omega = Vector3d::Zero(), v_anchor = Vector3d::Zero();
+  Vector3d a_lin = Vector3d::Zero(), a_ang = Vector3d::Zero();
+  for (int i = 0; i <= k; ++i) {
+    const Vector3d a = data.axis_W[i];
+    const Vector3d anchor = data.anchor_W[i];
+    if (i > 0) v_anchor += omega.cross(Vector3d(anchor - data.anchor_W[i - 1]));
+    omega += a * qd[i];
+    const Vector3d a_dot = omega.cross(a);
+    const Vector3d r = p_WT - anchor;
+    const Vector3d dv = v_T - v_anchor;
+    a_ang += a_dot * qd[i];
+    a_lin += (a_dot.cross(r) + a.cross(dv)) * qd[i];
+  }
+  data.Jdot_qd_WT.head<3>() = a_lin;
+  data.Jdot_qd_WT.tail<3>() = a_ang;
 }
 
 }  // namespace telesar

@@ -1,21 +1,31 @@
 #include "telesar/kinematics.hpp"
 
+#include <cmath>
+
 namespace telesar {
 
 void forward_kinematics(const ArmModel& model, ArmData& data, const VectorXq& q) {
-  const Pose world;
+  Matrix3d R_WP = Matrix3d::Identity();
+  Vector3d p_WP = Vector3d::Zero();
   for (int i = 0; i < model.dof(); ++i) {
     const Link& link = model.link(i);
-    const Pose& X_WP = (i == 0) ? world : data.X_WB[i - 1];
-    // Body frame before the joint moves, then the joint axis and anchor in W.
-    const Pose X_WB0 = X_WP * link.X_PB;
-    data.axis_W[i] = X_WB0.R * link.axis_B;
-    data.anchor_W[i] = X_WB0.p + X_WB0.R * link.anchor_B;
-    // Rotate the body about its anchor by q - q_ref.
+    // Body frame before the joint moves (its rotation skipped where X_PB has none).
+    const Matrix3d R0 = model.X_PB_rotates(i) ? Matrix3d(R_WP * link.X_PB.R) : R_WP;
+    const Vector3d p0 = p_WP + R_WP * link.X_PB.p;
+    const Vector3d a = R0 * link.axis_B;
+    data.axis_W[i] = a;
+    data.anchor_W[i] = p0 + R0 * link.anchor_B;
+    // Rotate by q - q_ref about the axis (Rodrigues on each column of R0):
+    // R e_k = c R0 e_k + s a x R0 e_k + (1 - c) axis_B[k] a.
+    const double angle = q[i] - link.q_ref;
+    const double s = std::sin(angle), c = std::cos(angle);
     Pose& X_WB = data.X_WB[i];
-    X_WB.R = X_WB0.R * Eigen::AngleAxisd(q[i] - link.q_ref, link.axis_B).toRotationMatrix();
+    for (int k = 0; k < 3; ++k)
+      X_WB.R.col(k) = c * R0.col(k) + s * a.cross(R0.col(k)) + ((1.0 - c) * link.axis_B[k]) * a;
     X_WB.p = data.anchor_W[i] - X_WB.R * link.anchor_B;
     data.com_W[i] = X_WB.p + X_WB.R * link.com_B;
+    R_WP = X_WB.R;
+    p_WP = X_WB.p;
   }
   data.X_WT = data.X_WB[model.tool_link()] * model.X_BT();
 }

@@ -47,7 +47,10 @@ ArmModel::ArmModel(std::vector<Link> links, int tool_link, const Pose& X_BT, con
   if (links_.empty() || links_.size() > static_cast<size_t>(kMaxDof))
     fail("ArmModel", "number of joints must be in [1, " + std::to_string(kMaxDof) + "], got " +
                          std::to_string(links_.size()));
-  for (size_t i = 0; i < links_.size(); ++i) check_link(links_[i], static_cast<int>(i));
+  for (size_t i = 0; i < links_.size(); ++i) {
+    check_link(links_[i], static_cast<int>(i));
+    rotates_.push_back(links_[i].X_PB.R != Matrix3d::Identity());
+  }
   if (tool_link_ < 0 || tool_link_ >= dof())
     fail("ArmModel", "tool_link must be in [0, " + std::to_string(dof() - 1) + "]");
   if (!is_rotation(X_BT_.R) || !X_BT_.p.allFinite()) fail("ArmModel", "X_BT is not a finite rigid transform");

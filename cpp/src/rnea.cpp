@@ -19,11 +19,12 @@ void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& 
   const int n = model.dof();
   for (int i = n - 1; i >= 0; --i) {
     const Link& link = model.link(i);
+    // Euler's equation in body axes: N = R (I_B alpha_B + omega_B x I_B omega_B).
     const Matrix3d& R = data.X_WB[i].R;
-    const Matrix3d I_W = R * link.I_com_B * R.transpose();
-    const Vector3d& w = data.omega_W[i];
+    const Vector3d w_B = R.transpose() * data.omega_W[i];
+    const Vector3d alpha_B = R.transpose() * data.alpha_W[i];
+    const Vector3d N = R * (link.I_com_B * alpha_B + w_B.cross(link.I_com_B * w_B));
     const Vector3d F = link.mass * data.a_com_W[i];
-    const Vector3d N = I_W * data.alpha_W[i] + w.cross(I_W * w);
     Vector3d& f = data.f_W[i];
     Vector3d& m = data.n_W[i];
     f = F;

@@ -163,6 +163,11 @@ class ArmModel(_core.ArmModel):
             raise ValueError(f"no MJCF file at '{path}'")
         return cls.from_mujoco(mujoco.MjModel.from_xml_path(os.fspath(path)), tool_site)
 
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> ArmModel:
+        """Reads an arm file written by :meth:`save` (the C++ programs' format)."""
+        return cls(*_core.read_arm_file(os.fspath(path)))
+
     def __repr__(self) -> str:
         return f"ArmModel(dof={self.dof}, joints={self.joint_names})"
 

@@ -1,39 +1,17 @@
 // The control tick's C++ guarantees: no heap allocation after set-up in any
 // algorithm or controller step, and the fail-safe on non-finite inputs.
 // Built and run by tests/test_core_no_alloc.py; exit 0 on success.
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 
+#include "../../cpp/bench/count_allocations.hpp"
 #include "telesar/crba.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/safety.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
-
-static std::atomic<long> g_allocations{0};
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const std::size_t a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 int main() {
   using namespace telesar;
@@ -75,7 +53,7 @@ int main() {
   target.X_WT0.p += Vector3d(0.01, -0.02, 0.005);
 
   // The algorithms and controller ticks, many times: no allocation allowed.
-  const long before = g_allocations.load();
+  const long before = telesar_bench::allocations();
   double checksum = 0.0;
   for (int k = 0; k < 1000; ++k) {
     q[k % 7] += 1e-3;
@@ -92,7 +70,7 @@ int main() {
     checksum += supervisor.check(q, qd, pd.last().tau, F, k % 100 == 0 ? kOverrun : 0u, 0).sum();
     if (k % 100 == 50) supervisor.reset();
   }
-  const long allocations = g_allocations.load() - before;
+  const long allocations = telesar_bench::allocations() - before;
   std::printf("allocations=%ld checksum=%.6f\n", allocations, checksum);
 
   // A non-finite input: zero torque, flagged; a finite tick afterwards recovers.

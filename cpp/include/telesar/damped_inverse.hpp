@@ -12,6 +12,15 @@ namespace telesar {
 // at least `threshold`; below it the damping grows smoothly,
 // lambda^2 = (1 - (sigma_min / threshold)^2) * max_damping^2 (Nakamura &
 // Hanafusa 1986), so x stays bounded through singularities.
+//
+// Cost: whether sigma_min >= threshold is decided exactly, without an
+// eigendecomposition, by a Cholesky factorisation of J J^T - threshold^2 I (it
+// succeeds iff sigma_min > threshold). If so, lambda = 0 and x comes from the
+// Cholesky factor of J J^T (hand-written 6 x 6 factorisations), and sigma_min is tracked by one step of inverse iteration
+// per solve, warm-started from the previous one: an upper bound on the true
+// value that converges to it while J changes smoothly. Otherwise (the damped
+// region) the eigenvalues of J J^T give sigma_min and lambda exactly, and x
+// comes from the Cholesky factor of J J^T + lambda^2 I.
 class DampedInverse {
  public:
   DampedInverse(double threshold, double max_damping);
@@ -21,15 +30,25 @@ class DampedInverse {
 
   double threshold() const { return threshold_; }
   double max_damping() const { return max_damping_; }
-  double sigma_min() const { return sigma_min_; }  // of the last J
-  double lambda() const { return lambda_; }        // damping of the last solve
+  // Smallest singular value of the last J: exact when damped (< threshold),
+  // else the inverse-iteration estimate (>= the true value, see above).
+  double sigma_min() const { return sigma_min_; }
+  double lambda() const { return lambda_; }  // damping of the last solve (exact)
+  bool damped() const { return lambda_ > 0.0; }
 
  private:
+  const VectorXq& solve_damped(const Matrix6Xq& J, const Vector6d& b);
+  void set_eigenvector_estimate(const Vector6d& v);
+
   double threshold_;
   double max_damping_;
   double sigma_min_ = 0.0;
   double lambda_ = 0.0;
+  Matrix6d JJt_;
+  Matrix6d L_;            // Cholesky factor of J J^T
+  Vector6d L_inv_diag_;   // 1 / diag(L_)
   Eigen::SelfAdjointEigenSolver<Matrix6d> eig_;
+  Vector6d v_min_;  // unit estimate of J J^T's eigenvector of the smallest eigenvalue
   VectorXq x_;
 };
 

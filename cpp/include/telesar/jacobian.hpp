@@ -12,8 +12,8 @@ void tool_jacobian(const ArmModel& model, ArmData& data);
 
 // (dJ_WT/dt) qd (6,): the tool's [point acceleration [m/s^2]; angular
 // acceleration [rad/s^2]] at qdd = 0, so that the classical acceleration is
-// J_WT qdd + Jdot_qd. Requires forward_kinematics(q); overwrites the motion
-// fields of data. Writes data.Jdot_qd_WT.
+// J_WT qdd + Jdot_qd. Requires forward_kinematics(q) and tool_jacobian (one
+// O(dof) pass, no link accelerations). Writes data.Jdot_qd_WT only.
 void tool_jacobian_dot_qdot(const ArmModel& model, ArmData& data, const VectorXq& qd);
 
 }  // namespace telesar

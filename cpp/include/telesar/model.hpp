@@ -49,9 +49,12 @@ class ArmModel {
   int tool_link() const { return tool_link_; }
   const Pose& X_BT() const { return X_BT_; }            // tool in its link's body frame
   const Vector3d& gravity_W() const { return gravity_W_; }  // [m/s^2]
+  // False where link i's X_PB.R is exactly the identity (forward kinematics skips it).
+  bool X_PB_rotates(int i) const { return rotates_[static_cast<size_t>(i)]; }
 
  private:
   std::vector<Link> links_;
+  std::vector<bool> rotates_;
   int tool_link_;
   Pose X_BT_;
   Vector3d gravity_W_;

@@ -1,0 +1,86 @@
+// Timing harness of the C++ benchmark: per-call wall time with the clock's own
+// cost subtracted, medians and tail percentiles, and heap allocations counted.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "count_allocations.hpp"
+
+namespace telesar_bench {
+
+using Clock = std::chrono::steady_clock;
+
+// What one case measured [ns per call].
+struct Stats {
+  std::string name;
+  double median_ns = 0, p999_ns = 0, mean_ns = 0, min_ns = 0;
+  long calls = 0;
+  double allocations_per_call = 0;
+};
+
+// Deterministic uniform numbers (splitmix64), the same on every platform.
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : state_(seed) {}
+  double uniform(double lo, double hi) {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return lo + (hi - lo) * static_cast<double>(z >> 11) * 0x1.0p-53;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+inline double percentile(std::vector<double>& sorted, double p) {
+  const size_t i = static_cast<size_t>(p * static_cast<double>(sorted.size() - 1) + 0.5);
+  return sorted[std::min(i, sorted.size() - 1)];
+}
+
+// Median cost of reading the clock twice [ns]: subtracted from every sample.
+inline double clock_overhead_ns() {
+  std::vector<double> s(20000);
+  for (double& v : s) {
+    const Clock::time_point a = Clock::now();
+    const Clock::time_point b = Clock::now();
+    v = std::chrono::duration<double, std::nano>(b - a).count();
+  }
+  std::sort(s.begin(), s.end());
+  return percentile(s, 0.5);
+}
+
+// Calls f(k) for k = 0..warmup+repeat-1 and times the last `repeat` calls one by one.
+template <typename F>
+Stats measure(const std::string& name, F&& f, long warmup, long repeat, double overhead_ns) {
+  std::vector<double> samples(static_cast<size_t>(repeat));
+  for (long k = 0; k < warmup; ++k) f(k);
+  const long before = allocations();
+  for (long k = 0; k < repeat; ++k) {
+    const Clock::time_point a = Clock::now();
+    f(warmup + k);
+    const Clock::time_point b = Clock::now();
+    samples[static_cast<size_t>(k)] =
+        std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+  }
+  const long allocated = allocations() - before;
+  Stats s;
+  s.name = name;
+  s.calls = repeat;
+  s.allocations_per_call = static_cast<double>(allocated) / static_cast<double>(repeat);
+  double sum = 0;
+  for (double v : samples) sum += v;
+  s.mean_ns = sum / static_cast<double>(repeat);
+  std::sort(samples.begin(), samples.end());
+  s.min_ns = samples.front();
+  s.median_ns = percentile(samples, 0.5);
+  s.p999_ns = percentile(samples, 0.999);
+  return s;
+}
+
+}  // namespace telesar_bench
