@@ -38,3 +38,21 @@ python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.
   cpp/bindings/bind_safety.cpp WITH_SOABI)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
 install(TARGETS _core DESTINATION telesar)
+
+# The C++ benchmark (no Python): telesar_bench MODEL; shipped in the wheel, run by `telesar bench`.
+option(TELESAR_BUILD_BENCHMARKS "Build the C++ benchmark program telesar_bench" OFF)
+if(TELESAR_BUILD_BENCHMARKS)
+  add_executable(telesar_bench cpp/bench/telesar_bench.cpp)
+  target_link_libraries(telesar_bench PRIVATE telesar_core)
+  if(SKBUILD)
+    install(TARGETS telesar_bench DESTINATION telesar/bin)
+  endif()
+endif()
+
+# Headers, static core and benchmark sources in the wheel: C++ programs (and the
+# Pinocchio comparison that `telesar bench` compiles) link the same core.
+if(SKBUILD)
+  install(TARGETS telesar_core ARCHIVE DESTINATION telesar/lib)
+  install(DIRECTORY cpp/include/telesar DESTINATION telesar/include)
+  install(DIRECTORY cpp/bench/ DESTINATION telesar/bench_src)
+endif()

@@ -14,13 +14,17 @@ namespace telesar_bench {
 
 using Clock = std::chrono::steady_clock;
 
-// What one case measured [ns per call].
+// What one case measured [ns per call]: the statistics of the round with the
+// lowest 99.9th percentile (the rounds differ by what else the machine did),
+// and that percentile in the worst round.
 struct Stats {
   std::string name;
-  double median_ns = 0, p999_ns = 0, mean_ns = 0, min_ns = 0;
+  double median_ns = 0, p999_ns = 0, mean_ns = 0, min_ns = 0, p999_worst_round_ns = 0;
   long calls = 0;
   double allocations_per_call = 0;
 };
+
+inline constexpr int kRounds = 5;
 
 // Deterministic uniform numbers (splitmix64), the same on every platform.
 class Random {
@@ -55,32 +59,40 @@ inline double clock_overhead_ns() {
   return percentile(s, 0.5);
 }
 
-// Calls f(k) for k = 0..warmup+repeat-1 and times the last `repeat` calls one by one.
+// Calls f(k) warmup times, then times `repeat` calls one by one in kRounds rounds.
 template <typename F>
 Stats measure(const std::string& name, F&& f, long warmup, long repeat, double overhead_ns) {
-  std::vector<double> samples(static_cast<size_t>(repeat));
+  const long per_round = repeat / kRounds;
+  std::vector<double> samples(static_cast<size_t>(per_round));
   for (long k = 0; k < warmup; ++k) f(k);
-  const long before = allocations();
-  for (long k = 0; k < repeat; ++k) {
-    const Clock::time_point a = Clock::now();
-    f(warmup + k);
-    const Clock::time_point b = Clock::now();
-    samples[static_cast<size_t>(k)] =
-        std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+  Stats best;
+  best.name = name;
+  best.p999_ns = 1e300;
+  long allocated = 0, k = warmup;
+  for (int round = 0; round < kRounds; ++round) {
+    const long before = allocations();
+    for (double& sample : samples) {
+      const Clock::time_point a = Clock::now();
+      f(k++);
+      const Clock::time_point b = Clock::now();
+      sample = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+    }
+    allocated += allocations() - before;
+    double sum = 0;
+    for (double v : samples) sum += v;
+    std::sort(samples.begin(), samples.end());
+    const double p999 = percentile(samples, 0.999);
+    best.p999_worst_round_ns = std::max(best.p999_worst_round_ns, p999);
+    if (p999 < best.p999_ns) {
+      best.p999_ns = p999;
+      best.median_ns = percentile(samples, 0.5);
+      best.mean_ns = sum / static_cast<double>(per_round);
+      best.min_ns = samples.front();
+    }
   }
-  const long allocated = allocations() - before;
-  Stats s;
-  s.name = name;
-  s.calls = repeat;
-  s.allocations_per_call = static_cast<double>(allocated) / static_cast<double>(repeat);
-  double sum = 0;
-  for (double v : samples) sum += v;
-  s.mean_ns = sum / static_cast<double>(repeat);
-  std::sort(samples.begin(), samples.end());
-  s.min_ns = samples.front();
-  s.median_ns = percentile(samples, 0.5);
-  s.p999_ns = percentile(samples, 0.999);
-  return s;
+  best.calls = per_round * kRounds;
+  best.allocations_per_call = static_cast<double>(allocated) / static_cast<double>(best.calls);
+  return best;
 }
 
 }  // namespace telesar_bench

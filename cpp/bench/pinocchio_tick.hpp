@@ -10,9 +10,14 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
+#if __has_include(<pinocchio/multibody/model.hpp>)  // Pinocchio 3
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/spatial/explog.hpp>
+#else  // Pinocchio 4
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
+#endif
 
 #include <Eigen/LU>
 

@@ -25,20 +25,17 @@ bool cholesky(const Matrix6d& A, Matrix6d& L, Vector6d& inv_diag) {
   return true;
 }
 
-// x = (L L^T)^-1 b by forward and back substitution (in locals: no store-reload chains).
-Vector6d cholesky_solve(const Matrix6d& L, const Vector6d& inv_diag, const Vector6d& b) {
-  double x[6];
+// x = (L L^T)^-1 b by forward and back substitution.
+Vector6d cholesky_solve(const Matrix6d& L, const Vector6d& inv_diag, Vector6d x) {
   for (int i = 0; i < 6; ++i) {
-    double v = b[i];
-    for (int k = 0; k < i; ++k) v -= L(i, k) * x[k];
-    x[i] = v * inv_diag[i];
+    for (int k = 0; k < i; ++k) x[i] -= L(i, k) * x[k];
+    x[i] *= inv_diag[i];
   }
   for (int i = 5; i >= 0; --i) {
-    double v = x[i];
-    for (int k = i + 1; k < 6; ++k) v -= L(k, i) * x[k];
-    x[i] = v * inv_diag[i];
+    for (int k = i + 1; k < 6; ++k) x[i] -= L(k, i) * x[k];
+    x[i] *= inv_diag[i];
   }
-  return Vector6d(x[0], x[1], x[2], x[3], x[4], x[5]);
+  return x;
 }
 
 }  // namespace
