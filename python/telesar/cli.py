@@ -183,9 +183,11 @@ def main(argv: list[str] | None = None) -> int:
         sub.add_argument("--out", required=True, help="output folder")
         sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
         sub.set_defaults(func=func)
+    from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw
 
     add_hw(commands)
+    add_bench(commands)
     sub = commands.add_parser("reproduce", help="every experiment of the paper and summary.md")
     sub.add_argument("--out", required=True, help="output folder")
     sub.set_defaults(func=reproduce)

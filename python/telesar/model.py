@@ -163,6 +163,10 @@ class ArmModel(_core.ArmModel):
             raise ValueError(f"no MJCF file at '{path}'")
         return cls.from_mujoco(mujoco.MjModel.from_xml_path(os.fspath(path)), tool_site)
 
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes the arm as a text file that C++ programs load (``telesar/model_io.hpp``)."""
+        super().save(os.fspath(path))
+
     @classmethod
     def load(cls, path: str | os.PathLike) -> ArmModel:
         """Reads an arm file written by :meth:`save` (the C++ programs' format)."""

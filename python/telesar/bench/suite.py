@@ -1,0 +1,227 @@
+"""The benchmark suite behind ``telesar bench``: the C++ tick, the Python step, the ticks a
+user would compose from MuJoCo or Pinocchio, and the closed-loop simulation, in one run."""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import tempfile
+import time
+import timeit
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from telesar.bench import native
+from telesar.bench.references import MujocoTick, PinocchioTick
+from telesar.control import ImpedanceController
+from telesar.model import load_arm
+from telesar.models import keyframe
+
+# Targets of the performance issue [ns, ratios ours/theirs, x real time].
+TARGETS = {
+    "tick_cpp_ns_median": ("<=", 1000.0),
+    "tick_cpp_ns_p999": ("<=", 3000.0),
+    "allocations_per_tick": ("==", 0.0),
+    "ratio_vs_pinocchio_cpp": ("<=", 1.0),
+    "step_python_ns_median": ("<=", 2000.0),
+    "ratio_vs_pinocchio_python": ("<=", 0.1),
+    "ratio_vs_mujoco_python": ("<=", 0.2),
+    "sim_real_time_factor": (">=", 100.0),
+}
+STATES = 64  # states cycled through by the Python timings
+SPREAD = 0.3  # [rad] states within this of the Fig. 4 posture (the paper's workspace)
+
+
+def machine() -> dict:
+    """CPU model, cores and the versions that the figures depend on."""
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    info = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+    }
+    try:
+        import pinocchio
+
+        info["pinocchio"] = pinocchio.__version__
+    except ImportError:
+        info["pinocchio"] = None
+    return info
+
+
+def states(arm, seed: int = 0) -> list[tuple]:
+    """(q, qd, F_ext, X0) near the Fig. 4 posture: seeded, away from singularities."""
+    rng = np.random.default_rng(seed)
+    q0 = keyframe("fig4")
+    X0 = arm.tool_pose(q0)
+    out = []
+    for _ in range(STATES):
+        q = np.clip(q0 + rng.uniform(-SPREAD, SPREAD, arm.dof), arm.lower_limits, arm.upper_limits)
+        force = np.concatenate([rng.uniform(-20, 20, 3), rng.uniform(-2, 2, 3)])
+        out.append((q, rng.uniform(-1, 1, arm.dof), force, X0))
+    return out
+
+
+def per_call_ns(f: Callable, pool: list[tuple], repeat: int) -> float:
+    """Median over `repeat` passes through the pool of the time per call [ns]."""
+
+    def one_pass() -> None:
+        for args in pool:
+            f(*args)
+
+    one_pass()  # warm-up
+    return float(np.median(timeit.repeat(one_pass, number=1, repeat=repeat)) / len(pool) * 1e9)
+
+
+def simulation_rtf() -> dict:
+    """Real-time factor of the closed-loop Fig. 5 push (ideal profile, x, Bd = 7.5)."""
+    from telesar.experiments.fig5 import run_case
+
+    start = time.perf_counter()
+    case = run_case("x", 7.5, "ideal")
+    wall = time.perf_counter() - start
+    simulated = float(case.t[-1] - case.t[0])
+    return {"loop_rtf": case.real_time_factor, "case_wall_s": wall, "recorded_s": simulated}
+
+
+def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] = print) -> dict:
+    """Runs the suite; the result dict (see ``telesar bench --help`` for its keys)."""
+    arm = load_arm()
+    controller = ImpedanceController(arm)
+    repeat_cpp, repeat_py = (20000, 20) if quick else (200000, 200)
+    result: dict = {"machine": machine(), "quick": quick, "notes": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        arm_file = Path(tmp) / "telesar_arm.txt"
+        arm.save(arm_file)
+        # The tick in C++, alone.
+        log("C++ tick (telesar_bench) ...")
+        ours = native.run_program(native.PROGRAM, arm_file, repeat_cpp)
+        result["cpp"] = ours["cases"]
+        result["tick_cpp_ns_median"] = ours["cases"]["tick"]["median_ns"]
+        result["tick_cpp_ns_p999"] = ours["cases"]["tick"]["p999_ns"]
+        result["allocations_per_tick"] = ours["cases"]["tick"]["allocations_per_call"]
+        # Both ticks in one binary with Pinocchio.
+        result["ratio_vs_pinocchio_cpp"] = None
+        if pinocchio:
+            try:
+                log("Pinocchio C++ reference (compiled once, cached) ...")
+                both = native.run_program(native.pinocchio_program(), arm_file, repeat_cpp)
+                cases = both["cases"]
+                result["pinocchio_cpp"] = {
+                    "impedance_step": cases["impedance_step"],
+                    "composed_tick": cases["pinocchio_composed_tick"],
+                    "rnea": cases["pinocchio_rnea"],
+                    "telesar_rnea": cases["rnea"],
+                    "max_torque_difference": both["max_torque_difference_vs_pinocchio"],
+                }
+                result["ratio_vs_pinocchio_cpp"] = (
+                    cases["impedance_step"]["median_ns"]
+                    / cases["pinocchio_composed_tick"]["median_ns"]
+                )
+            except native.BenchmarkUnavailable as why:
+                result["notes"].append(f"Pinocchio C++ reference skipped: {why}")
+    # The same tick from Python, ours and composed.
+    log("Python ticks ...")
+    pool = states(arm)
+    step = controller.step
+    result["step_python_ns_median"] = per_call_ns(step, pool, repeat_py)
+    mj = MujocoTick(controller)
+    result["mujoco_python_ns_median"] = per_call_ns(mj.tau, pool, repeat_py)
+    result["ratio_vs_mujoco_python"] = (
+        result["step_python_ns_median"] / result["mujoco_python_ns_median"]
+    )
+    result["ratio_vs_pinocchio_python"] = None
+    try:
+        pin_tick = PinocchioTick(controller)
+        result["pinocchio_python_ns_median"] = per_call_ns(pin_tick.tau, pool, repeat_py)
+        result["ratio_vs_pinocchio_python"] = (
+            result["step_python_ns_median"] / result["pinocchio_python_ns_median"]
+        )
+    except ImportError:
+        result["notes"].append("Pinocchio Python reference skipped: pin is not installed")
+    # The closed loop.
+    log("closed-loop Fig. 5 simulation ...")
+    result["simulation"] = simulation_rtf()
+    result["sim_real_time_factor"] = result["simulation"]["loop_rtf"]
+    result["compiler"] = _compiler_version()
+    return result
+
+
+def _compiler_version() -> str | None:
+    try:
+        run = subprocess.run(["g++", "--version"], capture_output=True, text=True)
+        return run.stdout.splitlines()[0] if run.returncode == 0 else None
+    except OSError:
+        return None
+
+
+def verdicts(result: dict) -> list[tuple[str, float | None, str, str]]:
+    """(key, value, target, "met" / "missed" / "n/a") for every target."""
+    rows = []
+    for key, (op, bound) in TARGETS.items():
+        value = result.get(key)
+        if value is None:
+            rows.append((key, None, f"{op} {bound:g}", "n/a"))
+            continue
+        met = {"<=": value <= bound, ">=": value >= bound, "==": value == bound}[op]
+        rows.append((key, value, f"{op} {bound:g}", "met" if met else "missed"))
+    return rows
+
+
+def format_table(result: dict) -> str:
+    """The terminal table: machine, every figure against its target, the C++ parts."""
+    m = result["machine"]
+    lines = [
+        f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, MuJoCo {m['mujoco']}, "
+        f"Pinocchio {m['pinocchio']}"
+    ]
+    lines.append(f"{'figure':<28}{'value':>14}  {'target':<10}{'':>7}")
+    for key, value, target, verdict in verdicts(result):
+        shown = "-" if value is None else f"{value:.4g}"
+        lines.append(f"{key:<28}{shown:>14}  {target:<10}{verdict:>7}")
+    lines.append("")
+    lines.append(f"{'C++ part':<28}{'median ns':>12}{'p99.9 ns':>12}")
+    for name, stats in result["cpp"].items():
+        lines.append(f"{name:<28}{stats['median_ns']:>12.0f}{stats['p999_ns']:>12.0f}")
+    if "pinocchio_cpp" in result:
+        p = result["pinocchio_cpp"]
+        lines.append(
+            f"{'pinocchio composed tick':<28}{p['composed_tick']['median_ns']:>12.0f}"
+            f"{p['composed_tick']['p999_ns']:>12.0f}"
+        )
+        lines.append(
+            f"{'pinocchio rnea':<28}{p['rnea']['median_ns']:>12.0f}{p['rnea']['p999_ns']:>12.0f}"
+        )
+        lines.append(
+            f"torques, ours vs Pinocchio (C++): max relative difference {p['max_torque_difference']:.1e}"
+        )
+    py = [
+        ("telesar step", "step_python_ns_median"),
+        ("MuJoCo composed", "mujoco_python_ns_median"),
+        ("Pinocchio composed", "pinocchio_python_ns_median"),
+    ]
+    lines.append(
+        "Python, per tick [ns]: "
+        + ", ".join(f"{label} {result[key]:.0f}" for label, key in py if key in result)
+    )
+    s = result["simulation"]
+    lines.append(
+        f"Fig. 5 closed loop: {s['loop_rtf']:.1f}x real time in the loop, "
+        f"case wall {s['case_wall_s']:.2f} s"
+    )
+    lines += [f"note: {n}" for n in result["notes"]]
+    return "\n".join(lines)
