@@ -207,7 +207,8 @@ def format_table(result: dict) -> str:
             f"{'pinocchio rnea':<28}{p['rnea']['median_ns']:>12.0f}{p['rnea']['p999_ns']:>12.0f}"
         )
         lines.append(
-            f"torques, ours vs Pinocchio (C++): max relative difference {p['max_torque_difference']:.1e}"
+            "torques, ours vs Pinocchio (C++): max relative difference "
+            f"{p['max_torque_difference']:.1e}"
         )
     py = [
         ("telesar step", "step_python_ns_median"),
