@@ -92,7 +92,7 @@ def fig5(args: argparse.Namespace) -> int:
     from telesar.control import OBSERVER_GAIN
 
     gain = {"none": None, "observer": OBSERVER_GAIN}[args.compensation]
-    results = run_fig5(args.out, profiles, _progress, gain)
+    results = run_fig5(args.out, profiles, _progress, gain, args.jobs)
     print(
         f"{'profile':<10}{'axis':<5}{'Bd':>6}{'x(0) [mm]':>10}{'overshoot':>10}{'theory':>8}"
         f"{'rms err':>9}{'settle [s]':>11}{'off-axis [mm]':>14}"
@@ -174,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         default="none",
         help="none: the paper's controller; observer: plus the momentum observer",
     )
+    sub.add_argument("--jobs", type=int, default=1, help="cases run in parallel (processes)")
     sub.set_defaults(func=fig5)
     for name, func, help_text in (
         ("fig7", fig7, "master-slave tracking along x (Fig. 7)"),

@@ -87,15 +87,27 @@ def per_call_ns(f: Callable, pool: list[tuple], repeat: int) -> float:
     return float(np.median(timeit.repeat(one_pass, number=1, repeat=repeat)) / len(pool) * 1e9)
 
 
-def simulation_rtf() -> dict:
-    """Real-time factor of the closed-loop Fig. 5 push (ideal profile, x, Bd = 7.5)."""
-    from telesar.experiments.fig5 import run_case
+def simulation_rtf(quick: bool = False) -> dict:
+    """Real-time factors of the closed-loop Fig. 5 pushes (ideal profile): the six cases in the
+    C++ loop (median, min) and one in the Python loop; and a Bd sweep on 1 and on every core."""
+    from telesar.experiments.fig5 import AXES, BD_VALUES, run_case
+    from telesar.experiments.sweep import sweep_fig5
 
-    start = time.perf_counter()
-    case = run_case("x", 7.5, "ideal")
-    wall = time.perf_counter() - start
-    simulated = float(case.t[-1] - case.t[0])
-    return {"loop_rtf": case.real_time_factor, "case_wall_s": wall, "recorded_s": simulated}
+    cpp = [run_case(a, b, "ideal", engine="cpp").real_time_factor for b in BD_VALUES for a in AXES]
+    python = run_case("x", BD_VALUES[0], "ideal", engine="python").real_time_factor
+    out = {
+        "cpp_loop_rtf_median": float(np.median(cpp)),
+        "cpp_loop_rtf_min": float(np.min(cpp)),
+        "python_loop_rtf": python,
+    }
+    Bd = [5.0, 10.0, 20.0, 30.0] if quick else [5.0, 7.5, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0]
+    jobs = os.cpu_count() or 1
+    for label, n in (("sweep_1_job_s", 1), (f"sweep_{jobs}_jobs_s", jobs)):
+        start = time.perf_counter()
+        sweep_fig5(Bd, axes=["x", "z"], jobs=n)
+        out[label] = time.perf_counter() - start
+    out["sweep_cases"] = 2 * len(Bd)
+    return out
 
 
 def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] = print) -> dict:
@@ -155,8 +167,8 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
         result["notes"].append("Pinocchio Python reference skipped: pin is not installed")
     # The closed loop.
     log("closed-loop Fig. 5 simulation ...")
-    result["simulation"] = simulation_rtf()
-    result["sim_real_time_factor"] = result["simulation"]["loop_rtf"]
+    result["simulation"] = simulation_rtf(quick)
+    result["sim_real_time_factor"] = result["simulation"]["cpp_loop_rtf_median"]
     result["compiler"] = _compiler_version()
     return result
 
@@ -221,8 +233,14 @@ def format_table(result: dict) -> str:
     )
     s = result["simulation"]
     lines.append(
-        f"Fig. 5 closed loop: {s['loop_rtf']:.1f}x real time in the loop, "
-        f"case wall {s['case_wall_s']:.2f} s"
+        f"Fig. 5 closed loop (ideal): C++ loop {s['cpp_loop_rtf_median']:.0f}x real time (median "
+        "of "
+        f"6 cases, min {s['cpp_loop_rtf_min']:.0f}x), Python loop {s['python_loop_rtf']:.0f}x"
+    )
+    sweeps = {k: v for k, v in s.items() if k.startswith("sweep_") and k.endswith("_s")}
+    lines.append(
+        f"sweep of {s['sweep_cases']} cases: "
+        + ", ".join(f"{k[6:-2].replace('_', ' ')} {v:.2f} s" for k, v in sweeps.items())
     )
     lines += [f"note: {n}" for n in result["notes"]]
     return "\n".join(lines)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,7 @@ from telesar import analysis
 from telesar.control import ImpedanceController
 from telesar.hw.rig import hil_backend
 from telesar.models import keyframe
-from telesar.sim import ClosedLoop, MujocoArm, PushingHand
+from telesar.sim import ClosedLoop, MujocoArm, PushingHand, rollout
 
 # The paper's cases [SI units].
 MD = 1.5  # [kg]
@@ -62,13 +63,19 @@ def run_case(
     control_rate: float = 1000.0,
     observer_gain: float | None = None,
     robot_config=None,
+    engine: str = "auto",
 ) -> Fig5Case:
     """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller, plus the
     momentum observer of bandwidth ``observer_gain`` [1/s] if given.
 
     With ``robot_config`` (a :class:`telesar.hw.RobotConfig`) the controller drives the arm
     through CanArm and simulated CiA 402 drives on virtual CAN buses (hardware in the loop).
+    ``engine``: "python" ticks through :class:`telesar.sim.ClosedLoop`; "cpp" runs the whole
+    loop in C++ (:mod:`telesar.sim.rollout`; exact sensors only); "auto" takes "cpp" where
+    it can.
     """
+    if engine not in ("auto", "python", "cpp"):
+        raise ValueError(f"unknown engine '{engine}'; choose auto, python or cpp")
     if axis not in AXES:
         raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
     plant = MujocoArm(profile, control_rate)
@@ -79,37 +86,19 @@ def run_case(
     q0 = keyframe("fig4")
     plant.reset(q0)
     with hil_backend(plant, robot_config) as arm:
-        return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0)
+        return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0, engine)
 
 
-def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:
+def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     """Settle, push, hold, let go and record; the metrics against theory."""
     X0 = plant.arm.tool_pose(q0)
     u = np.asarray(AXES[axis])
-
-    # Settle, push, hold, let go, record.
-    times, positions = [], []
-    for _ in range(int(2 * SETTLE / plant.dt)):
-        if plant.time >= SETTLE - 0.5 * plant.dt:
-            break
-        loop.tick(X0)
-    else:  # e.g. CAN drives that faulted: the plant no longer advances
-        raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
-    x0 = plant.tool_position()  # rest position
-    hand = PushingHand(u, x0, PUSH_DISTANCE)
-    while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
-        if plant.time > TIMEOUT or loop.ticks > 2 * TIMEOUT / plant.dt:
-            raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
-        p_tool, v_tool = plant.tool_position(), plant.tool_velocity()
-        plant.push(hand.force(plant.time, p_tool, v_tool))
-        if hand.release_time is not None:
-            if not times:
-                v0 = float(u @ v_tool)  # [m/s] at release
-            times.append(plant.time - hand.release_time)
-            positions.append(p_tool - x0)
-        loop.tick(X0)
-    t = np.array(times)
-    d = np.array(positions)
+    direct = loop.plant is plant and loop.supervisor is None and rollout.supports(plant)
+    if engine == "cpp" and not direct:
+        raise ValueError("the C++ loop needs the MuJoCo plant with exact sensors and no supervisor")
+    direct = direct and engine != "python"
+    simulate = _simulate_cpp if direct else _simulate_python
+    t, d, v0, x0, real_time_factor, saturated = simulate(plant, loop, X0, u, axis)
     x = d @ u
     # Theory from the measured state at release.
     x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t)
@@ -130,9 +119,9 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:
         "damping_ratio": analysis.damping_ratio(Md, Bd, Kd),
         "off_axis_drift_m": float(off_axis.max()),
         "rest_offset_from_target_m": rest_offset,
-        "saturated_ticks": loop.saturated_ticks,
+        "saturated_ticks": saturated,
         "compensation": "momentum_observer" if loop.controller.has_disturbance_observer else "none",
-        "backend": "mujoco" if loop.plant is plant else "can",
+        "backend": ("mujoco_cpp" if direct else "mujoco") if loop.plant is plant else "can",
     }
     return Fig5Case(
         axis,
@@ -143,9 +132,58 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0) -> Fig5Case:
         x_theory,
         off_axis,
         rest_offset,
-        loop.real_time_factor,
-        loop.saturated_ticks,
+        real_time_factor,
+        saturated,
         metrics,
+    )
+
+
+def _simulate_python(plant, loop, X0, u, axis):
+    """The push through ``loop`` (any arm interface), one Python tick at a time."""
+    times, positions = [], []
+    for _ in range(int(2 * SETTLE / plant.dt)):
+        if plant.time >= SETTLE - 0.5 * plant.dt:
+            break
+        loop.tick(X0)
+    else:  # e.g. CAN drives that faulted: the plant no longer advances
+        raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
+    x0 = plant.tool_position()  # rest position
+    hand = PushingHand(u, x0, PUSH_DISTANCE)
+    while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
+        if plant.time > TIMEOUT or loop.ticks > 2 * TIMEOUT / plant.dt:
+            raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
+        p_tool, v_tool = plant.tool_position(), plant.tool_velocity()
+        plant.push(hand.force(plant.time, p_tool, v_tool))
+        if hand.release_time is not None:
+            if not times:
+                v0 = float(u @ v_tool)  # [m/s] at release
+            times.append(plant.time - hand.release_time)
+            positions.append(p_tool - x0)
+        loop.tick(X0)
+    t, d = np.array(times), np.array(positions)
+    return t, d, v0, x0, loop.real_time_factor, loop.saturated_ticks
+
+
+def _simulate_cpp(plant, loop, X0, u, axis):
+    """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
+    loop_cpp = rollout.rollout(plant)
+    start = time.perf_counter()
+    ticks = loop_cpp.run_until(loop.controller, X0, SETTLE)
+    x0 = plant.tool_position()  # rest position
+    hand = PushingHand(u, x0, PUSH_DISTANCE)
+    record = loop_cpp.push(loop.controller, X0, hand, RECORD, TIMEOUT)
+    wall = time.perf_counter() - start
+    if record["timed_out"]:
+        raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
+    ticks += record["ticks"]
+    real_time_factor = ticks * plant.dt / wall if wall > 0 else float("nan")
+    return (
+        record["t"],
+        record["p_tool"] - x0,
+        record["v0"],
+        x0,
+        real_time_factor,
+        record["saturated_ticks"],
     )
 
 
@@ -170,19 +208,29 @@ def run_fig5(
     profiles: list[str],
     progress: Callable[[int, int, str], None] | None = None,
     observer_gain: float | None = None,
+    jobs: int = 1,
 ) -> list[Fig5Case]:
-    """Runs every case for ``profiles``; writes fig5.png, the CSVs and fig5_metrics.json to out."""
+    """Runs every case for ``profiles`` (``jobs`` processes at a time, see
+    :mod:`telesar.experiments.sweep`); writes fig5.png, the CSVs and fig5_metrics.json to out."""
+    from telesar.experiments.sweep import Fig5Task, run_tasks
     from telesar.plots import plot_fig5
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     todo = cases(profiles)
-    results = []
-    for i, (axis, Bd, profile) in enumerate(todo):
+    tasks = [Fig5Task(axis, Bd, profile, observer_gain=observer_gain) for axis, Bd, profile in todo]
+    if jobs > 1:
         if progress:
-            progress(i, len(todo), f"{profile} {axis} Bd={Bd:g}")
-        results.append(run_case(axis, Bd, profile, observer_gain=observer_gain))
-        write_case_csv(results[-1], out)
+            progress(0, len(todo), f"{len(todo)} cases on {jobs} processes")
+        results = run_tasks(tasks, jobs)
+    else:
+        results = []
+        for i, task in enumerate(tasks):
+            if progress:
+                progress(i, len(todo), f"{task.profile} {task.axis} Bd={task.Bd:g}")
+            results += run_tasks([task], 1)
+    for case in results:
+        write_case_csv(case, out)
     if progress:
         progress(len(todo), len(todo), "done")
     plot_fig5(results, out / "fig5.png")

@@ -1,5 +1,6 @@
 """MuJoCo simulation of the slave arm: physics profiles, the plant, the human hand, the loop."""
 
+from telesar.sim import rollout  # noqa: E402  (needs MujocoArm)
 from telesar.sim.human import PushingHand
 from telesar.sim.loop import ClosedLoop
 from telesar.sim.plant import ArmReading, MujocoArm
@@ -14,4 +15,5 @@ __all__ = [
     "apply_profile",
     "get_profile",
     "load_profiles",
+    "rollout",
 ]

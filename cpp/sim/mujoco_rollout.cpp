@@ -1,0 +1,89 @@
+#include "mujoco_rollout.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace telesar::sim {
+
+MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, double time)
+    : mj_(mj), plant_(plant), time_(time), q_(plant.nv), qd_(plant.nv),
+      jacp_(static_cast<size_t>(3 * plant.nv)) {
+  if (!mj.step || !mj.forward || !mj.jac_site) throw std::invalid_argument("MuJoCo functions missing");
+  if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
+      !(plant.timestep > 0.0))
+    throw std::invalid_argument("invalid MuJoCo plant");
+}
+
+void MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
+  // Read the sensors now (the last torque still applied).
+  mj_.forward(plant_.model, plant_.data);
+  Vector6d wrench_S;
+  for (int i = 0; i < plant_.nv; ++i) q_[i] = plant_.qpos[i], qd_[i] = plant_.qvel[i];
+  for (int k = 0; k < 3; ++k) {
+    wrench_S[k] = plant_.sensordata[plant_.force_adr + k];
+    wrench_S[3 + k] = plant_.sensordata[plant_.torque_adr + k];
+  }
+  const ImpedanceStep& step = controller.step_from_sensor(q_, qd_, wrench_S, target);
+  saturated_ += step.saturated != 0;
+  // Hold the torque over the control period.
+  for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = step.tau[i];
+  const bool split = mj_.forward_skip && mj_.integrate;
+  for (int s = 0; s < plant_.substeps; ++s) {
+    if (split) {
+      mj_.forward_skip(plant_.model, plant_.data, s == 0 ? mj_.stage_vel : 0, 1);
+      mj_.integrate(plant_.model, plant_.data);
+    } else {
+      mj_.step(plant_.model, plant_.data);
+    }
+    time_ += plant_.timestep;
+  }
+  // mj_step's own checks are skipped: stop on a diverged state instead.
+  for (int i = 0; i < plant_.nv; ++i)
+    if (!std::isfinite(plant_.qpos[i]) || !std::isfinite(plant_.qvel[i]))
+      throw std::runtime_error("the simulation diverged (non-finite joint state)");
+}
+
+long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end) {
+  long ticks = 0;
+  while (time_ < t_end - 0.5 * dt()) {
+    tick(controller, target);
+    ++ticks;
+  }
+  return ticks;
+}
+
+PushRecord MujocoRollout::push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
+                               double record, double timeout) {
+  PushRecord out;
+  const double* xpos = plant_.site_xpos + 3 * plant_.tool_site;
+  const double* com = plant_.xipos + 3 * plant_.hand_body;
+  double* xfrc = plant_.xfrc_applied + 6 * plant_.hand_body;
+  while (!hand.released() || time_ < hand.release_time() + record + 0.5 * dt()) {
+    if (time_ > timeout) {
+      out.timed_out = true;
+      break;
+    }
+    // The true tool state (MuJoCo's last kinematics) and the hand's force on it.
+    const Vector3d p(xpos[0], xpos[1], xpos[2]);
+    mj_.jac_site(plant_.model, plant_.data, jacp_.data(), nullptr, plant_.tool_site);
+    Vector3d v = Vector3d::Zero();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < plant_.nv; ++c) v[r] += jacp_[static_cast<size_t>(r * plant_.nv + c)] * plant_.qvel[c];
+    const Vector3d f = hand.force(time_, p, v);
+    const Vector3d r = p - Vector3d(com[0], com[1], com[2]);
+    const Vector3d torque = r.cross(f);
+    for (int k = 0; k < 3; ++k) xfrc[k] = f[k], xfrc[3 + k] = torque[k];
+    // Record from the release on.
+    if (hand.released()) {
+      if (out.t.empty()) out.v0 = hand.axis().dot(v);
+      out.t.push_back(time_ - hand.release_time());
+      out.p_WT.push_back(p);
+    }
+    tick(controller, target);
+    ++out.ticks;
+  }
+  out.saturated_ticks = saturated_;
+  return out;
+}
+
+}  // namespace telesar::sim

@@ -1,0 +1,89 @@
+// The MuJoCo closed loop in C++: the Fig. 5 push with no Python in the ticks.
+//
+// MuJoCo is reached through its C functions by pointer (resolved by the Python
+// side from the mujoco wheel's library) and through views into one mjData (the
+// numpy arrays' buffers): no MuJoCo header is needed to build, and the core
+// stays free of MuJoCo. Each tick does what telesar.sim.ClosedLoop does with a
+// MujocoArm of exact sensors (the "ideal" profile): mj_forward, read q, qd and
+// the wrist F/T sensor, ImpedanceController::step_from_sensor, then the torque
+// held over `substeps` mj_step calls.
+#pragma once
+
+#include <vector>
+
+#include "pushing_hand.hpp"
+#include "telesar/impedance.hpp"
+
+namespace telesar::sim {
+
+// MuJoCo's C API as plain function pointers (mjModel / mjData as void*).
+// With forward_skip and integrate (the model's integrator: mj_Euler or
+// mj_implicit), a physics step is mj_forwardSkip + integrate without the
+// sensors (read once per tick, by mj_forward), and the first step of a tick
+// reuses the position and velocity stages of that mj_forward: the same
+// numbers as mj_step, less work. Without them every step is mj_step.
+struct MujocoFunctions {
+  void (*step)(const void* m, void* d) = nullptr;     // mj_step
+  void (*forward)(const void* m, void* d) = nullptr;  // mj_forward
+  void (*jac_site)(const void* m, const void* d, double* jacp, double* jacr, int site) = nullptr;  // mj_jacSite
+  void (*forward_skip)(const void* m, void* d, int skip_stage, int skip_sensor) = nullptr;  // mj_forwardSkip
+  void (*integrate)(const void* m, void* d) = nullptr;  // mj_Euler or mj_implicit
+  int stage_vel = 2;                                    // mjSTAGE_VEL
+};
+
+// Buffers of one mjData and the indices the loop needs (checked by the caller).
+struct MujocoPlant {
+  const void* model = nullptr;
+  void* data = nullptr;
+  int nv = 0;                      // = the arm's dof (one hinge per joint)
+  double timestep = 0.0;           // [s] m->opt.timestep
+  int substeps = 1;                // physics steps per control period
+  int tool_site = 0, hand_body = 0;
+  int force_adr = 0, torque_adr = 0;  // sensordata addresses of the F/T sensor
+  double* qpos = nullptr;          // (nv,)
+  double* qvel = nullptr;          // (nv,)
+  double* ctrl = nullptr;          // (nv,) one motor per joint
+  double* xfrc_applied = nullptr;  // (nbody, 6)
+  const double* sensordata = nullptr;
+  const double* site_xpos = nullptr;  // (nsite, 3)
+  const double* xipos = nullptr;      // (nbody, 3)
+};
+
+// What the push recorded after the release (t = 0 at the release).
+struct PushRecord {
+  std::vector<double> t;        // [s]
+  std::vector<Vector3d> p_WT;   // [m] true tool positions
+  double v0 = 0.0;              // [m/s] tool velocity along the axis at the release
+  long ticks = 0;               // control ticks run
+  long saturated_ticks = 0;     // ticks with a torque at its limit since the rollout began
+  bool timed_out = false;       // the hand never let go before `timeout`
+};
+
+class MujocoRollout {
+ public:
+  // time: the mjData's current time [s] (kept here as MuJoCo advances it).
+  MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, double time);
+
+  // Ticks towards target until the time reaches t_end (within half a period). Returns ticks run.
+  long run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end);
+
+  // The push: the hand's force from the true tool state, then a tick, until `record` [s]
+  // after the release (or until time > timeout [s]).
+  PushRecord push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
+                  double record, double timeout);
+
+  double time() const { return time_; }
+  double dt() const { return plant_.timestep * plant_.substeps; }  // [s] control period
+
+ private:
+  void tick(ImpedanceController& controller, const ImpedanceTarget& target);
+
+  MujocoFunctions mj_;
+  MujocoPlant plant_;
+  double time_;
+  long saturated_ = 0;
+  VectorXq q_, qd_;
+  std::vector<double> jacp_;  // (3, nv) row-major
+};
+
+}  // namespace telesar::sim
