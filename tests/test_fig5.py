@@ -89,3 +89,13 @@ def test_observer_brings_the_realistic_response_towards_theory(fig5_run, tmp_pat
     compensated = run_case("x", 30.0, "realistic", observer_gain=OBSERVER_GAIN).metrics
     assert compensated["compensation"] == "momentum_observer"
     assert compensated["rms_error_vs_theory"] < 0.5 * plain["rms_error_vs_theory"]
+
+
+def test_sweep_results_do_not_depend_on_the_number_of_processes():
+    from telesar.experiments.sweep import sweep_fig5
+
+    one = sweep_fig5([10.0, 30.0], axes=["x"], jobs=1)
+    two = sweep_fig5([10.0, 30.0], axes=["x"], jobs=2)
+    assert one == two and [m["Bd"] for m in one] == [10.0, 30.0]
+    with pytest.raises(ValueError, match="jobs"):
+        sweep_fig5([10.0], jobs=0)

@@ -204,3 +204,57 @@ def test_pickle_and_deepcopy_round_trip(model_case):
                 atol=1e-12,
             )
             np.testing.assert_allclose(other.tool_pose(q), arm.tool_pose(q), atol=1e-14)
+
+
+def test_arm_file_round_trip(model_case, tmp_path):
+    _, model = model_case
+    arm = telesar.ArmModel.from_mujoco(model)
+    path = tmp_path / "arm.txt"
+    arm.save(path)
+    other = telesar.ArmModel.load(path)
+    assert type(other) is telesar.ArmModel and other.joint_names == arm.joint_names
+    np.testing.assert_array_equal(other.lower_limits, arm.lower_limits)
+    np.testing.assert_array_equal(other.torque_limits, arm.torque_limits)
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        q, qd, qdd = rng.normal(size=(3, arm.dof))
+        f = rng.normal(size=6)
+        # 17 significant digits: the same doubles back (axes re-normalised to roundoff).
+        np.testing.assert_allclose(
+            other.inverse_dynamics(q, qd, qdd, f),
+            arm.inverse_dynamics(q, qd, qdd, f),
+            rtol=1e-14,
+            atol=1e-13,
+        )
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda t: t.replace("telesar_arm 1", "telesar_arm 2"), "unsupported format version"),
+        (lambda t: t.replace("dof 7", "dof seven"), "line 2: 'seven' is not a number"),
+        (lambda t: t.replace("tool_link", "tool"), "line 3: expected 'tool_link'"),
+        (lambda t: t.rsplit("tau_max", 1)[0], "expected 'tau_max', got the end of the file"),
+        (
+            lambda t: t.replace("mass 0.59999999999999998", "mass -1", 1),
+            "mass must be finite and >= 0",
+        ),
+        (lambda t: t.replace("axis_B 0 -1 0", "axis_B 0 -1"), "'axis_B' needs 3 value"),
+    ],
+)
+def test_broken_arm_files_are_refused_with_the_line(tmp_path, edit, message):
+    path = tmp_path / "arm.txt"
+    telesar.load_arm().save(path)
+    path.write_text(edit(path.read_text()))
+    with pytest.raises(ValueError, match=message):
+        telesar.ArmModel.load(path)
+
+
+def test_arm_file_errors(tmp_path):
+    with pytest.raises(ValueError, match="cannot read the arm model"):
+        telesar.ArmModel.load(tmp_path / "missing.txt")
+    links = telesar.load_arm().links
+    links[0].joint_name = "two words"
+    arm = telesar.ArmModel(links, 6, np.eye(4), [0, 0, -9.81])
+    with pytest.raises(ValueError, match="must be one word"):
+        arm.save(tmp_path / "arm.txt")

@@ -8,16 +8,20 @@ namespace telesar {
 namespace {
 
 // Cholesky factor L (lower) of a symmetric 6 x 6 A and the inverse of its
-// diagonal; false unless A is positive definite.
+// diagonal; false unless A is positive definite. Unrolled: a chain of 6 sqrt.
 bool cholesky(const Matrix6d& A, Matrix6d& L, Vector6d& inv_diag) {
+#pragma GCC unroll 6
   for (int j = 0; j < 6; ++j) {
     double d = A(j, j);
+#pragma GCC unroll 6
     for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
     if (!(d > 0.0)) return false;  // also false for NaN
     L(j, j) = std::sqrt(d);
     inv_diag[j] = 1.0 / L(j, j);
+#pragma GCC unroll 6
     for (int i = j + 1; i < 6; ++i) {
       double v = A(i, j);
+#pragma GCC unroll 6
       for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
       L(i, j) = v * inv_diag[j];
     }
@@ -25,17 +29,21 @@ bool cholesky(const Matrix6d& A, Matrix6d& L, Vector6d& inv_diag) {
   return true;
 }
 
-// x = (L L^T)^-1 b by forward and back substitution.
-Vector6d cholesky_solve(const Matrix6d& L, const Vector6d& inv_diag, Vector6d x) {
-  for (int i = 0; i < 6; ++i) {
-    for (int k = 0; k < i; ++k) x[i] -= L(i, k) * x[k];
-    x[i] *= inv_diag[i];
+// L^-1 of a lower-triangular L given 1 / diag(L) (lower-triangular too).
+Matrix6d lower_inverse(const Matrix6d& L, const Vector6d& inv_diag) {
+  Matrix6d X = Matrix6d::Zero();
+#pragma GCC unroll 6
+  for (int j = 0; j < 6; ++j) {
+    X(j, j) = inv_diag[j];
+#pragma GCC unroll 6
+    for (int i = j + 1; i < 6; ++i) {
+      double v = 0.0;
+#pragma GCC unroll 6
+      for (int k = j; k < i; ++k) v -= L(i, k) * X(k, j);
+      X(i, j) = v * inv_diag[i];
+    }
   }
-  for (int i = 5; i >= 0; --i) {
-    for (int k = i + 1; k < 6; ++k) x[i] -= L(k, i) * x[k];
-    x[i] *= inv_diag[i];
-  }
-  return x;
+  return X;
 }
 
 }  // namespace
@@ -50,20 +58,30 @@ DampedInverse::DampedInverse(double threshold, double max_damping)
 }
 
 const VectorXq& DampedInverse::solve(const Matrix6Xq& J, const Vector6d& b) {
-  // J J^T as a sum of fixed-size outer products (Eigen would take its GEMM path for a run-time depth).
-  JJt_.setZero();
-  for (Eigen::Index i = 0; i < J.cols(); ++i) {
+  // J J^T from its first six columns as a fixed-size product, plus the others' outer products
+  // (Eigen would take its GEMM path for a run-time depth).
+  const Matrix6d J6 = J.leftCols<6>();
+  JJt_.noalias() = J6 * J6.transpose();
+  for (Eigen::Index i = 6; i < J.cols(); ++i) {
     const Vector6d c = J.col(i);
     JJt_.noalias() += c * c.transpose();
   }
-  // sigma_min >= threshold iff J J^T - threshold^2 I is positive definite.
+  // Certify sigma_min >= threshold. With J J^T = L L^T, sigma_min^-2 = |L^-1|_2^2 <= |L^-1|_F^2,
+  // so |L^-1|_F < 1 / threshold suffices; else (near the threshold) J J^T - threshold^2 I
+  // must be positive definite, which is also necessary.
   const double t2 = threshold_ * threshold_;
-  if (!cholesky(JJt_ - t2 * Matrix6d::Identity(), L_, L_inv_diag_) || !cholesky(JJt_, L_, L_inv_diag_))
-    return solve_damped(J, b);
+  if (!cholesky(JJt_, L_, L_inv_diag_)) return solve_damped(J, b);
+  L_inv_ = lower_inverse(L_, L_inv_diag_);
+  if (L_inv_.squaredNorm() * t2 >= 1.0) {
+    Matrix6d L_shifted;
+    Vector6d inv_diag_shifted;
+    if (!cholesky(JJt_ - t2 * Matrix6d::Identity(), L_shifted, inv_diag_shifted)) return solve_damped(J, b);
+  }
   lambda_ = 0.0;
-  x_.noalias() = J.transpose().lazyProduct(cholesky_solve(L_, L_inv_diag_, b));
+  const Vector6d y = L_inv_.transpose() * (L_inv_ * b);
+  x_.noalias() = J.transpose().lazyProduct(y);
   // One step of inverse iteration; the Rayleigh quotient bounds lambda_min from above.
-  const Vector6d w = cholesky_solve(L_, L_inv_diag_, v_min_);
+  const Vector6d w = L_inv_.transpose() * (L_inv_ * v_min_);
   const double norm = w.norm();
   if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
   sigma_min_ = std::sqrt(std::max(v_min_.dot(JJt_ * v_min_), t2));
@@ -85,8 +103,10 @@ const VectorXq& DampedInverse::solve_damped(const Matrix6Xq& J, const Vector6d& 
   lambda_ = std::sqrt(lambda2);
   // x = J^T (J J^T + lambda^2 I)^-1 b; the eigenvector estimate follows by inverse iteration.
   if (cholesky(JJt_ + lambda2 * Matrix6d::Identity(), L_, L_inv_diag_)) {
-    x_.noalias() = J.transpose().lazyProduct(cholesky_solve(L_, L_inv_diag_, b));
-    const Vector6d w = cholesky_solve(L_, L_inv_diag_, v_min_);
+    L_inv_ = lower_inverse(L_, L_inv_diag_);
+    const Vector6d y = L_inv_.transpose() * (L_inv_ * b);
+    x_.noalias() = J.transpose().lazyProduct(y);
+    const Vector6d w = L_inv_.transpose() * (L_inv_ * v_min_);
     const double norm = w.norm();
     if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
     return x_;

@@ -99,14 +99,16 @@ class Reader {
 }  // namespace
 
 void write_arm_model(std::ostream& out, const ArmModel& model) {
+  // Refuse before writing anything: a name must be one word.
+  for (const Link& l : model.links())
+    if (l.joint_name.empty() || l.joint_name.find_first_of(" \t\r\n") != std::string::npos)
+      throw std::invalid_argument("joint name '" + l.joint_name + "' cannot be written: it must be one word");
   out << kMagic << ' ' << kVersion << '\n';
   out << "dof " << model.dof() << '\n' << "tool_link " << model.tool_link() << '\n';
   put(out, "X_BT", model.X_BT().R, model.X_BT().p);
   const Vector3d& g = model.gravity_W();
   out << "gravity_W " << num(g[0]) << ' ' << num(g[1]) << ' ' << num(g[2]) << '\n';
   for (const Link& l : model.links()) {
-    if (l.joint_name.empty() || l.joint_name.find_first_of(" \t\r\n") != std::string::npos)
-      throw std::invalid_argument("joint name '" + l.joint_name + "' cannot be written: it must be one word");
     out << "link " << l.joint_name << '\n';
     put(out, "X_PB", l.X_PB.R, l.X_PB.p);
     out << "axis_B " << num(l.axis_B[0]) << ' ' << num(l.axis_B[1]) << ' ' << num(l.axis_B[2]) << '\n';
@@ -152,9 +154,11 @@ ArmModel read_arm_model(std::istream& in) {
 }
 
 void save_arm_model(const std::string& path, const ArmModel& model) {
+  std::ostringstream text;
+  write_arm_model(text, model);
   std::ofstream out(path);
   if (!out) throw std::invalid_argument("cannot write the arm model to '" + path + "'");
-  write_arm_model(out, model);
+  out << text.str();
   if (!out) throw std::invalid_argument("cannot write the arm model to '" + path + "'");
 }
 

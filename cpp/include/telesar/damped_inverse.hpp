@@ -14,9 +14,11 @@ namespace telesar {
 // Hanafusa 1986), so x stays bounded through singularities.
 //
 // Cost: whether sigma_min >= threshold is decided exactly, without an
-// eigendecomposition, by a Cholesky factorisation of J J^T - threshold^2 I (it
-// succeeds iff sigma_min > threshold). If so, lambda = 0 and x comes from the
-// Cholesky factor of J J^T (hand-written 6 x 6 factorisations), and sigma_min is tracked by one step of inverse iteration
+// eigendecomposition: the Cholesky factor L of J J^T gives sigma_min >=
+// 1 / |L^-1|_F, which settles it unless sigma_min is within a factor sqrt(6)
+// of the threshold; there a Cholesky factorisation of J J^T - threshold^2 I
+// decides (it succeeds iff sigma_min > threshold). If so, lambda = 0 and x
+// comes from L^-1 (hand-written 6 x 6 factorisations), and sigma_min is tracked by one step of inverse iteration
 // per solve, warm-started from the previous one: an upper bound on the true
 // value that converges to it while J changes smoothly. Otherwise (the damped
 // region) the eigenvalues of J J^T give sigma_min and lambda exactly, and x
@@ -45,7 +47,7 @@ class DampedInverse {
   double sigma_min_ = 0.0;
   double lambda_ = 0.0;
   Matrix6d JJt_;
-  Matrix6d L_;            // Cholesky factor of J J^T
+  Matrix6d L_, L_inv_;    // Cholesky factor of J J^T and its inverse
   Vector6d L_inv_diag_;   // 1 / diag(L_)
   Eigen::SelfAdjointEigenSolver<Matrix6d> eig_;
   Vector6d v_min_;  // unit estimate of J J^T's eigenvector of the smallest eigenvalue

@@ -4,13 +4,13 @@
 // format is line-based, every number printed with 17 significant digits (an
 // exact round trip) and infinite limits as inf / -inf:
 //   telesar_arm 1
-//   dof <n>  tool_link <k>
-//   X_BT <R row-major (9)> <p (3)>      gravity_W <3>           [m/s^2]
-//   link <joint_name>                    (n times, in chain order)
-//     X_PB <12>  axis_B <3>  anchor_B <3> [m]  q_ref [rad]  mass [kg]  com_B <3> [m]
-//     I_com_B <9> [kg m^2]  armature [kg m^2]  damping [N m s/rad]
-//     friction_loss [N m]  q_min q_max [rad]  tau_max [N m]
-// Each key starts a line; keys appear in this order.
+//   dof <n> / tool_link <k>
+//   X_BT <R row-major (9)> <p (3)> / gravity_W <3> [m/s^2]
+//   link <joint_name, one word>          (n times, in chain order), then one line each:
+//     X_PB <12> / axis_B <3> / anchor_B <3> [m] / q_ref [rad] / mass [kg] / com_B <3> [m] /
+//     I_com_B <9> [kg m^2] / armature [kg m^2] / damping [N m s/rad] /
+//     friction_loss [N m] / q_min [rad] / q_max [rad] / tau_max [N m]
+// One key and its values per line, in this order; blank lines are skipped.
 #pragma once
 
 #include <istream>

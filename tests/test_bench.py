@@ -1,0 +1,113 @@
+"""The benchmark suite: its references compute our torques, the C++ program runs without Python
+and allocates nothing, and ``telesar bench`` writes the documented JSON. No speed is asserted."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import telesar
+from telesar.bench import native, suite
+from telesar.cli import main
+from telesar.bench.references import MujocoTick, PinocchioTick
+
+HAS_PIN = importlib.util.find_spec("pinocchio") is not None
+
+
+@pytest.fixture(scope="module")
+def arm_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bench") / "arm.txt"
+    telesar.load_arm().save(path)
+    return path
+
+
+def _check_references_match(reference_class):
+    arm = telesar.load_arm()
+    ctrl = telesar.ImpedanceController(arm)
+    reference = reference_class(ctrl)
+    for q, qd, f, X0 in suite.states(arm, seed=5)[:30]:
+        ctrl.step(q, qd, f, X0)
+        ours = ctrl.last.tau_request
+        assert ctrl.last.damping == 0.0  # the states are away from singularities
+        np.testing.assert_allclose(
+            reference.tau(q, qd, f, X0), ours, rtol=0, atol=1e-9 * max(1, abs(ours).max())
+        )
+
+
+def test_mujoco_composed_tick_gives_our_torques():
+    _check_references_match(MujocoTick)
+
+
+@pytest.mark.skipif(not HAS_PIN, reason="needs the pin package")
+def test_pinocchio_composed_tick_gives_our_torques():
+    _check_references_match(PinocchioTick)
+
+
+def test_cpp_program_runs_without_python_and_allocates_nothing(arm_file):
+    assert native.PROGRAM.is_file()
+    if shutil.which("ldd"):
+        libraries = subprocess.run(
+            ["ldd", str(native.PROGRAM)], capture_output=True, text=True
+        ).stdout
+        assert "python" not in libraries.lower()
+    report = native.run_program(native.PROGRAM, arm_file, repeat=5000)
+    assert report["dof"] == 7 and report["repeat"] == 5000
+    for name in ("tick", "tick_at_rest", "impedance_step", "rnea", "jacobian", "damped_solve_6x6"):
+        case = report["cases"][name]
+        assert case["calls"] == 5000 and case["allocations_per_call"] == 0.0
+        assert 0 < case["median_ns"] <= case["p999_ns"] <= case["p999_worst_round_ns"]
+    assert np.isfinite(report["checksum"])
+
+
+def test_cpp_program_refuses_bad_arguments(arm_file, tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("not an arm\n")
+    for args in ([str(bad)], [str(arm_file), "--repeat", "10"], [str(arm_file), "--bogus"], []):
+        run = subprocess.run([str(native.PROGRAM), *args], capture_output=True, text=True)
+        assert run.returncode == 2 and "telesar_bench:" in run.stderr
+
+
+@pytest.mark.skipif(not HAS_PIN or shutil.which("g++") is None, reason="needs pin and g++")
+def test_pinocchio_cpp_reference_gives_our_torques(arm_file):
+    report = native.run_program(native.pinocchio_program(), arm_file, repeat=5000)
+    assert report["max_torque_difference_vs_pinocchio"] < 1e-9
+    for name in ("pinocchio_composed_tick", "pinocchio_rnea", "impedance_step"):
+        assert report["cases"][name]["allocations_per_call"] == 0.0
+
+
+def test_verdicts_compare_with_the_targets():
+    result = {key: None for key in suite.TARGETS}
+    result.update(tick_cpp_ns_median=900.0, tick_cpp_ns_p999=3500.0, sim_real_time_factor=150.0)
+    rows = {key: verdict for key, _, _, verdict in suite.verdicts(result)}
+    assert rows["tick_cpp_ns_median"] == "met" and rows["tick_cpp_ns_p999"] == "missed"
+    assert rows["sim_real_time_factor"] == "met" and rows["ratio_vs_pinocchio_cpp"] == "n/a"
+
+
+def test_bench_command_writes_the_documented_json(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--quick", "--no-pinocchio", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    for key in (
+        "tick_cpp_ns_median",
+        "tick_cpp_ns_p999",
+        "step_python_ns_median",
+        "ratio_vs_mujoco_python",
+        "ratio_vs_pinocchio_python",
+        "ratio_vs_pinocchio_cpp",
+        "sim_real_time_factor",
+        "allocations_per_tick",
+        "machine",
+    ):
+        assert key in result
+    assert result["ratio_vs_pinocchio_cpp"] is None  # skipped on request
+    assert result["allocations_per_tick"] == 0
+    assert result["machine"]["cores"] >= 1 and result["machine"]["cpu"]
+    for key in ("tick_cpp_ns_median", "step_python_ns_median", "sim_real_time_factor"):
+        assert result[key] > 0
+    table = capsys.readouterr().out
+    assert "tick_cpp_ns_median" in table and "machine:" in table
