@@ -13,8 +13,8 @@ import pytest
 
 import telesar
 from telesar.bench import native, suite
-from telesar.cli import main
 from telesar.bench.references import MujocoTick, PinocchioTick
+from telesar.cli import main
 
 HAS_PIN = importlib.util.find_spec("pinocchio") is not None
 
