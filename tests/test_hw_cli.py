@@ -10,6 +10,10 @@ from telesar.hw.config import ROBOT_TOML
 from telesar.hw.runlog import load_log
 
 CONFIG = str(ROBOT_TOML)
+# The virtual machines that run the tests stall for tens of ms now and then: the control tests
+# tolerate 100 ms late ticks so that they test control, not the machine (overrun detection
+# itself is tested in test_safety and test_runlog_rate).
+TOLERANT = ["--overrun-periods", "100"]
 
 
 def test_check_reports_every_drive(capsys):
@@ -24,7 +28,20 @@ def test_check_reports_every_drive(capsys):
 def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command):
     log = tmp_path / f"{command}.csv"
     assert (
-        main(["hw", command, "--sim", "--config", CONFIG, "--duration", "0.4", "--log", str(log)])
+        main(
+            [
+                "hw",
+                command,
+                "--sim",
+                "--config",
+                CONFIG,
+                "--duration",
+                "0.4",
+                "--log",
+                str(log),
+                *TOLERANT,
+            ]
+        )
         == 0
     )
     out = capsys.readouterr().out
@@ -37,7 +54,20 @@ def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command):
 
 def test_teleop_follows_the_udp_stream(capsys):
     assert (
-        main(["hw", "teleop", "--sim", "--config", CONFIG, "--duration", "1.5", "--port", "47123"])
+        main(
+            [
+                "hw",
+                "teleop",
+                "--sim",
+                "--config",
+                CONFIG,
+                "--duration",
+                "1.5",
+                "--port",
+                "47123",
+                *TOLERANT,
+            ]
+        )
         == 0
     )
     assert "supervisor running" in capsys.readouterr().out

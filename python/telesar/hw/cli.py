@@ -41,6 +41,12 @@ def add_parser(commands) -> None:
         p.add_argument("--duration", type=float, default=2.0, help="[s]")
         p.add_argument("--sim", action="store_true", help="simulated drives on virtual buses")
         p.add_argument("--log", help="CSV run log to write")
+        p.add_argument(
+            "--overrun-periods",
+            type=float,
+            default=OVERRUN_FAULT,
+            help=f"a tick this many periods late stops the arm (default {OVERRUN_FAULT})",
+        )
         if name == "impedance":
             p.add_argument("--Md", type=float, default=1.5)
             p.add_argument("--Bd", type=float, default=30.0)
@@ -110,7 +116,7 @@ def _control(args, arm, reading, stream, elbow) -> int:
                 sender(k * arm.dt)
             reading = arm.read() if k else reading
             faults = set(reading.faults)
-            if loop.lateness > OVERRUN_FAULT * arm.dt:
+            if loop.lateness > args.overrun_periods * arm.dt:
                 faults.add("overrun")
             if controller is None:  # hand guiding: gravity compensation, light damping
                 command = model.gravity_torques(reading.q) - HAND_GUIDING_DAMPING * reading.qd
