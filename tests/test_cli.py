@@ -5,6 +5,8 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
+
 import telesar
 from telesar.cli import main
 
@@ -40,3 +42,12 @@ def test_console_entry_point_runs():
     run = subprocess.run([sys.executable, "-m", "telesar", "info"], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert "shoulder_yaw" in run.stdout
+
+
+def test_export_arm_writes_a_file_the_core_reads(tmp_path, capsys):
+    path = tmp_path / "arm.txt"
+    assert main(["export-arm", "--out", str(path)]) == 0
+    arm, other = telesar.load_arm(), telesar.ArmModel.load(path)
+    q = telesar.keyframe("fig4")
+    np.testing.assert_array_equal(other.tool_pose(q), arm.tool_pose(q))
+    assert "wrote" in capsys.readouterr().out

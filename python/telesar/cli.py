@@ -71,6 +71,14 @@ def validate(args: argparse.Namespace) -> int:
     return 0 if all(e <= TOLERANCE for e in errors.values()) else 1
 
 
+def export_arm(args: argparse.Namespace) -> int:
+    """Writes the arm file that C++ programs load (telesar/model_io.hpp, telesar_bench)."""
+    _, arm = _load(args)
+    arm.save(args.out)
+    print(f"wrote {args.out} ({arm.dof} joints)")
+    return 0
+
+
 def _progress(done: int, total: int, label: str) -> None:
     """A progress bar on stderr."""
     width = 30
@@ -158,11 +166,13 @@ def main(argv: list[str] | None = None) -> int:
     for name, func, help_text in (
         ("info", info, "print the arm's joints, limits and tool pose"),
         ("validate", validate, "check the C++ core against MuJoCo"),
+        ("export-arm", export_arm, "write the arm file for C++ programs (telesar_bench)"),
     ):
         sub = commands.add_parser(name, help=help_text)
         sub.add_argument("--model", default=ARM_XML, help="MJCF file (default: the bundled arm)")
         sub.add_argument("--tool-site", default="tool", help="site of the tool (default: tool)")
         sub.set_defaults(func=func)
+    commands.choices["export-arm"].add_argument("--out", required=True, help="arm file to write")
     commands.choices["validate"].add_argument("--states", type=int, default=1000)
     commands.choices["validate"].add_argument("--seed", type=int, default=0)
     sub = commands.add_parser("fig5", help="the paper's Fig. 5: push, let go, compare with theory")
