@@ -162,3 +162,22 @@ def test_rotation_vector_matches_mujoco():
             np.testing.assert_allclose(ours, rotation_vector(R.reshape(3, 3)), atol=1e-12)
     with pytest.raises(ValueError, match="R must be a rotation matrix"):
         _core.rotation_vector(2 * np.eye(3))
+
+
+def test_type_stub_covers_the_module():
+    import ast
+    from pathlib import Path
+
+    from telesar import _core
+
+    tree = ast.parse((Path(telesar.__file__).parent / "_core.pyi").read_text())
+    stubbed = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    stubbed |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
+    assert {name for name in dir(_core) if not name.startswith("_")} - stubbed == set()
+    # Every method and property of every class too.
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            stubbed_members = {n.name for n in node.body if isinstance(n, ast.FunctionDef)}
+            stubbed_members |= {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
+            actual = {m for m in vars(getattr(_core, node.name)) if not m.startswith("_")}
+            assert actual - stubbed_members == set(), node.name

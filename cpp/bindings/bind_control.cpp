@@ -79,7 +79,7 @@ void bind_sensor(py::module_& m) {
             return cv::to_numpy(telesar::estimate_external_wrench(a.model, s, a.data, qdv, qddv, w));
           },
           py::arg("arm"), py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("wrench_S"),
-          "F_ext (6,) [N; N m about the tool] in W on the tool, from the reading wrench_S (6,) [f; t] in S\n"
+          "F_ext (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S\n"
           "with the hand's weight and inertia (at joint accelerations qdd) removed.");
 }
 

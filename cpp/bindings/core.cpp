@@ -152,7 +152,7 @@ void bind_arm(py::module_& m) {
              return cv::to_numpy(a.data.tau);
            },
            py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
-           "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force [N]; torque [N m] about the tool origin] in W, by the environment on the tool.")
+           "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.")
       .def("gravity_torques",
            [](Arm& a, const py::handle& q) {
              telesar::gravity_torques(a.model, a.data, a.q(q));

@@ -7,81 +7,588 @@ Inputs are array-likes of float; wrong shapes or non-finite values raise
 ValueError naming the argument.
 """
 
-from collections.abc import Sequence
+from __future__ import annotations
 
-import numpy as np
-import numpy.typing as npt
+import collections.abc
+import typing
 
-ArrayLike = npt.ArrayLike
-Array = npt.NDArray[np.float64]
+import numpy
+import numpy.typing
 
-MAX_DOF: int
-
-def rotation_vector(R: ArrayLike) -> Array:
-    """Rotation vector (3,) [rad] of a rotation matrix (3, 3): the log map of SO(3)."""
+__all__: list[str] = [
+    "ArmModel",
+    "FAULTS",
+    "ImpedanceController",
+    "ImpedanceStep",
+    "Link",
+    "MAX_DOF",
+    "MujocoRollout",
+    "PushingHand",
+    "Redundancy",
+    "SafetySupervisor",
+    "WristSensor",
+    "read_arm_file",
+    "rotation_vector",
+]
 
 class Link:
-    """One link of a serial arm and the hinge joint that moves it (SI units)."""
+    """
+    One link of a serial arm and the hinge joint that moves it (SI units).
+    """
 
     joint_name: str
-    X_PB: Array  # (4, 4) body frame in the parent's frame at q = q_ref
-    axis_B: Array  # (3,) joint axis in the body frame (normalised by ArmModel)
-    anchor_B: Array  # (3,) [m] joint position in the body frame
-    q_ref: float  # [rad]
-    mass: float  # [kg]
-    com_B: Array  # (3,) [m]
-    I_com_B: Array  # (3, 3) [kg m^2] about the com, body axes
-    armature: float  # [kg m^2]
-    damping: float  # [N m s/rad]
-    friction_loss: float  # [N m]
-    q_min: float  # [rad]
-    q_max: float  # [rad]
-    tau_max: float  # [N m]
+    def __getstate__(
+        self,
+    ) -> tuple[
+        str,
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"],
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"],
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"],
+        float,
+        float,
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"],
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"],
+        float,
+        float,
+        float,
+        float,
+        float,
+        float,
+    ]: ...
     def __init__(self) -> None: ...
+    def __setstate__(self, arg0: tuple) -> None: ...
+    @property
+    def I_com_B(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        """
+        (3, 3) [kg m^2] inertia about the com, body axes
+        """
+    @I_com_B.setter
+    def I_com_B(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"]
+    ) -> None: ...
+    @property
+    def X_PB(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+        """
+        (4, 4) pose of the body frame in its parent's frame at q = q_ref
+        """
+    @X_PB.setter
+    def X_PB(self, arg1: typing.Any) -> None: ...
+    @property
+    def anchor_B(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        (3,) [m] joint position in the body frame
+        """
+    @anchor_B.setter
+    def anchor_B(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]
+    ) -> None: ...
+    @property
+    def armature(self) -> float:
+        """
+        [kg m^2] reflected rotor inertia
+        """
+    @armature.setter
+    def armature(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def axis_B(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        (3,) joint axis in the body frame
+        """
+    @axis_B.setter
+    def axis_B(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]
+    ) -> None: ...
+    @property
+    def com_B(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        (3,) [m] centre of mass in the body frame
+        """
+    @com_B.setter
+    def com_B(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]
+    ) -> None: ...
+    @property
+    def damping(self) -> float:
+        """
+        [N m s/rad] viscous friction
+        """
+    @damping.setter
+    def damping(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def friction_loss(self) -> float:
+        """
+        [N m] Coulomb friction
+        """
+    @friction_loss.setter
+    def friction_loss(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def mass(self) -> float:
+        """
+        [kg]
+        """
+    @mass.setter
+    def mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def q_max(self) -> float:
+        """
+        [rad]
+        """
+    @q_max.setter
+    def q_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def q_min(self) -> float:
+        """
+        [rad]
+        """
+    @q_min.setter
+    def q_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def q_ref(self) -> float:
+        """
+        [rad] joint angle at which the body is at X_PB
+        """
+    @q_ref.setter
+    def q_ref(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def tau_max(self) -> float:
+        """
+        [N m] torque bound |tau| <= tau_max
+        """
+    @tau_max.setter
+    def tau_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
 
 class ArmModel:
-    """A serial arm of hinge joints with its own preallocated workspace."""
-
+    """
+    A serial arm of hinge joints with its own workspace.
+    """
+    def __getstate__(
+        self,
+    ) -> tuple[
+        list[Link],
+        int,
+        typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"],
+        numpy.typing.NDArray[numpy.float64],
+    ]: ...
     def __init__(
-        self, links: Sequence[Link], tool_link: int, X_BT: ArrayLike, gravity: ArrayLike
+        self,
+        links: collections.abc.Sequence[Link],
+        tool_link: typing.SupportsInt | typing.SupportsIndex,
+        X_BT: typing.Any,
+        gravity: typing.Any,
     ) -> None: ...
+    def __setstate__(self, arg0: tuple) -> None: ...
+    def gravity_torques(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        G(q) (dof,) [N m]: torques that hold the arm still against gravity.
+        """
+    def inverse_dynamics(
+        self, q: typing.Any, qd: typing.Any, qdd: typing.Any, f_ext: typing.Any = None
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);
+        f_ext (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.
+        """
+    def jacobian(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        J_WT (6, dof): maps qd to [tool-point velocity [m/s]; angular velocity [rad/s]] in W.
+        """
+    def jacobian_dot_qdot(
+        self, q: typing.Any, qd: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (dJ_WT/dt) qd (6,) [m/s^2; rad/s^2]: tool acceleration = J qdd + Jdot qd (classical).
+        """
+    def link_poses(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        X_WB (dof, 4, 4): pose of every link's body frame in the world for q (dof,) [rad].
+        """
+    def mass_matrix(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        M(q) + diag(armature) (dof, dof) [kg m^2], as MuJoCo's mj_fullM.
+        """
+    def save(self, path: str) -> None:
+        """
+        Writes the model as a text file that C++ programs load (telesar/model_io.hpp).
+        """
+    def tool_pose(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        X_WT (4, 4): homogeneous pose of the tool in the world for q (dof,) [rad].
+        """
+    @property
+    def X_BT(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]: ...
+    @property
+    def armature(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def damping(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def dof(self) -> int: ...
     @property
-    def links(self) -> list[Link]: ...
+    def friction_loss(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
-    def tool_link(self) -> int: ...
-    @property
-    def X_BT(self) -> Array: ...  # (4, 4) tool in its link's body frame
-    @property
-    def gravity(self) -> Array: ...  # (3,) [m/s^2]
+    def gravity(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def joint_names(self) -> list[str]: ...
     @property
-    def lower_limits(self) -> Array: ...  # (dof,) [rad]
+    def links(self) -> list[Link]: ...
     @property
-    def upper_limits(self) -> Array: ...  # (dof,) [rad]
+    def lower_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
-    def torque_limits(self) -> Array: ...  # (dof,) [N m]
+    def tool_link(self) -> int: ...
     @property
-    def armature(self) -> Array: ...  # (dof,) [kg m^2]
+    def torque_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
-    def damping(self) -> Array: ...  # (dof,) [N m s/rad]
+    def upper_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class WristSensor:
+    """
+    A wrist force/torque sensor and the rigid hand beyond it.
+    """
+    def __init__(self) -> None: ...
+    def external_wrench(
+        self, arm: ArmModel, q: typing.Any, qd: typing.Any, qdd: typing.Any, wrench_S: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F_ext (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S
+        with the hand's weight and inertia (at joint accelerations qdd) removed.
+        """
     @property
-    def friction_loss(self) -> Array: ...  # (dof,) [N m]
-    def tool_pose(self, q: ArrayLike) -> Array:
-        """X_WT (4, 4): pose of the tool in the world for q (dof,) [rad]."""
-    def link_poses(self, q: ArrayLike) -> Array:
-        """X_WB (dof, 4, 4): pose of every link's body frame in the world."""
-    def jacobian(self, q: ArrayLike) -> Array:
-        """J_WT (6, dof): qd -> [tool-point velocity [m/s]; angular velocity [rad/s]]."""
-    def jacobian_dot_qdot(self, q: ArrayLike, qd: ArrayLike) -> Array:
-        """(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2], so that acceleration = J qdd + Jdot qd."""
-    def inverse_dynamics(
-        self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, f_ext: ArrayLike | None = None
-    ) -> Array:
-        """tau (dof,) [N m] = M qdd + V + G + armature qdd - J_WT^T f_ext (eq. 1)."""
-    def gravity_torques(self, q: ArrayLike) -> Array:
-        """G(q) (dof,) [N m]."""
-    def mass_matrix(self, q: ArrayLike) -> Array:
-        """M(q) + diag(armature) (dof, dof) [kg m^2], as mj_fullM."""
+    def X_BS(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]:
+        """
+        (4, 4) sensor frame in the tool link's body frame
+        """
+    @X_BS.setter
+    def X_BS(self, arg1: typing.Any) -> None: ...
+    @property
+    def hand_I_com_S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        """
+        (3, 3) [kg m^2] its inertia about the com
+        """
+    @hand_I_com_S.setter
+    def hand_I_com_S(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"]
+    ) -> None: ...
+    @property
+    def hand_com_S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        (3,) [m] its com in the sensor frame
+        """
+    @hand_com_S.setter
+    def hand_com_S(
+        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]
+    ) -> None: ...
+    @property
+    def hand_mass(self) -> float:
+        """
+        [kg] mass beyond the sensor
+        """
+    @hand_mass.setter
+    def hand_mass(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
+class Redundancy:
+    """
+    Members:
+
+      JOINT_PD
+
+      PSEUDO_INVERSE
+    """
+
+    JOINT_PD: typing.ClassVar[Redundancy]
+    PSEUDO_INVERSE: typing.ClassVar[Redundancy]
+    __members__: typing.ClassVar[dict[str, Redundancy]]
+    @typing.overload
+    def __eq__(self, other: Redundancy) -> bool: ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool: ...
+    def __getstate__(self) -> int: ...
+    def __hash__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __int__(self) -> int: ...
+    @typing.overload
+    def __ne__(self, other: Redundancy) -> bool: ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool: ...
+    def __repr__(self) -> str: ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __str__(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+class ImpedanceStep:
+    """
+    What one control tick computed (a copy).
+    """
+    @property
+    def damping(self) -> float: ...
+    @property
+    def error(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def f_ext(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def finite(self) -> bool: ...
+    @property
+    def qdd_star(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def saturated(self) -> numpy.typing.NDArray[numpy.bool]: ...
+    @property
+    def sigma_min(self) -> float: ...
+    @property
+    def tau(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def tau_disturbance(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def tau_request(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def twist(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def xdd_star(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class ImpedanceController:
+    def __init__(
+        self,
+        arm: ArmModel,
+        redundancy: Redundancy,
+        joint: typing.SupportsInt | typing.SupportsIndex,
+        singular_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.02,
+        max_damping: typing.SupportsFloat | typing.SupportsIndex = 0.05,
+    ) -> None: ...
+    def disable_disturbance_observer(self) -> None: ...
+    def set_disturbance_limits(self, limit: typing.Any) -> None:
+        """
+        Per-joint bound [N m] of the observer's compensation.
+        """
+    def set_disturbance_observer(
+        self,
+        gain: typing.SupportsFloat | typing.SupportsIndex,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        torque_delay: typing.SupportsInt | typing.SupportsIndex = 0,
+    ) -> None:
+        """
+        Compensate friction and model errors with a momentum observer of bandwidth gain [1/s];
+        dt [s]: control period; torque_delay: ticks by which readings lag the torque sent.
+        """
+    def set_impedance(
+        self,
+        Md: typing.Any = None,
+        Bd: typing.Any = None,
+        Kd: typing.Any = None,
+        Md_rot: typing.Any = None,
+        Bd_rot: typing.Any = None,
+        Kd_rot: typing.Any = None,
+    ) -> None: ...
+    def set_joint_pd(
+        self,
+        kp: typing.SupportsFloat | typing.SupportsIndex,
+        kd: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None: ...
+    def set_wrist_sensor(self, sensor: WristSensor) -> None: ...
+    def step(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        f_ext: typing.Any,
+        x0: typing.Any,
+        xd0: typing.Any = None,
+        xdd0: typing.Any = None,
+        q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> numpy.typing.NDArray[numpy.float64]: ...
+    def step_from_sensor(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        wrench_S: typing.Any,
+        x0: typing.Any,
+        xd0: typing.Any = None,
+        xdd0: typing.Any = None,
+        q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def Bd(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def Bd_rot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def Kd(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def Kd_rot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def Md(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def Md_rot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
+    @property
+    def disturbance_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def has_disturbance_observer(self) -> bool: ...
+    @property
+    def has_wrist_sensor(self) -> bool: ...
+    @property
+    def joint(self) -> int: ...
+    @property
+    def joint_pd(self) -> tuple[float, float]: ...
+    @property
+    def last(self) -> ImpedanceStep: ...
+    @property
+    def max_damping(self) -> float: ...
+    @property
+    def redundancy(self) -> Redundancy: ...
+    @property
+    def singular_threshold(self) -> float: ...
+
+class SafetySupervisor:
+    """
+    Last stage of the tick: faults latch a controlled stop, then disable.
+    """
+    def __init__(
+        self,
+        arm: ArmModel,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        qd_max: typing.Any = None,
+        torque_rate_max: typing.SupportsFloat | typing.SupportsIndex = 1000.0,
+        force_transient: typing.SupportsFloat | typing.SupportsIndex = 280.0,
+        force_quasi_static: typing.SupportsFloat | typing.SupportsIndex = 140.0,
+        quasi_static_time: typing.SupportsFloat | typing.SupportsIndex = 0.5,
+        stale_cycles: typing.SupportsInt | typing.SupportsIndex = 3,
+        stop_damping: typing.Any = None,
+        stop_time: typing.SupportsFloat | typing.SupportsIndex = 0.5,
+        still_velocity: typing.SupportsFloat | typing.SupportsIndex = 0.02,
+    ) -> None: ...
+    def check(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        tau: typing.Any,
+        f_ext: typing.Any = None,
+        external: collections.abc.Sequence[str] = [],
+        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        One tick: the torque (dof,) [N m] that may be sent. external: names of faults the bus or
+        loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun').
+        """
+    def reset(self) -> bool:
+        """
+        Re-enable after a stop; False while a fault is active.
+        """
+    def set_reference(self, tau: typing.Any) -> None:
+        """
+        The torque (dof,) [N m] the rate limit starts from (brakes holding it).
+        """
+    @property
+    def active(self) -> list[str]: ...
+    @property
+    def latched(self) -> list[str]: ...
+    @property
+    def state(self) -> str: ...
+    @property
+    def stop_elapsed(self) -> float: ...
+
+class PushingHand:
+    """
+    A simulated hand: pushes the tool, holds it, lets go (Fig. 4).
+    """
+
+    DAMPING: typing.ClassVar[float] = 40.0
+    STIFFNESS: typing.ClassVar[float] = 2000.0
+    def __init__(
+        self,
+        axis: typing.Any,
+        x0: typing.Any,
+        distance: typing.SupportsFloat | typing.SupportsIndex = 0.03,
+        speed: typing.SupportsFloat | typing.SupportsIndex = 0.05,
+        hold: typing.SupportsFloat | typing.SupportsIndex = 1.0,
+    ) -> None: ...
+    def force(
+        self, t: typing.SupportsFloat | typing.SupportsIndex, p_tool: typing.Any, v_tool: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [N] force on the tool at time t [s], tool position (3,) [m], velocity (3,) [m/s].
+        """
+    @property
+    def axis(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def distance(self) -> float: ...
+    @property
+    def hold(self) -> float: ...
+    @property
+    def phase(self) -> str: ...
+    @property
+    def release_time(self) -> typing.Any: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def x0(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class MujocoRollout:
+    """
+    The closed loop in C++ on one MuJoCo mjData (see telesar.sim.rollout).
+    """
+    def __init__(
+        self,
+        functions: dict,
+        model: typing.SupportsInt | typing.SupportsIndex,
+        data: typing.SupportsInt | typing.SupportsIndex,
+        views: dict,
+        nv: typing.SupportsInt | typing.SupportsIndex,
+        timestep: typing.SupportsFloat | typing.SupportsIndex,
+        substeps: typing.SupportsInt | typing.SupportsIndex,
+        tool_site: typing.SupportsInt | typing.SupportsIndex,
+        hand_body: typing.SupportsInt | typing.SupportsIndex,
+        force_adr: typing.SupportsInt | typing.SupportsIndex,
+        torque_adr: typing.SupportsInt | typing.SupportsIndex,
+        time: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None: ...
+    def push(
+        self,
+        controller: ImpedanceController,
+        x0: typing.Any,
+        hand: PushingHand,
+        record: typing.SupportsFloat | typing.SupportsIndex,
+        timeout: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> dict: ...
+    def run_until(
+        self,
+        controller: ImpedanceController,
+        x0: typing.Any,
+        t_end: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> int: ...
+    @property
+    def time(self) -> float: ...
+
+def read_arm_file(
+    path: str,
+) -> tuple[
+    list[Link],
+    int,
+    typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"],
+    numpy.typing.NDArray[numpy.float64],
+]:
+    """
+    (links, tool_link, X_BT, gravity) of an arm file written by ArmModel.save.
+    """
+
+def rotation_vector(R: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).
+    """
+
+FAULTS: dict = {
+    "non_finite_input": 1,
+    "non_finite_torque": 2,
+    "position_limit": 4,
+    "velocity_limit": 8,
+    "force_transient": 16,
+    "force_quasi_static": 32,
+    "heartbeat_lost": 64,
+    "emergency": 128,
+    "drive_fault": 256,
+    "feedback_stale": 512,
+    "master_stale": 1024,
+    "overrun": 2048,
+    "torque_clamped": 65536,
+    "torque_rate_limited": 131072,
+}
+MAX_DOF: int = 16
