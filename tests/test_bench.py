@@ -111,3 +111,12 @@ def test_bench_command_writes_the_documented_json(tmp_path, capsys):
         assert result[key] > 0
     table = capsys.readouterr().out
     assert "tick_cpp_ns_median" in table and "machine:" in table
+
+
+def test_bench_without_the_cpp_program_reports_why(monkeypatch, tmp_path):
+    monkeypatch.setattr(native, "PROGRAM", tmp_path / "missing" / "telesar_bench")
+    result = suite.run(quick=True, pinocchio=False, log=lambda _: None)
+    assert result["tick_cpp_ns_median"] is None and result["allocations_per_tick"] is None
+    assert any("C++ tick skipped" in note for note in result["notes"])
+    assert result["step_python_ns_median"] > 0  # the rest still ran
+    assert "n/a" in suite.format_table(result)

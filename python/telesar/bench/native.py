@@ -106,6 +106,12 @@ def pinocchio_program(compiler: str | None = None) -> Path:
     ]
     build = subprocess.run(cmd, capture_output=True, text=True)
     if build.returncode != 0:
-        raise RuntimeError("compiling the Pinocchio benchmark failed:\n" + build.stderr[-4000:])
+        raise BenchmarkUnavailable(
+            "compiling the Pinocchio benchmark failed:\n" + build.stderr[-4000:]
+        )
     exe.with_suffix(".tmp").replace(exe)
+    # Builds of older inputs are of no further use.
+    for old in exe.parent.glob("telesar_bench_pinocchio_*"):
+        if old != exe:
+            old.unlink(missing_ok=True)
     return exe

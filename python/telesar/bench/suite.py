@@ -38,16 +38,18 @@ SPREAD = 0.3  # [rad] states within this of the Fig. 4 posture (the paper's work
 
 def machine() -> dict:
     """CPU model, cores and the versions that the figures depend on."""
-    cpu = platform.processor() or "unknown"
-    try:
+    fields: dict[str, str] = {}
+    try:  # the first processor's entries (Linux)
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
     except OSError:
         pass
+    cpu = fields.get("model name") or platform.processor() or "unknown"
+    mhz = float(fields["cpu MHz"]) if "cpu MHz" in fields else None
     info = {
         "cpu": cpu,
+        "cpu_mhz": mhz,
         "cores": os.cpu_count(),
         "platform": platform.platform(),
         "python": platform.python_version(),
@@ -121,11 +123,17 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
         arm.save(arm_file)
         # The tick in C++, alone.
         log("C++ tick (telesar_bench) ...")
-        ours = native.run_program(native.PROGRAM, arm_file, repeat_cpp)
-        result["cpp"] = ours["cases"]
-        result["tick_cpp_ns_median"] = ours["cases"]["tick"]["median_ns"]
-        result["tick_cpp_ns_p999"] = ours["cases"]["tick"]["p999_ns"]
-        result["allocations_per_tick"] = ours["cases"]["tick"]["allocations_per_call"]
+        result["cpp"] = {}
+        for key in ("tick_cpp_ns_median", "tick_cpp_ns_p999", "allocations_per_tick"):
+            result[key] = None
+        try:
+            ours = native.run_program(native.PROGRAM, arm_file, repeat_cpp)
+            result["cpp"] = ours["cases"]
+            result["tick_cpp_ns_median"] = ours["cases"]["tick"]["median_ns"]
+            result["tick_cpp_ns_p999"] = ours["cases"]["tick"]["p999_ns"]
+            result["allocations_per_tick"] = ours["cases"]["tick"]["allocations_per_call"]
+        except native.BenchmarkUnavailable as why:
+            result["notes"].append(f"C++ tick skipped: {why}")
         # Both ticks in one binary with Pinocchio.
         result["ratio_vs_pinocchio_cpp"] = None
         if pinocchio:
@@ -198,7 +206,8 @@ def format_table(result: dict) -> str:
     """The terminal table: machine, every figure against its target, the C++ parts."""
     m = result["machine"]
     lines = [
-        f"machine: {m['cpu']}, {m['cores']} cores; Python {m['python']}, MuJoCo {m['mujoco']}, "
+        f"machine: {m['cpu']} ({m['cpu_mhz'] or '?'} MHz), {m['cores']} cores; "
+        f"Python {m['python']}, MuJoCo {m['mujoco']}, "
         f"Pinocchio {m['pinocchio']}"
     ]
     lines.append(f"{'figure':<28}{'value':>14}  {'target':<10}{'':>7}")
