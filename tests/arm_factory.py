@@ -1,7 +1,8 @@
 """Random serial arms as MJCF, generated from a seed, for testing the core against MuJoCo.
 
-Each arm has 3 to 9 hinge joints with random axes (not aligned with any frame
-axis), random joint positions, body offsets and orientations, full or rotated
+Each arm has 3 to 9 hinge joints with random axes (some not aligned with any frame
+axis, some along +-x, y or z as in real arms), random joint positions (some at the
+body origin), body offsets and orientations, full or rotated
 diagonal inertias, armature, damping and friction, a tilted base posed away
 from the origin and a non-standard gravity vector. Some arms also have welded
 intermediate bodies, a welded side branch, two hinges in one body, joint
@@ -54,11 +55,16 @@ def _inertial(rng: np.random.Generator) -> str:
 
 
 def _joint(rng: np.random.Generator, name: str) -> str:
+    # Frame-aligned axes and anchors at the origin take the core's fast paths: test both.
+    axis = _unit(rng)
+    if rng.random() < 0.4:
+        axis = np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])
+    pos = rng.uniform(-0.05, 0.05, 3) if rng.random() < 0.7 else np.zeros(3)
     attrs = [
         f'name="{name}"',
         'type="hinge"',
-        f'axis="{_vec(_unit(rng))}"',
-        f'pos="{_vec(rng.uniform(-0.05, 0.05, 3))}"',
+        f'axis="{_vec(axis)}"',
+        f'pos="{_vec(pos)}"',
         f'armature="{rng.uniform(0.0, 0.1):.17g}"',
         f'damping="{rng.uniform(0.0, 1.0):.17g}"',
         f'frictionloss="{rng.uniform(0.0, 0.5):.17g}"',

@@ -12,17 +12,25 @@ void forward_kinematics(const ArmModel& model, ArmData& data, const VectorXq& q)
     // Body frame before the joint moves (its rotation skipped where X_PB has none).
     const Matrix3d R0 = model.X_PB_rotates(i) ? Matrix3d(R_WP * link.X_PB.R) : R_WP;
     const Vector3d p0 = p_WP + R_WP * link.X_PB.p;
-    const Vector3d a = R0 * link.axis_B;
+    const int unit = model.unit_axis(i);  // k if axis_B is +-e_k, else -1
+    const Vector3d a = unit >= 0 ? Vector3d(link.axis_B[unit] * R0.col(unit)) : Vector3d(R0 * link.axis_B);
     data.axis_W[i] = a;
-    data.anchor_W[i] = p0 + R0 * link.anchor_B;
+    const bool at_origin = model.anchor_at_origin(i);
+    data.anchor_W[i] = at_origin ? p0 : Vector3d(p0 + R0 * link.anchor_B);
     // Rotate by q - q_ref about the axis (Rodrigues on each column of R0):
-    // R e_k = c R0 e_k + s a x R0 e_k + (1 - c) axis_B[k] a.
+    // R e_k = c R0 e_k + s a x R0 e_k + (1 - c) axis_B[k] a  (the axis column stays where it is).
     const double angle = q[i] - link.q_ref;
     const double s = std::sin(angle), c = std::cos(angle);
     Pose& X_WB = data.X_WB[i];
-    for (int k = 0; k < 3; ++k)
-      X_WB.R.col(k) = c * R0.col(k) + s * a.cross(R0.col(k)) + ((1.0 - c) * link.axis_B[k]) * a;
-    X_WB.p = data.anchor_W[i] - X_WB.R * link.anchor_B;
+    for (int k = 0; k < 3; ++k) {
+      if (k == unit) {
+        X_WB.R.col(k) = R0.col(k);
+      } else {
+        X_WB.R.col(k) = c * R0.col(k) + s * a.cross(R0.col(k));
+        if (unit < 0) X_WB.R.col(k) += ((1.0 - c) * link.axis_B[k]) * a;
+      }
+    }
+    X_WB.p = at_origin ? data.anchor_W[i] : Vector3d(data.anchor_W[i] - X_WB.R * link.anchor_B);
     data.com_W[i] = X_WB.p + X_WB.R * link.com_B;
     R_WP = X_WB.R;
     p_WP = X_WB.p;

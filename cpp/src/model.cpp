@@ -50,6 +50,11 @@ ArmModel::ArmModel(std::vector<Link> links, int tool_link, const Pose& X_BT, con
   for (size_t i = 0; i < links_.size(); ++i) {
     check_link(links_[i], static_cast<int>(i));
     rotates_.push_back(links_[i].X_PB.R != Matrix3d::Identity());
+    at_origin_.push_back(links_[i].anchor_B == Vector3d::Zero());
+    int unit = -1;
+    for (int k = 0; k < 3; ++k)
+      if (links_[i].axis_B == Vector3d::Unit(k) || links_[i].axis_B == -Vector3d::Unit(k)) unit = k;
+    unit_axis_.push_back(unit);
   }
   if (tool_link_ < 0 || tool_link_ >= dof())
     fail("ArmModel", "tool_link must be in [0, " + std::to_string(dof() - 1) + "]");

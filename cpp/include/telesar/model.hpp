@@ -51,10 +51,14 @@ class ArmModel {
   const Vector3d& gravity_W() const { return gravity_W_; }  // [m/s^2]
   // False where link i's X_PB.R is exactly the identity (forward kinematics skips it).
   bool X_PB_rotates(int i) const { return rotates_[static_cast<size_t>(i)]; }
+  // k where link i's axis_B is exactly +e_k or -e_k, else -1; whether its anchor_B is exactly 0.
+  int unit_axis(int i) const { return unit_axis_[static_cast<size_t>(i)]; }
+  bool anchor_at_origin(int i) const { return at_origin_[static_cast<size_t>(i)]; }
 
  private:
   std::vector<Link> links_;
-  std::vector<bool> rotates_;
+  std::vector<bool> rotates_, at_origin_;
+  std::vector<int> unit_axis_;
   int tool_link_;
   Pose X_BT_;
   Vector3d gravity_W_;
