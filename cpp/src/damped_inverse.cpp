@@ -93,11 +93,47 @@ void DampedInverse::set_eigenvector_estimate(const Vector6d& v) {
   for (int k = 0; k < 6; ++k) v_min_[k] = std::abs(v[k]) < 1e-150 ? 0.0 : v[k];
 }
 
-const VectorXq& DampedInverse::solve_damped(const Matrix6Xq& J, const Vector6d& b) {
-  // Singular values of J from the eigenvalues of J J^T (6 x 6, fixed size).
+double DampedInverse::smallest_eigenvalue() {
+  // A bracket [lo, hi] of lambda_min(J J^T), narrowed to a relative width of 1e-12:
+  // - lo rises by Newton's method on det(J J^T - mu I), which from below the smallest root
+  //   approaches it monotonically (every root is real): mu + 1 / trace((J J^T - mu I)^-1);
+  //   each lo is confirmed by a Cholesky factorisation of J J^T - lo I (it exists iff lo < lambda_min);
+  // - hi falls with the Rayleigh quotients of inverse iteration on J J^T - lo I;
+  // - a Cholesky factorisation just below hi usually closes the bracket in two or three steps,
+  //   also where two eigenvalues are close (Newton alone slows down there).
+  const double t2 = threshold_ * threshold_;
+  const Matrix6d I = Matrix6d::Identity();
+  Matrix6d L, L_inv;
+  Vector6d inv_diag;
+  double lo = -t2;
+  double hi = v_min_.dot(JJt_ * v_min_);
+  Vector6d v = v_min_;
+  for (int iteration = 0; iteration < kBracketSteps; ++iteration) {
+    if (!cholesky(JJt_ - lo * I, L, inv_diag)) break;  // J not finite
+    L_inv = lower_inverse(L, inv_diag);
+    const Vector6d w = L_inv.transpose() * (L_inv * v);
+    const double norm = w.norm();
+    if (!(std::isfinite(norm) && norm > 0.0)) break;
+    v = w / norm;
+    hi = std::min(hi, v.dot(JJt_ * v));
+    const double tolerance = 1e-12 * (std::abs(hi) + t2);
+    const double newton = lo + 1.0 / L_inv.squaredNorm();
+    Matrix6d L_try;
+    Vector6d inv_diag_try;
+    if (hi - newton <= tolerance ||
+        (hi - tolerance > newton && cholesky(JJt_ - (hi - tolerance) * I, L_try, inv_diag_try))) {
+      set_eigenvector_estimate(v);
+      return hi;
+    }
+    lo = newton;
+  }
+  // Not narrowed (or J not finite): the eigenvalues of J J^T.
   eig_.compute(JJt_, Eigen::EigenvaluesOnly);
-  const Vector6d& s2 = eig_.eigenvalues();
-  sigma_min_ = std::sqrt(std::max(s2.minCoeff(), 0.0));
+  return eig_.eigenvalues().minCoeff();
+}
+
+const VectorXq& DampedInverse::solve_damped(const Matrix6Xq& J, const Vector6d& b) {
+  sigma_min_ = std::sqrt(std::max(smallest_eigenvalue(), 0.0));
   const double ratio = sigma_min_ / threshold_;
   const double lambda2 = ratio < 1.0 ? (1.0 - ratio * ratio) * max_damping_ * max_damping_ : 0.0;
   lambda_ = std::sqrt(lambda2);

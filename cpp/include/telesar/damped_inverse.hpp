@@ -21,8 +21,10 @@ namespace telesar {
 // comes from L^-1 (hand-written 6 x 6 factorisations), and sigma_min is tracked by one step of inverse iteration
 // per solve, warm-started from the previous one: an upper bound on the true
 // value that converges to it while J changes smoothly. Otherwise (the damped
-// region) the eigenvalues of J J^T give sigma_min and lambda exactly, and x
-// comes from the Cholesky factor of J J^T + lambda^2 I.
+// region) sigma_min comes from a bracket of the smallest eigenvalue of J J^T
+// narrowed by Cholesky factorisations to a relative 1e-12 (a full
+// eigendecomposition where it does not narrow), lambda from it, and x from
+// the Cholesky factor of J J^T + lambda^2 I.
 class DampedInverse {
  public:
   DampedInverse(double threshold, double max_damping);
@@ -41,6 +43,8 @@ class DampedInverse {
  private:
   const VectorXq& solve_damped(const Matrix6Xq& J, const Vector6d& b);
   void set_eigenvector_estimate(const Vector6d& v);
+  double smallest_eigenvalue();  // of J J^T, to a relative 1e-12 (see the .cpp)
+  static constexpr int kBracketSteps = 12;
 
   double threshold_;
   double max_damping_;
