@@ -55,11 +55,11 @@ def test_cpp_program_runs_without_python_and_allocates_nothing(arm_file):
             ["ldd", str(native.PROGRAM)], capture_output=True, text=True
         ).stdout
         assert "python" not in libraries.lower()
-    report = native.run_program(native.PROGRAM, arm_file, repeat=5000)
-    assert report["dof"] == 7 and report["repeat"] == 5000
+    report = native.run_program(native.PROGRAM, arm_file, repeat=10000)
+    assert report["dof"] == 7 and report["repeat"] == 10000
     for name in ("tick", "tick_at_rest", "impedance_step", "rnea", "jacobian", "damped_solve_6x6"):
         case = report["cases"][name]
-        assert case["calls"] == 5000 and case["allocations_per_call"] == 0.0
+        assert case["calls"] == 10000 and case["allocations_per_call"] == 0.0
         assert 0 < case["median_ns"] <= case["p999_ns"] <= case["p999_worst_round_ns"]
     assert np.isfinite(report["checksum"])
 
@@ -74,7 +74,7 @@ def test_cpp_program_refuses_bad_arguments(arm_file, tmp_path):
 
 @pytest.mark.skipif(not HAS_PIN or shutil.which("g++") is None, reason="needs pin and g++")
 def test_pinocchio_cpp_reference_gives_our_torques(arm_file):
-    report = native.run_program(native.pinocchio_program(), arm_file, repeat=5000)
+    report = native.run_program(native.pinocchio_program(), arm_file, repeat=10000)
     assert report["max_torque_difference_vs_pinocchio"] < 1e-9
     for name in ("pinocchio_composed_tick", "pinocchio_rnea", "impedance_step"):
         assert report["cases"][name]["allocations_per_call"] == 0.0

@@ -10,6 +10,10 @@
 
 #include "count_allocations.hpp"
 
+#ifdef __linux__
+#include <sched.h>
+#endif
+
 namespace telesar_bench {
 
 using Clock = std::chrono::steady_clock;
@@ -24,7 +28,7 @@ struct Stats {
   double allocations_per_call = 0;
 };
 
-inline constexpr int kRounds = 5;
+inline constexpr int kRounds = 10;
 
 // Deterministic uniform numbers (splitmix64), the same on every platform.
 class Random {
@@ -45,6 +49,18 @@ class Random {
 inline double percentile(std::vector<double>& sorted, double p) {
   const size_t i = static_cast<size_t>(p * static_cast<double>(sorted.size() - 1) + 0.5);
   return sorted[std::min(i, sorted.size() - 1)];
+}
+
+// Keeps the process on the CPU it runs on (no migrations mid-measurement; Linux only).
+inline void pin_to_current_cpu() {
+#ifdef __linux__
+  const int cpu = sched_getcpu();
+  if (cpu < 0) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  sched_setaffinity(0, sizeof set, &set);
+#endif
 }
 
 // Median cost of reading the clock twice [ns]: subtracted from every sample.

@@ -66,7 +66,7 @@ Options parse(int argc, char** argv) {
     else throw std::invalid_argument("unknown argument '" + a + "'");
   }
   if (o.model.empty()) throw std::invalid_argument("usage: telesar_bench MODEL [--repeat N] [--json]");
-  if (o.repeat < 5000 || o.warmup < 0) throw std::invalid_argument("--repeat must be >= 5000, --warmup >= 0");
+  if (o.repeat < 10000 || o.warmup < 0) throw std::invalid_argument("--repeat must be >= 10000, --warmup >= 0");
   return o;
 }
 
@@ -145,6 +145,7 @@ int main(int argc, char** argv) {
     DampedInverse inverse(0.02, 0.05);
     volatile double sink = 0.0;
     double checksum = 0.0;
+    telesar_bench::pin_to_current_cpu();
     const double overhead = telesar_bench::clock_overhead_ns();
     std::vector<Stats> all;
     auto run = [&](const char* name, auto&& f) {
