@@ -36,7 +36,7 @@ target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
 find_package(pybind11 CONFIG REQUIRED)
 python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
   cpp/bindings/bind_safety.cpp cpp/bindings/bind_sim.cpp cpp/sim/pushing_hand.cpp
-  cpp/sim/mujoco_rollout.cpp WITH_SOABI)
+  cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp WITH_SOABI)
 # cpp/sim: the MuJoCo loop, reaching MuJoCo by function pointers (no MuJoCo headers).
 target_include_directories(_core PRIVATE cpp/sim)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)

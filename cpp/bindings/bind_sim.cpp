@@ -14,6 +14,8 @@ using telesar::Vector3d;
 using telesar::sim::MujocoPlant;
 using telesar::sim::MujocoRollout;
 using telesar::sim::PushingHand;
+using telesar::sim::SensorModel;
+using telesar::VectorXq;
 
 namespace {
 
@@ -64,10 +66,42 @@ void bind_sim(py::module_& m) {
       .def_readonly_static("STIFFNESS", &PushingHand::kStiffness)
       .def_readonly_static("DAMPING", &PushingHand::kDamping);
 
+  py::class_<SensorModel>(m, "SensorModel", "Encoders, velocity filter, F/T noise and delay of the simulated arm.")
+      .def(py::init([](int dof, int counts, bool from_encoders, double alpha, int delay, double dt) {
+             telesar::sim::SensorSettings s;
+             s.dof = dof, s.encoder_counts_per_rev = counts, s.velocity_from_encoders = from_encoders;
+             s.velocity_alpha = alpha, s.delay_ticks = delay, s.dt = dt;
+             return SensorModel(s);
+           }),
+           py::arg("dof"), py::arg("encoder_counts_per_rev"), py::arg("velocity_from_encoders"),
+           py::arg("velocity_alpha"), py::arg("delay_ticks"), py::arg("dt"))
+      .def(
+          "reset",
+          [](SensorModel& sm, const py::handle& q, const py::handle& qd) {
+            const int n = sm.settings().dof;
+            sm.reset(cv::vector<VectorXq>(q, n, "q"), cv::vector<VectorXq>(qd, n, "qd"));
+          },
+          py::arg("q"), py::arg("qd"), "Starts over from the true state q, qd (dof,).")
+      .def(
+          "sense",
+          [](SensorModel& sm, double t, const py::handle& q, const py::handle& qd, const py::handle& wrench,
+             const py::handle& noise, const py::handle& tau) {
+            const int n = sm.settings().dof;
+            const telesar::sim::SensorReading& r =
+                // A diverged plant's NaN passes through: the loop's supervisor handles it.
+                sm.sense(t, cv::vector<VectorXq>(q, n, "q", true), cv::vector<VectorXq>(qd, n, "qd", true),
+                         cv::vector<telesar::Vector6d>(wrench, 6, "wrench_S", true),
+                         cv::vector<telesar::Vector6d>(noise, 6, "noise"), cv::vector<VectorXq>(tau, n, "tau", true));
+            return py::make_tuple(r.t, cv::to_numpy(r.q), cv::to_numpy(r.qd), cv::to_numpy(r.wrench_S),
+                                  cv::to_numpy(r.tau));
+          },
+          py::arg("t"), py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("noise"), py::arg("tau"),
+          "(t, q, qd, wrench_S, tau) delay_ticks old, after a reading of the true state now.");
+
   py::class_<MujocoRollout>(m, "MujocoRollout", "The closed loop in C++ on one MuJoCo mjData (see telesar.sim.rollout).")
       .def(py::init([](const py::dict& fn, std::uintptr_t model, std::uintptr_t data, const py::dict& views, int nv,
                        double timestep, int substeps, int tool_site, int hand_body, int force_adr, int torque_adr,
-                       double time) {
+                       SensorModel& sensors, double time) {
              telesar::sim::MujocoFunctions mj;
              mj.step = reinterpret_cast<decltype(mj.step)>(fn["step"].cast<std::uintptr_t>());
              mj.forward = reinterpret_cast<decltype(mj.forward)>(fn["forward"].cast<std::uintptr_t>());
@@ -95,11 +129,18 @@ void bind_sim(py::module_& m) {
              p.xipos = buffer(views["xipos"], 3 * nbody, "xipos");
              p.site_xpos = buffer(views["site_xpos"], 3 * nsite, "site_xpos");
              p.sensordata = buffer(views["sensordata"], nsensor, "sensordata");
-             return MujocoRollout(mj, p, time);
+             p.actuator_force = buffer(views["actuator_force"], nv, "actuator_force");
+             const py::ssize_t noise_size = py::reinterpret_borrow<py::array>(views["noise"]).size();
+             if (noise_size % 6 != 0) throw py::value_error("noise must have shape (n, 6)");
+             p.noise = buffer(views["noise"], noise_size, "noise");
+             p.noise_rows = static_cast<long>(noise_size / 6);
+             return MujocoRollout(mj, p, sensors, time);
            }),
            py::arg("functions"), py::arg("model"), py::arg("data"), py::arg("views"), py::arg("nv"),
            py::arg("timestep"), py::arg("substeps"), py::arg("tool_site"), py::arg("hand_body"),
-           py::arg("force_adr"), py::arg("torque_adr"), py::arg("time"), py::keep_alive<1, 5>())
+           py::arg("force_adr"), py::arg("torque_adr"), py::arg("sensors"), py::arg("time"),
+           py::keep_alive<1, 5>(), py::keep_alive<1, 13>())
+      .def_property_readonly("noise_used", &MujocoRollout::noise_used)
       .def_property_readonly("time", &MujocoRollout::time)
       .def(
           "run_until",

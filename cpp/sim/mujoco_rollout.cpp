@@ -5,25 +5,32 @@
 
 namespace telesar::sim {
 
-MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, double time)
-    : mj_(mj), plant_(plant), time_(time), q_(plant.nv), qd_(plant.nv),
+MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors,
+                             double time)
+    : mj_(mj), plant_(plant), sensors_(sensors), time_(time), q_(plant.nv), qd_(plant.nv), tau_(plant.nv),
       jacp_(static_cast<size_t>(3 * plant.nv)) {
   if (!mj.step || !mj.forward || !mj.jac_site) throw std::invalid_argument("MuJoCo functions missing");
   if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
       !(plant.timestep > 0.0))
     throw std::invalid_argument("invalid MuJoCo plant");
+  if (sensors.settings().dof != plant.nv) throw std::invalid_argument("the sensor model has another dof");
 }
 
 void MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
   // Read the sensors now (the last torque still applied).
+  if (noise_used_ >= plant_.noise_rows) throw std::runtime_error("the noise table is used up");
   mj_.forward(plant_.model, plant_.data);
-  Vector6d wrench_S;
-  for (int i = 0; i < plant_.nv; ++i) q_[i] = plant_.qpos[i], qd_[i] = plant_.qvel[i];
+  Vector6d wrench_S, noise;
+  for (int i = 0; i < plant_.nv; ++i)
+    q_[i] = plant_.qpos[i], qd_[i] = plant_.qvel[i], tau_[i] = plant_.actuator_force[i];
   for (int k = 0; k < 3; ++k) {
     wrench_S[k] = plant_.sensordata[plant_.force_adr + k];
     wrench_S[3 + k] = plant_.sensordata[plant_.torque_adr + k];
   }
-  const ImpedanceStep& step = controller.step_from_sensor(q_, qd_, wrench_S, target);
+  for (int k = 0; k < 6; ++k) noise[k] = plant_.noise[6 * noise_used_ + k];
+  ++noise_used_;
+  const SensorReading& reading = sensors_.sense(time_, q_, qd_, wrench_S, noise, tau_);
+  const ImpedanceStep& step = controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, target);
   saturated_ += step.saturated != 0;
   // Hold the torque over the control period.
   for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = step.tau[i];

@@ -4,14 +4,16 @@
 // side from the mujoco wheel's library) and through views into one mjData (the
 // numpy arrays' buffers): no MuJoCo header is needed to build, and the core
 // stays free of MuJoCo. Each tick does what telesar.sim.ClosedLoop does with a
-// MujocoArm of exact sensors (the "ideal" profile): mj_forward, read q, qd and
-// the wrist F/T sensor, ImpedanceController::step_from_sensor, then the torque
-// held over `substeps` mj_step calls.
+// MujocoArm: mj_forward, a reading through the plant's SensorModel (encoders,
+// velocity filter, F/T noise from a sample table, delay),
+// ImpedanceController::step_from_sensor, then the torque held over `substeps`
+// physics steps.
 #pragma once
 
 #include <vector>
 
 #include "pushing_hand.hpp"
+#include "sensor_model.hpp"
 #include "telesar/impedance.hpp"
 
 namespace telesar::sim {
@@ -47,6 +49,9 @@ struct MujocoPlant {
   const double* sensordata = nullptr;
   const double* site_xpos = nullptr;  // (nsite, 3)
   const double* xipos = nullptr;      // (nbody, 3)
+  const double* actuator_force = nullptr;  // (nv,)
+  const double* noise = nullptr;      // (noise_rows, 6) F/T noise samples, one row per tick
+  long noise_rows = 0;
 };
 
 // What the push recorded after the release (t = 0 at the release).
@@ -62,7 +67,8 @@ struct PushRecord {
 class MujocoRollout {
  public:
   // time: the mjData's current time [s] (kept here as MuJoCo advances it).
-  MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, double time);
+  // sensors: the plant's sensor model, used (and advanced) in place.
+  MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors, double time);
 
   // Ticks towards target until the time reaches t_end (within half a period). Returns ticks run.
   long run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end);
@@ -74,15 +80,18 @@ class MujocoRollout {
 
   double time() const { return time_; }
   double dt() const { return plant_.timestep * plant_.substeps; }  // [s] control period
+  long noise_used() const { return noise_used_; }                  // rows of the noise table used
 
  private:
   void tick(ImpedanceController& controller, const ImpedanceTarget& target);
 
   MujocoFunctions mj_;
   MujocoPlant plant_;
+  SensorModel& sensors_;
   double time_;
+  long noise_used_ = 0;
   long saturated_ = 0;
-  VectorXq q_, qd_;
+  VectorXq q_, qd_, tau_;
   std::vector<double> jacp_;  // (3, nv) row-major
 };
 

@@ -26,6 +26,7 @@ __all__: list[str] = [
     "PushingHand",
     "Redundancy",
     "SafetySupervisor",
+    "SensorModel",
     "WristSensor",
     "read_arm_file",
     "rotation_vector",
@@ -522,6 +523,42 @@ class PushingHand:
     @property
     def x0(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
+class SensorModel:
+    """
+    Encoders, velocity filter, F/T noise and delay of the simulated arm.
+    """
+    def __init__(
+        self,
+        dof: typing.SupportsInt | typing.SupportsIndex,
+        encoder_counts_per_rev: typing.SupportsInt | typing.SupportsIndex,
+        velocity_from_encoders: bool,
+        velocity_alpha: typing.SupportsFloat | typing.SupportsIndex,
+        delay_ticks: typing.SupportsInt | typing.SupportsIndex,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None: ...
+    def reset(self, q: typing.Any, qd: typing.Any) -> None:
+        """
+        Starts over from the true state q, qd (dof,).
+        """
+    def sense(
+        self,
+        t: typing.SupportsFloat | typing.SupportsIndex,
+        q: typing.Any,
+        qd: typing.Any,
+        wrench_S: typing.Any,
+        noise: typing.Any,
+        tau: typing.Any,
+    ) -> tuple[
+        float,
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+    ]:
+        """
+        (t, q, qd, wrench_S, tau) delay_ticks old, after a reading of the true state now.
+        """
+
 class MujocoRollout:
     """
     The closed loop in C++ on one MuJoCo mjData (see telesar.sim.rollout).
@@ -539,6 +576,7 @@ class MujocoRollout:
         hand_body: typing.SupportsInt | typing.SupportsIndex,
         force_adr: typing.SupportsInt | typing.SupportsIndex,
         torque_adr: typing.SupportsInt | typing.SupportsIndex,
+        sensors: SensorModel,
         time: typing.SupportsFloat | typing.SupportsIndex,
     ) -> None: ...
     def push(
@@ -555,6 +593,8 @@ class MujocoRollout:
         x0: typing.Any,
         t_end: typing.SupportsFloat | typing.SupportsIndex,
     ) -> int: ...
+    @property
+    def noise_used(self) -> int: ...
     @property
     def time(self) -> float: ...
 

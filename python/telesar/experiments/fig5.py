@@ -71,8 +71,8 @@ def run_case(
     With ``robot_config`` (a :class:`telesar.hw.RobotConfig`) the controller drives the arm
     through CanArm and simulated CiA 402 drives on virtual CAN buses (hardware in the loop).
     ``engine``: "python" ticks through :class:`telesar.sim.ClosedLoop`; "cpp" runs the whole
-    loop in C++ (:mod:`telesar.sim.rollout`; exact sensors only); "auto" takes "cpp" where
-    it can.
+    loop in C++ (:mod:`telesar.sim.rollout`, the same numbers); "auto" takes "cpp" where it
+    can (the MuJoCo plant without hardware in the loop).
     """
     if engine not in ("auto", "python", "cpp"):
         raise ValueError(f"unknown engine '{engine}'; choose auto, python or cpp")
@@ -95,7 +95,7 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     u = np.asarray(AXES[axis])
     direct = loop.plant is plant and loop.supervisor is None and rollout.supports(plant)
     if engine == "cpp" and not direct:
-        raise ValueError("the C++ loop needs the MuJoCo plant with exact sensors and no supervisor")
+        raise ValueError("the C++ loop needs the MuJoCo plant directly and no supervisor")
     direct = direct and engine != "python"
     simulate = _simulate_cpp if direct else _simulate_python
     t, d, v0, x0, real_time_factor, saturated = simulate(plant, loop, X0, u, axis)
@@ -166,7 +166,7 @@ def _simulate_python(plant, loop, X0, u, axis):
 
 def _simulate_cpp(plant, loop, X0, u, axis):
     """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
-    loop_cpp = rollout.rollout(plant)
+    loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2)
     start = time.perf_counter()
     ticks = loop_cpp.run_until(loop.controller, X0, SETTLE)
     x0 = plant.tool_position()  # rest position

@@ -1,5 +1,6 @@
 """MuJoCo simulation of the slave arm: physics profiles, the plant, the human hand, the loop."""
 
+from telesar._core import SensorModel
 from telesar.sim import rollout  # noqa: E402  (needs MujocoArm)
 from telesar.sim.human import PushingHand
 from telesar.sim.loop import ClosedLoop
@@ -12,6 +13,7 @@ __all__ = [
     "MujocoArm",
     "Profile",
     "PushingHand",
+    "SensorModel",
     "apply_profile",
     "get_profile",
     "load_profiles",

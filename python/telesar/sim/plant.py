@@ -9,12 +9,12 @@ MuJoCo integrates at the profile's finer timestep.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from telesar import _core
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML
 from telesar.sim.profiles import Profile, apply_profile, get_profile
@@ -80,6 +80,21 @@ class MujocoArm:
         self._hand = int(self.model.site_bodyid[self._tool])
         self._dofs = [int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)]
         self._rng = np.random.default_rng(self.profile.seed + 1000)
+        p = self.profile
+        self.noise_std = np.array([p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)  # [N, N m]
+        alpha = (
+            1.0
+            if p.velocity_filter_hz == 0
+            else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
+        )
+        self.sensors = _core.SensorModel(
+            self.arm.dof,
+            p.encoder_counts_per_rev,
+            p.velocity_from_encoders,
+            float(alpha),
+            p.delay_ticks,
+            self.dt,
+        )
         self.enabled = True
         self.reset(np.zeros(self.arm.dof))
 
@@ -89,47 +104,28 @@ class MujocoArm:
         self.data.qpos[:] = q
         self.data.qvel[:] = 0.0 if qd is None else qd
         mujoco.mj_forward(self.model, self.data)
-        self._counts_prev = self._encoder(self.data.qpos)
-        self._qd_filtered = self.data.qvel.copy()
-        self._readings: deque[ArmReading] = deque(maxlen=self.profile.delay_ticks + 1)
+        self.sensors.reset(self.data.qpos, self.data.qvel)
 
     @property
     def time(self) -> float:
         return float(self.data.time)
 
-    def _encoder(self, q: np.ndarray) -> np.ndarray:
-        counts = self.profile.encoder_counts_per_rev
-        return (
-            q.copy() if counts == 0 else np.round(q * counts / (2 * np.pi)) * (2 * np.pi / counts)
-        )
+    def read(self) -> ArmReading:
+        """The reading of this tick, ``delay_ticks`` old (the oldest available at start).
 
-    def _sense(self) -> ArmReading:
-        """The sensors now (torque of the last tick still applied), quantised and noisy."""
-        p = self.profile
+        The sensors see the state now (the torque of the last tick still applied) through
+        the profile's :class:`telesar.sim.SensorModel`; the F/T noise comes from the plant's seeded
+        generator, one (6,) sample per reading.
+        """
         mujoco.mj_forward(self.model, self.data)
-        q = self._encoder(self.data.qpos)
-        if p.velocity_from_encoders:
-            raw = (q - self._counts_prev) / self.dt
-            alpha = (
-                1.0
-                if p.velocity_filter_hz == 0
-                else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
-            )
-            self._qd_filtered += alpha * (raw - self._qd_filtered)
-            qd = self._qd_filtered.copy()
-        else:
-            qd = self.data.qvel.copy()
-        self._counts_prev = q
         wrench = np.concatenate(
             [self.data.sensordata[self._force], self.data.sensordata[self._torque]]
         )
-        wrench += self._rng.normal(0.0, [p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)
-        return ArmReading(self.time, q, qd, wrench, self.data.actuator_force.copy())
-
-    def read(self) -> ArmReading:
-        """The reading of this tick, ``delay_ticks`` old (the oldest available at start)."""
-        self._readings.append(self._sense())
-        return self._readings[0]
+        noise = self._rng.normal(0.0, self.noise_std)
+        t, q, qd, wrench_S, tau = self.sensors.sense(
+            self.time, self.data.qpos, self.data.qvel, wrench, noise, self.data.actuator_force
+        )
+        return ArmReading(t, q, qd, wrench_S, tau)
 
     def step(self, tau: np.ndarray) -> None:
         """Applies joint torques tau (dof,) [N m] for one control period.

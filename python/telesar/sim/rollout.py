@@ -3,8 +3,9 @@
 MuJoCo is reached by its C functions, whose addresses come from the mujoco wheel's own
 library through ctypes, and by views into the plant's ``mjData``: the extension needs no
 MuJoCo headers and works with whatever mujoco version is installed. The C++ loop does what
-:class:`telesar.sim.ClosedLoop` does with a :class:`telesar.sim.MujocoArm` whose sensors are
-exact and undelayed (the "ideal" profile); :func:`supports` says whether a plant qualifies.
+:class:`telesar.sim.ClosedLoop` does with a :class:`telesar.sim.MujocoArm`, through the
+plant's own sensor model (encoders, velocity filter, delay) and with the F/T noise drawn
+beforehand from the plant's generator, one row per tick, in the order the Python loop draws it.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import functools
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from telesar import _core
 from telesar.sim.plant import MujocoArm
@@ -55,26 +57,19 @@ def _functions_for(m: mujoco.MjModel) -> dict:
 
 
 def supports(plant: MujocoArm) -> bool:
-    """True if the C++ loop reproduces ``plant``'s sensors (exact, no noise, no delay)."""
-    p = plant.profile
-    return (
-        p.encoder_counts_per_rev == 0
-        and not p.velocity_from_encoders
-        and p.ft_force_noise == 0.0
-        and p.ft_torque_noise == 0.0
-        and p.delay_ticks == 0
-        and plant.model.nu == plant.model.nv == plant.arm.dof
-        and plant.enabled
-    )
+    """True if the C++ loop can drive ``plant``: one motor per joint, drives enabled."""
+    return plant.model.nu == plant.model.nv == plant.arm.dof and plant.enabled
 
 
-def rollout(plant: MujocoArm) -> _core.MujocoRollout:
-    """The C++ loop on ``plant``'s model and data (which it advances in place)."""
+def rollout(plant: MujocoArm, max_ticks: int) -> _core.MujocoRollout:
+    """The C++ loop on ``plant``'s model and data (which it advances in place) for at most
+    ``max_ticks`` control ticks: the plant's generator draws their F/T noise now."""
     if not supports(plant):
-        raise ValueError(
-            f"the C++ loop needs exact, undelayed sensors; profile '{plant.profile.name}' has not"
-        )
+        raise ValueError("the C++ loop needs one motor per joint and the drives enabled")
+    if max_ticks < 1:
+        raise ValueError("max_ticks must be >= 1")
     m, d = plant.model, plant.data
+    noise = np.ascontiguousarray(plant._rng.normal(0.0, plant.noise_std, size=(max_ticks, 6)))
     views = {
         "qpos": d.qpos,
         "qvel": d.qvel,
@@ -83,6 +78,8 @@ def rollout(plant: MujocoArm) -> _core.MujocoRollout:
         "xipos": d.xipos,
         "site_xpos": d.site_xpos,
         "sensordata": d.sensordata,
+        "actuator_force": d.actuator_force,
+        "noise": noise,
     }
     return _core.MujocoRollout(
         _functions_for(m),
@@ -96,5 +93,6 @@ def rollout(plant: MujocoArm) -> _core.MujocoRollout:
         plant._hand,
         plant._force.start,
         plant._torque.start,
+        plant.sensors,
         float(d.time),
     )
