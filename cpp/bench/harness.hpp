@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -75,40 +76,77 @@ inline double clock_overhead_ns() {
   return percentile(s, 0.5);
 }
 
-// Calls f(k) warmup times, then times `repeat` calls one by one in kRounds rounds.
-template <typename F>
-Stats measure(const std::string& name, F&& f, long warmup, long repeat, double overhead_ns) {
-  const long per_round = repeat / kRounds;
-  std::vector<double> samples(static_cast<size_t>(per_round));
-  for (long k = 0; k < warmup; ++k) f(k);
-  Stats best;
-  best.name = name;
-  best.p999_ns = 1e300;
-  long allocated = 0, k = warmup;
-  for (int round = 0; round < kRounds; ++round) {
-    const long before = allocations();
-    for (double& sample : samples) {
-      const Clock::time_point a = Clock::now();
-      f(k++);
-      const Clock::time_point b = Clock::now();
-      sample = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+// The cases of a benchmark, timed call by call in kRounds rounds each. The cases take
+// turns round by round, so that each case's rounds spread over the whole run and a burst
+// of activity elsewhere on the machine spoils rounds of several cases, not all of one.
+class Suite {
+ public:
+  Suite(long warmup, long repeat, double overhead_ns)
+      : warmup_(warmup), per_round_(repeat / kRounds), overhead_ns_(overhead_ns),
+        samples_(static_cast<size_t>(per_round_)) {}
+
+  // f(k) is one call; k counts the calls of this case.
+  template <typename F>
+  void add(const std::string& name, F f) {
+    Case c;
+    c.best.name = name;
+    c.best.p999_ns = 1e300;
+    c.round = [this, f](Case& self) mutable { time_round(f, self); };
+    c.warm = [f](long k) mutable { f(k); };
+    cases_.push_back(std::move(c));
+  }
+
+  // Warms every case up, runs the rounds; the statistics of every case, in order.
+  std::vector<Stats> run() {
+    for (Case& c : cases_)
+      for (long k = 0; k < warmup_; ++k) c.warm(k);
+    for (Case& c : cases_) c.k = warmup_;
+    for (int round = 0; round < kRounds; ++round)
+      for (Case& c : cases_) c.round(c);
+    std::vector<Stats> out;
+    for (Case& c : cases_) {
+      c.best.calls = per_round_ * kRounds;
+      c.best.allocations_per_call = static_cast<double>(c.allocated) / static_cast<double>(c.best.calls);
+      out.push_back(c.best);
     }
-    allocated += allocations() - before;
+    return out;
+  }
+
+ private:
+  struct Case {
+    Stats best;
+    long k = 0, allocated = 0;
+    std::function<void(Case&)> round;
+    std::function<void(long)> warm;
+  };
+
+  template <typename F>
+  void time_round(F& f, Case& c) {
+    const long before = allocations();
+    for (double& sample : samples_) {
+      const Clock::time_point a = Clock::now();
+      f(c.k++);
+      const Clock::time_point b = Clock::now();
+      sample = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns_);
+    }
+    c.allocated += allocations() - before;
     double sum = 0;
-    for (double v : samples) sum += v;
-    std::sort(samples.begin(), samples.end());
-    const double p999 = percentile(samples, 0.999);
-    best.p999_worst_round_ns = std::max(best.p999_worst_round_ns, p999);
-    if (p999 < best.p999_ns) {
-      best.p999_ns = p999;
-      best.median_ns = percentile(samples, 0.5);
-      best.mean_ns = sum / static_cast<double>(per_round);
-      best.min_ns = samples.front();
+    for (double v : samples_) sum += v;
+    std::sort(samples_.begin(), samples_.end());
+    const double p999 = percentile(samples_, 0.999);
+    c.best.p999_worst_round_ns = std::max(c.best.p999_worst_round_ns, p999);
+    if (p999 < c.best.p999_ns) {
+      c.best.p999_ns = p999;
+      c.best.median_ns = percentile(samples_, 0.5);
+      c.best.mean_ns = sum / static_cast<double>(per_round_);
+      c.best.min_ns = samples_.front();
     }
   }
-  best.calls = per_round * kRounds;
-  best.allocations_per_call = static_cast<double>(allocated) / static_cast<double>(best.calls);
-  return best;
-}
+
+  long warmup_, per_round_;
+  double overhead_ns_;
+  std::vector<double> samples_;
+  std::vector<Case> cases_;
+};
 
 }  // namespace telesar_bench

@@ -147,10 +147,9 @@ int main(int argc, char** argv) {
     double checksum = 0.0;
     telesar_bench::pin_to_current_cpu();
     const double overhead = telesar_bench::clock_overhead_ns();
-    std::vector<Stats> all;
-    auto run = [&](const char* name, auto&& f) {
-      if (!o.only.empty() && o.only != name) return;
-      all.push_back(telesar_bench::measure(name, f, o.warmup, o.repeat, overhead));
+    telesar_bench::Suite suite(o.warmup, o.repeat, overhead);
+    auto run = [&](const char* name, auto f) {
+      if (o.only.empty() || o.only == name) suite.add(name, f);
     };
 
     // The whole tick: impedance step (FK, J, Jdot qd, law, 6x6 solve, RNEA with F_ext) + safety checks.
@@ -235,6 +234,7 @@ int main(int argc, char** argv) {
       sink = reference.rnea(s.q, s.qd, s.qdd)[0];
     });
 #endif
+    const std::vector<Stats> all = suite.run();
     (void)sink;
     if (o.json) print_json(o, model, overhead, all, checksum, max_difference);
     else print_table(o, model, overhead, all);
