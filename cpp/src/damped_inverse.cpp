@@ -46,6 +46,18 @@ Matrix6d lower_inverse(const Matrix6d& L, const Vector6d& inv_diag) {
   return X;
 }
 
+// (L L^T)^-1 x from L^-1.
+Vector6d apply_inverse(const Matrix6d& L_inv, const Vector6d& x) { return L_inv.transpose() * (L_inv * x); }
+
+// One step of inverse iteration on L L^T: v <- (L L^T)^-1 v, normalised. False (v kept) if not finite.
+bool inverse_iteration(const Matrix6d& L_inv, Vector6d& v) {
+  const Vector6d w = apply_inverse(L_inv, v);
+  const double norm = w.norm();
+  if (!(std::isfinite(norm) && norm > 0.0)) return false;
+  v = w / norm;
+  return true;
+}
+
 }  // namespace
 
 DampedInverse::DampedInverse(double threshold, double max_damping)
@@ -78,13 +90,17 @@ const VectorXq& DampedInverse::solve(const Matrix6Xq& J, const Vector6d& b) {
     if (!cholesky(JJt_ - t2 * Matrix6d::Identity(), L_shifted, inv_diag_shifted)) return solve_damped(J, b);
   }
   lambda_ = 0.0;
-  const Vector6d y = L_inv_.transpose() * (L_inv_ * b);
-  x_.noalias() = J.transpose().lazyProduct(y);
-  // One step of inverse iteration; the Rayleigh quotient bounds lambda_min from above.
-  const Vector6d w = L_inv_.transpose() * (L_inv_ * v_min_);
-  const double norm = w.norm();
-  if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
+  solve_with_factor(J, b);
+  // The Rayleigh quotient of the new estimate bounds lambda_min from above.
   sigma_min_ = std::sqrt(std::max(v_min_.dot(JJt_ * v_min_), t2));
+  return x_;
+}
+
+const VectorXq& DampedInverse::solve_with_factor(const Matrix6Xq& J, const Vector6d& b) {
+  x_.noalias() = J.transpose().lazyProduct(apply_inverse(L_inv_, b));
+  // One step of inverse iteration carries the eigenvector estimate to this J.
+  Vector6d v = v_min_;
+  if (inverse_iteration(L_inv_, v)) set_eigenvector_estimate(v);
   return x_;
 }
 
@@ -111,10 +127,7 @@ double DampedInverse::smallest_eigenvalue() {
   for (int iteration = 0; iteration < kBracketSteps; ++iteration) {
     if (!cholesky(JJt_ - lo * I, L, inv_diag)) break;  // J not finite
     L_inv = lower_inverse(L, inv_diag);
-    const Vector6d w = L_inv.transpose() * (L_inv * v);
-    const double norm = w.norm();
-    if (!(std::isfinite(norm) && norm > 0.0)) break;
-    v = w / norm;
+    if (!inverse_iteration(L_inv, v)) break;
     hi = std::min(hi, v.dot(JJt_ * v));
     const double tolerance = 1e-12 * (std::abs(hi) + t2);
     const double newton = lo + 1.0 / L_inv.squaredNorm();
@@ -140,12 +153,7 @@ const VectorXq& DampedInverse::solve_damped(const Matrix6Xq& J, const Vector6d& 
   // x = J^T (J J^T + lambda^2 I)^-1 b; the eigenvector estimate follows by inverse iteration.
   if (cholesky(JJt_ + lambda2 * Matrix6d::Identity(), L_, L_inv_diag_)) {
     L_inv_ = lower_inverse(L_, L_inv_diag_);
-    const Vector6d y = L_inv_.transpose() * (L_inv_ * b);
-    x_.noalias() = J.transpose().lazyProduct(y);
-    const Vector6d w = L_inv_.transpose() * (L_inv_ * v_min_);
-    const double norm = w.norm();
-    if (std::isfinite(norm) && norm > 0.0) set_eigenvector_estimate(w / norm);
-    return x_;
+    return solve_with_factor(J, b);
   }
   // Not positive definite to rounding (or not finite): solve in the eigenbasis.
   eig_.compute(JJt_);

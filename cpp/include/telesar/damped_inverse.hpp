@@ -18,9 +18,10 @@ namespace telesar {
 // 1 / |L^-1|_F, which settles it unless sigma_min is within a factor sqrt(6)
 // of the threshold; there a Cholesky factorisation of J J^T - threshold^2 I
 // decides (it succeeds iff sigma_min > threshold). If so, lambda = 0 and x
-// comes from L^-1 (hand-written 6 x 6 factorisations), and sigma_min is tracked by one step of inverse iteration
-// per solve, warm-started from the previous one: an upper bound on the true
-// value that converges to it while J changes smoothly. Otherwise (the damped
+// comes from L^-1 (hand-written 6 x 6 factorisations), and sigma_min is
+// tracked by one step of inverse iteration per solve, warm-started from the
+// previous one: an upper bound on the true value that converges to it while J
+// changes smoothly. Otherwise (the damped
 // region) sigma_min comes from a bracket of the smallest eigenvalue of J J^T
 // narrowed by Cholesky factorisations to a relative 1e-12 (a full
 // eigendecomposition where it does not narrow), lambda from it, and x from
@@ -38,10 +39,11 @@ class DampedInverse {
   // else the inverse-iteration estimate (>= the true value, see above).
   double sigma_min() const { return sigma_min_; }
   double lambda() const { return lambda_; }  // damping of the last solve (exact)
-  bool damped() const { return lambda_ > 0.0; }
 
  private:
   const VectorXq& solve_damped(const Matrix6Xq& J, const Vector6d& b);
+  // x = J^T (L L^T)^-1 b with L_inv_ = L^-1 of the matrix being inverted; advances v_min_.
+  const VectorXq& solve_with_factor(const Matrix6Xq& J, const Vector6d& b);
   void set_eigenvector_estimate(const Vector6d& v);
   double smallest_eigenvalue();  // of J J^T, to a relative 1e-12 (see the .cpp)
   static constexpr int kBracketSteps = 12;

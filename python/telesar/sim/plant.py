@@ -121,11 +121,19 @@ class MujocoArm:
         wrench = np.concatenate(
             [self.data.sensordata[self._force], self.data.sensordata[self._torque]]
         )
-        noise = self._rng.normal(0.0, self.noise_std)
         t, q, qd, wrench_S, tau = self.sensors.sense(
-            self.time, self.data.qpos, self.data.qvel, wrench, noise, self.data.actuator_force
+            self.time,
+            self.data.qpos,
+            self.data.qvel,
+            wrench,
+            self.draw_noise(1)[0],
+            self.data.actuator_force,
         )
         return ArmReading(t, q, qd, wrench_S, tau)
+
+    def draw_noise(self, ticks: int) -> np.ndarray:
+        """(ticks, 6) [N; N m] F/T noise samples, one row per reading, from the seeded generator."""
+        return self._rng.normal(0.0, self.noise_std, size=(ticks, 6))
 
     def step(self, tau: np.ndarray) -> None:
         """Applies joint torques tau (dof,) [N m] for one control period.

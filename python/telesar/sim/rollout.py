@@ -69,7 +69,7 @@ def rollout(plant: MujocoArm, max_ticks: int) -> _core.MujocoRollout:
     if max_ticks < 1:
         raise ValueError("max_ticks must be >= 1")
     m, d = plant.model, plant.data
-    noise = np.ascontiguousarray(plant._rng.normal(0.0, plant.noise_std, size=(max_ticks, 6)))
+    noise = np.ascontiguousarray(plant.draw_noise(max_ticks))
     views = {
         "qpos": d.qpos,
         "qvel": d.qvel,
