@@ -153,19 +153,14 @@ int main(int argc, char** argv) {
     };
 
     // The whole tick: impedance step (FK, J, Jdot qd, law, 6x6 solve, RNEA with F_ext) + safety checks.
-    run("tick", [&](long k) {
-      const State& s = at(k);
+    auto tick = [&](const State& s) {
       const VectorXq& tau = pd.step(s.q, s.qd, s.F_ext_WT, s.target).tau;
       sink = supervisor.check(s.q, s.qd, tau, s.F_ext_WT, 0u, 0)[0];
       if (supervisor.latched()) supervisor.reset();
-    });
+    };
+    run("tick", [&](long k) { tick(at(k)); });
     // One state again and again, as a loop at rest sees it (iterative estimates settle there).
-    run("tick_at_rest", [&](long) {
-      const State& s = at(0);
-      const VectorXq& tau = pd.step(s.q, s.qd, s.F_ext_WT, s.target).tau;
-      sink = supervisor.check(s.q, s.qd, tau, s.F_ext_WT, 0u, 0)[0];
-      if (supervisor.latched()) supervisor.reset();
-    });
+    run("tick_at_rest", [&](long) { tick(at(0)); });
     run("impedance_step", [&](long k) {
       const State& s = at(k);
       sink = pd.step(s.q, s.qd, s.F_ext_WT, s.target).tau[0];
@@ -179,13 +174,12 @@ int main(int argc, char** argv) {
       sink = supervisor.check(s.q, s.qd, pd.last().tau, s.F_ext_WT, 0u, 0)[0];
       if (supervisor.latched()) supervisor.reset();
     });
-    // The parts on their own (J, Jdot qd and RNEA on the kinematics of the last FK).
+    // The parts on their own (J, Jdot qd and RNEA on whatever kinematics the workspace holds).
     run("forward_kinematics", [&](long k) {
       forward_kinematics(model, data, at(k).q);
       sink = data.X_WT.p[0];
     });
-    run("jacobian", [&](long k) {
-      (void)k;
+    run("jacobian", [&](long) {
       tool_jacobian(model, data);
       sink = data.J_WT(0, 0);
     });

@@ -60,7 +60,12 @@ def _cmeel_prefix() -> Path:
     return Path(run.stdout.strip())
 
 
-def pinocchio_program(compiler: str | None = None) -> Path:
+def compiler() -> str | None:
+    """The C++ compiler to build with: $CXX, else g++ or c++ on the PATH."""
+    return os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
+
+
+def pinocchio_program(cxx: str | None = None) -> Path:
     """The benchmark program with the Pinocchio reference, compiled once and cached.
 
     Raises BenchmarkUnavailable without the ``pin`` package, a C++ compiler or the wheel's
@@ -72,8 +77,8 @@ def pinocchio_program(compiler: str | None = None) -> Path:
         raise BenchmarkUnavailable(
             "Pinocchio is not installed (pip install 'telesar[bench]')"
         ) from error
-    compiler = compiler or os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
-    if not compiler:
+    cxx = cxx or compiler()
+    if not cxx:
         raise BenchmarkUnavailable("no C++ compiler found (set CXX)")
     source = PACKAGE / "bench_src" / "telesar_bench.cpp"
     library = PACKAGE / "lib" / "libtelesar_core.a"
@@ -85,14 +90,14 @@ def pinocchio_program(compiler: str | None = None) -> Path:
     key = hashlib.sha256()
     for path in sorted((PACKAGE / "bench_src").iterdir()) + [library]:
         key.update(path.read_bytes())
-    key.update(f"{compiler} {FLAGS} {pinocchio.__version__}".encode())
+    key.update(f"{cxx} {FLAGS} {pinocchio.__version__}".encode())
     exe = _cache_dir() / f"telesar_bench_pinocchio_{key.hexdigest()[:16]}"
     if exe.is_file():
         return exe
     prefix = _cmeel_prefix()
     exe.parent.mkdir(parents=True, exist_ok=True)
     cmd = [
-        compiler,
+        cxx,
         *FLAGS,
         "-DTELESAR_WITH_PINOCCHIO",
         *PINOCCHIO_DEFINES,

@@ -157,8 +157,7 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
     # The same tick from Python, ours and composed.
     log("Python ticks ...")
     pool = states(arm)
-    step = controller.step
-    result["step_python_ns_median"] = per_call_ns(step, pool, repeat_py)
+    result["step_python_ns_median"] = per_call_ns(controller.step, pool, repeat_py)
     mj = MujocoTick(controller)
     result["mujoco_python_ns_median"] = per_call_ns(mj.tau, pool, repeat_py)
     result["ratio_vs_mujoco_python"] = (
@@ -182,11 +181,13 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
 
 
 def _compiler_version() -> str | None:
+    """First line of ``--version`` of the compiler the Pinocchio reference is built with."""
+    cxx = native.compiler()
     try:
-        run = subprocess.run(["g++", "--version"], capture_output=True, text=True)
-        return run.stdout.splitlines()[0] if run.returncode == 0 else None
+        run = subprocess.run([cxx, "--version"], capture_output=True, text=True) if cxx else None
     except OSError:
         return None
+    return run.stdout.splitlines()[0] if run and run.returncode == 0 and run.stdout else None
 
 
 def verdicts(result: dict) -> list[tuple[str, float | None, str, str]]:
