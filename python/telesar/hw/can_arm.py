@@ -1,28 +1,33 @@
 """The real arm over CANopen: CiA 402 drives (cyclic synchronous torque) and a CAN F/T sensor.
 
 The arm interface of :class:`telesar.sim.MujocoArm` (read, write, enable,
-stop), over python-can. At :meth:`enable` the host sets up every drive by SDO
-(the default PDO mapping of :mod:`telesar.hw.cia402`, mode 10, heartbeat
-time), checks its rated torque against the configuration, starts it (NMT)
-and walks the CiA 402 state machine to operation enabled. Each cycle,
-:meth:`write` sends every drive's RPDO (controlword, target torque in per
-mille of rated torque) and then one SYNC per bus, from this thread: if the
-host stalls, nothing is sent and the drives' own watchdogs act (no kernel
-periodic sending). :meth:`read` collects the TPDOs and F/T frames the SYNC
-triggered and reports faults: heartbeat lost, EMCY, drive fault, and the
-feedback's age in cycles.
+brake) over python-can, with python-canopen for everything but the cycle.
+:meth:`enable` sets every drive up by SDO (:mod:`telesar.hw.drive_setup`),
+starts it (NMT) and walks the CiA 402 state machine to "switched on"; the
+first :meth:`write` enables operation together with its torque. Each cycle,
+:meth:`write` sends every drive's RPDO1 (controlword, target torque in per
+mille), the host's heartbeat when due, then one SYNC per bus, from this
+thread: if the host stalls, nothing is sent and the drives' own watchdogs
+(RPDO deadline, heartbeat consumer) quick-stop and brake. :meth:`brake`
+takes the drives out of "operation enabled" (they close their brakes) and
+keeps the cycle going so that the held arm is still read. :meth:`read`
+decodes the TPDOs and F/T frames itself (a lean path for the configured
+PDOs) and hands heartbeats, EMCY and SDO to canopen's consumers.
 """
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import time
 
 import can
+import canopen
 import numpy as np
 
 from telesar.hw import cia402 as co
 from telesar.hw.config import RobotConfig
+from telesar.hw.drive_setup import DriveError, emcy_text, set_up, switch_on
 from telesar.model import ArmModel
 from telesar.sim.plant import ArmReading
 
@@ -34,6 +39,8 @@ class CanArm:
     config: the robot configuration; model: the arm (joint order and limits);
     wrist_sensor: its model, for controllers that compensate the hand;
     interface, channels: python-can overrides (channels: bus name -> channel);
+    buses: ready python-can buses by name instead (e.g. simulated drives');
+    clock: [s] the host's clock (the simulated drives' in lockstep);
     feedback_timeout: [s] how long read() waits for a cycle's frames.
     """
 
@@ -44,14 +51,16 @@ class CanArm:
         wrist_sensor=None,
         interface: str | None = None,
         channels: dict[str, str] | None = None,
+        buses: dict[str, can.BusABC] | None = None,
+        clock=time.monotonic,
         feedback_timeout: float = 0.02,
         sdo_timeout: float = 0.5,
     ) -> None:
         self.config, self.arm, self.wrist_sensor = config, model, wrist_sensor
-        self.dt = 1.0 / config.control_rate
-        self.feedback_timeout, self.sdo_timeout = feedback_timeout, sdo_timeout
+        self.dt, self.clock = 1.0 / config.control_rate, clock
+        self.feedback_timeout = feedback_timeout
         channels = channels or {}
-        self.buses = {
+        self.buses = buses or {
             name: can.Bus(
                 interface=interface or b.interface,
                 channel=channels.get(name, b.channel),
@@ -59,35 +68,47 @@ class CanArm:
             )
             for name, b in config.buses.items()
         }
+        self.networks = {name: canopen.Network(bus) for name, bus in self.buses.items()}
         self.joints = config.joints
+        self.nodes = []
+        for i, j in enumerate(self.joints):
+            od = canopen.objectdictionary.import_od(str(j.eds or co.GENERIC_EDS), j.node_id)
+            node = canopen.RemoteNode(j.node_id, od)
+            self.networks[j.bus].add_node(node)
+            node.sdo.RESPONSE_TIMEOUT = sdo_timeout
+            self.networks[j.bus].subscribe(co.HEARTBEAT_BASE + j.node_id, self._heartbeat(i))
+            self.nodes.append(node)
         n = len(self.joints)
-        self._cpr = np.array(
-            [
-                j.gear_ratio * j.encoder_counts_per_rev / (2 * np.pi) * j.direction
-                for j in self.joints
-            ]
-        )
-        self._torque_unit = np.array(
-            [j.gear_ratio * j.rated_torque * j.direction / 1000.0 for j in self.joints]
-        )  # [N m per per mille]
-        self._zero = np.array([j.zero_offset for j in self.joints])
+        self.units = [None] * n
+        self._tpdo = {}  # (bus, COB-ID) -> (joint, 1 or 2)
+        for i, j in enumerate(self.joints):
+            self._tpdo[(j.bus, co.TPDO1_BASE + j.node_id)] = (i, 1)
+            self._tpdo[(j.bus, co.TPDO2_BASE + j.node_id)] = (i, 2)
         self.q, self.qd, self.tau = np.zeros(n), np.zeros(n), np.zeros(n)
         self.status = np.zeros(n, dtype=int)
         self.wrench_S = np.zeros(6)
         self._fresh = np.zeros((n, 2), dtype=bool)  # TPDO1, TPDO2 of this cycle
         self._ft_fresh = np.zeros(2, dtype=bool)
         self._age = np.zeros(n, dtype=int)
-        self._heartbeat = np.full(n, time.monotonic())
-        self._emcy: set[str] = set()
-        self._sdo_reply: dict[int, bytes] = {}
-        self._node_index = {(j.bus, j.node_id): i for i, j in enumerate(self.joints)}
-        self.enabled, self.cycle, self._enabled_at = False, 0, 0
+        self._ft_age = 0
+        self._heard = np.zeros(n)  # [s] host clock at each drive's last heartbeat
+        self._nmt = np.full(n, -1)  # NMT state of each drive's last heartbeat
+        self.enabled, self.braked, self.cycle, self._enabled_at = False, True, 0, 0
+        self._notifiers: list[can.Notifier] = []
+        self._beat_every = config.ticks(config.host_heartbeat_period)
         self.malformed = 0  # frames of a wrong length, ignored
 
     # Frames in.
+    def _heartbeat(self, i: int):
+        def on_heartbeat(can_id: int, data: bytearray, timestamp: float) -> None:
+            if len(data) >= 1:
+                self._heard[i], self._nmt[i] = self.clock(), data[0] & 0x7F
+
+        return on_heartbeat
+
     def _drain(self, deadline: float, until=lambda: False) -> None:
-        """Handles received frames until ``until()`` holds or the deadline passes, then
-        whatever else is already queued (heartbeats, EMCY), so that faults are current."""
+        """Handles received frames until ``until()`` holds or the (wall) deadline passes,
+        then whatever else is already queued (heartbeats, EMCY), so that faults are current."""
         while True:
             got = False
             for name, bus in self.buses.items():
@@ -102,122 +123,109 @@ class CanArm:
 
     def _handle(self, bus: str, msg: can.Message) -> None:
         cid, data = msg.arbitration_id, bytes(msg.data)
-        kind, node = cid & 0x780, cid & 0x07F
-        i = self._node_index.get((bus, node))
         ft = self.config.ft_sensor
+        tpdo = self._tpdo.get((bus, cid))
         if ft is not None and bus == ft.bus and cid in (ft.force_id, ft.torque_id):
             if len(data) != 6:
                 self.malformed += 1
                 return
             order = "<" if ft.byte_order == "little" else ">"
-            counts = np.array(struct.unpack(order + "3h", data[:6]), dtype=float)
+            counts = np.array(struct.unpack(order + "3h", data), dtype=float)
             if cid == ft.force_id:
                 self.wrench_S[:3], self._ft_fresh[0] = counts * ft.force_scale, True
             else:
                 self.wrench_S[3:], self._ft_fresh[1] = counts * ft.torque_scale, True
-        elif i is None:
-            return
-        elif kind in (co.TPDO1_BASE, co.TPDO2_BASE) and len(data) != (
-            4 if kind == co.TPDO1_BASE else 8
+        elif tpdo is not None:
+            i, k = tpdo
+            frame, units = (co.TPDO1 if k == 1 else co.TPDO2), self.units[i]
+            if len(data) != frame.size or units is None:
+                self.malformed += len(data) != frame.size
+                return
+            a, b = frame.unpack(data)
+            if k == 1:
+                self.status[i], self.tau[i] = a, b * units.nm_per_mille
+            else:
+                self.q[i] = a * units.rad_per_count + self.joints[i].zero_offset
+                self.qd[i] = b * units.rad_s_per_unit
+            self._fresh[i, k - 1] = True
+        elif (cid & 0x780 == co.EMCY_BASE and cid != co.SYNC_ID and len(data) != 8) or (
+            cid & 0x780 == co.HEARTBEAT_BASE and len(data) != 1
         ):
             self.malformed += 1
-        elif kind == co.TPDO1_BASE and len(data) == 4:
-            values = co.unpack_pdo(co.DEFAULT_MAPPING["tpdo1"], data)
-            self.status[i] = values[0x6041]
-            self.tau[i] = values[0x6077] * self._torque_unit[i]
-            self._fresh[i, 0] = True
-        elif kind == co.TPDO2_BASE and len(data) == 8:
-            values = co.unpack_pdo(co.DEFAULT_MAPPING["tpdo2"], data)
-            self.q[i] = values[0x6064] / self._cpr[i] + self._zero[i]
-            self.qd[i] = values[0x606C] / self._cpr[i]
-            self._fresh[i, 1] = True
-        elif kind == co.HEARTBEAT_BASE:
-            self._heartbeat[i] = time.monotonic()
-        elif kind == co.EMCY_BASE and len(data) >= 2:
-            self._emcy.add(f"{self.joints[i].name}: 0x{struct.unpack('<H', data[:2])[0]:04X}")
-        elif kind == co.SDO_TX_BASE:
-            self._sdo_reply[i] = data
+        else:
+            self.networks[bus].notify(cid, data, msg.timestamp)
 
-    # Set-up by SDO.
-    def _sdo(self, i: int, request: bytes) -> bytes:
-        j = self.joints[i]
-        self._sdo_reply.pop(i, None)
-        self._send(j.bus, co.SDO_RX_BASE + j.node_id, request)
-        self._drain(time.monotonic() + self.sdo_timeout, lambda: i in self._sdo_reply)
-        reply = self._sdo_reply.pop(i, None)
-        if reply is None:
-            raise RuntimeError(
-                f"drive '{j.name}' (node {j.node_id} on {j.bus}) does not answer SDO"
-            )
-        if reply[0] == 0x80:
-            code = struct.unpack_from("<I", reply, 4)[0]
-            raise RuntimeError(
-                f"drive '{j.name}' refused SDO 0x{request[2] << 8 | request[1]:04X}: "
-                f"abort 0x{code:08X}"
-            )
-        return reply
-
-    def _setup(self, i: int) -> None:
-        """The default PDO mapping, CST mode and heartbeat; the rated torque checked."""
-        for pdo, entries in co.DEFAULT_MAPPING.items():
-            index = co.MAPPING_INDEX[pdo]
-            self._sdo(i, co.sdo_download(index, 0, 0, 1))
-            for sub, e in enumerate(entries, start=1):
-                self._sdo(i, co.sdo_download(index, sub, co.entry(*e), 4))
-            self._sdo(i, co.sdo_download(index, 0, len(entries), 1))
-        self._sdo(i, co.sdo_download(0x6060, 0, co.CST_MODE, 1))
-        self._sdo(i, co.sdo_download(0x1017, 0, int(self.config.heartbeat_period * 1000), 2))
-        rated = struct.unpack_from("<I", self._sdo(i, co.sdo_upload(0x6076, 0)), 4)[0] / 1000.0
-        j = self.joints[i]
-        if abs(rated - j.rated_torque) > 0.01 * j.rated_torque:
-            raise RuntimeError(
-                f"drive '{j.name}': rated torque 0x6076 is {rated} N m, "
-                f"the configuration says {j.rated_torque} N m"
-            )
-
-    # The arm interface.
+    # Set-up.
     def enable(self) -> None:
-        """Set-up, NMT start and the CiA 402 state machine to switched on; the first
-        write() then enables operation together with its torque."""
-        for i in range(len(self.joints)):
-            self._setup(i)
-        for name in self.buses:
-            self._send(name, co.NMT_ID, bytes([co.NMT_START, 0]))
-        for i in range(len(self.joints)):
-            for cw in (co.CW_FAULT_RESET, co.CW_SHUTDOWN, co.CW_SWITCH_ON):
-                self._sdo(i, co.sdo_download(0x6040, 0, cw, 2))
-            status = struct.unpack_from("<H", self._sdo(i, co.sdo_upload(0x6041, 0)), 4)[0]
-            if status != co.SW_SWITCHED_ON:
-                raise RuntimeError(
-                    f"drive '{self.joints[i].name}' did not switch on: statusword 0x{status:04X}"
-                )
-        # One SYNC with torque off (the brakes hold): the feedback for the first read.
-        self._heartbeat[:] = time.monotonic()
-        self.write(np.zeros(len(self.joints)))
-        self.enabled, self._enabled_at = True, self.cycle
+        """Set-up of every drive, NMT start, the state machine to "switched on" and one
+        cycle with the brakes holding; the first write() then enables operation.
 
-    def write(self, tau: np.ndarray) -> None:
-        """Target torques (dof,) [N m] for the next cycle, then SYNC on every bus.
+        Raises DriveError (a RuntimeError) naming the drive and the object."""
+        self._listen()
+        try:
+            for i, (node, j) in enumerate(zip(self.nodes, self.joints, strict=True)):
+                self.units[i] = set_up(node, i, j, self.config)
+            for node in self.nodes:
+                node.nmt.send_command(0x01)  # operational
+            for node, j in zip(self.nodes, self.joints, strict=True):
+                switch_on(node, j)
+                node.emcy.active.clear()  # what the drive reported before its reset
+        finally:
+            self._stop_listening()
+        self._heard[:] = self.clock()
+        self._nmt[:] = co.NMT_OPERATIONAL
+        self.braked, self.enabled = True, False
+        self._cycle(co.CW_SWITCH_ON, np.zeros(len(self.joints)))
+        self.enabled, self.braked, self._enabled_at = True, False, self.cycle
 
-        Raises ValueError, sending nothing, for non-finite or out-of-limit torques.
-        """
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (len(self.joints),) or not np.all(np.isfinite(tau)):
-            raise ValueError(f"tau must be finite with shape ({len(self.joints)},)")
-        if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
-            raise ValueError("tau exceeds the torque limits")
-        per_mille = np.clip(np.round(tau / self._torque_unit), -32768, 32767).astype(int)
-        cw = co.CW_ENABLE_OPERATION if self.enabled else co.CW_SWITCH_ON
-        for j, pm in zip(self.joints, per_mille, strict=True):
-            data = co.pack_pdo(co.DEFAULT_MAPPING["rpdo1"], {0x6040: cw, 0x6071: int(pm)})
-            self._send(j.bus, co.RPDO1_BASE + j.node_id, data)
+    def _listen(self) -> None:
+        """canopen's receive threads, for the set-up by SDO."""
+        self._stop_listening()
+        self._notifiers = [
+            can.Notifier(self.buses[name], net.listeners, timeout=0.01)
+            for name, net in self.networks.items()
+        ]
+
+    def _stop_listening(self) -> None:
+        for notifier in self._notifiers:
+            notifier.stop(timeout=1.0)
+        self._notifiers = []
+
+    # The cycle.
+    def _cycle(self, controlword: int, tau: np.ndarray) -> None:
+        for i, j in enumerate(self.joints):
+            per_mille = int(np.clip(np.round(tau[i] / self.units[i].nm_per_mille), -32768, 32767))
+            self._send(j.bus, co.RPDO1_BASE + j.node_id, co.RPDO1.pack(controlword, per_mille))
+        if self.cycle % self._beat_every == 0:
+            for name in self.buses:
+                self._send(name, co.HEARTBEAT_BASE + self.config.host_node_id, b"\x05")
         self._fresh[:] = False
         self._ft_fresh[:] = False
         for name in self.buses:
             self._send(name, co.SYNC_ID, b"")
         self.cycle += 1
 
+    def write(self, tau: np.ndarray) -> None:
+        """Target torques (dof,) [N m] for the next cycle, then SYNC on every bus.
+
+        Raises ValueError, sending nothing, for non-finite or out-of-limit torques, and
+        RuntimeError while the drives are disabled (after brake(): enable() again)."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (len(self.joints),) or not np.all(np.isfinite(tau)):
+            raise ValueError(f"tau must be finite with shape ({len(self.joints)},)")
+        if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
+            raise ValueError("tau exceeds the torque limits")
+        if not self.enabled:
+            raise RuntimeError("the drives are disabled: enable() before writing torques")
+        self._cycle(co.CW_ENABLE_OPERATION, tau)
+
     step = write  # the name the simulated loop uses
+
+    def brake(self) -> None:
+        """Drives out of "operation enabled": each closes its brake while holding its last
+        torque, then idles. The cycle goes on (SYNC), so read() still sees the arm."""
+        self.enabled, self.braked = False, True
+        self._cycle(co.CW_DISABLE_OPERATION, np.zeros(len(self.joints)))
 
     def read(self) -> ArmReading:
         """The feedback the last SYNC triggered (waits up to feedback_timeout)."""
@@ -227,47 +235,52 @@ class CanArm:
             lambda: self._fresh.all() and (self._ft_fresh.all() or not need_ft),
         )
         self._age = np.where(self._fresh.all(axis=1), 0, self._age + 1)
-        faults = set()
-        if np.any(
-            time.monotonic() - self._heartbeat > HEARTBEAT_LOST_AFTER * self.config.heartbeat_period
-        ):
-            faults.add("heartbeat_lost")
-        if self._emcy:
-            faults.add("emergency")
-        # A fault bit, or a drive not in operation once the first enabling write is answered.
-        not_enabled = (self.status & 0x6F) != co.SW_OPERATION_ENABLED
-        waiting = self.cycle <= self._enabled_at + 1
-        if np.any(self.status & co.SW_FAULT_BIT) or (
-            self.enabled and not waiting and np.any(not_enabled)
-        ):
-            faults.add("drive_fault")
-        age = int(self._age.max()) + (0 if self._ft_fresh.all() or not need_ft else 1)
+        self._ft_age = 0 if self._ft_fresh.all() else self._ft_age + 1
         return ArmReading(
             self.cycle * self.dt,
             self.q.copy(),
             self.qd.copy(),
             self.wrench_S.copy(),
             self.tau.copy(),
-            frozenset(faults),
-            age,
+            frozenset(name for name, _ in self.faults()),
+            int(self._age.max()),
+            self._ft_age if need_ft else -1,
         )
 
-    def stop(self) -> None:
-        """Quick stop: zero torque with the quick-stop controlword, then drives disabled."""
-        self.enabled = False
-        for j in self.joints:
-            data = co.pack_pdo(co.DEFAULT_MAPPING["rpdo1"], {0x6040: co.CW_QUICK_STOP, 0x6071: 0})
-            self._send(j.bus, co.RPDO1_BASE + j.node_id, data)
-        for name in self.buses:
-            self._send(name, co.SYNC_ID, b"")
+    def faults(self) -> list[tuple[str, str]]:
+        """(fault name, what and which drive) reported by the bus now."""
+        out = []
+        lost = self.clock() - self._heard > HEARTBEAT_LOST_AFTER * self.config.heartbeat_period
+        answered = self.cycle > self._enabled_at + 1
+        for i, j in enumerate(self.joints):
+            if lost[i]:
+                out.append(("heartbeat_lost", f"{j.name}: no heartbeat"))
+            if self._nmt[i] != co.NMT_OPERATIONAL:
+                what = "boot-up (rebooted)" if self._nmt[i] == 0 else f"NMT state {self._nmt[i]}"
+                out.append(("node_state", f"{j.name}: {what}"))
+            for e in self.nodes[i].emcy.active:
+                out.append(("emergency", f"{j.name}: EMCY {emcy_text(e.code)}"))
+            state = co.state(int(self.status[i]))
+            if "FAULT" in state or (self.enabled and answered and state != "OPERATION ENABLED"):
+                out.append(("drive_fault", f"{j.name}: {state} (0x{int(self.status[i]):04X})"))
+        return out
 
     def emergencies(self) -> list[str]:
-        """EMCY messages received (joint: error code)."""
-        return sorted(self._emcy)
+        """Every EMCY received (joint: code), resets included."""
+        return [
+            f"{j.name}: 0x{e.code:04X}"
+            for node, j in zip(self.nodes, self.joints, strict=True)
+            for e in node.emcy.log
+        ]
 
     def close(self) -> None:
+        self._stop_listening()
         for bus in self.buses.values():
-            bus.shutdown()
+            with contextlib.suppress(Exception):
+                bus.shutdown()
 
     def _send(self, bus: str, can_id: int, data: bytes) -> None:
         self.buses[bus].send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
+
+
+__all__ = ["CanArm", "DriveError"]

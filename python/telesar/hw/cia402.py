@@ -1,81 +1,71 @@
-"""CANopen / CiA 402 constants, the default PDO mapping, and expedited SDO frames.
+"""CANopen / CiA 402 for the host: ids, the PDO mapping telesar sets up, states, units.
 
-Default PDO mapping set up by the host at start (any CiA 402 drive accepts it):
-  RPDO1 (0x200 + node)  controlword 0x6040 (u16), target torque 0x6071 (i16, per mille of 0x6076)
-  TPDO1 (0x180 + node)  statusword 0x6041 (u16), torque actual 0x6077 (i16, per mille)
-  TPDO2 (0x280 + node)  position actual 0x6064 (i32, increments), velocity actual 0x606C
-                        (i32, increments per second)
-both TPDOs synchronous (transmission type 1: on every SYNC); modes of operation
-0x6060 = 10 (cyclic synchronous torque); heartbeat producer 0x1017.
+The mapping the host writes at enable (the CiA 301 procedure, through
+``canopen``'s PdoMap), every other PDO disabled:
+  RPDO1 (0x200 + node, type 1)  controlword 0x6040 (u16), target torque 0x6071 (i16, per mille
+                                of 0x6076); event timer = the RPDO deadline (0x1400:05)
+  TPDO1 (0x180 + node, type 1)  statusword 0x6041 (u16), torque actual 0x6077 (i16, per mille)
+  TPDO2 (0x280 + node, type 1)  position actual 0x6064 (i32, increments), velocity actual
+                                0x606C (i32, in the unit of 0x60A9)
+States are decoded with the standard masks (canopen's ``State402.SW_MASK``).
 """
 
 from __future__ import annotations
 
+import math
 import struct
+from pathlib import Path
 
-NMT_ID, SYNC_ID = 0x000, 0x080
-EMCY_BASE, TPDO1_BASE, RPDO1_BASE, TPDO2_BASE = 0x080, 0x180, 0x200, 0x280
-SDO_TX_BASE, SDO_RX_BASE, HEARTBEAT_BASE = 0x580, 0x600, 0x700
-NMT_START, NMT_STOP, NMT_PRE_OPERATIONAL = 0x01, 0x02, 0x80
-HB_OPERATIONAL, HB_PRE_OPERATIONAL, HB_STOPPED = 0x05, 0x7F, 0x04
+from canopen.profiles.p402 import State402
+
+NMT_ID, SYNC_ID, EMCY_BASE, HEARTBEAT_BASE = 0x000, 0x080, 0x080, 0x700
+TPDO1_BASE, RPDO1_BASE, TPDO2_BASE = 0x180, 0x200, 0x280
+NMT_OPERATIONAL = 0x05
 CST_MODE = 10
+CIA402_PROFILE = 402  # 0x1000 bits 0-15
+ABORT_CONNECTION_QUICK_STOP = 3  # 0x6007: a lost host makes the drive quick-stop
+QUICK_STOP_THEN_DISABLE = 2  # 0x605A: quick-stop ramp, then switch on disabled (brake)
+GENERIC_EDS = Path(__file__).with_name("cia402.eds")
 
 # Controlword commands.
-CW_DISABLE_VOLTAGE, CW_QUICK_STOP, CW_SHUTDOWN = 0x0000, 0x0002, 0x0006
-CW_SWITCH_ON, CW_ENABLE_OPERATION, CW_FAULT_RESET = 0x0007, 0x000F, 0x0080
-
-# Statusword values of the CiA 402 states (low byte pattern).
-SW_SWITCH_ON_DISABLED, SW_READY, SW_SWITCHED_ON = 0x0040, 0x0021, 0x0023
-SW_OPERATION_ENABLED, SW_QUICK_STOP, SW_FAULT = 0x0027, 0x0007, 0x0008
-SW_FAULT_BIT = 0x0008
+CW_DISABLE_VOLTAGE, CW_SHUTDOWN, CW_SWITCH_ON = 0x0000, 0x0006, 0x0007
+CW_ENABLE_OPERATION, CW_FAULT_RESET = 0x000F, 0x0080
+CW_DISABLE_OPERATION = CW_SWITCH_ON  # from operation enabled: the drive brakes, then idles
 
 # (index, subindex, bits) of each mapped object, in frame order.
-DEFAULT_MAPPING = {
+MAPPING = {
     "rpdo1": ((0x6040, 0, 16), (0x6071, 0, 16)),
     "tpdo1": ((0x6041, 0, 16), (0x6077, 0, 16)),
     "tpdo2": ((0x6064, 0, 32), (0x606C, 0, 32)),
 }
-MAPPING_INDEX = {"rpdo1": 0x1600, "tpdo1": 0x1A00, "tpdo2": 0x1A01}
-COMM_INDEX = {"rpdo1": 0x1400, "tpdo1": 0x1800, "tpdo2": 0x1801}
-SIGNED = {0x6071, 0x6077, 0x6064, 0x606C}
+RPDO1 = struct.Struct("<Hh")
+TPDO1 = struct.Struct("<Hh")
+TPDO2 = struct.Struct("<ii")
+
+# 0x60A9 (SI unit velocity): unit byte -> [rad] per unit, time byte -> [s] per unit.
+ANGLE_UNITS = {0xB4: 2 * math.pi, 0x10: 1.0, 0x41: math.pi / 180}  # rev, rad, degree
+INCREMENTS = 0xB5
+TIME_UNITS = {0x03: 1.0, 0x47: 60.0}  # s, min
+# The robot TOML's velocity_unit names (for drives without 0x60A9) as 0x60A9 codes.
+VELOCITY_UNIT_CODES = {"rpm": 0x00B44700, "rev/s": 0x00B40300, "rad/s": 0x00100300}
+VELOCITY_UNIT_CODES["increments/s"] = 0x00B50300
 
 
-def entry(index: int, sub: int, bits: int) -> int:
-    """A PDO mapping entry: index << 16 | sub << 8 | bits."""
-    return (index << 16) | (sub << 8) | bits
+def state(statusword: int) -> str:
+    """The CiA 402 state of a statusword (bits 0-3, 5, 6), e.g. 'OPERATION ENABLED'."""
+    for name, (mask, value) in State402.SW_MASK.items():
+        if statusword & mask == value:
+            return name
+    return "UNKNOWN"
 
 
-def pack_pdo(mapping, values: dict[int, int]) -> bytes:
-    """Packs the objects of ``mapping`` from ``values`` (index -> integer), little endian."""
-    out = b""
-    for index, _, bits in mapping:
-        fmt = {16: "h", 32: "i"}[bits] if index in SIGNED else {16: "H", 32: "I"}[bits]
-        out += struct.pack("<" + fmt, values[index])
-    return out
+def velocity_unit(code: int, counts_per_rev: int) -> float:
+    """[rad/s of the motor] per unit of 0x606C for a 0x60A9 code (prefix, unit, time, 0).
 
-
-def unpack_pdo(mapping, data: bytes) -> dict[int, int]:
-    """The objects of ``mapping`` from a PDO's data."""
-    out, offset = {}, 0
-    for index, _, bits in mapping:
-        fmt = {16: "h", 32: "i"}[bits] if index in SIGNED else {16: "H", 32: "I"}[bits]
-        (out[index],) = struct.unpack_from("<" + fmt, data, offset)
-        offset += bits // 8
-    if offset != len(data):
-        raise ValueError(f"PDO of {len(data)} bytes does not match its mapping ({offset} bytes)")
-    return out
-
-
-def sdo_download(index: int, sub: int, value: int, size: int) -> bytes:
-    """Expedited SDO download request of a 1-, 2- or 4-byte value."""
-    command = {1: 0x2F, 2: 0x2B, 4: 0x23}[size]
-    return struct.pack("<BHB", command, index, sub) + value.to_bytes(4, "little", signed=value < 0)
-
-
-def sdo_upload(index: int, sub: int) -> bytes:
-    """SDO upload (read) request."""
-    return struct.pack("<BHBI", 0x40, index, sub, 0)
-
-
-def sdo_abort(index: int, sub: int, code: int) -> bytes:
-    return struct.pack("<BHBI", 0x80, index, sub, code)
+    Raises ValueError for a code this host does not convert."""
+    prefix = struct.unpack("b", bytes([code >> 24 & 0xFF]))[0]
+    unit, per = code >> 16 & 0xFF, code >> 8 & 0xFF
+    if code & 0xFF or per not in TIME_UNITS or (unit not in ANGLE_UNITS and unit != INCREMENTS):
+        raise ValueError(f"0x{code:08X}")
+    angle = 2 * math.pi / counts_per_rev if unit == INCREMENTS else ANGLE_UNITS[unit]
+    return angle * 10.0**prefix / TIME_UNITS[per]

@@ -20,6 +20,9 @@ from telesar.models import SCENE_XML
 from telesar.sim.profiles import Profile, apply_profile, get_profile
 from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
+BRAKE_SOLREF = (0.004, 1.0)  # [s], damping ratio: a gripping brake's constraint
+BRAKE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+
 
 @dataclass(frozen=True)
 class ArmReading:
@@ -32,6 +35,7 @@ class ArmReading:
     tau: np.ndarray | None = None  # (dof,) [N m] measured joint torques
     faults: frozenset[str] = frozenset()  # names from telesar.FAULTS reported by the arm
     feedback_age: int = 0  # ticks since the oldest value in this reading was fresh
+    sensor_age: int = 0  # ticks since the F/T sensor's frames were fresh; -1: no sensor
 
 
 class MujocoArm:
@@ -39,7 +43,9 @@ class MujocoArm:
 
     The arm interface every backend implements: ``read()`` a timestamped
     :class:`ArmReading`, ``write(tau)`` torques for the next control period,
-    ``enable()``, ``stop()`` (drives off: zero torque until enabled again).
+    ``enable()``, ``brake()`` (drives off, every joint's brake grips: the arm is held,
+    never left to fall under zero torque). The joint brakes are dry friction of
+    ``brake_torque`` [N m] (default twice the torque limit) at the joint.
 
     Args:
         profile: "ideal", "realistic" or a :class:`Profile`.
@@ -95,6 +101,9 @@ class MujocoArm:
             p.delay_ticks,
             self.dt,
         )
+        self._friction = self.model.dof_frictionloss.copy()  # the profile's, brakes released
+        self._solref, self._solimp = self.model.dof_solref.copy(), self.model.dof_solimp.copy()
+        self.brake_torque = 2.0 * self.arm.torque_limits  # [N m] per joint
         self.enabled = True
         self.reset(np.zeros(self.arm.dof))
 
@@ -156,13 +165,35 @@ class MujocoArm:
         self.step(tau)
 
     def enable(self) -> None:
-        """Drives on: written torques are applied."""
+        """Drives on, brakes released: written torques are applied."""
         self.enabled = True
+        self.set_brakes(np.zeros(self.arm.dof, dtype=bool))
 
-    def stop(self) -> None:
-        """Drives off: zero torque until :meth:`enable`."""
+    def brake(self) -> None:
+        """Drives off, every brake grips, until :meth:`enable`; the period still passes."""
         self.enabled = False
-        self.data.ctrl[:] = 0.0
+        self.set_brakes(np.ones(self.arm.dof, dtype=bool))
+        self.step(np.zeros(self.arm.dof))
+
+    def set_brakes(self, engaged: np.ndarray) -> None:
+        """Joint brakes (dof,) bool: an engaged one holds its joint with ``brake_torque``."""
+        engaged = np.asarray(engaged, dtype=bool)
+        if engaged.shape != (self.arm.dof,):
+            raise ValueError(f"engaged must have shape ({self.arm.dof},)")
+        dofs = np.array(self._dofs[: self.arm.dof])
+        m = self.model
+        m.dof_frictionloss[dofs] = np.where(
+            engaged, np.maximum(self.brake_torque, self._friction[dofs]), self._friction[dofs]
+        )
+        # A gripping brake is a stiff constraint (creep < 0.1 mm in 3 s at the tool).
+        m.dof_solref[dofs] = np.where(engaged[:, None], BRAKE_SOLREF, self._solref[dofs])
+        m.dof_solimp[dofs] = np.where(engaged[:, None], BRAKE_SOLIMP, self._solimp[dofs])
+
+    @property
+    def brakes(self) -> np.ndarray:
+        """(dof,) bool: which brakes grip."""
+        dofs = self._dofs[: self.arm.dof]
+        return self.model.dof_frictionloss[dofs] > self._friction[dofs]
 
     def push(self, force_W: np.ndarray) -> None:
         """Applies a force (3,) [N] (world frame) at the tool point until changed."""

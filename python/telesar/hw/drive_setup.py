@@ -1,0 +1,233 @@
+"""Setting up one CiA 402 drive by SDO (python-canopen), with everything read back.
+
+The sequence (:func:`set_up`), each step refusing with a message that names
+the drive, the object, the value and what to change:
+ 1. NMT pre-operational (a drive left operational by an earlier run, too).
+ 2. Identity: 0x1000 is a CiA 402 device (and matches the vendor EDS if one
+    is named); 0x6502 supports cyclic synchronous torque.
+ 3. Units: 0x6076 rated torque against the configuration; 0x608F encoder
+    resolution against ``encoder_counts_per_rev``; 0x606C's unit from 0x60A9
+    (or the TOML's ``velocity_unit`` for a drive without it).
+ 4. PDOs in the CiA 301 procedure (canopen's PdoMap.save: invalidate, count 0,
+    entries, count, validate): the mapping of :mod:`telesar.hw.cia402`,
+    synchronous, every other PDO disabled.
+ 5. Drive-side watchdogs: RPDO1 deadline (event timer), heartbeat consumer
+    0x1016 on the host's heartbeat, 0x6007 = quick stop, 0x605A = quick-stop
+    ramp then disable (the brake); heartbeat producer 0x1017.
+ 6. Mode 0x6060 = 10, checked on the mode display 0x6061.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import canopen
+from canopen.sdo.exceptions import SdoAbortedError, SdoCommunicationError
+
+from telesar.hw import cia402 as co
+from telesar.hw.config import JointConfig, RobotConfig
+
+
+class DriveError(RuntimeError):
+    """A drive refused or failed its set-up; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class DriveUnits:
+    """Wire units of one drive, joint side."""
+
+    rad_per_count: float  # 0x6064 increments -> [rad], direction included
+    rad_s_per_unit: float  # 0x606C -> [rad/s], direction included
+    nm_per_mille: float  # 0x6071 / 0x6077 per mille -> [N m], direction included
+
+
+def _where(j: JointConfig) -> str:
+    return f"drive '{j.name}' (node {j.node_id} on {j.bus})"
+
+
+def _var(node: canopen.RemoteNode, index: int, sub: int):
+    """The SDO variable index:sub (a plain variable when sub is 0 and the object is one)."""
+    entry = node.object_dictionary[index]
+    if isinstance(entry, canopen.objectdictionary.ODVariable):
+        return node.sdo[index]
+    return node.sdo[index][sub]
+
+
+def sdo_read(node: canopen.RemoteNode, j: JointConfig, index: int, sub: int = 0) -> int:
+    try:
+        return _var(node, index, sub).raw
+    except SdoAbortedError as e:
+        raise DriveError(f"{_where(j)} refused to read 0x{index:04X}:{sub:02X}: {e}") from e
+    except SdoCommunicationError as e:
+        raise DriveError(f"{_where(j)} does not answer SDO (0x{index:04X}:{sub:02X}): {e}") from e
+    except KeyError as e:
+        raise DriveError(f"{_where(j)}: its object dictionary has no 0x{index:04X}") from e
+
+
+def sdo_write(node: canopen.RemoteNode, j: JointConfig, index: int, sub: int, value: int) -> None:
+    try:
+        _var(node, index, sub).raw = value
+    except SdoAbortedError as e:
+        raise DriveError(
+            f"{_where(j)} refused to write 0x{index:04X}:{sub:02X} = {value}: {e}"
+        ) from e
+    except SdoCommunicationError as e:
+        raise DriveError(f"{_where(j)} does not answer SDO (0x{index:04X}:{sub:02X}): {e}") from e
+    except KeyError as e:
+        raise DriveError(f"{_where(j)}: its object dictionary has no 0x{index:04X}") from e
+
+
+def _write_checked(node, j: JointConfig, index: int, sub: int, value: int, what: str) -> None:
+    sdo_write(node, j, index, sub, value)
+    back = sdo_read(node, j, index, sub)
+    if back != value:
+        raise DriveError(
+            f"{_where(j)}: {what} 0x{index:04X}:{sub:02X} reads back {back} after writing {value}"
+        )
+
+
+def _units(node, i: int, j: JointConfig) -> DriveUnits:
+    rated = sdo_read(node, j, 0x6076) / 1000.0  # [N m]
+    if abs(rated - j.rated_torque) > 0.01 * j.rated_torque:
+        raise DriveError(
+            f"{_where(j)}: rated torque 0x6076 is {rated} N m, the configuration says "
+            f"{j.rated_torque} N m (joints[{i}].rated_torque)"
+        )
+    try:
+        counts = sdo_read(node, j, 0x608F, 1) / max(sdo_read(node, j, 0x608F, 2), 1)
+    except DriveError as e:
+        if "0x06020000" not in str(e) and "no 0x608F" not in str(e):
+            raise
+        counts = j.encoder_counts_per_rev  # no 0x608F: the configuration is the only word
+    if abs(counts - j.encoder_counts_per_rev) > 1e-9:
+        raise DriveError(
+            f"{_where(j)}: encoder resolution 0x608F is {counts:g} increments per motor turn, "
+            f"the configuration says {j.encoder_counts_per_rev} "
+            f"(joints[{i}].encoder_counts_per_rev)"
+        )
+    try:
+        code = sdo_read(node, j, 0x60A9)
+    except DriveError as e:
+        if "0x06020000" not in str(e) and "no 0x60A9" not in str(e):
+            raise
+        if j.velocity_unit is None:
+            raise DriveError(
+                f"{_where(j)} has no 0x60A9 (SI unit velocity): set joints[{i}].velocity_unit "
+                f"to one of {sorted(co.VELOCITY_UNIT_CODES)}"
+            ) from e
+        code = co.VELOCITY_UNIT_CODES[j.velocity_unit]
+    else:
+        if j.velocity_unit is not None and code != co.VELOCITY_UNIT_CODES[j.velocity_unit]:
+            raise DriveError(
+                f"{_where(j)}: 0x60A9 (SI unit velocity) is 0x{code:08X}, "
+                f"joints[{i}].velocity_unit says '{j.velocity_unit}': remove or correct it"
+            )
+    try:
+        unit = co.velocity_unit(code, j.encoder_counts_per_rev)
+    except ValueError as e:
+        raise DriveError(
+            f"{_where(j)}: 0x60A9 (SI unit velocity) 0x{code:08X} is not a unit telesar "
+            f"converts: set the drive's 0x60A9 to rpm (0x00B44700) or set joints[{i}].velocity_unit"
+        ) from e
+    counts_per_rad = j.gear_ratio * j.encoder_counts_per_rev / (2 * math.pi)
+    return DriveUnits(
+        rad_per_count=j.direction / counts_per_rad,
+        rad_s_per_unit=j.direction * unit / j.gear_ratio,
+        nm_per_mille=j.direction * j.gear_ratio * j.rated_torque / 1000.0,
+    )
+
+
+def _pdos(node, j: JointConfig, config: RobotConfig) -> None:
+    deadline_ms = round(config.rpdo_deadline * 1000)
+    used = {("rpdo", 1): "rpdo1", ("tpdo", 1): "tpdo1", ("tpdo", 2): "tpdo2"}
+    bases = {"rpdo": 0x200, "tpdo": 0x180}
+    try:
+        for kind, maps in (("tpdo", node.tpdo), ("rpdo", node.rpdo)):
+            for k in range(1, 5):
+                pdo = maps[k]
+                pdo.clear()
+                pdo.cob_id = bases[kind] + 0x100 * (k - 1) + j.node_id
+                name = used.get((kind, k))
+                pdo.enabled = name is not None
+                pdo.trans_type = 1 if name else None
+                pdo.event_timer = deadline_ms if name == "rpdo1" else None
+                for index, sub, _ in co.MAPPING.get(name, ()):
+                    pdo.add_variable(index, sub)
+                pdo.save()
+    except SdoAbortedError as e:
+        raise DriveError(f"{_where(j)} refused its PDO configuration: {e}") from e
+    except SdoCommunicationError as e:
+        raise DriveError(f"{_where(j)} does not answer SDO (PDO configuration): {e}") from e
+    except KeyError as e:
+        raise DriveError(f"{_where(j)}: its object dictionary lacks {e} for the PDOs") from e
+    if sdo_read(node, j, 0x1400, 5) != deadline_ms:
+        raise DriveError(f"{_where(j)}: the RPDO1 deadline 0x1400:05 did not take")
+
+
+def set_up(node: canopen.RemoteNode, i: int, j: JointConfig, config: RobotConfig) -> DriveUnits:
+    """Steps 1-6 of the module docstring for joint ``i``; returns the drive's units."""
+    node.nmt.send_command(0x80)  # pre-operational: PDOs silent while they are configured
+    device = sdo_read(node, j, 0x1000)
+    if device & 0xFFFF != co.CIA402_PROFILE:
+        raise DriveError(f"{_where(j)}: device type 0x1000 = 0x{device:08X} is not a CiA 402 drive")
+    eds_device = node.object_dictionary[0x1000].default
+    if j.eds is not None and eds_device not in (None, device):
+        raise DriveError(
+            f"{_where(j)}: the EDS {j.eds.name} describes device type 0x{eds_device:08X}, "
+            f"the drive reports 0x{device:08X} (joints[{i}].eds names the wrong file)"
+        )
+    modes = sdo_read(node, j, 0x6502)
+    if not modes >> (co.CST_MODE - 1) & 1:
+        raise DriveError(
+            f"{_where(j)}: supported drive modes 0x6502 = 0x{modes:08X} lack cyclic "
+            "synchronous torque (bit 9)"
+        )
+    units = _units(node, i, j)
+    _pdos(node, j, config)
+    host = config.host_node_id
+    consumer = host << 16 | round(config.host_heartbeat_timeout * 1000)
+    _write_checked(node, j, 0x1016, 1, consumer, "heartbeat consumer")
+    _write_checked(node, j, 0x6007, 0, co.ABORT_CONNECTION_QUICK_STOP, "abort connection option")
+    _write_checked(node, j, 0x605A, 0, co.QUICK_STOP_THEN_DISABLE, "quick stop option")
+    _write_checked(node, j, 0x1017, 0, round(config.heartbeat_period * 1000), "heartbeat time")
+    sdo_write(node, j, 0x6060, 0, co.CST_MODE)
+    shown = sdo_read(node, j, 0x6061)
+    if shown != co.CST_MODE:
+        raise DriveError(
+            f"{_where(j)}: mode display 0x6061 shows {shown} after setting 0x6060 = "
+            f"{co.CST_MODE} (cyclic synchronous torque)"
+        )
+    return units
+
+
+def switch_on(node: canopen.RemoteNode, j: JointConfig) -> None:
+    """The CiA 402 state machine to "switched on", from any state (fault reset edge
+    included); raises DriveError if the drive does not follow."""
+    for _ in range(6):
+        status = sdo_read(node, j, 0x6041)
+        now = co.state(status)
+        if now == "SWITCHED ON":
+            return
+        if now in ("FAULT", "FAULT REACTION ACTIVE"):
+            commands = (co.CW_DISABLE_VOLTAGE, co.CW_FAULT_RESET)  # a rising edge of bit 7
+        elif now == "OPERATION ENABLED":
+            commands = (co.CW_DISABLE_OPERATION,)
+        elif now == "QUICK STOP ACTIVE":
+            commands = (co.CW_DISABLE_VOLTAGE,)
+        elif now == "SWITCH ON DISABLED":
+            commands = (co.CW_SHUTDOWN,)
+        elif now == "READY TO SWITCH ON":
+            commands = (co.CW_SWITCH_ON,)
+        else:
+            break
+        for cw in commands:
+            sdo_write(node, j, 0x6040, 0, cw)
+    raise DriveError(
+        f"{_where(j)} did not switch on: statusword 0x{status:04X} ({co.state(status)})"
+    )
+
+
+def emcy_text(code: int) -> str:
+    """An EMCY code with its CiA 301 meaning."""
+    return f"0x{code:04X} ({canopen.emcy.EmcyError(code, 0, b'', 0).get_desc()})"
