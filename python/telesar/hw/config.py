@@ -1,29 +1,51 @@
-"""The robot configuration file (TOML): buses, joints, wrist F/T sensor, control rate.
+"""The robot configuration file (TOML): buses, joints, wrist F/T sensor, rates, safety.
 
-Every key is validated at load with an error that names it. Example:
-``telesar/robots/telesar.toml`` (``ROBOT_TOML``), the bundled arm. Joint limits
-default to the arm model's and may only narrow them. Each bus's worst-case load is
-computed (telesar.hw.bus_load) and a configuration over ``max_load`` (default 0.8)
-is refused with what to change.
+Every key is validated at load with an error that names it; unknown keys are refused
+with the nearest known one suggested. Example: ``telesar/robots/telesar.toml``
+(``ROBOT_TOML``), the bundled arm. Joint limits default to the arm model's and may
+only narrow them. Every value is checked against what it becomes on the wire
+(telesar.hw.config_wire). Each bus's worst-case load is computed (telesar.hw.bus_load)
+and a configuration over ``max_load`` (default 0.8) is refused with what to change.
+The [safety] defaults are the C++ core's (``telesar._core.SafetyLimits(arm)``).
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
-import numpy as np
-
+from telesar import _core
 from telesar.hw.bus_load import MAX_LOAD, advice, bus_load
+from telesar.hw.config_safety import SAFETY_KEYS, SafetyConfig, core_limits, parse_safety
+from telesar.hw.config_schema import NUMBER, check_keys, get, get_eds, get_ms, get_table
+from telesar.hw.config_wire import RATED_TORQUE_MAX, RATED_TORQUE_MIN, check_ft, check_joint
 from telesar.model import ArmModel
-
-ROBOT_TOML = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+
+ROBOT_TOML = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
+
+# Defaults of the optional keys.
+HEARTBEAT_PERIOD = 0.1  # [s] the drives' heartbeat producer time (0x1017)
+HOST_NODE_ID = 127  # the host's node id: its heartbeat is COB-ID 0x700 + id
+HOST_HEARTBEAT_PERIOD = 0.01  # [s] the host's heartbeat, sent from the control loop
+HOST_HEARTBEAT_TIMEOUT = 0.05  # [s] every drive's heartbeat consumer time (0x1016:01)
+RPDO_DEADLINE = 0.01  # [s] RPDO1 event timer (0x1400:05): the drive stops on its own
+ZERO_OFFSET = 0.0  # [rad]
+BYTE_ORDER = "little"  # of the F/T frames
+
+# Ranges.
+CONTROL_RATE_MAX = 10_000.0  # [Hz]
+BITRATE_MIN, BITRATE_MAX = 10_000, 1_000_000  # [bit/s] classical CAN
+HOST_TIMEOUT_FACTOR = 2.0  # host_heartbeat_timeout >= this x host_heartbeat_period
+RPDO_DEADLINE_PERIODS = 2.0  # rpdo_deadline >= this many control periods
+TOLERANCE = 1e-9  # relative, on comparisons of periods
+VELOCITY_UNITS = ("rpm", "rev/s", "increments/s", "rad/s")  # of 0x606C without 0x60A9
+SI_UNIT_VELOCITY = 0x60A9  # the drive's own statement of the unit of 0x606C
 
 
 @dataclass(frozen=True)
@@ -49,6 +71,8 @@ class JointConfig:
     lower: float  # [rad]
     upper: float  # [rad]
     velocity_limit: float  # [rad/s]
+    eds: Path | None = None  # absolute path of the drive's EDS/DCF file
+    velocity_unit: str | None = None  # unit of 0x606C; None: read 0x60A9 from the drive
 
 
 @dataclass(frozen=True)
@@ -64,52 +88,97 @@ class FTConfig:
 @dataclass(frozen=True)
 class RobotConfig:
     control_rate: float  # [Hz]
-    heartbeat_period: float  # [s] drives' heartbeat producer time
+    heartbeat_period: float  # [s] drives' heartbeat producer time (0x1017)
     buses: dict[str, BusConfig]
     joints: list[JointConfig]
     ft_sensor: FTConfig | None
+    host_node_id: int  # the host's heartbeat is COB-ID 0x700 + host_node_id
+    host_heartbeat_period: float  # [s]
+    host_heartbeat_timeout: float  # [s] drives' heartbeat consumer time (0x1016:01)
+    rpdo_deadline: float  # [s] RPDO1 event timer (0x1400:05)
+    safety: SafetyConfig
+    path: Path  # of the TOML file
+
+    def ticks(self, seconds: float) -> int:
+        """Control ticks in ``seconds`` [s] at control_rate: at least 1."""
+        return max(1, int(round(seconds * self.control_rate)))
+
+    def safety_limits(self, arm: ArmModel) -> _core.SafetyLimits:
+        """The core's limits for ``arm``: its defaults, the joints' position and velocity
+        limits (q_min, q_max [rad], qd_max [rad/s]) and the [safety] values."""
+        if list(arm.joint_names) != [j.name for j in self.joints]:
+            raise ValueError(f"arm joints {arm.joint_names} are not the configuration's")
+        return core_limits(
+            self.safety,
+            arm,
+            q_min=[j.lower for j in self.joints],
+            q_max=[j.upper for j in self.joints],
+            qd_max=[j.velocity_limit for j in self.joints],
+        )
 
 
-def _get(table: dict, key: str, where: str, kind, check=None, default=None, what: str = ""):
-    if key not in table:
-        if default is not None:
-            return default
-        raise ValueError(f"{where}.{key}: missing")
-    value = table[key]
-    ok = isinstance(value, kind) and not (
-        kind in (int, float, (int, float)) and isinstance(value, bool)
-    )
-    if ok and isinstance(value, (int, float)) and not isinstance(value, bool):
-        ok = bool(np.isfinite(value))
-    if not ok or (check is not None and not check(value)):
-        raise ValueError(f"{where}.{key}: must be {what or kind}, got {value!r}")
-    return value
+TOP_KEYS = (
+    "control_rate", "heartbeat_period", "host_node_id", "host_heartbeat_period",
+    "host_heartbeat_timeout", "rpdo_deadline", "buses", "joints", "ft_sensor", "safety",
+)  # fmt: skip
+BUS_KEYS = ("interface", "channel", "bitrate", "max_load")
+JOINT_KEYS = tuple(f.name for f in fields(JointConfig))
+FT_KEYS = tuple(f.name for f in fields(FTConfig))
 
 
 def _bus(name: str, t: dict) -> dict:
     where = f"buses.{name}"
+    check_keys(t, BUS_KEYS, where)
     return {
         "name": name,
-        "interface": _get(t, "interface", where, str, what="a python-can interface name"),
-        "channel": str(_get(t, "channel", where, (str, int), what="a channel")),
-        "bitrate": _get(
-            t,
-            "bitrate",
-            where,
-            int,
-            lambda v: 10_000 <= v <= 1_000_000,
-            what="an integer bit rate in [10000, 1000000]",
-        ),
-        "max_load": _get(
-            t,
-            "max_load",
-            where,
-            (int, float),
-            lambda v: 0 < v <= 1,
-            MAX_LOAD,
-            what="a fraction in (0, 1]",
-        ),
-    }
+        "interface": get(t, "interface", where, str, what="a python-can interface name"),
+        "channel": str(get(t, "channel", where, (str, int), what="a channel")),
+        "bitrate": get(t, "bitrate", where, int, lambda v: BITRATE_MIN <= v <= BITRATE_MAX,
+                       what=f"an integer bit rate in [{BITRATE_MIN}, {BITRATE_MAX}]"),
+        "max_load": get(t, "max_load", where, NUMBER, lambda v: 0 < v <= 1, MAX_LOAD,
+                        what="a fraction in (0, 1]"),
+    }  # fmt: skip
+
+
+def _joint(t: dict, i: int, where: str, buses: dict, arm: ArmModel, folder: Path) -> JointConfig:
+    lo, hi = arm.lower_limits[i], arm.upper_limits[i]
+    lower = get(t, "lower", where, NUMBER, lambda v: lo <= v < hi, float(lo),
+                what=f"within the model's range [{lo:.4f}, {hi:.4f}] rad")
+    upper = get(t, "upper", where, NUMBER, lambda v: lower < v <= hi, float(hi),
+                what=f"above lower and within the model's range [{lo:.4f}, {hi:.4f}] rad")
+    eds, objects = get_eds(t, where, folder)
+    joint = JointConfig(
+        name=t["name"],
+        bus=get(t, "bus", where, str, lambda v: v in buses, what=f"one of {list(buses)}"),
+        node_id=get(t, "node_id", where, int, lambda v: 1 <= v <= 127,
+                    what="an integer in [1, 127]"),
+        gear_ratio=float(get(t, "gear_ratio", where, NUMBER, lambda v: v > 0, what="> 0")),
+        encoder_counts_per_rev=get(t, "encoder_counts_per_rev", where, int, lambda v: v > 0,
+                                   what="an integer > 0"),
+        rated_torque=float(get(
+            t, "rated_torque", where, NUMBER,
+            lambda v: RATED_TORQUE_MIN <= v <= RATED_TORQUE_MAX,
+            what=f"in [{RATED_TORQUE_MIN:g}, {RATED_TORQUE_MAX:.3f}] N m "
+            "(0x6076 is a u32 in mN m)",
+        )),
+        direction=get(t, "direction", where, int, lambda v: v in (-1, 1), what="+1 or -1"),
+        zero_offset=float(get(t, "zero_offset", where, NUMBER, default=ZERO_OFFSET,
+                              what="a number")),
+        lower=float(lower), upper=float(upper),
+        velocity_limit=float(get(t, "velocity_limit", where, NUMBER, lambda v: v > 0,
+                                 what="> 0 rad/s")),
+        eds=eds,
+        velocity_unit=get(t, "velocity_unit", where, str, lambda v: v in VELOCITY_UNITS,
+                          what=f"one of {list(VELOCITY_UNITS)}") if "velocity_unit" in t else None,
+    )  # fmt: skip
+    # Without velocity_unit the drive's 0x60A9 is read: its EDS must have one.
+    if eds is not None and joint.velocity_unit is None and SI_UNIT_VELOCITY not in objects:
+        raise ValueError(
+            f"{where}.velocity_unit: missing: {eds.name} has no 0x60A9 (SI unit velocity), "
+            f"so the unit of 0x606C must be given: one of {list(VELOCITY_UNITS)}"
+        )
+    check_joint(joint, where, float(arm.torque_limits[i]))
+    return joint
 
 
 def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
@@ -119,98 +188,99 @@ def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
             doc = tomllib.load(f)
     except (OSError, tomllib.TOMLDecodeError) as error:
         raise ValueError(f"cannot read robot configuration '{path}': {error}") from error
-    rate = _get(
-        doc,
-        "control_rate",
-        "config",
-        (int, float),
-        lambda v: 0 < v <= 10_000,
-        what="a rate in (0, 10000] Hz",
-    )
-    heartbeat = _get(
-        doc, "heartbeat_period", "config", (int, float), lambda v: v > 0, 0.1, what="a period > 0 s"
-    )
-    buses = _get(doc, "buses", "config", dict, lambda v: len(v) > 0, what="a table of buses")
-    bus_fields = {name: _bus(name, t if isinstance(t, dict) else {}) for name, t in buses.items()}
+    path = Path(path).resolve()
+    check_keys(doc, TOP_KEYS, "config")
+    rate = float(get(doc, "control_rate", "config", NUMBER, lambda v: 0 < v <= CONTROL_RATE_MAX,
+                     what=f"a rate in (0, {CONTROL_RATE_MAX:g}] Hz"))
+    heartbeat = get_ms(doc, "heartbeat_period", "config", HEARTBEAT_PERIOD, "0x1017")
+    host_node_id = get(doc, "host_node_id", "config", int, lambda v: 1 <= v <= 127,
+                       HOST_NODE_ID, what="an integer in [1, 127]")
+    # The host's heartbeat, sent from the control loop and watched by every drive.
+    host_period = get_ms(doc, "host_heartbeat_period", "config", HOST_HEARTBEAT_PERIOD,
+                         "the host's 0x1017")
+    if host_period * rate < 1 - TOLERANCE:
+        raise ValueError(f"config.host_heartbeat_period: must be at least one control period "
+                         f"({1 / rate:g} s at {rate:g} Hz), got {host_period:g}")
+    host_timeout = get_ms(doc, "host_heartbeat_timeout", "config", HOST_HEARTBEAT_TIMEOUT,
+                          "0x1016:01")
+    if host_timeout < HOST_TIMEOUT_FACTOR * host_period * (1 - TOLERANCE):
+        raise ValueError(
+            f"config.host_heartbeat_timeout: must be at least {HOST_TIMEOUT_FACTOR:g} x "
+            f"host_heartbeat_period ({HOST_TIMEOUT_FACTOR * host_period:g} s), got {host_timeout:g}"
+        )
+    rpdo_deadline = get_ms(doc, "rpdo_deadline", "config", RPDO_DEADLINE, "0x1400:05")
+    if rpdo_deadline * rate < RPDO_DEADLINE_PERIODS * (1 - TOLERANCE):
+        raise ValueError(
+            f"config.rpdo_deadline: must be at least {RPDO_DEADLINE_PERIODS:g} control periods "
+            f"({RPDO_DEADLINE_PERIODS / rate:g} s at {rate:g} Hz), got {rpdo_deadline:g}"
+        )
 
-    joints_doc = _get(doc, "joints", "config", list, what="an array of [[joints]] tables")
+    buses = get(doc, "buses", "config", dict, lambda v: len(v) > 0, what="a table of buses")
+    bus_fields = {
+        name: _bus(name, get(buses, name, "buses", dict, what="a table")) for name in buses
+    }
+    joints_doc = get(doc, "joints", "config", list, lambda v: all(isinstance(t, dict) for t in v),
+                     what="an array of [[joints]] tables")  # fmt: skip
     if [j.get("name") for j in joints_doc] != arm.joint_names:
         raise ValueError(f"joints: names must be the arm's joints in order: {arm.joint_names}")
-    joints, nodes = [], set()
+    joints, nodes = [], {}
     for i, t in enumerate(joints_doc):
         where = f"joints[{i}] ({t['name']})"
-        node = (
-            _get(t, "bus", where, str, lambda v: v in buses, what=f"one of {list(buses)}"),
-            _get(t, "node_id", where, int, lambda v: 1 <= v <= 127, what="an integer in [1, 127]"),
-        )
-        if node in nodes:
-            raise ValueError(f"{where}.node_id: node {node[1]} is used twice on bus '{node[0]}'")
-        nodes.add(node)
-        lo, hi = arm.lower_limits[i], arm.upper_limits[i]
-        lower = _get(
-            t,
-            "lower",
-            where,
-            (int, float),
-            lambda v, lo=lo, hi=hi: lo <= v < hi,
-            float(lo),
-            what=f"within the model's range [{lo:.4f}, {hi:.4f}] rad",
-        )
-        upper = _get(
-            t,
-            "upper",
-            where,
-            (int, float),
-            lambda v, lower=lower, hi=hi: lower < v <= hi,
-            float(hi),
-            what=f"above lower and within the model's range [{lo:.4f}, {hi:.4f}] rad",
-        )
-        joints.append(JointConfig(
-            name=t["name"], bus=node[0], node_id=node[1],
-            gear_ratio=_get(t, "gear_ratio", where, (int, float), lambda v: v > 0, what="> 0"),
-            encoder_counts_per_rev=_get(t, "encoder_counts_per_rev", where, int, lambda v: v > 0,
-                                        what="an integer > 0"),
-            rated_torque=_get(t, "rated_torque", where, (int, float), lambda v: v > 0,
-                              what="> 0 N m"),
-            direction=_get(t, "direction", where, int, lambda v: v in (-1, 1), what="+1 or -1"),
-            zero_offset=_get(t, "zero_offset", where, (int, float), default=0.0, what="a number"),
-            lower=float(lower), upper=float(upper),
-            velocity_limit=_get(t, "velocity_limit", where, (int, float), lambda v: v > 0,
-                                what="> 0 rad/s"),
-        ))  # fmt: off
+        check_keys(t, JOINT_KEYS, where)
+        joint = _joint(t, i, where, buses, arm, path.parent)
+        if (joint.bus, joint.node_id) in nodes:
+            raise ValueError(
+                f"{where}.node_id: node {joint.node_id} is used twice on bus '{joint.bus}'"
+            )
+        nodes[joint.bus, joint.node_id] = joint.name
+        joints.append(joint)
+    # The host's heartbeat id must not be a drive's on any bus.
+    for (bus, node), name in nodes.items():
+        if node == host_node_id:
+            raise ValueError(f"config.host_node_id: {host_node_id} is the node id of joint "
+                             f"'{name}' on bus '{bus}'; the host needs its own")
+    safety = parse_safety(get_table(doc, "safety", "config", SAFETY_KEYS) or {}, arm)
 
     ft = None
-    if "ft_sensor" in doc:
-        t, where = doc["ft_sensor"], "ft_sensor"
+    if (t := get_table(doc, "ft_sensor", "config", FT_KEYS)) is not None:
+        where = "ft_sensor"
         can_id = lambda v: 0 < v < 0x800  # noqa: E731
         ft = FTConfig(
-            bus=_get(t, "bus", where, str, lambda v: v in buses, what=f"one of {list(buses)}"),
-            force_id=_get(t, "force_id", where, int, can_id, what="an 11-bit CAN id"),
-            torque_id=_get(t, "torque_id", where, int, can_id, what="an 11-bit CAN id"),
-            force_scale=_get(t, "force_scale", where, (int, float), lambda v: v > 0, what="> 0"),
-            torque_scale=_get(t, "torque_scale", where, (int, float), lambda v: v > 0, what="> 0"),
-            byte_order=_get(
-                t,
-                "byte_order",
-                where,
-                str,
-                lambda v: v in ("little", "big"),
-                "little",
-                what="'little' or 'big'",
-            ),
-        )
+            bus=get(t, "bus", where, str, lambda v: v in buses, what=f"one of {list(buses)}"),
+            force_id=get(t, "force_id", where, int, can_id, what="an 11-bit CAN id"),
+            torque_id=get(t, "torque_id", where, int, can_id, what="an 11-bit CAN id"),
+            force_scale=float(get(t, "force_scale", where, NUMBER, lambda v: v > 0, what="> 0")),
+            torque_scale=float(get(t, "torque_scale", where, NUMBER, lambda v: v > 0,
+                                   what="> 0")),
+            byte_order=get(t, "byte_order", where, str, lambda v: v in ("little", "big"),
+                           BYTE_ORDER, what="'little' or 'big'"),
+        )  # fmt: skip
+        drives = [(node, name) for (bus, node), name in nodes.items() if bus == ft.bus]
+        check_ft(ft, drives, host_node_id, safety)
 
     # Each bus's worst-case load against its bound.
     out = {}
+    periods = {"heartbeat_period": heartbeat, "host_heartbeat_period": host_period}
     for name, b in bus_fields.items():
         n = sum(j.bus == name for j in joints)
         has_ft = ft is not None and ft.bus == name
-        load = bus_load(n, has_ft, rate, b["bitrate"], heartbeat)
+        load = bus_load(n, has_ft, rate, b["bitrate"], **periods)
         if load > b["max_load"]:
             raise ValueError(
                 f"buses.{name}: worst-case load {load:.0%} exceeds max_load {b['max_load']:.0%} "
                 f"({n} drive(s){' + F/T' if has_ft else ''} at {rate:g} Hz, {b['bitrate']} bit/s): "
-                + advice(n, has_ft, rate, b["bitrate"], b["max_load"])
+                + advice(n, has_ft, rate, b["bitrate"], b["max_load"], **periods)
             )
         out[name] = BusConfig(load=load, **b)
-    return RobotConfig(float(rate), float(heartbeat), out, joints, ft)
+    config = RobotConfig(
+        control_rate=rate, heartbeat_period=heartbeat, buses=out, joints=joints, ft_sensor=ft,
+        host_node_id=host_node_id, host_heartbeat_period=host_period,
+        host_heartbeat_timeout=host_timeout, rpdo_deadline=rpdo_deadline, safety=safety,
+        path=path,
+    )  # fmt: skip
+    # The core's own validation of the limits, at this control period.
+    try:
+        _core.SafetySupervisor(arm, 1.0 / rate, config.safety_limits(arm))
+    except ValueError as error:
+        raise ValueError(f"safety: the core refuses the limits: {error}") from error
+    return config
