@@ -158,7 +158,8 @@ def reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The ``telesar`` command line."""
     parser = argparse.ArgumentParser(
         prog="telesar", description="telesar: impedance control of a teleexistence slave arm"
     )
@@ -202,7 +203,11 @@ def main(argv: list[str] | None = None) -> int:
     sub = commands.add_parser("reproduce", help="every experiment of the paper and summary.md")
     sub.add_argument("--out", required=True, help="output folder")
     sub.set_defaults(func=reproduce)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, OSError, RuntimeError) as error:

@@ -95,6 +95,7 @@ class CanArm:
         self._nmt = np.full(n, -1)  # NMT state of each drive's last heartbeat
         self.enabled, self.braked, self.cycle, self._enabled_at = False, True, 0, 0
         self._notifiers: list[can.Notifier] = []
+        self._by_sdo: set[int] = set()  # drives braked by SDO in this stop
         self._beat_every = config.ticks(config.host_heartbeat_period)
         self.malformed = 0  # frames of a wrong length, ignored
 
@@ -223,8 +224,16 @@ class CanArm:
 
     def brake(self) -> None:
         """Drives out of "operation enabled": each closes its brake while holding its last
-        torque, then idles. The cycle goes on (SYNC), so read() still sees the arm."""
+        torque, then idles. The cycle goes on (SYNC), so read() still sees the arm. A drive
+        whose NMT state is not operational (it ignores PDOs) gets the controlword by SDO."""
+        if not self.braked:
+            self._by_sdo = set()
         self.enabled, self.braked = False, True
+        for i, j in enumerate(self.joints):
+            if self._nmt[i] != co.NMT_OPERATIONAL and i not in self._by_sdo:
+                self._by_sdo.add(i)
+                request = struct.pack("<BHBH2x", 0x2B, 0x6040, 0, co.CW_DISABLE_OPERATION)
+                self._send(j.bus, co.SDO_RX_BASE + j.node_id, request)
         self._cycle(co.CW_DISABLE_OPERATION, np.zeros(len(self.joints)))
 
     def read(self) -> ArmReading:

@@ -1,28 +1,39 @@
 """``telesar hw``: check, gravity, impedance and teleop on the real arm or simulated drives.
 
-Every command runs the fixed-rate loop with the safety supervisor last in the
-tick, logs to ``--log`` (CSV, crash-safe) and prints the loop's period,
-jitter and overruns and the supervisor's faults at the end.
+Every command runs :class:`telesar.sim.ClosedLoop` (read -> controller ->
+safety supervisor -> write, or brake once the supervisor has disabled the
+arm) at the configuration's control rate, prints each fault when it latches
+(tick, fault, joint, value, limit, and what the bus reported), keeps reading
+and logging the held arm after a stop until ``--duration`` ends, and ends
+with a summary; Ctrl-C asks for a controlled stop (a second one ends at
+once, braked). ``--log`` writes a crash-safe CSV with the run's
+configuration in its comment lines.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 
 import numpy as np
 
-from telesar._core import SafetySupervisor
-from telesar.control import ImpedanceController
+import telesar
+from telesar._core import FAULTS, SafetySupervisor
+from telesar.control import GravityCompensation, ImpedanceController
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.rate import RateLoop
 from telesar.hw.rig import open_arm
 from telesar.hw.runlog import RunLog
+from telesar.sim.loop import ClosedLoop
 from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME, _slerp_blend
 
 DEFAULT_CONFIG = ROBOT_TOML
 HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
-OVERRUN_FAULT = 10  # a tick this many periods late is the supervisor's "overrun" fault
+ELBOW_PERIOD = 0.01  # [s] the elbow sensor's period in `telesar hw teleop`
+MASTER_GRACE = 0.1  # [s] after the start before a silent master stream is a fault
+STATES = {"running": 0, "controlled_stop": 1, "disabled": 2}
 
 
 def add_parser(commands) -> None:
@@ -39,114 +50,123 @@ def add_parser(commands) -> None:
         p.add_argument("--interface", help="python-can interface for every bus")
         p.add_argument("--channel", help="python-can channel for every bus")
         p.add_argument("--duration", type=float, default=2.0, help="[s]")
-        p.add_argument("--sim", action="store_true", help="simulated drives on virtual buses")
-        p.add_argument("--log", help="CSV run log to write")
         p.add_argument(
-            "--overrun-periods",
-            type=float,
-            default=OVERRUN_FAULT,
-            help=f"a tick this many periods late stops the arm (default {OVERRUN_FAULT})",
+            "--sim",
+            nargs="?",
+            const="lockstep",
+            choices=("lockstep", "wallclock"),
+            help="simulated drives: lockstep (simulated time, repeatable; the default) or "
+            "wallclock (a thread on virtual buses, for timing work)",
         )
+        p.add_argument("--log", help="CSV run log to write")
+        p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
         if name == "impedance":
-            p.add_argument("--Md", type=float, default=1.5)
-            p.add_argument("--Bd", type=float, default=30.0)
-            p.add_argument("--Kd", type=float, default=300.0)
+            p.add_argument("--Md", type=float, default=1.5, help="[kg]")
+            p.add_argument("--Bd", type=float, default=30.0, help="[N s/m]")
+            p.add_argument("--Kd", type=float, default=300.0, help="[N/m]")
         if name == "teleop":
             p.add_argument("--port", type=int, default=47000, help="UDP port of the master stream")
+            p.add_argument("--bind", default="127.0.0.1", help="address to receive it on")
         p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace, drill=None) -> int:
+    """Runs ``args.hw_command``. ``drill(k, arm, rig, loop)``, if given, is called before
+    each tick k (fault drills: inject a fault, record the arm) and may return fault names
+    to report to the supervisor."""
     # Everything slow happens before the drives are enabled: once they are, their watchdogs
-    # fault them if SYNC stops for more than a few cycles.
-    stream = _master_stream(args) if args.hw_command == "teleop" else (None, None)
-    elbow = _ElbowToYaw() if args.hw_command == "teleop" else None
-    with open_arm(args.config, args.sim, args.interface, args.channel) as (arm, plant):
+    # quick-stop them if the host's RPDOs or heartbeat stop for more than a few cycles.
+    teleop = args.hw_command == "teleop"
+    stream = _master_stream(args) if teleop else (None, None)
+    elbow = _ElbowToYaw() if teleop else None
+    with contextlib.ExitStack() as stack:
+        if stream[0] is not None:
+            stack.callback(stream[0].close)
+        arm, _plant, rig = stack.enter_context(
+            open_arm(args.config, args.sim, args.interface, args.channel)
+        )
         reading = arm.read()
         if args.hw_command == "check":
-            print(f"{'joint':<16}{'node':>5}{'bus':>6}{'q [rad]':>10}{'tau [N m]':>11}  status")
-            for i, j in enumerate(arm.joints):
-                print(
-                    f"{j.name:<16}{j.node_id:>5}{j.bus:>6}{reading.q[i]:>10.4f}"
-                    f"{reading.tau[i]:>11.3f}  0x{arm.status[i]:04X}"
-                )
-            for b in arm.config.buses.values():
-                print(
-                    f"bus {b.name}: {b.interface}/{b.channel} {b.bitrate} bit/s, load {b.load:.0%}"
-                )
-            print(
-                f"F/T wrench_S {np.round(reading.wrench_S, 3)}; "
-                f"faults {sorted(reading.faults) or 'none'}"
-            )
-            return 0 if not reading.faults else 1
-        return _control(args, arm, reading, stream, elbow)
+            return _check(arm, reading)
+        return _control(args, arm, rig, stream, elbow, drill)
 
 
-def _control(args, arm, reading, stream, elbow) -> int:
-    model = arm.arm
-    supervisor = SafetySupervisor(model, arm.dt)
-    supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
-    controller = None
-    X0 = model.tool_pose(reading.q)
-    if args.hw_command in ("impedance", "teleop"):
-        controller = ImpedanceController(model, wrist_sensor=arm.wrist_sensor)
-        controller.set_impedance(
-            Md=getattr(args, "Md", 1.5), Bd=getattr(args, "Bd", 30.0), Kd=getattr(args, "Kd", 300.0)
+def _check(arm, reading) -> int:
+    print(f"{'joint':<16}{'node':>5}{'bus':>6}{'q [rad]':>10}{'tau [N m]':>11}  status")
+    for i, j in enumerate(arm.joints):
+        print(
+            f"{j.name:<16}{j.node_id:>5}{j.bus:>6}{reading.q[i]:>10.4f}"
+            f"{reading.tau[i]:>11.3f}  0x{arm.status[i]:04X}"
         )
+    for b in arm.config.buses.values():
+        print(f"bus {b.name}: {b.interface}/{b.channel} {b.bitrate} bit/s, load {b.load:.0%}")
+    print(
+        f"F/T wrench_S {np.round(reading.wrench_S, 3)}; faults {sorted(reading.faults) or 'none'}"
+    )
+    return 0 if not reading.faults else 1
+
+
+def _controller(args, arm):
+    model = arm.arm
+    if args.hw_command == "gravity":
+        return GravityCompensation(model, HAND_GUIDING_DAMPING, arm.wrist_sensor), ""
+    controller = ImpedanceController(model, wrist_sensor=arm.wrist_sensor)
+    gains = {k: getattr(args, k, d) for k, d in (("Md", 1.5), ("Bd", 30.0), ("Kd", 300.0))}
+    controller.set_impedance(**gains)
+    return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
+
+
+def _control(args, arm, rig, stream, elbow, drill) -> int:
+    config, model = arm.config, arm.arm
+    controller, gains = _controller(args, arm)
+    supervisor = SafetySupervisor(model, arm.dt, config.safety_limits(model))
+    reading = arm.read()
+    supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
+    loop = ClosedLoop(arm, controller, supervisor)
+    X0 = model.tool_pose(reading.q)
     receiver, sender = stream
-    X_start, yaw = X0.copy(), float(reading.q[2])
-    X_start_yaw = yaw
-    loop = RateLoop(1.0 / arm.dt)
-    columns = [
-        "t",
-        "wall",
-        "x",
-        "y",
-        "z",
-        "x0",
-        "y0",
-        "z0",
-        *(f"q{i}" for i in range(model.dof)),
-        *(f"tau{i}" for i in range(model.dof)),
-    ]
-    log = RunLog(args.log, columns) if args.log else None
+    X_start, yaw_index = X0.copy(), model.joint_names.index("shoulder_yaw")
+    yaw = yaw_start = float(reading.q[yaw_index])
+    clock = (lambda: rig.time) if rig is not None and rig.mode == "lockstep" else None
+    rate = RateLoop(config.control_rate, clock=clock, sleep=lambda s: None) if clock else None
+    rate = rate or RateLoop(config.control_rate)
+    limits = supervisor.limits
+    log = _open_log(args, model, config, gains)
+    elbow_every, grace = config.ticks(ELBOW_PERIOD), config.ticks(MASTER_GRACE)
+    stop = {"asked": 0}
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
+    reported = 0
     try:
-        for k in loop.ticks(int(round(args.duration / arm.dt))):
-            if sender is not None:
-                sender(k * arm.dt)
-            reading = arm.read() if k else reading
-            faults = set(reading.faults)
-            if loop.lateness > args.overrun_periods * arm.dt:
-                faults.add("overrun")
-            if controller is None:  # hand guiding: gravity compensation, light damping
-                command = model.gravity_torques(reading.q) - HAND_GUIDING_DAMPING * reading.qd
-            else:
-                if receiver is not None:
-                    sample = receiver.poll()
-                    faults |= {"master_stale"} if receiver.stale and k > 100 else set()
-                    if sample is not None:
-                        # Engagement: a minimum-jerk blend from the slave's pose to the master's.
-                        s = float(minimum_jerk(np.array(k * arm.dt / ENGAGE_TIME)))
-                        X0 = _slerp_blend(X_start, _master_pose(arm, sample), s)
-                        if k % 10 == 0:
-                            yaw = (1 - s) * float(X_start_yaw) + s * elbow(sample, X0, reading.q)
-                command = controller.step_from_sensor(
-                    reading.q, reading.qd, reading.wrench_S, X0, q_joint0=yaw
-                )
-            tau = supervisor.check(
-                reading.q, reading.qd, command, np.zeros(6), sorted(faults), reading.feedback_age
-            )
-            arm.write(tau)
-            if log:
-                tool = model.tool_pose(reading.q)[:3, 3]
-                wall = loop.starts[-1] - loop.starts[0]  # [s] since the first tick
-                log.append(reading.t, wall, *tool, *X0[:3, 3], *reading.q, *tau)
+        for k in rate.ticks(config.ticks(args.duration)):
+            external = {"overrun"} if rate.lateness > limits.overrun_time else set()
+            if stop["asked"]:
+                external.add("stop_requested")
+            if drill is not None:
+                external |= set(drill(k, arm, rig, loop) or ())
+            if receiver is not None:
+                if sender is not None:
+                    sender(k * arm.dt)
+                sample = receiver.poll()
+                if receiver.stale and k > grace:
+                    external.add("master_stale")
+                if sample is not None:
+                    # Engagement: a minimum-jerk blend from the slave's pose to the master's.
+                    s = float(minimum_jerk(np.array(k * arm.dt / ENGAGE_TIME)))
+                    X0 = _slerp_blend(X_start, _master_pose(arm, sample), s)
+                    if k % elbow_every == 0:
+                        wish = elbow(sample, X0, loop.last_reading or reading, elbow_every * arm.dt)
+                        yaw = (1 - s) * yaw_start + s * wish
+            loop.tick(X0, q_joint0=yaw, external=tuple(sorted(external)))
+            reported = _report(supervisor, arm, reported)
+            if log is not None:
+                _log_row(log, loop, model, X0, rate, supervisor)
+            if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
+                break
     finally:
-        if log:
+        signal.signal(signal.SIGINT, previous)
+        if log is not None:
             log.close()
-        if receiver is not None:
-            receiver.close()
-    stats = loop.stats()
+    stats = rate.stats()
     print(
         f"{args.hw_command}: {stats['ticks']} ticks, "
         f"period {stats['period_mean_s'] * 1e3:.3f} ms, "
@@ -157,11 +177,70 @@ def _control(args, arm, reading, stream, elbow) -> int:
     return 0 if supervisor.state == "running" else 1
 
 
+def _report(supervisor, arm, reported: int) -> int:
+    """Prints the faults that latched since the last call; returns how many are printed."""
+    events = supervisor.events
+    for e in events[reported:]:
+        joint = "" if e["joint"] is None else f" joint {arm.joints[e['joint']].name}"
+        measured = f" value {e['value']:.4g} limit {e['limit']:.4g}" if e["limit"] else ""
+        print(f"tick {e['tick']} ({e['time']:.3f} s): {e['fault']}{joint}{measured}", flush=True)
+        for name, detail in arm.faults():
+            if name == e["fault"]:
+                print(f"  {detail}", flush=True)
+    return len(events)
+
+
+def _open_log(args, model, config, gains: str) -> RunLog | None:
+    if not args.log:
+        return None
+    n = model.dof
+    columns = ["t", "wall", "lateness", "x", "y", "z", "x0", "y0", "z0"]
+    for name in ("q", "qd", "tau", "tau_measured"):
+        columns += [f"{name}{i}" for i in range(n)]
+    columns += [f"f_ext{i}" for i in range(6)]
+    columns += ["state", "active", "latched", "feedback_age", "sensor_age"]
+    comment = (
+        f"telesar {telesar.__version__} hw {args.hw_command} sim={args.sim or 'no'} {gains}\n"
+        f"config {config.path} control_rate {config.control_rate:g} Hz\n"
+        f"safety {_limits_text(config.safety_limits(model))}"
+    )
+    return RunLog(args.log, columns, comment=comment, overwrite=args.overwrite)
+
+
+def _limits_text(limits) -> str:
+    names = ("force_transient", "force_quasi_static", "quasi_static_time", "torque_rate_max")
+    names += ("stale_time", "ft_stale_time", "stop_time", "overrun_time")
+    return " ".join(f"{k}={getattr(limits, k):g}" for k in names)
+
+
+def _log_row(log, loop, model, X0, rate, supervisor) -> None:
+    r = loop.last_reading
+    sent = np.zeros(model.dof) if loop.last_command is None else loop.last_command
+    bits = lambda names: sum(FAULTS[f] for f in names)  # noqa: E731
+    log.append(
+        r.t,
+        rate.starts[-1] - rate.starts[0],
+        rate.lateness,
+        *model.tool_pose(r.q)[:3, 3],
+        *X0[:3, 3],
+        *r.q,
+        *r.qd,
+        *sent,
+        *(r.tau if r.tau is not None else np.zeros(model.dof)),
+        *loop.controller.last.f_ext,
+        STATES[supervisor.state],
+        bits(supervisor.active),
+        bits(supervisor.latched),
+        r.feedback_age,
+        r.sensor_age,
+    )
+
+
 def _master_stream(args):
     """The UDP receiver; with --sim, a sender playing the scripted operator (Fig. 7) too."""
     from telesar.hw.master_stream import MasterReceiver, MasterSender
 
-    receiver = MasterReceiver(("127.0.0.1", args.port), stale_after=0.1)
+    receiver = MasterReceiver((args.bind, args.port), stale_after=0.1)
     if not args.sim:
         return receiver, None
     from telesar.teleop.operator import operator_geometry, scripted
@@ -184,24 +263,22 @@ class _ElbowToYaw:
         self.estimator = SwivelEstimator(operator_geometry())
         self.mapping = SwivelMapping(slave_geometry())
 
-    def __call__(self, sample, X0: np.ndarray, q: np.ndarray) -> float:
-        import mujoco
+    def __call__(self, sample, X0: np.ndarray, reading, dt: float) -> float:
+        psi = self.estimator.update(_pose(sample), sample.elbow_accel, dt).psi
+        return self.mapping(psi, X0, reading.q)
 
-        X = np.eye(4)
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, sample.quaternion)
-        X[:3, :3], X[:3, 3] = R.reshape(3, 3), sample.position
-        psi = self.estimator.update(X, sample.elbow_accel, 0.01).psi
-        return self.mapping(psi, X0, q)
+
+def _pose(sample) -> np.ndarray:
+    import mujoco
+
+    X, R = np.eye(4), np.zeros(9)
+    mujoco.mju_quat2Mat(R, sample.quaternion)
+    X[:3, :3], X[:3, 3] = R.reshape(3, 3), sample.position
+    return X
 
 
 def _master_pose(arm, sample) -> np.ndarray:
     """The master's hand pose in the slave's world (the MasterArm's default calibration)."""
-    import mujoco
-
-    X = np.eye(4)
-    R = np.zeros(9)
-    mujoco.mju_quat2Mat(R, sample.quaternion)
-    X[:3, :3], X[:3, 3] = R.reshape(3, 3), sample.position
+    X = _pose(sample)
     X[:3, 3] += arm.arm.link_poses(np.zeros(arm.arm.dof))[0, :3, 3]  # master origin at the shoulder
     return X

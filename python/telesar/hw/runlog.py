@@ -1,6 +1,7 @@
 """Run logs that stream to disk as the run goes and survive the process being killed.
 
-A log is a CSV file: a header line of column names, then one line per tick.
+A log is a CSV file: optional comment lines (``# ...``: the configuration, gains
+and version of the run), a header line of column names, then one line per tick.
 Rows are buffered and written as whole lines whenever the buffered rows span
 ``flush_every`` seconds of the run's time (default 0.1 s), so a killed process
 loses at most that much. ``load_log`` reads one into a numpy structured array
@@ -18,13 +19,24 @@ import numpy as np
 class RunLog:
     """Append-only CSV log of named float columns; ``t`` [s] must be the first column."""
 
-    def __init__(self, path: Path | str, columns: list[str], flush_every: float = 0.1) -> None:
+    def __init__(
+        self,
+        path: Path | str,
+        columns: list[str],
+        flush_every: float = 0.1,
+        comment: str = "",
+        overwrite: bool = False,
+    ) -> None:
         if not columns or columns[0] != "t" or len(set(columns)) != len(columns):
             raise ValueError("columns must be unique and start with 't'")
         if not flush_every > 0:
             raise ValueError("flush_every must be > 0 s")
         self.path, self.columns, self.flush_every = Path(path), list(columns), flush_every
+        if self.path.exists() and not overwrite:
+            raise FileExistsError(f"run log '{self.path}' exists: choose another or overwrite")
         self._file = open(self.path, "w", buffering=1 << 20)
+        for line in comment.splitlines():
+            self._file.write(f"# {line}\n")
         self._file.write(",".join(columns) + "\n")
         self._file.flush()
         self._rows: list[str] = []
@@ -64,9 +76,10 @@ class RunLog:
 
 
 def load_log(path: Path | str) -> np.ndarray:
-    """A run log as a structured array (one field per column); a torn last line is dropped."""
+    """A run log as a structured array (one field per column); comment lines are skipped and
+    a torn last line is dropped."""
     with open(path) as f:
-        lines = f.read().split("\n")
+        lines = [ln for ln in f.read().split("\n") if not ln.startswith("#")]
     header, body = lines[0], [ln for ln in lines[1:] if ln]
     n = len(header.split(","))
     if body and len(body[-1].split(",")) != n:

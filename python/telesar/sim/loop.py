@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from telesar._core import ImpedanceStep, SafetySupervisor
 from telesar.control import ImpedanceController
 from telesar.sim.plant import MujocoArm
-
-if TYPE_CHECKING:
-    pass
 
 
 class ClosedLoop:
@@ -21,8 +17,11 @@ class ClosedLoop:
     ``plant`` is any arm interface (read, step): the MuJoCo arm, or a
     :class:`telesar.hw.can_arm.CanArm` on real or simulated drives. With a
     ``supervisor`` (:class:`telesar.SafetySupervisor`) every torque passes it
-    before the plant; a non-finite reading then never reaches the controller: the
-    supervisor gets it and disables the arm.
+    before the plant: a non-finite reading never reaches the controller (the
+    supervisor gets it and disables the arm), a non-finite controller output
+    reaches the supervisor as such (its controlled stop), and once the supervisor
+    is disabled the arm is braked (``plant.brake()``), never sent zero torque.
+    Without a supervisor a non-finite output brakes the arm too.
     """
 
     def __init__(
@@ -38,6 +37,7 @@ class ClosedLoop:
         self.saturated_ticks = 0
         self.wall_time = 0.0  # [s] spent in tick()
         self.last_reading = None  # the ArmReading the controller saw last
+        self.last_command = None  # (dof,) [N m] the torque written last; None: braked
 
     def tick(
         self,
@@ -54,18 +54,33 @@ class ClosedLoop:
         start = time.perf_counter()
         reading = self.last_reading = self.plant.read()
         finite = all(np.all(np.isfinite(v)) for v in (reading.q, reading.qd, reading.wrench_S))
+        nan = np.full(self.plant.arm.dof, np.nan)
+        command = nan
         if finite or self.supervisor is None:
             tau = self.controller.step_from_sensor(
                 reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
             )
+            command = tau if self.controller.last.finite else nan
         if self.supervisor is not None:
             f_ext = self.controller.last.f_ext if finite else np.full(6, np.nan)
-            command = tau if finite else np.full(self.plant.arm.dof, np.nan)
             faults = sorted(set(external) | set(reading.faults))
-            tau = self.supervisor.check(
-                reading.q, reading.qd, command, f_ext, faults, reading.feedback_age
+            command = self.supervisor.check(
+                reading.q,
+                reading.qd,
+                command,
+                f_ext,
+                faults,
+                reading.feedback_age,
+                reading.sensor_age,
             )
-        self.plant.step(tau)
+            if self.supervisor.state == "disabled":
+                command = nan
+        if np.all(np.isfinite(command)):
+            self.plant.write(command)
+            self.last_command = command
+        else:
+            self.plant.brake()
+            self.last_command = None
         self.wall_time += time.perf_counter() - start
         self.ticks += 1
         step = self.controller.last
