@@ -34,7 +34,7 @@ def test_cpp_loop_reproduces_the_python_loop(axis, Bd, profile, observer):
 def test_engines_are_chosen_and_checked():
     assert rollout.supports(MujocoArm("ideal")) and rollout.supports(MujocoArm("realistic"))
     stopped = MujocoArm("ideal")
-    stopped.stop()
+    stopped.brake()
     assert not rollout.supports(stopped)
     with pytest.raises(ValueError, match="drives enabled"):
         rollout.rollout(stopped, 10)

@@ -235,10 +235,17 @@ def test_arm_interface_of_the_simulated_arm():
     reading = plant.read()
     np.testing.assert_allclose(reading.tau, g)  # measured joint torque
     assert reading.faults == frozenset() and reading.t == pytest.approx(plant.dt)
-    plant.stop()
-    plant.write(g)  # ignored while stopped: the arm starts to fall
+    plant.brake()  # drives off, brakes grip: the arm is held, not dropped
+    x0 = plant.tool_position()
+    for _ in range(500):
+        plant.write(g)  # ignored while braked
     assert not plant.data.ctrl.any() and plant.read().tau is not None
-    assert abs(plant.data.qvel).max() > 0.0
+    assert plant.brakes.all() and np.linalg.norm(plant.tool_position() - x0) < 1e-4
     plant.enable()
+    assert not plant.brakes.any()
+    plant.write(np.zeros(7))  # released with zero torque: it starts to fall
+    assert abs(plant.data.qvel).max() > 1e-3
     plant.write(g)
     np.testing.assert_allclose(plant.data.ctrl, g)
+    with pytest.raises(ValueError, match=r"engaged must have shape \(7,\)"):
+        plant.set_brakes(np.ones(3, dtype=bool))

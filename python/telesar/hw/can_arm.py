@@ -162,8 +162,7 @@ class CanArm:
         cycle with the brakes holding; the first write() then enables operation.
 
         Raises DriveError (a RuntimeError) naming the drive and the object."""
-        self._listen()
-        try:
+        with self.configuring():
             for i, (node, j) in enumerate(zip(self.nodes, self.joints, strict=True)):
                 self.units[i] = set_up(node, i, j, self.config)
             for node in self.nodes:
@@ -171,21 +170,25 @@ class CanArm:
             for node, j in zip(self.nodes, self.joints, strict=True):
                 switch_on(node, j)
                 node.emcy.active.clear()  # what the drive reported before its reset
-        finally:
-            self._stop_listening()
         self._heard[:] = self.clock()
         self._nmt[:] = co.NMT_OPERATIONAL
         self.braked, self.enabled = True, False
         self._cycle(co.CW_SWITCH_ON, np.zeros(len(self.joints)))
         self.enabled, self.braked, self._enabled_at = True, False, self.cycle
 
-    def _listen(self) -> None:
-        """canopen's receive threads, for the set-up by SDO."""
+    @contextlib.contextmanager
+    def configuring(self):
+        """canopen's receive threads for SDO work (``nodes[i].sdo``) outside the cycle;
+        the cycle's own receive loop takes over again on the way out."""
         self._stop_listening()
         self._notifiers = [
             can.Notifier(self.buses[name], net.listeners, timeout=0.01)
             for name, net in self.networks.items()
         ]
+        try:
+            yield self
+        finally:
+            self._stop_listening()
 
     def _stop_listening(self) -> None:
         for notifier in self._notifiers:

@@ -26,8 +26,9 @@ class FaultyBus:
         delay: float = 0.0,
         delay_s: float = 0.002,
         seed: int = 0,
+        clock=time.monotonic,
     ) -> None:
-        self.bus = bus
+        self.bus, self.clock = bus, clock  # clock [s]: the wall, or the simulated drives'
         self.drop, self.duplicate, self.truncate, self.delay = drop, duplicate, truncate, delay
         self.delay_s = delay_s
         self._rng = np.random.default_rng(seed)
@@ -37,14 +38,14 @@ class FaultyBus:
         self.counts: Counter[str] = Counter()
 
     def blackout(self, seconds: float) -> None:
-        """Every received frame is lost for the next ``seconds`` of wall time."""
-        self._blackout_until = time.monotonic() + seconds
+        """Every received frame is lost for the next ``seconds`` of the clock."""
+        self._blackout_until = self.clock() + seconds
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.bus.send(msg, timeout)
 
     def recv(self, timeout: float | None = None) -> can.Message | None:
-        now = time.monotonic()
+        now = self.clock()
         if self._held and self._held[0][0] <= now:
             return self._held.popleft()[1]
         if self._pending:

@@ -25,7 +25,7 @@ import math
 import struct
 from dataclasses import dataclass
 
-from telesar.hw.sim_od import CST, factory, sdo_server
+from telesar.hw.sim_od import CST, RPM_UNIT, factory, sdo_server
 
 NMT_STOPPED, NMT_OPERATIONAL, NMT_PRE_OPERATIONAL = 0x04, 0x05, 0x7F
 VOLTAGE_ENABLED, REMOTE = 0x0010, 0x0200  # statusword bits 4 and 9, set by a powered drive
@@ -345,7 +345,7 @@ class SimDrive:
 
 def velocity_unit(drive: SimDrive) -> float:
     """[rad/s of the motor] per unit of 0x606C, from 0x60A9 (prefix, unit, time)."""
-    code = drive.value(0x60A9)
+    code = drive.od.get((0x60A9, 0), [RPM_UNIT])[0]  # without 0x60A9: rpm, fixed
     prefix = struct.unpack("b", bytes([code >> 24 & 0xFF]))[0]
     unit, per = code >> 16 & 0xFF, code >> 8 & 0xFF
     counts = drive.motor.counts_per_rev

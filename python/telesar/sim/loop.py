@@ -87,6 +87,24 @@ class ClosedLoop:
         self.saturated_ticks += bool(step.saturated.any())
         return step
 
+    def restart(self) -> bool:
+        """After a stop: the arm enabled again (drive faults reset), one reading checked by
+        the supervisor, which is reset if it shows no fault. True if the loop may run on;
+        the torque then ramps from what the brakes hold."""
+        self.plant.enable()
+        reading = self.last_reading = self.plant.read()
+        self.controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, np.eye(4))
+        faults = sorted(reading.faults)
+        nan = np.full(self.plant.arm.dof, np.nan)
+        self.supervisor.check(
+            reading.q, reading.qd, nan, self.controller.last.f_ext, faults,
+            reading.feedback_age, reading.sensor_age,
+        )  # fmt: skip
+        if not self.supervisor.reset():
+            return False
+        self.supervisor.set_reference(self.plant.arm.gravity_torques(reading.q))
+        return True
+
     @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second spent in the loop."""
