@@ -1,75 +1,85 @@
-"""`telesar hw ...` against simulated drives, and its run log."""
+"""`telesar hw ...` against simulated drives (lockstep), and its run log."""
 
 from __future__ import annotations
+
+import os
+import signal
 
 import numpy as np
 import pytest
 
-from telesar.cli import main
+from telesar.cli import build_parser, main
+from telesar.hw import cli
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.runlog import load_log
 
 CONFIG = str(ROBOT_TOML)
-# The virtual machines that run the tests stall for tens of ms now and then: the control tests
-# tolerate 100 ms late ticks so that they test control, not the machine (overrun detection
-# itself is tested in test_safety and test_runlog_rate).
-TOLERANT = ["--overrun-periods", "100"]
 
 
 def test_check_reports_every_drive(capsys):
     assert main(["hw", "check", "--sim", "--config", CONFIG]) == 0
     out = capsys.readouterr().out
-    assert out.count("0x0023") == 7  # every drive switched on (check enables no torque)
+    assert out.count("0x0233 (SWITCHED ON)") == 7  # check enables no torque
     assert "faults none" in out
-    assert "bus can3: " in out and "load 61%" in out
+    assert "bus can3: " in out and "load 62%" in out
 
 
 @pytest.mark.parametrize("command", ["gravity", "impedance"])
 def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command):
     log = tmp_path / f"{command}.csv"
-    assert (
-        main(
-            [
-                "hw",
-                command,
-                "--sim",
-                "--config",
-                CONFIG,
-                "--duration",
-                "0.4",
-                "--log",
-                str(log),
-                *TOLERANT,
-            ]
-        )
-        == 0
-    )
+    argv = ["hw", command, "--sim", "--config", CONFIG, "--duration", "0.4", "--log", str(log)]
+    assert main(argv) == 0
     out = capsys.readouterr().out
     assert "supervisor running, faults none" in out and "jitter" in out
+    header = log.read_text().splitlines()[:3]
+    assert header[0].startswith(f"# telesar 0.1.0 hw {command} sim=lockstep")
+    assert "control_rate 1000 Hz" in header[1] and "force_transient=280" in header[2]
     data = load_log(log)
-    assert len(data) == 400
+    assert len(data) == 400 and set(data["state"]) == {0} and data["sensor_age"].max() == 0
     q = np.column_stack([data[f"q{i}"] for i in range(7)])
     assert np.abs(q - q[0]).max() < 0.01  # held: the arm does not fall
+    # A second run does not overwrite the log unless told to.
+    assert main(argv) == 2 and "exists" in capsys.readouterr().err
+    assert main([*argv, "--overwrite"]) == 0
+
+
+def test_a_stop_is_printed_and_the_held_arm_logged(tmp_path, capsys):
+    log = tmp_path / "stop.csv"
+    argv = ["hw", "impedance", "--sim", "--duration", "1.0", "--log", str(log)]
+
+    def drill(k, arm, rig, loop):
+        if k == 100:
+            rig.emergency("elbow")
+
+    assert cli.run(build_parser().parse_args(argv), drill) == 1
+    out = capsys.readouterr().out
+    assert "tick 100 (0.100 s): emergency\n  elbow: EMCY 0x2310 (Current)" in out
+    assert "supervisor disabled" in out
+    data = load_log(log)
+    assert len(data) == 1000  # logged to the end, braked
+    assert data["state"][99] == 0 and data["state"][100] == 1 and data["state"][-1] == 2
+    tool = np.column_stack([data["x"], data["y"], data["z"]])
+    assert np.abs(tool[-300:] - tool[-1]).max() < 5e-3
+
+
+def test_ctrl_c_stops_the_arm_and_ends_with_the_summary(capsys):
+    argv = ["hw", "gravity", "--sim", "--duration", "5.0"]
+
+    def drill(k, arm, rig, loop):
+        if k == 200:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    assert cli.run(build_parser().parse_args(argv), drill) == 1
+    out = capsys.readouterr().out
+    assert "tick 201 (0.201 s): stop_requested" in out  # the signal lands after the drill
+    ticks = int(out.split("gravity: ")[1].split(" ticks")[0])
+    assert 700 <= ticks < 800  # the 0.5 s controlled stop, braked, then the end
+    assert "supervisor disabled" in out
 
 
 def test_teleop_follows_the_udp_stream(capsys):
-    assert (
-        main(
-            [
-                "hw",
-                "teleop",
-                "--sim",
-                "--config",
-                CONFIG,
-                "--duration",
-                "1.5",
-                "--port",
-                "47123",
-                *TOLERANT,
-            ]
-        )
-        == 0
-    )
+    argv = ["hw", "teleop", "--sim", "--config", CONFIG, "--duration", "1.5", "--port", "47123"]
+    assert main(argv) == 0
     assert "supervisor running" in capsys.readouterr().out
 
 

@@ -21,6 +21,7 @@ import numpy as np
 import telesar
 from telesar._core import FAULTS, SafetySupervisor
 from telesar.control import GravityCompensation, ImpedanceController
+from telesar.hw import cia402 as co
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.rate import RateLoop
 from telesar.hw.rig import open_arm
@@ -96,7 +97,7 @@ def _check(arm, reading) -> int:
     for i, j in enumerate(arm.joints):
         print(
             f"{j.name:<16}{j.node_id:>5}{j.bus:>6}{reading.q[i]:>10.4f}"
-            f"{reading.tau[i]:>11.3f}  0x{arm.status[i]:04X}"
+            f"{reading.tau[i]:>11.3f}  0x{arm.status[i]:04X} ({co.state(int(arm.status[i]))})"
         )
     for b in arm.config.buses.values():
         print(f"bus {b.name}: {b.interface}/{b.channel} {b.bitrate} bit/s, load {b.load:.0%}")
