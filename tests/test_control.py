@@ -157,6 +157,20 @@ def test_saturation_is_reported():
         ({"Bd_rot": np.inf}, "Bd_rot must be finite"),
         ({"Kd_rot": np.ones((2, 2))}, r"Kd_rot must have shape \(3, 3\)"),
         ({"Md": np.ones(4)}, r"Md must be a scalar, shape \(3,\) or shape \(3, 3\)"),
+        # Positive definite, but absurd to invert or to multiply with.
+        (
+            {"Md": 1e-320},
+            r"Md must be symmetric positive definite with eigenvalues >= 1e-06 and condition "
+            r"number <= 1e\+08 \(smallest eigenvalue 1e-320\)",
+        ),
+        ({"Md_rot": [0.02, 0.02, 1e-7]}, r"Md_rot must be .* \(smallest eigenvalue 1e-07\)"),
+        ({"Md": [1e4, 1.0, 1e-5]}, r"Md must be .* \(condition number 1e\+09\)"),
+        (
+            {"Kd": 2e9},
+            r"Kd entries must be at most 1e\+09 in magnitude \(largest \|entry\| 2e\+09\)",
+        ),
+        ({"Bd_rot": [1.0, 1.0, 1e10]}, r"Bd_rot entries must be at most 1e\+09"),
+        ({"Md": 1e10}, r"Md entries must be at most 1e\+09"),
     ],
 )
 def test_bad_gains_rejected_and_previous_kept(gains, message):
@@ -166,6 +180,18 @@ def test_bad_gains_rejected_and_previous_kept(gains, message):
         ctrl.set_impedance(**gains)
     np.testing.assert_array_equal(ctrl.Md, 2.0 * np.eye(3))
     np.testing.assert_array_equal(ctrl.Kd, np.zeros((3, 3)))
+
+
+def test_gains_at_the_bounds_accepted_and_finite():
+    arm = telesar.load_arm()
+    ctrl = telesar.ImpedanceController(arm)
+    # Smallest eigenvalue 1e-6, condition number 1e8, entries up to 1e9: all allowed.
+    ctrl.set_impedance(Md=[100.0, 1.0, 1e-6], Kd=1e9, Md_rot=1e-6)
+    np.testing.assert_array_equal(np.diag(ctrl.Md), [100.0, 1.0, 1e-6])
+    x0 = arm.tool_pose(FIG4_Q)
+    x0[:3, 3] += 1e-3
+    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)
+    assert np.all(np.isfinite(tau)) and ctrl.last.finite
 
 
 def test_bad_inputs_rejected():

@@ -155,7 +155,7 @@ int main(int argc, char** argv) {
     // The whole tick: impedance step (FK, J, Jdot qd, law, 6x6 solve, RNEA with F_ext) + safety checks.
     auto tick = [&](const State& s) {
       const VectorXq& tau = pd.step(s.q, s.qd, s.F_ext_WT, s.target).tau;
-      sink = supervisor.check(s.q, s.qd, tau, s.F_ext_WT, 0u, 0)[0];
+      sink = supervisor.check(s.q, s.qd, tau, s.F_ext_WT, 0u, 0, 0)[0];
       if (supervisor.latched()) supervisor.reset();
     };
     run("tick", [&](long k) { tick(at(k)); });
@@ -171,7 +171,7 @@ int main(int argc, char** argv) {
     });
     run("safety_check", [&](long k) {
       const State& s = at(k);
-      sink = supervisor.check(s.q, s.qd, pd.last().tau, s.F_ext_WT, 0u, 0)[0];
+      sink = supervisor.check(s.q, s.qd, pd.last().tau, s.F_ext_WT, 0u, 0, 0)[0];
       if (supervisor.latched()) supervisor.reset();
     });
     // The parts on their own (J, Jdot qd and RNEA on whatever kinematics the workspace holds).

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "telesar/checks.hpp"
 #include "telesar/jacobian.hpp"
@@ -16,6 +18,37 @@ namespace {
 
 void require(bool ok, const std::string& name, const char* what) {
   if (!ok) throw std::invalid_argument(name + " must be " + what);
+}
+
+// Bounds on the gains: a mass matrix is inverted every tick.
+constexpr double kMaxGainEntry = 1e9;      // |entry| of any gain matrix
+constexpr double kMinMassEigenvalue = 1e-6;  // [kg], [kg m^2]
+constexpr double kMaxMassCondition = 1e8;  // largest / smallest eigenvalue
+
+std::string num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+// Every entry of a gain within +-kMaxGainEntry.
+void require_bounded(const Matrix3d& G, const char* name) {
+  const double largest = G.cwiseAbs().maxCoeff();
+  if (!(largest <= kMaxGainEntry))
+    throw std::invalid_argument(std::string(name) + " entries must be at most " + num(kMaxGainEntry) +
+                                " in magnitude (largest |entry| " + num(largest) + ")");
+}
+
+// A symmetric positive definite mass matrix whose inverse is well conditioned.
+void require_invertible_mass(const Matrix3d& M, const char* name) {
+  const Vector3d lambda = eigenvalues(M);  // ascending
+  const double smallest = lambda[0], largest = lambda[2];
+  const std::string rule = std::string(name) + " must be symmetric positive definite with eigenvalues >= " +
+                           num(kMinMassEigenvalue) + " and condition number <= " + num(kMaxMassCondition);
+  if (!(smallest >= kMinMassEigenvalue))
+    throw std::invalid_argument(rule + " (smallest eigenvalue " + num(smallest) + ")");
+  if (!(largest <= kMaxMassCondition * smallest))
+    throw std::invalid_argument(rule + " (condition number " + num(largest / smallest) + ")");
 }
 
 }  // namespace
@@ -73,6 +106,12 @@ void ImpedanceController::set_gains(const ImpedanceGains& g) {
   require(is_pd(g.Md_rot), "Md_rot", "finite, symmetric and positive definite");
   require(is_pd(g.Bd_rot), "Bd_rot", "finite, symmetric and positive definite");
   require(is_psd(g.Kd_rot), "Kd_rot", "finite, symmetric and positive semi-definite");
+  const std::pair<const Matrix3d*, const char*> all[] = {{&g.Md, "Md"},         {&g.Bd, "Bd"},
+                                                         {&g.Kd, "Kd"},         {&g.Md_rot, "Md_rot"},
+                                                         {&g.Bd_rot, "Bd_rot"}, {&g.Kd_rot, "Kd_rot"}};
+  for (const auto& [G, name] : all) require_bounded(*G, name);
+  require_invertible_mass(g.Md, "Md");
+  require_invertible_mass(g.Md_rot, "Md_rot");
   gains_ = g;
   Md_inv_ = g.Md.inverse();
   Md_rot_inv_ = g.Md_rot.inverse();

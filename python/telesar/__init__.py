@@ -1,6 +1,14 @@
 """telesar: impedance control of a 7-DOF anthropomorphic slave arm for teleexistence."""
 
-from telesar._core import FAULTS, MAX_DOF, ImpedanceStep, Link, SafetySupervisor, WristSensor
+from telesar._core import (
+    FAULTS,
+    MAX_DOF,
+    ImpedanceStep,
+    Link,
+    SafetyLimits,
+    SafetySupervisor,
+    WristSensor,
+)
 from telesar.control import STRATEGIES, ImpedanceController
 from telesar.model import ArmModel, load_arm
 from telesar.models import ARM_XML, SCENE_XML, keyframe
@@ -12,6 +20,7 @@ __all__ = [
     "MAX_DOF",
     "SCENE_XML",
     "STRATEGIES",
+    "SafetyLimits",
     "SafetySupervisor",
     "ArmModel",
     "ImpedanceController",

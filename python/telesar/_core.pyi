@@ -25,6 +25,7 @@ __all__: list[str] = [
     "MujocoRollout",
     "PushingHand",
     "Redundancy",
+    "SafetyLimits",
     "SafetySupervisor",
     "SensorModel",
     "WristSensor",
@@ -439,24 +440,102 @@ class ImpedanceController:
     @property
     def singular_threshold(self) -> float: ...
 
+class SafetyLimits:
+    """
+    The safety supervisor's limits; SafetyLimits(arm): the defaults for that arm.
+    Per joint (dof,) arrays: q_min, q_max [rad] (default: the model's joint limits; may only
+    narrow them), qd_max [rad/s] (2.0), stop_damping [N m s/rad] (2.0).
+    torque_rate_max [N m/s] (1000.0), force_transient [N] (280.0),
+    force_quasi_static [N] (140.0) for quasi_static_time [s] (0.5),
+    stale_time [s] (0.003: drive feedback), ft_stale_time [s] (0.003: wrist F/T frames),
+    stop_time [s] (0.5: the controlled stop), overrun_time [s] (0.01: the loops' overrun
+    threshold). Validated when a SafetySupervisor is built from them.
+    """
+    def __init__(self, arm: ArmModel) -> None: ...
+    def __repr__(self) -> str: ...
+    @property
+    def dof(self) -> int:
+        """
+        Number of joints the limits are for.
+        """
+    @property
+    def force_quasi_static(self) -> float: ...
+    @force_quasi_static.setter
+    def force_quasi_static(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def force_transient(self) -> float: ...
+    @force_transient.setter
+    def force_transient(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def ft_stale_time(self) -> float: ...
+    @ft_stale_time.setter
+    def ft_stale_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def overrun_time(self) -> float: ...
+    @overrun_time.setter
+    def overrun_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def q_max(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @q_max.setter
+    def q_max(self, arg1: typing.Any) -> None: ...
+    @property
+    def q_min(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @q_min.setter
+    def q_min(self, arg1: typing.Any) -> None: ...
+    @property
+    def qd_max(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @qd_max.setter
+    def qd_max(self, arg1: typing.Any) -> None: ...
+    @property
+    def quasi_static_time(self) -> float: ...
+    @quasi_static_time.setter
+    def quasi_static_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def stale_time(self) -> float: ...
+    @stale_time.setter
+    def stale_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def stop_damping(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @stop_damping.setter
+    def stop_damping(self, arg1: typing.Any) -> None: ...
+    @property
+    def stop_time(self) -> float: ...
+    @stop_time.setter
+    def stop_time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def torque_rate_max(self) -> float: ...
+    @torque_rate_max.setter
+    def torque_rate_max(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+
 class SafetySupervisor:
     """
     Last stage of the tick: faults latch a controlled stop, then disable.
+    state 'disabled' means zero torque: the host must then take the drives out of
+    'operation enabled' (brakes); zero torque is never sent into an enabled drive.
     """
     def __init__(
         self,
         arm: ArmModel,
         dt: typing.SupportsFloat | typing.SupportsIndex,
+        limits: SafetyLimits | None = None,
+        *,
         qd_max: typing.Any = None,
-        torque_rate_max: typing.SupportsFloat | typing.SupportsIndex = 1000.0,
-        force_transient: typing.SupportsFloat | typing.SupportsIndex = 280.0,
-        force_quasi_static: typing.SupportsFloat | typing.SupportsIndex = 140.0,
-        quasi_static_time: typing.SupportsFloat | typing.SupportsIndex = 0.5,
-        stale_cycles: typing.SupportsInt | typing.SupportsIndex = 3,
+        q_min: typing.Any = None,
+        q_max: typing.Any = None,
+        torque_rate_max: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        force_transient: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        force_quasi_static: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        quasi_static_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        stale_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        ft_stale_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
         stop_damping: typing.Any = None,
-        stop_time: typing.SupportsFloat | typing.SupportsIndex = 0.5,
-        still_velocity: typing.SupportsFloat | typing.SupportsIndex = 0.02,
-    ) -> None: ...
+        stop_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        overrun_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
+    ) -> None:
+        """
+        dt [s]: the control period. limits: a SafetyLimits (default: SafetyLimits(arm)); the
+        keywords override its fields (units as in SafetyLimits). Invalid limits raise ValueError.
+        """
     def check(
         self,
         q: typing.Any,
@@ -465,14 +544,19 @@ class SafetySupervisor:
         f_ext: typing.Any = None,
         external: collections.abc.Sequence[str] = [],
         feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
         One tick: the torque (dof,) [N m] that may be sent. external: names of faults the bus or
-        loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun').
+        loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun',
+        'node_state', 'stop_requested'). feedback_age, sensor_age: ticks since the drive
+        feedback and the newest wrist F/T frames arrived (0: this tick; sensor_age < 0: no F/T
+        sensor, never stale).
         """
     def reset(self) -> bool:
         """
-        Re-enable after a stop; False while a fault is active.
+        Re-enable after a stop, clearing the latched faults and the events; False while a
+        stopping fault is active.
         """
     def set_reference(self, tau: typing.Any) -> None:
         """
@@ -481,11 +565,51 @@ class SafetySupervisor:
     @property
     def active(self) -> list[str]: ...
     @property
+    def dt(self) -> float:
+        """
+        [s] the control period.
+        """
+    @property
+    def events(self) -> list[dict]:
+        """
+        The first latch of each stopping fault since construction or reset(), in latch order: dicts
+        {'fault': name, 'tick': check() call from 0, 'time': tick * dt [s], 'joint': index or None,
+        'value': measured, 'limit': bound crossed}.
+        """
+    @property
+    def ft_stale_ticks(self) -> int:
+        """
+        F/T frames older than this many ticks are 'ft_stale'.
+        """
+    @property
     def latched(self) -> list[str]: ...
+    @property
+    def limits(self) -> SafetyLimits:
+        """
+        A copy of the limits in use (SafetyLimits).
+        """
+    @property
+    def stale_ticks(self) -> int:
+        """
+        Drive feedback older than this many ticks is 'feedback_stale'.
+        """
     @property
     def state(self) -> str: ...
     @property
-    def stop_elapsed(self) -> float: ...
+    def stop_elapsed(self) -> float:
+        """
+        [s] in the current stop.
+        """
+    @property
+    def stop_ticks(self) -> int:
+        """
+        Ticks of a controlled stop before 'disabled'.
+        """
+    @property
+    def ticks(self) -> int:
+        """
+        check() calls since construction.
+        """
 
 class PushingHand:
     """
@@ -628,6 +752,9 @@ FAULTS: dict = {
     "feedback_stale": 512,
     "master_stale": 1024,
     "overrun": 2048,
+    "ft_stale": 4096,
+    "node_state": 8192,
+    "stop_requested": 16384,
     "torque_clamped": 65536,
     "torque_rate_limited": 131072,
 }

@@ -46,7 +46,12 @@ int main() {
   std::vector<Link> limited = links;
   for (Link& l : limited) l.tau_max = 50.0;
   const ArmModel limited_model(limited, 6, Pose{}, Vector3d(0.0, 0.0, -9.81));
-  SafetySupervisor supervisor(limited_model, default_safety_limits(limited_model), 1e-3);
+  SafetyLimits safety = default_safety_limits(limited_model);
+  safety.q_max[0] = 0.4;  // [rad] narrower than the model: crossed during the run
+  SafetySupervisor supervisor(limited_model, safety, 1e-3);
+  VectorXq tau_nan = VectorXq::Zero(7);
+  tau_nan[2] = std::nan("");
+  long events = 0;
   ImpedanceTarget target;
   forward_kinematics(model, data, q);
   target.X_WT0 = data.X_WT;
@@ -67,11 +72,17 @@ int main() {
     checksum += data.M.sum() + data.J_WT.sum() + data.Jdot_qd_WT.sum();
     checksum += pd.step(q, qd, F, target).tau.sum() + pinv.step(q, qd, F, target).tau.sum();
     checksum += pd.step_from_sensor(q, qd, F, target).tau.sum();
-    checksum += supervisor.check(q, qd, pd.last().tau, F, k % 100 == 0 ? kOverrun : 0u, 0).sum();
-    if (k % 100 == 50) supervisor.reset();
+    // The supervisor with faults of each kind latching (events recorded) and resets.
+    const int phase = k % 100;
+    const std::uint32_t external = phase == 0 ? kOverrun : phase == 5 ? kNodeState | kStopRequested : 0u;
+    const VectorXq& tau_command = phase == 20 ? tau_nan : pd.last().tau;
+    const int feedback_age = phase == 15 ? 9 : 0, sensor_age = phase == 10 ? 7 : -1;
+    checksum += supervisor.check(q, qd, tau_command, F, external, feedback_age, sensor_age).sum();
+    events += supervisor.event_count();
+    if (phase == 50) supervisor.reset();
   }
   const long allocations = telesar_bench::allocations() - before;
-  std::printf("allocations=%ld checksum=%.6f\n", allocations, checksum);
+  std::printf("allocations=%ld checksum=%.6f events=%ld\n", allocations, checksum, events);
 
   // A non-finite input: zero torque, flagged; a finite tick afterwards recovers.
   VectorXq q_bad = q;
@@ -86,5 +97,6 @@ int main() {
   const bool needs_sensor = !no_sensor.step_from_sensor(q, qd, F, target).finite;
   std::printf("failsafe=%d failsafe_f=%d recovers=%d needs_sensor=%d\n", failsafe, failsafe_f, recovers,
               needs_sensor);
-  return allocations == 0 && failsafe && failsafe_f && recovers && needs_sensor ? 0 : 1;
+  const bool recorded = events > 0 && supervisor.event_count() > 0;
+  return allocations == 0 && recorded && failsafe && failsafe_f && recovers && needs_sensor ? 0 : 1;
 }

@@ -71,6 +71,8 @@ class ImpedanceController {
                       double singular_threshold = 0.02, double max_damping = 0.05);
 
   // Validated: throws std::invalid_argument naming the block; unchanged on error.
+  // Beyond the definiteness above: every entry |x| <= 1e9, and Md, Md_rot (inverted
+  // each tick) with eigenvalues >= 1e-6 and condition number <= 1e8.
   void set_gains(const ImpedanceGains& gains);
   // PD of the redundant joint as an acceleration law: qdd_j* = kp e + kd ed
   // [1/s^2, 1/s]; both finite and > 0.
