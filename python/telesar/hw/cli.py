@@ -181,7 +181,7 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
 def _report(supervisor, arm, reported: int) -> int:
     """Prints the faults that latched since the last call; returns how many are printed."""
     events = supervisor.events
-    for e in events[reported:]:
+    for e in events[reported if reported <= len(events) else 0 :]:
         joint = "" if e["joint"] is None else f" joint {arm.joints[e['joint']].name}"
         measured = f" value {e['value']:.4g} limit {e['limit']:.4g}" if e["limit"] else ""
         print(f"tick {e['tick']} ({e['time']:.3f} s): {e['fault']}{joint}{measured}", flush=True)
