@@ -221,21 +221,25 @@ def test_velocity_unit_from_the_configuration(rig):
         assert arm2.read().faults == frozenset()
 
 
-def test_an_eds_that_does_not_match_the_drive_is_refused(tmp_path, rig):
+def _with_eds(config, joint: int, path):
+    joints = list(config.joints)
+    joints[joint] = dataclasses.replace(joints[joint], eds=path)
+    return dataclasses.replace(config, joints=joints)
+
+
+def test_a_vendor_eds_is_used_and_checked_against_the_drive(tmp_path, rig):
     plant, sim, arm = rig
-    eds = tmp_path / "vendor.eds"
-    eds.write_text(
-        co.GENERIC_EDS.read_text().replace("DefaultValue=0x00020192", "DefaultValue=0x00040192")
-    )
-    joints = list(arm.config.joints)
-    joints[0] = dataclasses.replace(joints[0], eds=eds)
-    config = dataclasses.replace(arm.config, joints=joints)
+    good, bad = tmp_path / "vendor.eds", tmp_path / "other.eds"
+    text = co.GENERIC_EDS.read_text()
+    good.write_text(text.replace("ProductName=CiA 402 drive", "ProductName=vendor drive"))
+    bad.write_text(text.replace("DefaultValue=0x00020192", "DefaultValue=0x00040192"))
+    with _rig(_with_eds(arm.config, 0, good)) as (_, _, with_eds):
+        with_eds.enable()
+        assert with_eds.nodes[0].object_dictionary.device_information.product_name == "vendor drive"
     with (
-        _rig(config) as (p, s, a),
+        _rig(_with_eds(arm.config, 0, bad)) as (_, _, a),
         pytest.raises(
-            DriveError,
-            match=r"EDS vendor.eds describes "
-            r"device type 0x00040192.*0x00020192",
+            DriveError, match=r"EDS other.eds describes device type 0x00040192.*0x00020192"
         ),
     ):
         a.enable()

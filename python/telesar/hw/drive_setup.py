@@ -19,6 +19,7 @@ the drive, the object, the value and what to change:
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 
@@ -28,9 +29,15 @@ from canopen.sdo.exceptions import SdoAbortedError, SdoCommunicationError
 from telesar.hw import cia402 as co
 from telesar.hw.config import JointConfig, RobotConfig
 
+NO_OBJECT = 0x06020000  # SDO abort: object does not exist
+
 
 class DriveError(RuntimeError):
     """A drive refused or failed its set-up; the message says which and why."""
+
+
+class ObjectMissing(DriveError):
+    """The drive (abort 0x06020000) or its object dictionary has no such object."""
 
 
 @dataclass(frozen=True)
@@ -54,28 +61,30 @@ def _var(node: canopen.RemoteNode, index: int, sub: int):
     return node.sdo[index][sub]
 
 
-def sdo_read(node: canopen.RemoteNode, j: JointConfig, index: int, sub: int = 0) -> int:
+@contextlib.contextmanager
+def _sdo_errors(j: JointConfig, what: str, refused: str):
+    """canopen's SDO errors as DriveError naming the drive, ``what`` and the abort."""
     try:
-        return _var(node, index, sub).raw
+        yield
     except SdoAbortedError as e:
-        raise DriveError(f"{_where(j)} refused to read 0x{index:04X}:{sub:02X}: {e}") from e
+        kind = ObjectMissing if e.code == NO_OBJECT else DriveError
+        raise kind(f"{_where(j)} refused {refused}: {e}") from e
     except SdoCommunicationError as e:
-        raise DriveError(f"{_where(j)} does not answer SDO (0x{index:04X}:{sub:02X}): {e}") from e
+        raise DriveError(f"{_where(j)} does not answer SDO ({what}): {e}") from e
     except KeyError as e:
-        raise DriveError(f"{_where(j)}: its object dictionary has no 0x{index:04X}") from e
+        raise ObjectMissing(f"{_where(j)}: its object dictionary lacks {e} ({what})") from e
+
+
+def sdo_read(node: canopen.RemoteNode, j: JointConfig, index: int, sub: int = 0) -> int:
+    where = f"0x{index:04X}:{sub:02X}"
+    with _sdo_errors(j, where, f"to read {where}"):
+        return _var(node, index, sub).raw
 
 
 def sdo_write(node: canopen.RemoteNode, j: JointConfig, index: int, sub: int, value: int) -> None:
-    try:
+    where = f"0x{index:04X}:{sub:02X}"
+    with _sdo_errors(j, where, f"to write {where} = {value}"):
         _var(node, index, sub).raw = value
-    except SdoAbortedError as e:
-        raise DriveError(
-            f"{_where(j)} refused to write 0x{index:04X}:{sub:02X} = {value}: {e}"
-        ) from e
-    except SdoCommunicationError as e:
-        raise DriveError(f"{_where(j)} does not answer SDO (0x{index:04X}:{sub:02X}): {e}") from e
-    except KeyError as e:
-        raise DriveError(f"{_where(j)}: its object dictionary has no 0x{index:04X}") from e
 
 
 def _write_checked(node, j: JointConfig, index: int, sub: int, value: int, what: str) -> None:
@@ -96,9 +105,7 @@ def _units(node, i: int, j: JointConfig) -> DriveUnits:
         )
     try:
         counts = sdo_read(node, j, 0x608F, 1) / max(sdo_read(node, j, 0x608F, 2), 1)
-    except DriveError as e:
-        if "0x06020000" not in str(e) and "no 0x608F" not in str(e):
-            raise
+    except ObjectMissing:
         counts = j.encoder_counts_per_rev  # no 0x608F: the configuration is the only word
     if abs(counts - j.encoder_counts_per_rev) > 1e-9:
         raise DriveError(
@@ -108,9 +115,7 @@ def _units(node, i: int, j: JointConfig) -> DriveUnits:
         )
     try:
         code = sdo_read(node, j, 0x60A9)
-    except DriveError as e:
-        if "0x06020000" not in str(e) and "no 0x60A9" not in str(e):
-            raise
+    except ObjectMissing as e:
         if j.velocity_unit is None:
             raise DriveError(
                 f"{_where(j)} has no 0x60A9 (SI unit velocity): set joints[{i}].velocity_unit "
@@ -142,7 +147,7 @@ def _pdos(node, j: JointConfig, config: RobotConfig) -> None:
     deadline_ms = round(config.rpdo_deadline * 1000)
     used = {("rpdo", 1): "rpdo1", ("tpdo", 1): "tpdo1", ("tpdo", 2): "tpdo2"}
     bases = {"rpdo": 0x200, "tpdo": 0x180}
-    try:
+    with _sdo_errors(j, "PDO configuration", "its PDO configuration"):
         for kind, maps in (("tpdo", node.tpdo), ("rpdo", node.rpdo)):
             for k in range(1, 5):
                 pdo = maps[k]
@@ -155,12 +160,6 @@ def _pdos(node, j: JointConfig, config: RobotConfig) -> None:
                 for index, sub, _ in co.MAPPING.get(name, ()):
                     pdo.add_variable(index, sub)
                 pdo.save()
-    except SdoAbortedError as e:
-        raise DriveError(f"{_where(j)} refused its PDO configuration: {e}") from e
-    except SdoCommunicationError as e:
-        raise DriveError(f"{_where(j)} does not answer SDO (PDO configuration): {e}") from e
-    except KeyError as e:
-        raise DriveError(f"{_where(j)}: its object dictionary lacks {e} for the PDOs") from e
     if sdo_read(node, j, 0x1400, 5) != deadline_ms:
         raise DriveError(f"{_where(j)}: the RPDO1 deadline 0x1400:05 did not take")
 
