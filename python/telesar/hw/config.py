@@ -142,10 +142,24 @@ def _bus(name: str, t: dict) -> dict:
 
 def _joint(t: dict, i: int, where: str, buses: dict, arm: ArmModel, folder: Path) -> JointConfig:
     lo, hi = arm.lower_limits[i], arm.upper_limits[i]
-    lower = get(t, "lower", where, NUMBER, lambda v: lo <= v < hi, float(lo),
-                what=f"within the model's range [{lo:.4f}, {hi:.4f}] rad")
-    upper = get(t, "upper", where, NUMBER, lambda v: lower < v <= hi, float(hi),
-                what=f"above lower and within the model's range [{lo:.4f}, {hi:.4f}] rad")
+    lower = get(
+        t,
+        "lower",
+        where,
+        NUMBER,
+        lambda v: lo <= v < hi,
+        float(lo),
+        what=f"within the model's range [{lo:.4f}, {hi:.4f}] rad",
+    )
+    upper = get(
+        t,
+        "upper",
+        where,
+        NUMBER,
+        lambda v: lower < v <= hi,
+        float(hi),
+        what=f"above lower and within the model's range [{lo:.4f}, {hi:.4f}] rad",
+    )
     eds, objects = get_eds(t, where, folder)
     joint = JointConfig(
         name=t["name"],
@@ -190,19 +204,38 @@ def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
         raise ValueError(f"cannot read robot configuration '{path}': {error}") from error
     path = Path(path).resolve()
     check_keys(doc, TOP_KEYS, "config")
-    rate = float(get(doc, "control_rate", "config", NUMBER, lambda v: 0 < v <= CONTROL_RATE_MAX,
-                     what=f"a rate in (0, {CONTROL_RATE_MAX:g}] Hz"))
+    rate = float(
+        get(
+            doc,
+            "control_rate",
+            "config",
+            NUMBER,
+            lambda v: 0 < v <= CONTROL_RATE_MAX,
+            what=f"a rate in (0, {CONTROL_RATE_MAX:g}] Hz",
+        )
+    )
     heartbeat = get_ms(doc, "heartbeat_period", "config", HEARTBEAT_PERIOD, "0x1017")
-    host_node_id = get(doc, "host_node_id", "config", int, lambda v: 1 <= v <= 127,
-                       HOST_NODE_ID, what="an integer in [1, 127]")
+    host_node_id = get(
+        doc,
+        "host_node_id",
+        "config",
+        int,
+        lambda v: 1 <= v <= 127,
+        HOST_NODE_ID,
+        what="an integer in [1, 127]",
+    )
     # The host's heartbeat, sent from the control loop and watched by every drive.
-    host_period = get_ms(doc, "host_heartbeat_period", "config", HOST_HEARTBEAT_PERIOD,
-                         "the host's 0x1017")
+    host_period = get_ms(
+        doc, "host_heartbeat_period", "config", HOST_HEARTBEAT_PERIOD, "the host's 0x1017"
+    )
     if host_period * rate < 1 - TOLERANCE:
-        raise ValueError(f"config.host_heartbeat_period: must be at least one control period "
-                         f"({1 / rate:g} s at {rate:g} Hz), got {host_period:g}")
-    host_timeout = get_ms(doc, "host_heartbeat_timeout", "config", HOST_HEARTBEAT_TIMEOUT,
-                          "0x1016:01")
+        raise ValueError(
+            f"config.host_heartbeat_period: must be at least one control period "
+            f"({1 / rate:g} s at {rate:g} Hz), got {host_period:g}"
+        )
+    host_timeout = get_ms(
+        doc, "host_heartbeat_timeout", "config", HOST_HEARTBEAT_TIMEOUT, "0x1016:01"
+    )
     if host_timeout < HOST_TIMEOUT_FACTOR * host_period * (1 - TOLERANCE):
         raise ValueError(
             f"config.host_heartbeat_timeout: must be at least {HOST_TIMEOUT_FACTOR:g} x "
@@ -237,8 +270,10 @@ def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
     # The host's heartbeat id must not be a drive's on any bus.
     for (bus, node), name in nodes.items():
         if node == host_node_id:
-            raise ValueError(f"config.host_node_id: {host_node_id} is the node id of joint "
-                             f"'{name}' on bus '{bus}'; the host needs its own")
+            raise ValueError(
+                f"config.host_node_id: {host_node_id} is the node id of joint "
+                f"'{name}' on bus '{bus}'; the host needs its own"
+            )
     safety = parse_safety(get_table(doc, "safety", "config", SAFETY_KEYS) or {}, arm)
 
     ft = None
