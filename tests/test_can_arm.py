@@ -177,13 +177,40 @@ def test_set_up_refuses_with_the_object_named(od, message):
         arm.enable()
 
 
+def test_a_drive_without_rpdo_deadline_monitoring_is_watched_by_its_heartbeat_consumer():
+    with _rig(od={("elbow", 0x1400, 5): None}) as rig:
+        plant, sim, arm, loop, supervisor, X0 = _running(rig, 100)
+        assert arm.units[3].watchdogs == ("heartbeat_consumer",)
+        assert arm.units[0].watchdogs == ("rpdo_deadline", "heartbeat_consumer")
+        sim.advance(0.3)  # the host stalls
+        assert co.state(sim.network.drive("elbow").statusword) == "SWITCH ON DISABLED"
+        loop.tick(X0)
+        assert "elbow: 0x8130" in arm.emergencies()  # its consumer saw the host go
+
+
+def test_a_drive_with_no_watchdog_is_refused():
+    od = {("elbow", 0x1400, 5): None, ("elbow", 0x1016, 1): None}
+    with _rig(od=od) as (plant, sim, arm), pytest.raises(DriveError, match=r"has no watchdog"):
+        arm.enable()
+
+
+def test_a_refused_option_code_falls_back_to_one_that_brakes(rig):
+    plant, sim, arm = rig
+    d = sim.network.drive("wrist_roll")
+    d.unsupported = {0x6007: {3}, 0x605A: {2}}  # a drive model without them: abort 0x06090030
+    arm.enable()
+    assert arm.units[4].abort_connection == 1 and d.value(0x6007) == 1
+    assert arm.units[4].quick_stop == 1 and d.value(0x605A) == 1
+    assert arm.units[0].abort_connection == 3 and arm.units[0].quick_stop == 2
+
+
 def test_a_read_only_option_code_is_refused_with_the_abort_meaning(rig):
     plant, sim, arm = rig
     sim.network.drive("shoulder_pitch").od[(0x6007, 0)][2] = "ro"
     with pytest.raises(
         DriveError,
-        match=r"refused to write 0x6007:00 = 3: Code 0x06010002, "
-        "Attempt to write a read only object",
+        match=r"refused to write 0x6007:00 = 1: Code 0x06010002, "
+        r"Attempt to write a read only object \(after refusing 3\)",
     ):
         arm.enable()
 

@@ -25,6 +25,10 @@ CST_MODE = 10
 CIA402_PROFILE = 402  # 0x1000 bits 0-15
 ABORT_CONNECTION_QUICK_STOP = 3  # 0x6007: a lost host makes the drive quick-stop
 QUICK_STOP_THEN_DISABLE = 2  # 0x605A: quick-stop ramp, then switch on disabled (brake)
+# What the host asks for, best first, if a drive refuses the value (every one ends braked):
+ABORT_CONNECTION_CHOICES = (ABORT_CONNECTION_QUICK_STOP, 1)  # quick stop; fault (its reaction)
+QUICK_STOP_CHOICES = (QUICK_STOP_THEN_DISABLE, 1)  # quick-stop ramp; slow-down ramp
+RTR_NOT_ALLOWED = 1 << 30  # PDO COB-ID bit 30
 GENERIC_EDS = Path(__file__).with_name("cia402.eds")
 
 # Controlword commands.

@@ -20,7 +20,9 @@ the drive, the object, the value and what to change:
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
+import time
 from dataclasses import dataclass
 
 import canopen
@@ -33,7 +35,12 @@ NO_OBJECT = 0x06020000  # SDO abort: object does not exist
 
 
 class DriveError(RuntimeError):
-    """A drive refused or failed its set-up; the message says which and why."""
+    """A drive refused or failed its set-up; the message says which and why; ``code`` is
+    the SDO abort code, if the drive sent one."""
+
+    def __init__(self, message: str, code: int | None = None) -> None:
+        super().__init__(message)
+        self.code = code
 
 
 class ObjectMissing(DriveError):
@@ -42,11 +49,18 @@ class ObjectMissing(DriveError):
 
 @dataclass(frozen=True)
 class DriveUnits:
-    """Wire units of one drive, joint side."""
+    """Wire units of one drive, joint side, and the watchdogs it accepted."""
 
     rad_per_count: float  # 0x6064 increments -> [rad], direction included
     rad_s_per_unit: float  # 0x606C -> [rad/s], direction included
     nm_per_mille: float  # 0x6071 / 0x6077 per mille -> [N m], direction included
+    watchdogs: tuple[str, ...] = ()  # "rpdo_deadline", "heartbeat_consumer"
+    abort_connection: int = co.ABORT_CONNECTION_QUICK_STOP  # 0x6007 as set
+    quick_stop: int = co.QUICK_STOP_THEN_DISABLE  # 0x605A as set
+
+
+TRANSITION_TIMEOUT = 0.5  # [s] for a drive to show a new state or mode
+OPTIONAL_SUB = (0x06090011, 0x06010002, 0x06090030)  # no sub-index, read only, range
 
 
 def _where(j: JointConfig) -> str:
@@ -68,7 +82,7 @@ def _sdo_errors(j: JointConfig, what: str, refused: str):
         yield
     except SdoAbortedError as e:
         kind = ObjectMissing if e.code == NO_OBJECT else DriveError
-        raise kind(f"{_where(j)} refused {refused}: {e}") from e
+        raise kind(f"{_where(j)} refused {refused}: {e}", e.code) from e
     except SdoCommunicationError as e:
         raise DriveError(f"{_where(j)} does not answer SDO ({what}): {e}") from e
     except KeyError as e:
@@ -116,12 +130,14 @@ def _units(node, i: int, j: JointConfig) -> DriveUnits:
     try:
         code = sdo_read(node, j, 0x60A9)
     except ObjectMissing as e:
-        if j.velocity_unit is None:
+        od = node.object_dictionary
+        eds_code = od[0x60A9].default if j.eds is not None and 0x60A9 in od else None
+        if j.velocity_unit is None and not eds_code:
             raise DriveError(
-                f"{_where(j)} has no 0x60A9 (SI unit velocity): set joints[{i}].velocity_unit "
-                f"to one of {sorted(co.VELOCITY_UNIT_CODES)}"
+                f"{_where(j)} has no 0x60A9 (SI unit velocity) and its EDS gives none: set "
+                f"joints[{i}].velocity_unit to one of {sorted(co.VELOCITY_UNIT_CODES)}"
             ) from e
-        code = co.VELOCITY_UNIT_CODES[j.velocity_unit]
+        code = co.VELOCITY_UNIT_CODES[j.velocity_unit] if j.velocity_unit else eds_code
     else:
         if j.velocity_unit is not None and code != co.VELOCITY_UNIT_CODES[j.velocity_unit]:
             raise DriveError(
@@ -143,25 +159,81 @@ def _units(node, i: int, j: JointConfig) -> DriveUnits:
     )
 
 
-def _pdos(node, j: JointConfig, config: RobotConfig) -> None:
+def _pdos(node, j: JointConfig, config: RobotConfig) -> bool:
+    """The PDOs of the module docstring; True if the drive took the RPDO1 deadline."""
     deadline_ms = round(config.rpdo_deadline * 1000)
     used = {("rpdo", 1): "rpdo1", ("tpdo", 1): "tpdo1", ("tpdo", 2): "tpdo2"}
-    bases = {"rpdo": 0x200, "tpdo": 0x180}
-    with _sdo_errors(j, "PDO configuration", "its PDO configuration"):
-        for kind, maps in (("tpdo", node.tpdo), ("rpdo", node.rpdo)):
-            for k in range(1, 5):
-                pdo = maps[k]
-                pdo.clear()
-                pdo.cob_id = bases[kind] + 0x100 * (k - 1) + j.node_id
-                name = used.get((kind, k))
-                pdo.enabled = name is not None
-                pdo.trans_type = 1 if name else None
-                pdo.event_timer = deadline_ms if name == "rpdo1" else None
-                for index, sub, _ in co.MAPPING.get(name, ()):
-                    pdo.add_variable(index, sub)
-                pdo.save()
-    if sdo_read(node, j, 0x1400, 5) != deadline_ms:
+    bases = {"rpdo": (0x200, 0x1400), "tpdo": (0x180, 0x1800)}
+    deadline = True
+    for kind, maps in (("tpdo", node.tpdo), ("rpdo", node.rpdo)):
+        for k in range(1, 5):
+            base, comm = bases[kind]
+            pdo, name = maps[k], used.get((kind, k))
+            rtr = sdo_read(node, j, comm + k - 1, 1) & co.RTR_NOT_ALLOWED
+            pdo.clear()
+            pdo.cob_id, pdo.rtr_allowed = base + 0x100 * (k - 1) + j.node_id, not rtr
+            pdo.enabled = name is not None
+            pdo.trans_type = 1 if name else None
+            pdo.event_timer = deadline_ms if name == "rpdo1" else None
+            for index, sub, _ in co.MAPPING.get(name, ()):
+                pdo.add_variable(index, sub)
+            try:
+                with _sdo_errors(j, "PDO configuration", f"its {kind.upper()}{k} configuration"):
+                    pdo.save()
+            except DriveError as e:
+                if name != "rpdo1" or e.code not in OPTIONAL_SUB:
+                    raise
+                pdo.event_timer, deadline = None, False  # no deadline monitoring: heartbeat only
+                with _sdo_errors(j, "PDO configuration", f"its {kind.upper()}{k} configuration"):
+                    pdo.save()
+    if deadline and sdo_read(node, j, 0x1400, 5) != deadline_ms:
         raise DriveError(f"{_where(j)}: the RPDO1 deadline 0x1400:05 did not take")
+    return deadline
+
+
+def _first_accepted(node, j: JointConfig, index: int, choices, what: str) -> int:
+    """Writes the first of ``choices`` the drive accepts (and reads back)."""
+    for value in choices[:-1]:
+        try:
+            _write_checked(node, j, index, 0, value, what)
+            return value
+        except ObjectMissing:
+            raise
+        except DriveError as e:
+            if e.code is None:  # not refused: written and read back otherwise
+                raise
+    try:
+        _write_checked(node, j, index, 0, choices[-1], what)
+    except DriveError as e:
+        tried = ", ".join(str(v) for v in choices[:-1])
+        raise type(e)(f"{e} (after refusing {tried})", e.code) from e
+    return choices[-1]
+
+
+def _watchdogs(node, j: JointConfig, config: RobotConfig, deadline: bool) -> tuple[str, ...]:
+    """The heartbeat consumer on the host's heartbeat; refuses a drive with no watchdog."""
+    consumer = config.host_node_id << 16 | round(config.host_heartbeat_timeout * 1000)
+    try:
+        _write_checked(node, j, 0x1016, 1, consumer, "heartbeat consumer")
+        have = ("heartbeat_consumer",)
+    except DriveError as e:
+        if deadline is False or (e.code is None and not isinstance(e, ObjectMissing)):
+            raise DriveError(
+                f"{_where(j)} has no watchdog: no RPDO deadline (0x1400:05) and no heartbeat "
+                f"consumer (0x1016:01): {e}"
+            ) from e
+        have = ()
+    return (("rpdo_deadline",) if deadline else ()) + have
+
+
+def _wait(node, j: JointConfig, index: int, ok) -> int:
+    """Reads ``index`` until ``ok(value)`` or TRANSITION_TIMEOUT; returns the last value."""
+    end = time.monotonic() + TRANSITION_TIMEOUT
+    while True:
+        value = sdo_read(node, j, index)
+        if ok(value) or time.monotonic() > end:
+            return value
+        time.sleep(0.002)
 
 
 def set_up(node: canopen.RemoteNode, i: int, j: JointConfig, config: RobotConfig) -> DriveUnits:
@@ -183,21 +255,18 @@ def set_up(node: canopen.RemoteNode, i: int, j: JointConfig, config: RobotConfig
             "synchronous torque (bit 9)"
         )
     units = _units(node, i, j)
-    _pdos(node, j, config)
-    host = config.host_node_id
-    consumer = host << 16 | round(config.host_heartbeat_timeout * 1000)
-    _write_checked(node, j, 0x1016, 1, consumer, "heartbeat consumer")
-    _write_checked(node, j, 0x6007, 0, co.ABORT_CONNECTION_QUICK_STOP, "abort connection option")
-    _write_checked(node, j, 0x605A, 0, co.QUICK_STOP_THEN_DISABLE, "quick stop option")
+    watchdogs = _watchdogs(node, j, config, _pdos(node, j, config))
+    abort = _first_accepted(node, j, 0x6007, co.ABORT_CONNECTION_CHOICES, "abort connection")
+    quick = _first_accepted(node, j, 0x605A, co.QUICK_STOP_CHOICES, "quick stop option")
     _write_checked(node, j, 0x1017, 0, round(config.heartbeat_period * 1000), "heartbeat time")
     sdo_write(node, j, 0x6060, 0, co.CST_MODE)
-    shown = sdo_read(node, j, 0x6061)
+    shown = _wait(node, j, 0x6061, lambda v: v == co.CST_MODE)
     if shown != co.CST_MODE:
         raise DriveError(
             f"{_where(j)}: mode display 0x6061 shows {shown} after setting 0x6060 = "
             f"{co.CST_MODE} (cyclic synchronous torque)"
         )
-    return units
+    return dataclasses.replace(units, watchdogs=watchdogs, abort_connection=abort, quick_stop=quick)
 
 
 def switch_on(node: canopen.RemoteNode, j: JointConfig) -> None:
@@ -222,6 +291,7 @@ def switch_on(node: canopen.RemoteNode, j: JointConfig) -> None:
             break
         for cw in commands:
             sdo_write(node, j, 0x6040, 0, cw)
+        _wait(node, j, 0x6041, lambda v, now=now: co.state(v) != now)  # the drive follows
     raise DriveError(
         f"{_where(j)} did not switch on: statusword 0x{status:04X} ({co.state(status)})"
     )

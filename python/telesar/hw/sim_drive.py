@@ -56,6 +56,7 @@ class SimDrive:
         self.node, self.motor = node, motor
         self.inertia, self._dt = inertia, dt  # [kg m^2] joint side (the drive's tuning); [s] cycle
         self.q = self.qd = self.now = 0.0
+        self.unsupported: dict[int, set[int]] = {}  # index -> values this model refuses
         self.power_on()
 
     # Power and NMT.
@@ -79,6 +80,11 @@ class SimDrive:
 
     def value(self, index: int, sub: int = 0) -> int:
         return self.od[(index, sub)][0]
+
+    def optional(self, index: int, sub: int = 0) -> int:
+        """The value of an object a drive model may lack (0 then: the function is off)."""
+        entry = self.od.get((index, sub))
+        return 0 if entry is None else entry[0]
 
     @property
     def statusword(self) -> int:
@@ -199,7 +205,7 @@ class SimDrive:
         if can_id == 0x600 + self.node:
             self.outbox.append((0x580 + self.node, sdo_server(self, data)))
             return
-        consumer = self.value(0x1016, 1)
+        consumer = self.optional(0x1016, 1)
         if consumer and can_id == 0x700 + (consumer >> 16 & 0x7F) and len(data) == 1:
             self.consumer_seen = self.now
             return
@@ -329,14 +335,14 @@ class SimDrive:
         if period > 0 and now - self.last_heartbeat >= period - 1e-9:
             self.last_heartbeat = now
             self.outbox.append((0x700 + self.node, bytes([self.nmt])))
-        consumer = self.value(0x1016, 1)
+        consumer = self.optional(0x1016, 1)
         timeout = (consumer & 0xFFFF) / 1000
         if timeout > 0 and self.consumer_seen is not None and now - self.consumer_seen > timeout:
             self.consumer_seen = None
             self._emcy(0x8130)  # heartbeat consumer: the host is lost
             self._abort_connection()
         for k, seen in list(self.rpdo_seen.items()):
-            deadline = self.value(0x1400 + k, 5) / 1000
+            deadline = self.optional(0x1400 + k, 5) / 1000
             if deadline > 0 and self.nmt == NMT_OPERATIONAL and now - seen > deadline:
                 del self.rpdo_seen[k]
                 self._emcy(0x8250)  # RPDO timeout

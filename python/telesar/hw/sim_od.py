@@ -179,6 +179,8 @@ def sdo_server(drive, data: bytes) -> bytes:
         return _abort(index, sub, ABORT["length"])
     (new,) = struct.unpack(fmt, data[4 : 4 + size])
     problem = _check_write(od, index, sub, new & 0xFFFFFFFF if kind == "u32" else new)
+    if new in drive.unsupported.get(index, ()):
+        problem = "range"  # a value this drive model does not implement
     if problem is not None:
         return _abort(index, sub, ABORT[problem])
     od[(index, sub)][0] = new
