@@ -80,7 +80,9 @@ def test_ctrl_c_stops_the_arm_and_ends_with_the_summary(capsys):
 def test_teleop_follows_the_udp_stream(capsys):
     argv = ["hw", "teleop", "--sim", "--config", CONFIG, "--duration", "1.5", "--port", "47123"]
     assert main(argv) == 0
-    assert "supervisor running" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "supervisor running" in out
+    assert "master stream: accepted 1500, rejected none, resynchronised 0" in out
 
 
 def test_bad_hardware_configuration_is_reported(tmp_path, capsys):

@@ -11,7 +11,7 @@ import pytest
 from telesar.hw.master_stream import PACKET_SIZE, MasterReceiver, MasterSender, decode, encode
 
 Q1 = (1.0, 0.0, 0.0, 0.0)
-P = (0.34, -0.2, 1.1)
+P = (0.2, -0.2, -0.3)  # [m] in the master frame (origin at the shoulder)
 A = (0.0, 0.0, 9.81)
 
 
@@ -103,3 +103,45 @@ def test_sender_to_receiver():
     finally:
         sender.close()
         receiver.close()
+
+
+def test_workspace_speed_wrap_restart_and_bounded_reads(link):
+    receiver, raw, clock = link
+    outside = (1.5, 0.0, 0.0)  # beyond the 1 m workspace: refused, even as the first pose
+    assert _deliver(receiver, raw, encode(1, 0.0, outside, Q1, A)) is None
+    assert receiver.rejected == {"outside": 1}
+    # Near the u32 wrap, then across it: in order.
+    top = 0xFFFFFFFE
+    _deliver(receiver, raw, encode(top, 0.0, P, Q1, A), encode(top + 1, 0.001, P, Q1, A))
+    assert _deliver(receiver, raw, encode(0, 0.002, P, Q1, A)).seq == 0
+    # 10 mm in 1 ms is 10 m/s: faster than a hand (3 m/s); 2 mm in 1 ms is 2 m/s.
+    fast = (P[0] + 0.01, P[1], P[2])
+    slow = (P[0] + 0.002, P[1], P[2])
+    _deliver(receiver, raw, encode(1, 0.003, fast, Q1, A))
+    assert receiver.rejected["speed"] == 1
+    assert _deliver(receiver, raw, encode(2, 0.003, slow, Q1, A)).seq == 2
+    assert _deliver(receiver, raw, encode(5000, 0.004, slow, Q1, A)).seq == 5000
+    # The master restarts: its sequence starts again; followed after 5 packets in order.
+    restart = [encode(k, 0.01 * k, slow, Q1, A) for k in range(1, 7)]
+    latest = _deliver(receiver, raw, *restart[:4])
+    assert latest.seq == 5000 and receiver.rejected["out_of_order"] == 4
+    latest = _deliver(receiver, raw, *restart[4:])
+    assert receiver.resyncs == 1 and latest.seq == 6
+    # A burst: at most max_per_poll datagrams are read per poll.
+    for k in range(7, 7 + 40):
+        raw.sendto(encode(k, 0.06 + 0.001 * k, slow, Q1, A), receiver.address)
+    time.sleep(0.05)
+    before = receiver.accepted
+    receiver.poll()
+    assert receiver.accepted - before == receiver.max_per_poll == 16
+
+
+def test_bad_receiver_settings_are_refused():
+    with pytest.raises(ValueError, match="max_speed must be finite and > 0"):
+        MasterReceiver(("127.0.0.1", 0), max_speed=float("nan"))
+    taken = MasterReceiver(("127.0.0.1", 0))
+    try:
+        with pytest.raises(OSError, match="cannot receive the master stream on"):
+            MasterReceiver(taken.address)
+    finally:
+        taken.close()

@@ -175,6 +175,12 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
         f"max {stats['jitter_max_s'] * 1e6:.0f} us, overruns {stats['overruns']}; "
         f"supervisor {supervisor.state}, faults {supervisor.latched or 'none'}"
     )
+    if receiver is not None:
+        rejected = ", ".join(f"{k} {v}" for k, v in sorted(receiver.rejected.items()))
+        print(
+            f"master stream: accepted {receiver.accepted}, rejected {rejected or 'none'}, "
+            f"resynchronised {receiver.resyncs}"
+        )
     return 0 if supervisor.state == "running" else 1
 
 

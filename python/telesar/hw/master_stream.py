@@ -14,10 +14,16 @@ Packet (little endian, 104 bytes):
 
 The receiver keeps the newest valid packet and rejects, with a counted reason:
 wrong size, magic or version ("malformed"), bad CRC ("corrupt"), non-finite
-or non-unit values ("invalid"), a sequence number not above the last
-accepted one ("duplicate" if equal, "out_of_order" if lower), a hand jump
-larger than ``max_jump`` from the last accepted pose ("jump"). The stream is
-"stale" when no packet was accepted for ``stale_after`` seconds.
+or non-unit values ("invalid"), a hand outside the workspace sphere
+("outside": the first pose too), a sequence number not after the last
+accepted one in serial-number order (RFC 1982: a wrap of the u32 is in order)
+("duplicate" if equal, "out_of_order" otherwise), a hand jump larger than
+``max_jump`` from the last accepted pose ("jump") or faster than ``max_speed``
+by the sender's timestamps ("speed"). A master that restarts (its sequence
+starts again) is followed again after ``resync_after`` packets in order from
+the new stream ("resync", counted). :meth:`MasterReceiver.poll` reads at most
+``max_per_poll`` datagrams. The stream is "stale" when no packet was accepted
+for ``stale_after`` seconds.
 """
 
 from __future__ import annotations
@@ -34,7 +40,13 @@ import numpy as np
 MAGIC, VERSION = b"TSMS", 1
 _BODY = struct.Struct("<4sHHId3d4d3d")
 PACKET_SIZE = _BODY.size + 4
-REASONS = ("malformed", "corrupt", "invalid", "duplicate", "out_of_order", "jump")
+REASONS = ("malformed", "corrupt", "invalid", "outside", "duplicate", "out_of_order", "jump")
+REASONS += ("speed",)
+WORKSPACE_RADIUS = 1.0  # [m] about the master's origin (the operator's shoulder)
+MAX_JUMP = 0.5  # [m] between two accepted packets
+MAX_SPEED = 3.0  # [m/s] of the hand, by the sender's timestamps
+RESYNC_AFTER = 5  # packets in order from a restarted master before it is followed
+MAX_PER_POLL = 16  # datagrams read per poll (per control tick)
 
 
 @dataclass(frozen=True)
@@ -100,40 +112,84 @@ class MasterReceiver:
     def __init__(
         self,
         address: tuple[str, int] = ("127.0.0.1", 0),
-        max_jump: float = 0.5,
+        max_jump: float = MAX_JUMP,
         stale_after: float = 0.05,
         clock=time.monotonic,
+        workspace_radius: float = WORKSPACE_RADIUS,
+        max_speed: float = MAX_SPEED,
+        max_per_poll: int = MAX_PER_POLL,
     ) -> None:
+        for name, value in (("max_jump", max_jump), ("stale_after", stale_after),
+                            ("workspace_radius", workspace_radius), ("max_speed", max_speed),
+                            ("max_per_poll", max_per_poll)):  # fmt: skip
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {value}")
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._socket.bind(address)
+        try:
+            self._socket.bind(address)
+        except OSError as error:
+            self._socket.close()
+            raise OSError(f"cannot receive the master stream on {address}: {error}") from error
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
         self.max_jump, self.stale_after, self.clock = max_jump, stale_after, clock
+        self.workspace_radius, self.max_speed = workspace_radius, max_speed
+        self.max_per_poll = int(max_per_poll)
         self.latest: MasterSample | None = None
         self.rejected: Counter[str] = Counter()
-        self.accepted = 0
+        self.accepted, self.resyncs = 0, 0
+        self._new_stream: list[int] = []  # sequence numbers of a restarted master, in order
 
     def poll(self) -> MasterSample | None:
-        """Reads every waiting datagram; returns the newest valid sample so far (or None)."""
-        while True:
+        """Reads the waiting datagrams (at most ``max_per_poll``); returns the newest valid
+        sample so far (or None)."""
+        for _ in range(self.max_per_poll):
             try:
                 packet = self._socket.recv(2048)
             except BlockingIOError:
-                return self.latest
+                break
             self._consider(packet)
+        return self.latest
+
+    def _order(self, seq: int) -> str | None:
+        """None if ``seq`` follows the last accepted one (serial-number arithmetic), else why
+        not; a restarted master's stream is taken after RESYNC_AFTER packets in order."""
+        if self.latest is None:
+            return None
+        ahead = (seq - self.latest.seq) & 0xFFFFFFFF
+        if 0 < ahead < 1 << 31:
+            self._new_stream.clear()
+            return None
+        if ahead == 0:
+            return "duplicate"
+        if self._new_stream and ((seq - self._new_stream[-1]) & 0xFFFFFFFF) != 1:
+            self._new_stream.clear()
+        self._new_stream.append(seq)
+        if len(self._new_stream) >= RESYNC_AFTER:
+            self._new_stream.clear()
+            self.resyncs += 1
+            return "resync"
+        return "out_of_order"
 
     def _consider(self, packet: bytes) -> None:
         reason, fields = decode(packet)
         if reason is None:
-            seq = fields[3]
             position = np.array(fields[5:8])
-            if self.latest is not None and seq <= self.latest.seq:
-                reason = "duplicate" if seq == self.latest.seq else "out_of_order"
-            elif (
-                self.latest is not None
-                and np.linalg.norm(position - self.latest.position) > self.max_jump
-            ):
-                reason = "jump"
+            last = self.latest
+            if np.linalg.norm(position) > self.workspace_radius:
+                reason = "outside"
+            else:
+                reason = self._order(fields[3])
+            resync = reason == "resync"
+            if reason in (None, "resync") and last is not None:
+                step = np.linalg.norm(position - last.position)
+                dt = fields[4] - last.timestamp
+                if step > self.max_jump:
+                    reason = "jump"
+                elif not resync and step > self.max_speed * max(dt, 0.0) + 1e-9:
+                    reason = "speed"
+                else:
+                    reason = None
         if reason is not None:
             self.rejected[reason] += 1
             return
