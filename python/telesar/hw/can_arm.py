@@ -25,11 +25,11 @@ import can
 import canopen
 import numpy as np
 
+from telesar.arm import ArmReading
 from telesar.hw import cia402 as co
 from telesar.hw.config import RobotConfig
 from telesar.hw.drive_setup import DriveError, emcy_text, set_up, switch_on
 from telesar.model import ArmModel
-from telesar.sim.plant import ArmReading
 
 HEARTBEAT_LOST_AFTER = 3.0  # heartbeat periods without a heartbeat
 

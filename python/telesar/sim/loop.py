@@ -7,14 +7,14 @@ import time
 import numpy as np
 
 from telesar._core import ImpedanceStep, SafetySupervisor
+from telesar.arm import Arm
 from telesar.control import ImpedanceController
-from telesar.sim.plant import MujocoArm
 
 
 class ClosedLoop:
     """Runs ``controller`` on ``plant`` from the wrist sensor reading, and times itself.
 
-    ``plant`` is any arm interface (read, step): the MuJoCo arm, or a
+    ``plant`` is any :class:`telesar.arm.Arm`: the MuJoCo arm, or a
     :class:`telesar.hw.can_arm.CanArm` on real or simulated drives. With a
     ``supervisor`` (:class:`telesar.SafetySupervisor`) every torque passes it
     before the plant: a non-finite reading never reaches the controller (the
@@ -26,7 +26,7 @@ class ClosedLoop:
 
     def __init__(
         self,
-        plant: MujocoArm,
+        plant: Arm,
         controller: ImpedanceController,
         supervisor: SafetySupervisor | None = None,
     ) -> None:

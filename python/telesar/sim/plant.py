@@ -9,12 +9,11 @@ MuJoCo integrates at the profile's finer timestep.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
 from telesar import _core
+from telesar.arm import ArmReading
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML
 from telesar.sim.profiles import Profile, apply_profile, get_profile
@@ -22,20 +21,6 @@ from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
 BRAKE_SOLREF = (0.004, 1.0)  # [s], damping ratio: a gripping brake's constraint
 BRAKE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-
-
-@dataclass(frozen=True)
-class ArmReading:
-    """What the controller receives in one tick (the state of the arm interface)."""
-
-    t: float  # [s] time the reading was taken
-    q: np.ndarray  # (dof,) [rad] joint encoders
-    qd: np.ndarray  # (dof,) [rad/s] joint velocities
-    wrench_S: np.ndarray  # (6,) [N; N m] wrist F/T reading, sensor frame
-    tau: np.ndarray | None = None  # (dof,) [N m] measured joint torques
-    faults: frozenset[str] = frozenset()  # names from telesar.FAULTS reported by the arm
-    feedback_age: int = 0  # ticks since the oldest value in this reading was fresh
-    sensor_age: int = 0  # ticks since the F/T sensor's frames were fresh; -1: no sensor
 
 
 class MujocoArm:
