@@ -47,8 +47,11 @@ option(TELESAR_BUILD_BENCHMARKS "Build the C++ benchmark program telesar_bench" 
 if(TELESAR_BUILD_BENCHMARKS)
   add_executable(telesar_bench cpp/bench/telesar_bench.cpp)
   target_link_libraries(telesar_bench PRIVATE telesar_core)
+  # The timer floor: a bare periodic loop, the reference of `telesar hw bench`.
+  add_executable(telesar_timer_floor cpp/bench/timer_floor.cpp)
+  target_link_libraries(telesar_timer_floor PRIVATE pthread)
   if(SKBUILD)
-    install(TARGETS telesar_bench DESTINATION telesar/bin)
+    install(TARGETS telesar_bench telesar_timer_floor DESTINATION telesar/bin)
   endif()
 endif()
 
