@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import socket
 import time
+import zlib
 
 import numpy as np
 import pytest
 
-from telesar.hw.master_stream import PACKET_SIZE, MasterReceiver, MasterSender, decode, encode
+from telesar.hw.master_stream import PACKET_SIZE, MasterReceiver, MasterSender, encode
 
 Q1 = (1.0, 0.0, 0.0, 0.0)
 P = (0.2, -0.2, -0.3)  # [m] in the master frame (origin at the shoulder)
@@ -44,11 +45,13 @@ def _deliver(receiver, raw, *packets):
     return receiver.latest
 
 
-def test_packet_round_trip():
+def test_packet_round_trip(link):
+    receiver, raw, clock = link
     packet = encode(7, 1.5, P, Q1, A)
     assert len(packet) == PACKET_SIZE == 104
-    reason, fields = decode(packet)
-    assert reason is None and fields[3] == 7 and fields[4] == 1.5 and fields[5:8] == P
+    assert int.from_bytes(packet[-4:], "little") == zlib.crc32(packet[:-4])  # zlib's CRC-32
+    sample = _deliver(receiver, raw, packet)
+    assert sample.seq == 7 and sample.timestamp == 1.5 and tuple(sample.position) == P
 
 
 def test_receiver_rejects_and_says_why(link):
@@ -139,6 +142,8 @@ def test_workspace_speed_wrap_restart_and_bounded_reads(link):
 def test_bad_receiver_settings_are_refused():
     with pytest.raises(ValueError, match="max_speed must be finite and > 0"):
         MasterReceiver(("127.0.0.1", 0), max_speed=float("nan"))
+    with pytest.raises(ValueError, match="stale_after must be finite"):
+        MasterReceiver(("127.0.0.1", 0), stale_after=0.0)
     taken = MasterReceiver(("127.0.0.1", 0))
     try:
         with pytest.raises(OSError, match="cannot receive the master stream on"):

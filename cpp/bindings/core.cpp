@@ -173,7 +173,9 @@ void bind_arm(py::module_& m) {
 
 void bind_control(py::module_& m);  // bind_control.cpp
 void bind_safety(py::module_& m);   // bind_safety.cpp
+void bind_host(py::module_& m);     // bind_host.cpp
 void bind_sim(py::module_& m);      // bind_sim.cpp
+void bind_master(py::module_& m);   // bind_master.cpp
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
@@ -198,5 +200,7 @@ PYBIND11_MODULE(_core, m) {
       py::arg("path"), "(links, tool_link, X_BT, gravity) of an arm file written by ArmModel.save.");
   bind_control(m);
   bind_safety(m);
+  bind_host(m);
   bind_sim(m);
+  bind_master(m);
 }

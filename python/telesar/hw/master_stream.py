@@ -1,5 +1,9 @@
 """The master's stream to the slave over UDP: one datagram per master sample.
 
+The packet and every check are the C++ core's (``telesar._core.MasterReceiver``,
+cpp/include/telesar/master_stream.hpp): one implementation for the Python host and
+the C++ host. This module adds the sockets.
+
 Packet (little endian, 104 bytes):
   offset size  field
   0      4     magic b"TSMS"
@@ -29,24 +33,16 @@ for ``stale_after`` seconds.
 from __future__ import annotations
 
 import socket
-import struct
 import time
-import zlib
 from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
-MAGIC, VERSION = b"TSMS", 1
-_BODY = struct.Struct("<4sHHId3d4d3d")
-PACKET_SIZE = _BODY.size + 4
-REASONS = ("malformed", "corrupt", "invalid", "outside", "duplicate", "out_of_order", "jump")
-REASONS += ("speed",)
-WORKSPACE_RADIUS = 1.0  # [m] about the master's origin (the operator's shoulder)
-MAX_JUMP = 0.5  # [m] between two accepted packets
-MAX_SPEED = 3.0  # [m/s] of the hand, by the sender's timestamps
-RESYNC_AFTER = 5  # packets in order from a restarted master before it is followed
-MAX_PER_POLL = 16  # datagrams read per poll (per control tick)
+from telesar import _core
+
+PACKET_SIZE = _core.MASTER_PACKET_SIZE
+REASONS = _core.MASTER_REJECTS
 
 
 @dataclass(frozen=True)
@@ -61,26 +57,13 @@ class MasterSample:
 
 def encode(seq: int, timestamp: float, position, quaternion, elbow_accel) -> bytes:
     """One packet (layout in the module docstring)."""
-    body = _BODY.pack(
-        MAGIC, VERSION, 0, seq & 0xFFFFFFFF, timestamp, *position, *quaternion, *elbow_accel
+    return _core.encode_master_packet(
+        int(seq) & 0xFFFFFFFF,
+        float(timestamp),
+        np.asarray(position, dtype=float),
+        np.asarray(quaternion, dtype=float),
+        np.asarray(elbow_accel, dtype=float),
     )
-    return body + struct.pack("<I", zlib.crc32(body))
-
-
-def decode(packet: bytes) -> tuple[str | None, tuple | None]:
-    """(reason it is rejected or None, fields) of one datagram; no state involved."""
-    if len(packet) != PACKET_SIZE:
-        return "malformed", None
-    body = packet[:-4]
-    fields = _BODY.unpack(body)
-    if fields[0] != MAGIC or fields[1] != VERSION:
-        return "malformed", None
-    if struct.unpack("<I", packet[-4:])[0] != zlib.crc32(body):
-        return "corrupt", None
-    values = np.array(fields[4:])
-    if not np.all(np.isfinite(values)) or abs(np.linalg.norm(values[4:8]) - 1.0) > 1e-3:
-        return "invalid", None
-    return None, fields
 
 
 class MasterSender:
@@ -107,23 +90,21 @@ class MasterSender:
 
 
 class MasterReceiver:
-    """Non-blocking receiver bound to ``address``; :meth:`poll` once per control tick."""
+    """Non-blocking receiver bound to ``address``; :meth:`poll` once per control tick.
+
+    Limits [m], [m/s] and counts as in the C++ ``MasterLimits`` (its defaults unless given).
+    """
 
     def __init__(
         self,
         address: tuple[str, int] = ("127.0.0.1", 0),
-        max_jump: float = MAX_JUMP,
         stale_after: float = 0.05,
         clock=time.monotonic,
-        workspace_radius: float = WORKSPACE_RADIUS,
-        max_speed: float = MAX_SPEED,
-        max_per_poll: int = MAX_PER_POLL,
+        **limits,
     ) -> None:
-        for name, value in (("max_jump", max_jump), ("stale_after", stale_after),
-                            ("workspace_radius", workspace_radius), ("max_speed", max_speed),
-                            ("max_per_poll", max_per_poll)):  # fmt: skip
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be finite and > 0, got {value}")
+        if not (np.isfinite(stale_after) and stale_after > 0):
+            raise ValueError(f"stale_after must be finite and > 0, got {stale_after}")
+        self._core = _core.MasterReceiver(**limits)
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._socket.bind(address)
@@ -132,81 +113,39 @@ class MasterReceiver:
             raise OSError(f"cannot receive the master stream on {address}: {error}") from error
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
-        self.max_jump, self.stale_after, self.clock = max_jump, stale_after, clock
-        self.workspace_radius, self.max_speed = workspace_radius, max_speed
-        self.max_per_poll = int(max_per_poll)
+        self.stale_after, self.clock = stale_after, clock
         self.latest: MasterSample | None = None
-        self.rejected: Counter[str] = Counter()
-        self.accepted, self.resyncs = 0, 0
-        self._new_stream: list[int] = []  # sequence numbers of a restarted master, in order
 
     def poll(self) -> MasterSample | None:
         """Reads the waiting datagrams (at most ``max_per_poll``); returns the newest valid
         sample so far (or None)."""
-        for _ in range(self.max_per_poll):
-            try:
-                packet = self._socket.recv(2048)
-            except BlockingIOError:
-                break
-            self._consider(packet)
+        accepted = self._core.accepted
+        self._core.poll(self._socket.fileno(), self.clock())
+        if self._core.accepted != accepted:
+            self.latest = MasterSample(**self._core.latest)
         return self.latest
 
-    def _order(self, seq: int) -> str | None:
-        """None if ``seq`` follows the last accepted one (serial-number arithmetic), else why
-        not; a restarted master's stream is taken after RESYNC_AFTER packets in order."""
-        if self.latest is None:
-            return None
-        ahead = (seq - self.latest.seq) & 0xFFFFFFFF
-        if 0 < ahead < 1 << 31:
-            self._new_stream.clear()
-            return None
-        if ahead == 0:
-            return "duplicate"
-        if self._new_stream and ((seq - self._new_stream[-1]) & 0xFFFFFFFF) != 1:
-            self._new_stream.clear()
-        self._new_stream.append(seq)
-        if len(self._new_stream) >= RESYNC_AFTER:
-            self._new_stream.clear()
-            self.resyncs += 1
-            return "resync"
-        return "out_of_order"
+    @property
+    def accepted(self) -> int:
+        return self._core.accepted
 
-    def _consider(self, packet: bytes) -> None:
-        reason, fields = decode(packet)
-        if reason is None:
-            position = np.array(fields[5:8])
-            last = self.latest
-            if np.linalg.norm(position) > self.workspace_radius:
-                reason = "outside"
-            else:
-                reason = self._order(fields[3])
-            resync = reason == "resync"
-            if reason in (None, "resync") and last is not None:
-                step = np.linalg.norm(position - last.position)
-                dt = fields[4] - last.timestamp
-                if step > self.max_jump:
-                    reason = "jump"
-                elif not resync and step > self.max_speed * max(dt, 0.0) + 1e-9:
-                    reason = "speed"
-                else:
-                    reason = None
-        if reason is not None:
-            self.rejected[reason] += 1
-            return
-        self.accepted += 1
-        self.latest = MasterSample(
-            fields[3],
-            fields[4],
-            position,
-            np.array(fields[8:12]),
-            np.array(fields[12:15]),
-            self.clock(),
-        )
+    @property
+    def resyncs(self) -> int:
+        return self._core.resyncs
+
+    @property
+    def rejected(self) -> Counter[str]:
+        """Rejections by reason (REASONS)."""
+        return Counter(self._core.rejected)
+
+    @property
+    def max_per_poll(self) -> int:
+        return self._core.max_per_poll
 
     @property
     def stale(self) -> bool:
         """No valid packet for ``stale_after`` seconds (or none yet)."""
-        return self.latest is None or self.clock() - self.latest.received > self.stale_after
+        return self._core.stale(self.clock(), self.stale_after)
 
     def close(self) -> None:
         self._socket.close()
