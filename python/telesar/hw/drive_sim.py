@@ -21,6 +21,7 @@ while the host is silent.
 from __future__ import annotations
 
 import collections
+import os
 import struct
 import threading
 import time
@@ -327,3 +328,110 @@ class SimulatedArm:
 
     def reset_bus_load(self) -> None:
         self.network.bits.clear()
+
+
+class SocketDrives:
+    """A :class:`DriveNetwork` served over file descriptors carrying ``struct can_frame``
+    (the drives' ends of socketpairs, or of anything with message boundaries), one per bus.
+
+    Lockstep: :meth:`serve` reads every pending frame, delivers it, writes the answers back
+    and returns. Frames of one host cycle are delivered as a host writes them on parallel
+    buses: every bus's frames before its SYNC, then the SYNCs in bus order (the plant steps
+    at the first bus's SYNC, with every drive's new command). Works from any process that
+    holds the descriptors. Fault injection: :meth:`kill`, :meth:`reboot`, :meth:`emergency`,
+    :meth:`nmt`, :meth:`kill_ft` (as :class:`SimulatedArm`'s).
+    """
+
+    def __init__(self, network: DriveNetwork, fds: dict[str, int]) -> None:
+        from telesar.hw.fdbus import pack_frame, unpack_frame
+
+        if set(fds) != set(network.config.buses):
+            buses = list(network.config.buses)
+            raise ValueError(f"fds must name every bus {buses}, got {list(fds)}")
+        self.network, self.fds = network, dict(fds)
+        self._pack, self._unpack = pack_frame, unpack_frame
+        self._lock = threading.RLock()
+        self.malformed = 0  # messages that were not a struct can_frame
+        for fd in self.fds.values():
+            os.set_blocking(fd, False)
+        self._flush()
+
+    @property
+    def time(self) -> float:
+        """[s] the drives' clock."""
+        return self.network.time
+
+    def _read(self, fd: int) -> list[tuple[int, bytes]]:
+        frames = []
+        while True:
+            try:
+                raw = os.read(fd, 72)
+            except (BlockingIOError, InterruptedError):
+                return frames
+            if not raw:
+                return frames
+            frame = self._unpack(raw)
+            if frame is None or frame[2]:  # not a frame, or extended / RTR / error
+                self.malformed += frame is None
+                continue
+            frames.append((frame[0], frame[1]))
+
+    def serve(self) -> int:
+        """Delivers every pending frame and writes the drives' answers; returns how many."""
+        with self._lock:
+            # Each bus's frames split at its SYNCs: round k is every bus's k-th segment.
+            rounds: list[list[tuple[str, int, bytes]]] = []
+            syncs: list[list[str]] = []
+            for name, fd in self.fds.items():
+                k = 0
+                for can_id, data in self._read(fd):
+                    while len(rounds) <= k:
+                        rounds.append([])
+                        syncs.append([])
+                    if can_id == 0x080 and not data:
+                        syncs[k].append(name)
+                        k += 1
+                    else:
+                        rounds[k].append((name, can_id, data))
+            n = 0
+            for frames, synced in zip(rounds, syncs, strict=True):
+                for name, can_id, data in frames:
+                    self.network.receive(name, can_id, data)
+                for name in sorted(synced, key=list(self.fds).index):
+                    self.network.receive(name, 0x080, b"")
+                n += len(frames) + len(synced)
+                self._flush()
+            return n
+
+    def _flush(self) -> None:
+        for bus, can_id, data in self.network.take():
+            os.write(self.fds[bus], self._pack(can_id, data))
+
+    # Fault injection.
+    def _inject(self, fn) -> None:
+        with self._lock:
+            fn()
+            self.network._collect()
+            self._flush()
+
+    def kill(self, joint: str) -> None:
+        """The drive of ``joint`` loses power: silent, torque off, its brake drops."""
+        self._inject(self.network.drive(joint).power_loss)
+
+    def reboot(self, joint: str) -> None:
+        """The drive of ``joint`` restarts: boot-up message, factory settings."""
+        d = self.network.drive(joint)
+        self._inject(lambda: (d.power_loss(), d.power_on()))
+
+    def emergency(self, joint: str, code: int = 0x2310) -> None:
+        """The drive of ``joint`` reports EMCY ``code`` (default: over-current) and faults."""
+        self._inject(lambda: self.network.drive(joint).fault(code))
+
+    def nmt(self, joint: str, command: int) -> None:
+        """The drive of ``joint`` changes NMT state by itself (e.g. 0x80: pre-operational)."""
+        self._inject(lambda: self.network.drive(joint).nmt_command(command))
+
+    def kill_ft(self) -> None:
+        """The wrist F/T sensor stops sending."""
+        with self._lock:
+            self.network.ft_alive = False

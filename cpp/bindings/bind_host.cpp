@@ -1,0 +1,269 @@
+// Bindings of the real-time CAN host (telesar/host): CanHost, open_socketcan.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "arm.hpp"
+#include "convert.hpp"
+#include "telesar/host/can_host.hpp"
+#include "telesar/so3.hpp"
+
+namespace py = pybind11;
+namespace cv = telesar::py_convert;
+using telesar::ImpedanceController;
+using telesar::ImpedanceGains;
+using telesar::Matrix3d;
+using telesar::Vector6d;
+using telesar::host::CanHost;
+using telesar::host::HostConfig;
+using telesar::host::Record;
+
+namespace {
+
+// The host and, for impedance, a controller copy that validates gains before posting.
+struct PyHost {
+  std::unique_ptr<CanHost> host;
+  std::unique_ptr<ImpedanceController> validator;
+  std::uint64_t gains_version = 0;
+};
+
+using DriveTuple = std::tuple<int, int, double, double, double, double>;
+using FtTuple = std::tuple<int, int, int, double, double, bool>;
+
+HostConfig host_config(const std::vector<std::pair<int, bool>>& ports, const std::vector<DriveTuple>& drives,
+                       const std::optional<FtTuple>& ft, int host_node_id, int heartbeat_every,
+                       int heartbeat_lost_ticks, double dt, std::int64_t first_cycle, int ring_capacity) {
+  HostConfig c;
+  for (const auto& [fd, fd_frames] : ports) c.ports.push_back({fd, fd_frames});
+  for (const auto& [port, node, rad, rad_s, nm, zero] : drives) c.drives.push_back({port, node, rad, rad_s, nm, zero});
+  if (ft) {
+    const auto& [port, force_id, torque_id, force_scale, torque_scale, big] = *ft;
+    c.ft = {port, static_cast<std::uint32_t>(force_id), static_cast<std::uint32_t>(torque_id), force_scale,
+            torque_scale, big};
+  }
+  c.host_node_id = host_node_id;
+  c.heartbeat_every = heartbeat_every;
+  c.heartbeat_lost_ticks = heartbeat_lost_ticks;
+  c.dt = dt;
+  c.first_cycle = first_cycle;
+  c.ring_capacity = ring_capacity;
+  return c;
+}
+
+// A 3 x 3 gain from a scalar (times I) or a (3, 3) matrix.
+Matrix3d gain(const py::handle& obj, const char* name) {
+  const cv::Array a = cv::as_array(obj, name);
+  cv::check_finite(a, name);
+  if (a.ndim() == 0) return a.data()[0] * Matrix3d::Identity();
+  return cv::matrix<Matrix3d>(obj, 3, 3, name);
+}
+
+// The new records as columns (dict of arrays, first axis: records).
+py::dict pop_records(CanHost& host) {
+  const int n = host.dof();
+  std::vector<Record> got(host.ring().size());
+  got.resize(host.ring().pop(got.data(), got.size()));
+  const auto m = static_cast<py::ssize_t>(got.size());
+  py::dict out;
+  auto column = [&](const char* name, auto get) {
+    using T = decltype(get(got[0]));
+    py::array_t<T> a(m);
+    for (py::ssize_t k = 0; k < m; ++k) a.mutable_data()[k] = get(got[k]);
+    out[name] = a;
+  };
+  auto joints = [&](const char* name, auto get, int width) {
+    py::array_t<double> a({m, static_cast<py::ssize_t>(width)});
+    for (py::ssize_t k = 0; k < m; ++k)
+      for (int i = 0; i < width; ++i) a.mutable_data()[k * width + i] = get(got[k])[i];
+    out[name] = a;
+  };
+  column("tick", [](const Record& r) { return r.tick; });
+  column("t", [](const Record& r) { return r.t; });
+  column("lateness", [](const Record& r) { return r.lateness; });
+  column("work", [](const Record& r) { return r.work; });
+  joints("q", [](const Record& r) { return r.q; }, n);
+  joints("qd", [](const Record& r) { return r.qd; }, n);
+  joints("tau_command", [](const Record& r) { return r.tau_command; }, n);
+  joints("tau_measured", [](const Record& r) { return r.tau_measured; }, n);
+  joints("wrench_S", [](const Record& r) { return r.wrench_S; }, 6);
+  joints("f_ext", [](const Record& r) { return r.f_ext; }, 6);
+  column("state", [](const Record& r) { return r.state; });
+  column("active", [](const Record& r) { return r.active; });
+  column("latched", [](const Record& r) { return r.latched; });
+  column("feedback_age", [](const Record& r) { return r.feedback_age; });
+  column("sensor_age", [](const Record& r) { return r.sensor_age; });
+  column("rx_frames", [](const Record& r) { return r.rx_frames; });
+  column("malformed", [](const Record& r) { return r.malformed; });
+  return out;
+}
+
+void not_running(const PyHost& h, const char* what) {
+  if (h.host->running()) throw std::runtime_error(std::string(what) + ": stop() the loop thread first");
+}
+
+}  // namespace
+
+void bind_host(py::module_& m) {
+  py::class_<PyHost>(m, "CanHost",
+                     "The real-time CAN host (C++): one tick = drain, decode, controller, supervisor,\n"
+                     "RPDO1s, heartbeat, SYNC. Built by telesar.hw.cpp_host.CppHost.")
+      .def(py::init([](const std::vector<std::pair<int, bool>>& ports, const std::vector<DriveTuple>& drives,
+                       const std::optional<FtTuple>& ft, int host_node_id, int heartbeat_every,
+                       int heartbeat_lost_ticks, double dt, std::int64_t first_cycle, int ring_capacity,
+                       const cv::Arm& arm, const telesar::SafetySupervisor& supervisor,
+                       const ImpedanceController* controller, const telesar::WristSensor* sensor, double damping) {
+             const HostConfig c = host_config(ports, drives, ft, host_node_id, heartbeat_every, heartbeat_lost_ticks,
+                                              dt, first_cycle, ring_capacity);
+             auto h = std::make_unique<PyHost>();
+             if (controller) {
+               h->host = std::make_unique<CanHost>(c, *controller, supervisor.limits());
+               h->validator = std::make_unique<ImpedanceController>(*controller);
+             } else {
+               if (!sensor) throw py::value_error("gravity compensation needs the wrist sensor");
+               h->host = std::make_unique<CanHost>(c, arm.model, *sensor, damping, supervisor.limits());
+             }
+             return h;
+           }),
+           py::arg("ports"), py::arg("drives"), py::arg("ft"), py::arg("host_node_id"), py::arg("heartbeat_every"),
+           py::arg("heartbeat_lost_ticks"), py::arg("dt"), py::arg("first_cycle"), py::arg("ring_capacity"),
+           py::arg("arm"), py::arg("supervisor"), py::arg("controller"), py::arg("sensor"), py::arg("damping"),
+           "ports: [(fd, fd_frames)]; drives: [(port, node_id, rad_per_count, rad_s_per_unit, nm_per_mille,\n"
+           "zero_offset [rad])] in joint order; ft: (port, force_id, torque_id, N per count, N m per count,\n"
+           "big_endian) or None; supervisor: its limits are used; controller: an ImpedanceController (copied,\n"
+           "with a wrist sensor) or None for gravity compensation with sensor and damping [N m s/rad].")
+      .def("tick", [](PyHost& h) { h.host->tick(); }, py::call_guard<py::gil_scoped_release>(),
+           "One cycle now (lockstep; the GIL is released). RuntimeError while the thread runs.")
+      .def("start", [](PyHost& h, double rate_hz, int priority, int cpu, bool lock_memory) {
+             h.host->start(rate_hz, priority, cpu, lock_memory);
+           },
+           py::arg("rate_hz"), py::arg("priority") = 0, py::arg("cpu") = -1, py::arg("lock_memory") = false,
+           py::call_guard<py::gil_scoped_release>())
+      .def("stop", [](PyHost& h) { h.host->stop(); }, py::call_guard<py::gil_scoped_release>())
+      .def(
+          "set_reference",
+          [](PyHost& h, const py::handle& tau) {
+            h.host->set_reference(cv::vector<telesar::VectorXq>(tau, h.host->dof(), "tau"));
+          },
+          py::arg("tau"), "The torque (dof,) [N m] the supervisor's rate limit starts from (not while running).")
+      .def_property_readonly("running", [](const PyHost& h) { return h.host->running(); })
+      .def_property_readonly("impedance", [](const PyHost& h) { return h.host->impedance(); })
+      .def(
+          "post",
+          [](PyHost& h, const py::object& x0, const py::object& xd0, const py::object& xdd0, const py::object& q_joint0,
+             const py::object& qd_joint0, const py::dict& gains, bool stop) {
+            // Everything validated before anything is posted.
+            telesar::host::HostCommand c = h.host->staged();
+            if (!x0.is_none()) {
+              c.target.X_WT0 = cv::pose(x0, "x0");
+              if (!telesar::is_rotation(c.target.X_WT0.R)) throw py::value_error("x0 must hold a rotation matrix");
+              c.has_target = true;
+            }
+            if (!xd0.is_none()) c.target.V_WT0 = cv::vector<Vector6d>(xd0, 6, "xd0");
+            if (!xdd0.is_none()) c.target.A_WT0 = cv::vector<Vector6d>(xdd0, 6, "xdd0");
+            for (const auto& [value, field, name] :
+                 {std::make_tuple(&q_joint0, &c.target.q_joint0, "q_joint0"),
+                  std::make_tuple(&qd_joint0, &c.target.qd_joint0, "qd_joint0")}) {
+              if (value->is_none()) continue;
+              const double v = value->cast<double>();
+              if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite");
+              *field = v;
+            }
+            if (gains.size()) {
+              if (!h.validator) throw py::value_error("gains need the impedance controller (this host is gravity)");
+              ImpedanceGains g = c.gains;
+              const std::pair<const char*, Matrix3d ImpedanceGains::*> fields[] = {
+                  {"Md", &ImpedanceGains::Md},         {"Bd", &ImpedanceGains::Bd},
+                  {"Kd", &ImpedanceGains::Kd},         {"Md_rot", &ImpedanceGains::Md_rot},
+                  {"Bd_rot", &ImpedanceGains::Bd_rot}, {"Kd_rot", &ImpedanceGains::Kd_rot}};
+              for (const auto& item : gains) {
+                const std::string key = py::str(item.first);
+                bool known = false;
+                for (const auto& [name, member] : fields)
+                  if (key == name) g.*member = gain(item.second, name), known = true;
+                if (!known) throw py::value_error("unknown gain '" + key + "': Md, Bd, Kd, Md_rot, Bd_rot, Kd_rot");
+              }
+              h.validator->set_gains(g);  // std::invalid_argument -> ValueError naming the block
+              c.gains = g;
+              c.gains_version = ++h.gains_version;
+            }
+            c.stop = c.stop || stop;
+            h.host->staged() = c;
+            h.host->post();
+          },
+          py::arg("x0") = py::none(), py::arg("xd0") = py::none(), py::arg("xdd0") = py::none(),
+          py::arg("q_joint0") = py::none(), py::arg("qd_joint0") = py::none(), py::arg("gains") = py::dict(),
+          py::arg("stop") = false,
+          "Posts to the loop (applied at the next tick): target pose x0 (4, 4), twist xd0 (6,) [m/s; rad/s],\n"
+          "acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},\n"
+          "stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.")
+      .def("pop_records", [](PyHost& h) { return pop_records(*h.host); },
+           "Every record since the last call, as columns {name: array}.")
+      .def("stats",
+           [](const PyHost& h) {
+             const telesar::host::HostStats s = h.host->stats();
+             py::dict d;
+             d["ticks"] = s.ticks, d["drops"] = s.drops, d["rx"] = s.rx, d["tx"] = s.tx;
+             d["tx_failed"] = s.tx_failed, d["read_errors"] = s.read_errors, d["error_frames"] = s.error_frames;
+             d["bus_off"] = s.bus_off, d["malformed"] = s.malformed, d["unexpected"] = s.unexpected;
+             d["overruns"] = s.overruns, d["gains_refused"] = s.gains_refused;
+             d["max_work"] = s.max_work, d["max_lateness"] = s.max_lateness;
+             return d;
+           })
+      .def_property_readonly("realtime",
+                             [](const PyHost& h) {
+                               const telesar::host::RealtimeReport& r = h.host->realtime();
+                               auto item = [](bool asked, bool granted, const std::string& error, py::object value) {
+                                 py::dict d;
+                                 d["asked"] = asked, d["granted"] = granted, d["value"] = value;
+                                 d["error"] = error.empty() ? py::object(py::none()) : py::object(py::str(error));
+                                 return d;
+                               };
+                               py::dict d;
+                               d["priority"] = item(r.priority > 0, r.priority_granted, r.priority_error,
+                                                    py::int_(r.priority));
+                               d["cpu"] = item(r.cpu >= 0, r.cpu_granted, r.cpu_error, py::int_(r.cpu));
+                               d["lock_memory"] = item(r.lock_memory, r.lock_granted, r.lock_error,
+                                                       py::bool_(r.lock_memory));
+                               return d;
+                             },
+                             "What the last start() asked and got: {priority|cpu|lock_memory: {asked, granted,\n"
+                             "value, error}}.")
+      .def_property_readonly("state",
+                             [](const PyHost& h) {
+                               not_running(h, "state");
+                               switch (h.host->supervisor().state()) {
+                                 case telesar::SafetyState::kRunning: return "running";
+                                 case telesar::SafetyState::kControlledStop: return "controlled_stop";
+                                 default: return "disabled";
+                               }
+                             })
+      .def_property_readonly("latched_bits",
+                             [](const PyHost& h) {
+                               not_running(h, "latched");
+                               return h.host->supervisor().latched();
+                             })
+      .def_property_readonly("braked", [](const PyHost& h) { return h.host->braked(); })
+      .def_property_readonly("cycle", [](const PyHost& h) { return h.host->cycle(); })
+      .def("drives",
+           [](const PyHost& h) {
+             not_running(h, "drives");
+             py::list out;
+             for (int i = 0; i < h.host->dof(); ++i) {
+               py::dict d;
+               d["statusword"] = h.host->statusword(i), d["nmt"] = h.host->nmt_state(i);
+               d["emergency"] = h.host->emergency(i), d["emergency_code"] = h.host->emergency_code(i);
+               out.append(d);
+             }
+             return out;
+           },
+           "Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.");
+
+  m.def("open_socketcan", &telesar::host::open_socketcan, py::arg("ifname"), py::arg("fd_frames") = false,
+        "A raw SocketCAN socket bound to ifname (non-blocking, error frames on); returns the fd.\n"
+        "RuntimeError saying which call failed (e.g. no AF_CAN in the kernel).");
+}

@@ -1,0 +1,185 @@
+// The real-time CAN host: one control tick of CiA 402 drives in cyclic
+// synchronous torque, as telesar.hw.can_arm.CanArm + telesar.sim.ClosedLoop do
+// in Python, with no allocation, lock or syscall but frame I/O and the sleep.
+//
+// One tick:
+//   1. drain every port: TPDO1/2 -> q, qd, tau (SI), F/T frames -> wrench_S,
+//      heartbeats (NMT state), EMCY (active until an error-reset code);
+//   2. ages (feedback: ticks since both TPDOs of every drive were fresh; F/T),
+//      faults: kHeartbeatLost, kNodeState, kEmergency, kDriveFault (statusword
+//      fault bit, or not "operation enabled" once enabled and answered, or a
+//      port in bus-off), kOverrun (thread mode), kStopRequested (mailbox);
+//   3. controller (gravity compensation + joint damping, or impedance) and
+//      the SafetySupervisor; a non-finite controller output reaches it as NaN;
+//   4. every RPDO1: enable operation (0x000F) with the supervisor's torque, or
+//      once it is disabled: disable operation (0x0007) with 0 (the drives
+//      brake; zero torque never goes into an enabled drive); the host heartbeat
+//      when due; SYNC on every port.
+// Lockstep: tick() from the caller's thread. Thread mode: start() ticks on
+// absolute CLOCK_MONOTONIC deadlines in its own thread until stop().
+// Python -> loop: a Mailbox of HostCommand; loop -> Python: a RecordRing.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "telesar/host/can_port.hpp"
+#include "telesar/host/host_config.hpp"
+#include "telesar/host/mailbox.hpp"
+#include "telesar/host/record_ring.hpp"
+#include "telesar/impedance.hpp"
+#include "telesar/safety.hpp"
+#include "telesar/wrist_sensor.hpp"
+
+namespace telesar::host {
+
+// CiA 402 controlwords the host sends.
+inline constexpr std::uint16_t kEnableOperation = 0x000F;
+inline constexpr std::uint16_t kDisableOperation = 0x0007;
+
+// What Python posts; applied at the next tick boundary.
+struct HostCommand {
+  ImpedanceTarget target;        // impedance target (pose, twist, acceleration, PD joint)
+  bool has_target = false;       // false: the tool pose measured at the first tick is held
+  ImpedanceGains gains;          // applied when gains_version changes (validated before posting)
+  std::uint64_t gains_version = 0;
+  bool stop = false;             // kStopRequested from then on
+};
+
+// Counters since construction (a consistent-enough snapshot, readable while running).
+struct HostStats {
+  std::int64_t ticks = 0, drops = 0, rx = 0, tx = 0, tx_failed = 0, read_errors = 0;
+  std::int64_t error_frames = 0, malformed = 0, unexpected = 0, overruns = 0, gains_refused = 0;
+  bool bus_off = false;
+  double max_work = 0.0;   // [s] longest tick work
+  double max_lateness = 0.0;  // [s] latest wake-up (thread mode)
+};
+
+// What start() asked of the OS and what it granted.
+struct RealtimeReport {
+  int priority = 0;            // SCHED_FIFO priority asked (0: not asked)
+  bool priority_granted = false;
+  std::string priority_error;  // strerror of the refusal
+  int cpu = -1;                // CPU asked (-1: not asked)
+  bool cpu_granted = false;
+  std::string cpu_error;
+  bool lock_memory = false;    // mlockall asked
+  bool lock_granted = false;
+  std::string lock_error;
+};
+
+class CanHost {
+ public:
+  // Gravity compensation: G(q) - damping qd [N m s/rad], the wrench from the
+  // wrist sensor (hand compensated). Throws std::invalid_argument for an
+  // invalid configuration, limits or sensor. The model is copied.
+  CanHost(const HostConfig& config, const ArmModel& model, const WristSensor& sensor, double damping,
+          const SafetyLimits& limits);
+  // Impedance control: a copy of controller (gains, redundancy, observer), which
+  // must have a wrist sensor.
+  CanHost(const HostConfig& config, const ImpedanceController& controller, const SafetyLimits& limits);
+  ~CanHost();
+  CanHost(const CanHost&) = delete;
+  CanHost& operator=(const CanHost&) = delete;
+
+  // One cycle now (lockstep). Throws std::runtime_error while the thread runs.
+  void tick();
+
+  // Ticks at rate_hz [Hz] in a thread until stop(). priority > 0: SCHED_FIFO;
+  // cpu >= 0: affinity; lock_memory: mlockall. Each is attempted only when
+  // asked and reported in realtime(). Throws std::runtime_error if running.
+  void start(double rate_hz, int priority = 0, int cpu = -1, bool lock_memory = false);
+  void stop();  // joins; no-op when not running
+  bool running() const { return running_.load(std::memory_order_acquire); }
+
+  // The torque [N m] the supervisor's rate limit starts from (e.g. the gravity
+  // torque the brakes hold). Throws std::runtime_error while the thread runs.
+  void set_reference(const VectorXq& tau);
+
+  // Mailbox (one writer): edit staged(), then post().
+  HostCommand& staged() { return staged_; }
+  void post();
+  // The gravity/impedance kind and the controller for validation (caller's thread only).
+  bool impedance() const { return impedance_; }
+
+  RecordRing& ring() { return ring_; }
+  HostStats stats() const;
+  const RealtimeReport& realtime() const { return realtime_; }
+  const HostConfig& config() const { return config_; }
+  int dof() const { return dof_; }
+  // Safe only while not running.
+  const SafetySupervisor& supervisor() const { return supervisor_; }
+  const ImpedanceController* controller() const { return controller_.get(); }
+  std::uint16_t statusword(int i) const { return status_[static_cast<size_t>(i)]; }
+  int nmt_state(int i) const { return nmt_[static_cast<size_t>(i)]; }
+  bool emergency(int i) const { return emcy_[static_cast<size_t>(i)]; }
+  std::uint16_t emergency_code(int i) const { return emcy_code_[static_cast<size_t>(i)]; }
+  bool braked() const { return braked_; }
+  std::int64_t cycle() const { return cycle_; }
+
+ private:
+  CanHost(const HostConfig& config, const ArmModel& model, const SafetyLimits& limits);
+  void run(std::int64_t period_ns);
+  void step(double t, double lateness, std::uint32_t loop_faults);
+  void drain();
+  void handle(int port, const Frame& f);
+  std::uint32_t bus_faults() const;
+  void control();
+  void send_cycle(std::uint16_t controlword, const VectorXq& tau);
+  void send(int port, std::uint32_t id, const std::uint8_t* data, int len);
+  void publish_stats(double work, double lateness);
+
+  // Set-up (constants).
+  HostConfig config_;
+  int dof_;
+  ArmModel model_;
+  ArmData data_;
+  WristSensor sensor_;
+  double damping_ = 0.0;
+  bool impedance_ = false;
+  std::unique_ptr<ImpedanceController> controller_;
+  SafetySupervisor supervisor_;
+  std::vector<CanPort> ports_;
+  // Per port, what each 11-bit id is: kind << 8 | index, or 0 (see can_host.cpp).
+  std::vector<std::array<std::int32_t, 2048>> lookup_;
+
+  // Bus state (SI after decoding).
+  VectorXq q_, qd_, tau_measured_, tau_sent_, command_, zeros_, nan_;
+  Vector6d wrench_S_ = Vector6d::Zero(), f_ext_ = Vector6d::Zero();
+  std::array<std::uint16_t, kMaxDof> status_{}, emcy_code_{};
+  std::array<int, kMaxDof> nmt_{}, age_{}, since_heartbeat_{};
+  std::array<bool, kMaxDof> fresh1_{}, fresh2_{}, emcy_{}, by_sdo_{};
+  bool ft_fresh_[2] = {false, false};
+  int ft_age_ = 0, feedback_age_ = 0, sensor_age_ = -1, rx_this_tick_ = 0;
+  std::int64_t cycle_ = 0, enabled_at_ = 0, ticks_ = 0, unexpected_ = 0, malformed_ = 0, overruns_ = 0, gains_refused_ = 0;
+  bool enabled_ = true, braked_ = false, stop_requested_ = false;
+  std::array<Frame, 64> rx_buf_{};
+
+  // Commands.
+  HostCommand staged_;          // the writer's copy
+  Mailbox<HostCommand> mailbox_;
+  ImpedanceTarget target_;
+  bool has_target_ = false;
+  std::uint64_t gains_version_ = 0;
+
+  // Records and stats.
+  RecordRing ring_;
+  struct Shared {
+    std::atomic<std::int64_t> ticks{0}, rx{0}, tx{0}, tx_failed{0}, read_errors{0}, error_frames{0}, malformed{0},
+        unexpected{0}, overruns{0}, gains_refused{0};
+    std::atomic<bool> bus_off{false};
+    std::atomic<double> max_work{0.0}, max_lateness{0.0};
+  } shared_;
+
+  // Thread mode.
+  std::thread thread_;
+  std::atomic<bool> running_{false}, stop_flag_{false};
+  RealtimeReport realtime_;
+  std::int64_t epoch_ns_ = -1;  // CLOCK_MONOTONIC at the first start
+};
+
+}  // namespace telesar::host

@@ -1,0 +1,458 @@
+#include "telesar/host/can_host.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <future>
+#include <limits>
+#include <stdexcept>
+
+#include "telesar/kinematics.hpp"
+#include "telesar/rnea.hpp"
+
+namespace telesar::host {
+
+namespace {
+
+// CANopen ids (CiA 301) and the PDOs of telesar.hw.cia402.
+constexpr std::uint32_t kSync = 0x080, kEmcy = 0x080, kTpdo1 = 0x180, kRpdo1 = 0x200, kTpdo2 = 0x280;
+constexpr std::uint32_t kSdoRx = 0x600, kHeartbeat = 0x700;
+constexpr int kNmtOperational = 0x05;
+// What an id is on a port (lookup table entries: kind << 8 | index).
+enum Kind : std::int32_t { kNone = 0, kTpdo1Of, kTpdo2Of, kEmcyOf, kHeartbeatOf, kFtForce, kFtTorque };
+
+std::int64_t now_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+std::uint16_t u16(const std::uint8_t* d) { return static_cast<std::uint16_t>(d[0] | d[1] << 8); }
+std::int16_t i16(const std::uint8_t* d) { return static_cast<std::int16_t>(u16(d)); }
+std::int32_t i32(const std::uint8_t* d) {
+  return static_cast<std::int32_t>(static_cast<std::uint32_t>(d[0]) | static_cast<std::uint32_t>(d[1]) << 8 |
+                                   static_cast<std::uint32_t>(d[2]) << 16 | static_cast<std::uint32_t>(d[3]) << 24);
+}
+
+const HostConfig& checked(const HostConfig& c, const ArmModel& model) {
+  validate_host_config(c, model.dof());
+  return c;
+}
+
+void atomic_max(std::atomic<double>& a, double v) {
+  double old = a.load(std::memory_order_relaxed);
+  while (v > old && !a.compare_exchange_weak(old, v, std::memory_order_relaxed)) {
+  }
+}
+
+}  // namespace
+
+CanHost::CanHost(const HostConfig& config, const ArmModel& model, const SafetyLimits& limits)
+    : config_(checked(config, model)),
+      dof_(model.dof()),
+      model_(model),
+      data_(model_),
+      supervisor_(model_, limits, config.dt),
+      ring_(config.ring_capacity) {
+  for (const PortConfig& p : config_.ports) ports_.emplace_back(p.fd, p.fd_frames);
+  lookup_.assign(ports_.size(), {});
+  for (auto& table : lookup_) table.fill(kNone);
+  for (int i = 0; i < dof_; ++i) {
+    const DriveConfig& d = config_.drives[i];
+    auto& table = lookup_[static_cast<size_t>(d.port)];
+    table[kTpdo1 + d.node_id] = kTpdo1Of << 8 | i;
+    table[kTpdo2 + d.node_id] = kTpdo2Of << 8 | i;
+    table[kEmcy + d.node_id] = kEmcyOf << 8 | i;
+    table[kHeartbeat + d.node_id] = kHeartbeatOf << 8 | i;
+  }
+  if (config_.ft.port >= 0) {
+    lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.force_id] = kFtForce << 8;
+    lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.torque_id] = kFtTorque << 8;
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  q_ = qd_ = tau_measured_ = tau_sent_ = command_ = zeros_ = VectorXq::Zero(dof_);
+  nan_ = VectorXq::Constant(dof_, nan);
+  nmt_.fill(kNmtOperational);  // CanArm.enable() left every drive operational
+  cycle_ = enabled_at_ = config_.first_cycle;
+  sensor_age_ = config_.ft.port >= 0 ? 0 : -1;
+}
+
+CanHost::CanHost(const HostConfig& config, const ArmModel& model, const WristSensor& sensor, double damping,
+                 const SafetyLimits& limits)
+    : CanHost(config, model, limits) {
+  check_wrist_sensor(sensor);
+  if (!std::isfinite(damping) || damping < 0)
+    throw std::invalid_argument("damping must be finite and >= 0 N m s/rad, got " + std::to_string(damping));
+  sensor_ = sensor;
+  damping_ = damping;
+}
+
+CanHost::CanHost(const HostConfig& config, const ImpedanceController& controller, const SafetyLimits& limits)
+    : CanHost(config, controller.model(), limits) {
+  if (!controller.has_wrist_sensor())
+    throw std::invalid_argument("the impedance controller has no wrist sensor: call set_wrist_sensor first");
+  controller_ = std::make_unique<ImpedanceController>(controller);
+  impedance_ = true;
+  staged_.gains = controller.gains();
+}
+
+CanHost::~CanHost() { stop(); }
+
+void CanHost::set_reference(const VectorXq& tau) {
+  if (running()) throw std::runtime_error("CanHost.set_reference: the loop thread is running; stop() it first");
+  if (tau.size() != dof_) throw std::invalid_argument("set_reference: tau must have dof entries");
+  supervisor_.set_reference(tau);
+}
+
+void CanHost::post() {
+  mailbox_.back() = staged_;
+  mailbox_.publish();
+}
+
+// --- The tick ---------------------------------------------------------------
+
+void CanHost::tick() {
+  if (running()) throw std::runtime_error("CanHost.tick: the loop thread is running; stop() it first");
+  step(static_cast<double>(ticks_) * config_.dt, 0.0, 0u);
+}
+
+void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
+  const std::int64_t t0 = now_ns();
+  // Commands posted since the last tick.
+  if (mailbox_.take()) {
+    const HostCommand& c = mailbox_.front();
+    if (c.has_target) target_ = c.target, has_target_ = true;
+    if (c.stop) stop_requested_ = true;
+    if (controller_ && c.gains_version != gains_version_) {
+      gains_version_ = c.gains_version;
+      try {
+        controller_->set_gains(c.gains);  // validated before posting: never expected to throw
+      } catch (const std::exception&) {
+        ++gains_refused_;
+      }
+    }
+  }
+  drain();
+  // Ages: drive feedback (both TPDOs of every drive), F/T frames, heartbeats.
+  feedback_age_ = 0;
+  for (int i = 0; i < dof_; ++i) {
+    age_[i] = fresh1_[i] && fresh2_[i] ? 0 : age_[i] + 1;
+    feedback_age_ = std::max(feedback_age_, age_[i]);
+  }
+  ft_age_ = ft_fresh_[0] && ft_fresh_[1] ? 0 : ft_age_ + 1;
+  sensor_age_ = config_.ft.port >= 0 ? ft_age_ : -1;
+  if (lateness > supervisor_.limits().overrun_time) ++overruns_;
+  const std::uint32_t external = bus_faults() | loop_faults | (stop_requested_ ? kStopRequested : 0u);
+  control();
+  const VectorXq& tau = supervisor_.check(q_, qd_, command_, f_ext_, external, feedback_age_, sensor_age_);
+  // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
+  if (supervisor_.state() == SafetyState::kDisabled) {
+    if (!braked_) by_sdo_.fill(false);
+    enabled_ = false, braked_ = true;
+    for (int i = 0; i < dof_; ++i) {
+      // A drive not operational ignores PDOs: the controlword by SDO (expedited write of 0x6040), once.
+      if (nmt_[i] != kNmtOperational && !by_sdo_[i]) {
+        by_sdo_[i] = true;
+        const std::uint8_t sdo[8] = {0x2B, 0x40, 0x60, 0x00, kDisableOperation & 0xFF, 0, 0, 0};
+        send(config_.drives[i].port, kSdoRx + config_.drives[i].node_id, sdo, 8);
+      }
+    }
+    send_cycle(kDisableOperation, zeros_);
+    tau_sent_.setZero();
+  } else {
+    send_cycle(kEnableOperation, tau);
+    tau_sent_ = tau;
+  }
+  // The record.
+  const double work = static_cast<double>(now_ns() - t0) * 1e-9;
+  if (Record* r = ring_.claim()) {
+    r->tick = ticks_;
+    r->t = t;
+    r->lateness = lateness;
+    r->work = work;
+    for (int i = 0; i < dof_; ++i) {
+      r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
+    }
+    for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->f_ext[k] = f_ext_[k];
+    r->state = static_cast<std::int32_t>(supervisor_.state());
+    r->active = supervisor_.active();
+    r->latched = supervisor_.latched();
+    r->feedback_age = feedback_age_;
+    r->sensor_age = sensor_age_;
+    r->rx_frames = rx_this_tick_;
+    std::int64_t malformed = malformed_;
+    for (const CanPort& p : ports_) malformed += p.stats().malformed;
+    r->malformed = malformed;
+    ring_.commit();
+  }
+  ++ticks_;
+  publish_stats(work, lateness);
+}
+
+void CanHost::drain() {
+  rx_this_tick_ = 0;
+  for (int i = 0; i < dof_; ++i) ++since_heartbeat_[i];
+  const int cap = static_cast<int>(rx_buf_.size());
+  for (int p = 0; p < static_cast<int>(ports_.size()); ++p) {
+    int n;
+    do {
+      n = ports_[p].read_all(rx_buf_.data(), cap);
+      for (int k = 0; k < n; ++k) handle(p, rx_buf_[k]);
+      rx_this_tick_ += n;
+    } while (n == cap);
+  }
+}
+
+void CanHost::handle(int port, const Frame& f) {
+  if (f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) {
+    ++unexpected_;
+    return;
+  }
+  const std::uint32_t id = f.can_id & CAN_SFF_MASK;
+  const std::int32_t entry = lookup_[static_cast<size_t>(port)][id];
+  const int kind = entry >> 8, i = entry & 0xFF;
+  const std::uint8_t* d = f.data;
+  switch (kind) {
+    case kFtForce:
+    case kFtTorque: {
+      if (f.len != 6) break;
+      const FtConfig& ft = config_.ft;
+      const int o = kind == kFtForce ? 0 : 3;
+      const double scale = kind == kFtForce ? ft.force_scale : ft.torque_scale;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint8_t* c = d + 2 * k;
+        const std::int16_t counts =
+            ft.big_endian ? static_cast<std::int16_t>(c[0] << 8 | c[1]) : i16(c);
+        wrench_S_[o + k] = static_cast<double>(counts) * scale;
+      }
+      ft_fresh_[kind == kFtForce ? 0 : 1] = true;
+      return;
+    }
+    case kTpdo1Of:
+      if (f.len != 4) break;
+      status_[i] = u16(d);
+      tau_measured_[i] = static_cast<double>(i16(d + 2)) * config_.drives[i].nm_per_mille;
+      fresh1_[i] = true;
+      return;
+    case kTpdo2Of:
+      if (f.len != 8) break;
+      q_[i] = static_cast<double>(i32(d)) * config_.drives[i].rad_per_count + config_.drives[i].zero_offset;
+      qd_[i] = static_cast<double>(i32(d + 4)) * config_.drives[i].rad_s_per_unit;
+      fresh2_[i] = true;
+      return;
+    case kEmcyOf:
+      if (f.len != 8) break;
+      // CiA 301: error code 0x00xx is "error reset / no error" (as canopen's consumer).
+      emcy_code_[i] = u16(d);
+      emcy_[i] = (emcy_code_[i] & 0xFF00) != 0;
+      return;
+    case kHeartbeatOf:
+      if (f.len != 1) break;
+      nmt_[i] = d[0] & 0x7F;
+      since_heartbeat_[i] = 0;
+      return;
+    default: {
+      // Unknown nodes' EMCY and heartbeats of a wrong length are malformed, as in CanArm.
+      const bool emcy_range = (id & 0x780) == kEmcy && id != kSync;
+      if ((emcy_range && f.len != 8) || ((id & 0x780) == kHeartbeat && f.len != 1)) break;
+      ++unexpected_;
+      return;
+    }
+  }
+  ++malformed_;
+}
+
+// Faults the bus reports now (CanArm.faults()).
+std::uint32_t CanHost::bus_faults() const {
+  std::uint32_t bits = 0;
+  const bool answered = cycle_ > enabled_at_ + 1;
+  for (int i = 0; i < dof_; ++i) {
+    if (since_heartbeat_[i] > config_.heartbeat_lost_ticks) bits |= kHeartbeatLost;
+    if (nmt_[i] != kNmtOperational) bits |= kNodeState;
+    if (emcy_[i]) bits |= kEmergency;
+    // Fault bit (FAULT, FAULT REACTION ACTIVE), or not "operation enabled" (mask 0x6F).
+    const std::uint16_t sw = status_[i];
+    if ((sw & 0x0008) || (enabled_ && answered && (sw & 0x6F) != 0x27)) bits |= kDriveFault;
+  }
+  for (const CanPort& p : ports_)
+    if (p.bus_off()) bits |= kDriveFault;
+  return bits;
+}
+
+// The controller: command_ (NaN if not finite) and f_ext_ (NaN if the reading is not).
+void CanHost::control() {
+  const bool finite = q_.allFinite() && qd_.allFinite() && wrench_S_.allFinite();
+  command_ = nan_;
+  if (!finite) {
+    f_ext_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  if (!has_target_) {  // nothing posted yet: hold the tool where it is
+    forward_kinematics(model_, data_, q_);
+    target_.X_WT0 = data_.X_WT;
+    has_target_ = true;
+  }
+  if (controller_) {
+    const ImpedanceStep& s = controller_->step_from_sensor(q_, qd_, wrench_S_, target_);
+    if (s.finite) command_ = s.tau;
+    f_ext_ = s.F_ext_WT;
+    return;
+  }
+  // Gravity compensation with joint damping (telesar.control.GravityCompensation).
+  gravity_torques(model_, data_, q_);
+  VectorXq tau = data_.tau - damping_ * qd_;
+  forward_kinematics(model_, data_, q_);
+  f_ext_ = estimate_external_wrench(model_, sensor_, data_, qd_, zeros_, wrench_S_);
+  if (tau.allFinite() && f_ext_.allFinite()) {
+    for (int i = 0; i < dof_; ++i) {
+      const double limit = model_.link(i).tau_max;
+      command_[i] = std::min(std::max(tau[i], -limit), limit);
+    }
+  }
+}
+
+// Every RPDO1, the host heartbeat when due, SYNC on every port (CanArm._cycle).
+void CanHost::send_cycle(std::uint16_t controlword, const VectorXq& tau) {
+  for (int i = 0; i < dof_; ++i) {
+    const DriveConfig& d = config_.drives[i];
+    const double per_mille = std::nearbyint(tau[i] / d.nm_per_mille);  // half to even, as numpy
+    const auto value = static_cast<std::int16_t>(std::min(std::max(per_mille, -32768.0), 32767.0));
+    const auto raw = static_cast<std::uint16_t>(value);
+    const std::uint8_t data[4] = {static_cast<std::uint8_t>(controlword & 0xFF),
+                                  static_cast<std::uint8_t>(controlword >> 8), static_cast<std::uint8_t>(raw & 0xFF),
+                                  static_cast<std::uint8_t>(raw >> 8)};
+    send(d.port, kRpdo1 + d.node_id, data, 4);
+  }
+  if (cycle_ % config_.heartbeat_every == 0) {
+    const std::uint8_t operational = kNmtOperational;
+    for (int p = 0; p < static_cast<int>(ports_.size()); ++p)
+      send(p, kHeartbeat + config_.host_node_id, &operational, 1);
+  }
+  fresh1_.fill(false);
+  fresh2_.fill(false);
+  ft_fresh_[0] = ft_fresh_[1] = false;
+  for (int p = 0; p < static_cast<int>(ports_.size()); ++p) send(p, kSync, nullptr, 0);
+  ++cycle_;
+}
+
+void CanHost::send(int port, std::uint32_t id, const std::uint8_t* data, int len) {
+  ports_[static_cast<size_t>(port)].write(make_frame(id, data, len));
+}
+
+void CanHost::publish_stats(double work, double lateness) {
+  PortStats sum;
+  bool bus_off = false;
+  for (const CanPort& p : ports_) {
+    const PortStats& s = p.stats();
+    sum.rx += s.rx, sum.tx += s.tx, sum.tx_failed += s.tx_failed, sum.read_errors += s.read_errors;
+    sum.error_frames += s.error_frames, sum.malformed += s.malformed;
+    bus_off = bus_off || p.bus_off();
+  }
+  const auto r = std::memory_order_relaxed;
+  shared_.ticks.store(ticks_, r);
+  shared_.rx.store(sum.rx, r);
+  shared_.tx.store(sum.tx, r);
+  shared_.tx_failed.store(sum.tx_failed, r);
+  shared_.read_errors.store(sum.read_errors, r);
+  shared_.error_frames.store(sum.error_frames, r);
+  shared_.malformed.store(sum.malformed + malformed_, r);
+  shared_.unexpected.store(unexpected_, r);
+  shared_.overruns.store(overruns_, r);
+  shared_.gains_refused.store(gains_refused_, r);
+  shared_.bus_off.store(bus_off, r);
+  atomic_max(shared_.max_work, work);
+  atomic_max(shared_.max_lateness, lateness);
+}
+
+HostStats CanHost::stats() const {
+  const auto r = std::memory_order_relaxed;
+  HostStats s;
+  s.ticks = shared_.ticks.load(r);
+  s.drops = ring_.drops();
+  s.rx = shared_.rx.load(r);
+  s.tx = shared_.tx.load(r);
+  s.tx_failed = shared_.tx_failed.load(r);
+  s.read_errors = shared_.read_errors.load(r);
+  s.error_frames = shared_.error_frames.load(r);
+  s.malformed = shared_.malformed.load(r);
+  s.unexpected = shared_.unexpected.load(r);
+  s.overruns = shared_.overruns.load(r);
+  s.gains_refused = shared_.gains_refused.load(r);
+  s.bus_off = shared_.bus_off.load(r);
+  s.max_work = shared_.max_work.load(r);
+  s.max_lateness = shared_.max_lateness.load(r);
+  return s;
+}
+
+// --- Thread mode ------------------------------------------------------------
+
+void CanHost::start(double rate_hz, int priority, int cpu, bool lock_memory) {
+  if (running()) throw std::runtime_error("CanHost.start: already running; stop() first");
+  if (!std::isfinite(rate_hz) || rate_hz <= 0 || rate_hz > 100000)
+    throw std::invalid_argument("rate_hz must be in (0, 100000] Hz, got " + std::to_string(rate_hz));
+  if (priority < 0 || priority > 99) throw std::invalid_argument("priority must be 0 (none) or 1..99 (SCHED_FIFO)");
+  if (cpu < -1) throw std::invalid_argument("cpu must be -1 (any) or a CPU index");
+  if (thread_.joinable()) thread_.join();
+  realtime_ = RealtimeReport{};
+  realtime_.priority = priority, realtime_.cpu = cpu, realtime_.lock_memory = lock_memory;
+  if (lock_memory) {
+    if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) realtime_.lock_granted = true;
+    else realtime_.lock_error = std::strerror(errno);
+  }
+  if (epoch_ns_ < 0) epoch_ns_ = now_ns();
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+  stop_flag_.store(false);
+  running_.store(true, std::memory_order_release);
+  std::promise<void> ready;
+  std::future<void> applied = ready.get_future();
+  thread_ = std::thread([this, period_ns, &ready] {
+    // Scheduling of this thread, each only when asked; the outcome reported.
+    if (realtime_.priority > 0) {
+      sched_param sp{};
+      sp.sched_priority = realtime_.priority;
+      const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+      realtime_.priority_granted = e == 0;
+      if (e) realtime_.priority_error = std::strerror(e);
+    }
+    if (realtime_.cpu >= 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(realtime_.cpu, &set);
+      const int e = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+      realtime_.cpu_granted = e == 0;
+      if (e) realtime_.cpu_error = std::strerror(e);
+    }
+    ready.set_value();
+    run(period_ns);
+  });
+  applied.wait();
+}
+
+void CanHost::stop() {
+  stop_flag_.store(true);
+  if (thread_.joinable()) thread_.join();
+  running_.store(false, std::memory_order_release);
+}
+
+void CanHost::run(std::int64_t period_ns) {
+  std::int64_t next = now_ns();
+  while (!stop_flag_.load(std::memory_order_relaxed)) {
+    next += period_ns;
+    timespec ts{static_cast<time_t>(next / 1000000000LL), static_cast<long>(next % 1000000000LL)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    const std::int64_t wake = now_ns();
+    const double lateness = static_cast<double>(wake - next) * 1e-9;
+    const std::uint32_t overrun = lateness > supervisor_.limits().overrun_time ? kOverrun : 0u;
+    step(static_cast<double>(wake - epoch_ns_) * 1e-9, lateness, overrun);
+    // Missed deadlines are not made up in a burst: the next one is a period from now.
+    if (wake - next > period_ns) next = wake;
+  }
+}
+
+}  // namespace telesar::host

@@ -1,0 +1,196 @@
+"""The C++ real-time host (``telesar._core.CanHost``) taking over from an enabled CanArm.
+
+:class:`telesar.hw.can_arm.CanArm` sets the drives up (python-canopen SDO, NMT,
+CiA 402 to "switched on"); :class:`CppHost` then runs the cycle in C++ on the
+same CAN descriptors: each tick drains the ports, decodes TPDOs, F/T frames,
+heartbeats and EMCY, runs the controller (gravity compensation or impedance)
+and the SafetySupervisor, and sends every RPDO1 (enable operation with the
+torque, or disable operation with 0 once disabled), the host heartbeat when
+due and SYNC per bus: the sequence of CanArm + ClosedLoop. ``tick()`` runs one
+cycle from Python (lockstep; the GIL is released); ``start()`` runs them in a
+C++ thread on absolute deadlines that never takes the GIL. Python talks to
+the loop through a lock-free mailbox (:meth:`post`) and reads a lock-free
+ring of per-tick records (:meth:`records`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from telesar import _core
+from telesar.control import ImpedanceController
+from telesar.hw.can_arm import HEARTBEAT_LOST_AFTER, CanArm
+
+STATES = ("running", "controlled_stop", "disabled")  # Record.state 0, 1, 2
+
+
+def record_dtype(dof: int) -> np.dtype:
+    """The numpy dtype of one tick's record for an arm of ``dof`` joints (units: SI)."""
+    return np.dtype([
+        ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"),
+        ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
+        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)),
+        ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
+        ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
+    ])  # fmt: skip
+
+
+def fault_names(bits: int) -> list[str]:
+    """The names (``telesar._core.FAULTS``) of the fault bits set in ``bits``."""
+    return [name for name, bit in _core.FAULTS.items() if int(bits) & bit]
+
+
+class CppHost:
+    """The C++ host on the descriptors ``fds`` (bus name -> fd carrying struct can_frame) of
+    ``arm``, an enabled CanArm (its configuration, drive units and cycle count are used).
+
+    Args:
+        controller: ``"gravity"`` (G(q) - damping qd, ``damping`` [N m s/rad]) or
+            ``"impedance"`` (``impedance``: an ImpedanceController, copied; default: the
+            arm's with its wrist sensor).
+        supervisor: its limits are used (default: the configuration's safety limits).
+        ring_capacity: records kept for :meth:`records` (a power of two); beyond, dropped.
+    """
+
+    def __init__(
+        self,
+        arm: CanArm,
+        fds: dict[str, int],
+        controller: str = "gravity",
+        damping: float = 1.0,
+        impedance: ImpedanceController | None = None,
+        supervisor: _core.SafetySupervisor | None = None,
+        ring_capacity: int = 4096,
+    ) -> None:
+        if controller not in ("gravity", "impedance"):
+            raise ValueError(f"controller must be 'gravity' or 'impedance', got {controller!r}")
+        if not arm.enabled or arm.braked or any(u is None for u in arm.units):
+            raise ValueError("the CanArm must be enabled (arm.enable()) before the C++ host")
+        config = arm.config
+        buses = list(config.buses)
+        if set(fds) != set(buses):
+            raise ValueError(f"fds must name every bus {buses}, got {sorted(fds)}")
+        ports = [(int(fds[name]), False) for name in buses]
+        drives = [
+            (buses.index(j.bus), j.node_id, u.rad_per_count, u.rad_s_per_unit, u.nm_per_mille,
+             j.zero_offset)
+            for j, u in zip(arm.joints, arm.units, strict=True)
+        ]  # fmt: skip
+        ft = config.ft_sensor
+        ft_tuple = None
+        if ft is not None:
+            ft_tuple = (buses.index(ft.bus), ft.force_id, ft.torque_id, ft.force_scale,
+                        ft.torque_scale, ft.byte_order == "big")  # fmt: skip
+        if supervisor is None:
+            supervisor = _core.SafetySupervisor(arm.arm, arm.dt, config.safety_limits(arm.arm))
+        if controller == "impedance" and impedance is None:
+            impedance = ImpedanceController(arm.arm, wrist_sensor=arm.wrist_sensor)
+        self.arm, self.dof, self.dt = arm, arm.arm.dof, arm.dt
+        self.kind = controller
+        self._dtype = record_dtype(self.dof)
+        self._host = _core.CanHost(
+            ports, drives, ft_tuple,
+            host_node_id=config.host_node_id,
+            heartbeat_every=config.ticks(config.host_heartbeat_period),
+            heartbeat_lost_ticks=config.ticks(HEARTBEAT_LOST_AFTER * config.heartbeat_period),
+            dt=arm.dt, first_cycle=arm.cycle, ring_capacity=ring_capacity,
+            arm=arm.arm, supervisor=supervisor,
+            controller=impedance if controller == "impedance" else None,
+            sensor=arm.wrist_sensor, damping=damping,
+        )  # fmt: skip
+
+    # The loop.
+    def tick(self) -> None:
+        """One cycle now (lockstep). RuntimeError while the thread runs."""
+        self._host.tick()
+
+    def start(
+        self, rate_hz: float | None = None, priority: int = 0, cpu: int = -1,
+        lock_memory: bool = False,
+    ) -> dict:  # fmt: skip
+        """Ticks in a C++ thread at ``rate_hz`` [Hz] (default 1 / dt) until :meth:`stop`.
+        ``priority`` > 0: SCHED_FIFO; ``cpu`` >= 0: affinity; ``lock_memory``: mlockall.
+        Returns :attr:`realtime`: what was asked and granted (never silently refused)."""
+        self._host.start(rate_hz or 1.0 / self.dt, priority, cpu, lock_memory)
+        return self.realtime
+
+    def stop(self) -> None:
+        """Stops and joins the loop thread (no-op when not running)."""
+        self._host.stop()
+
+    @property
+    def running(self) -> bool:
+        return self._host.running
+
+    @property
+    def realtime(self) -> dict:
+        """{priority | cpu | lock_memory: {asked, granted, value, error}} of the last start()."""
+        return self._host.realtime
+
+    def set_reference(self, tau: np.ndarray) -> None:
+        """The torque (dof,) [N m] the supervisor's rate limit starts from, e.g. the gravity
+        torque the brakes hold (not while the thread runs)."""
+        self._host.set_reference(np.asarray(tau, dtype=float))
+
+    # Python -> loop.
+    def post(
+        self,
+        x0: np.ndarray | None = None,
+        xd0: np.ndarray | None = None,
+        xdd0: np.ndarray | None = None,
+        q_joint0: float | None = None,
+        qd_joint0: float | None = None,
+        stop: bool = False,
+        **gains: np.ndarray | float,
+    ) -> None:
+        """Posts to the loop, applied at the next tick: target pose x0 (4, 4), twist xd0 (6,)
+        [m/s; rad/s], acceleration xdd0 (6,) [m/s^2; rad/s^2], PD-joint target q_joint0 [rad],
+        qd_joint0 [rad/s], impedance gains Md, Bd, Kd, Md_rot, Bd_rot, Kd_rot ((3, 3) or a
+        scalar times I; kg, N s/m, N/m, kg m^2, N m s/rad, N m/rad), and a stop request
+        (sticky: kStopRequested). Everything is validated first (ValueError: nothing posted);
+        what is not given keeps its last posted value."""
+        self._host.post(x0, xd0, xdd0, q_joint0, qd_joint0, gains, stop)
+
+    # Loop -> Python.
+    def records(self) -> np.ndarray:
+        """Every record since the last call: a structured array (:func:`record_dtype`)."""
+        columns = self._host.pop_records()
+        out = np.zeros(len(columns["tick"]), dtype=self._dtype)
+        for name, values in columns.items():
+            out[name] = values
+        return out
+
+    def stats(self) -> dict:
+        """Counters: ticks, drops (records lost to a full ring), rx, tx, tx_failed,
+        read_errors, error_frames, bus_off, malformed, unexpected, overruns, gains_refused,
+        max_work [s], max_lateness [s]."""
+        return self._host.stats()
+
+    @property
+    def state(self) -> str:
+        """The supervisor's state (not while the thread runs: read records then)."""
+        return self._host.state
+
+    @property
+    def latched(self) -> list[str]:
+        return fault_names(self._host.latched_bits)
+
+    @property
+    def braked(self) -> bool:
+        return self._host.braked
+
+    def drives(self) -> list[dict]:
+        """Per drive: statusword, nmt, emergency (active), emergency_code (last)."""
+        return self._host.drives()
+
+    def close(self) -> None:
+        self.stop()
+
+    def __enter__(self) -> CppHost:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+__all__ = ["STATES", "CppHost", "fault_names", "record_dtype"]
