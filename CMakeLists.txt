@@ -34,8 +34,6 @@ target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
 target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
 # The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
 target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp)
-# The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
-target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp)
 
 # The Python module telesar._core.
 find_package(pybind11 CONFIG REQUIRED)
@@ -44,7 +42,6 @@ python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.
   cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp WITH_SOABI)
 # cpp/sim: the MuJoCo loop, reaching MuJoCo by function pointers (no MuJoCo headers).
 target_include_directories(_core PRIVATE cpp/sim)
-target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
 target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
 install(TARGETS _core DESTINATION telesar)

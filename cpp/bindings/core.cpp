@@ -174,7 +174,6 @@ void bind_arm(py::module_& m) {
 void bind_control(py::module_& m);  // bind_control.cpp
 void bind_safety(py::module_& m);   // bind_safety.cpp
 void bind_host(py::module_& m);     // bind_host.cpp
-void bind_host(py::module_& m);     // bind_host.cpp
 void bind_sim(py::module_& m);      // bind_sim.cpp
 void bind_master(py::module_& m);   // bind_master.cpp
 
@@ -201,7 +200,6 @@ PYBIND11_MODULE(_core, m) {
       py::arg("path"), "(links, tool_link, X_BT, gravity) of an arm file written by ArmModel.save.");
   bind_control(m);
   bind_safety(m);
-  bind_host(m);
   bind_host(m);
   bind_sim(m);
   bind_master(m);
