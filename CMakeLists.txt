@@ -32,6 +32,9 @@ add_library(telesar_core STATIC
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
 target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
+# The teleoperation tick (telesar/teleop.hpp): swivel geometry, IK, estimator, mappings.
+target_sources(telesar_core PRIVATE cpp/src/swivel.cpp cpp/src/swivel_ik.cpp cpp/src/swivel_estimator.cpp
+  cpp/src/swivel_mapping.cpp cpp/src/teleop.cpp)
 # The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
 target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp)
 
@@ -42,6 +45,8 @@ python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.
   cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp WITH_SOABI)
 # cpp/sim: the MuJoCo loop, reaching MuJoCo by function pointers (no MuJoCo headers).
 target_include_directories(_core PRIVATE cpp/sim)
+# The teleoperation tick's bindings and its C++ closed loop.
+target_sources(_core PRIVATE cpp/bindings/bind_teleop.cpp cpp/sim/teleop_rollout.cpp)
 target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
 install(TARGETS _core DESTINATION telesar)

@@ -86,6 +86,7 @@ def test_verdicts_compare_with_the_targets():
     rows = {key: verdict for key, _, _, verdict in suite.verdicts(result)}
     assert rows["tick_cpp_ns_median"] == "met" and rows["tick_cpp_ns_p999"] == "missed"
     assert rows["sim_real_time_factor"] == "met" and rows["ratio_vs_pinocchio_cpp"] == "n/a"
+    assert rows["sim_real_time_factor_fig7"] == rows["sim_real_time_factor_elbow"] == "n/a"
 
 
 def test_bench_command_writes_the_documented_json(tmp_path, capsys):
@@ -100,6 +101,8 @@ def test_bench_command_writes_the_documented_json(tmp_path, capsys):
         "ratio_vs_pinocchio_python",
         "ratio_vs_pinocchio_cpp",
         "sim_real_time_factor",
+        "sim_real_time_factor_fig7",
+        "sim_real_time_factor_elbow",
         "allocations_per_tick",
         "machine",
     ):
@@ -109,6 +112,15 @@ def test_bench_command_writes_the_documented_json(tmp_path, capsys):
     assert result["machine"]["cores"] >= 1 and result["machine"]["cpu"]
     for key in ("tick_cpp_ns_median", "step_python_ns_median", "sim_real_time_factor"):
         assert result[key] > 0
+    for scenario in ("fig7", "elbow"):
+        assert result[f"sim_real_time_factor_{scenario}"] > 0
+        simulation = result["simulation"]
+        assert (
+            0
+            < simulation[f"{scenario}_cpp_loop_rtf_min"]
+            <= result[f"sim_real_time_factor_{scenario}"]
+        )
+        assert simulation[f"{scenario}_end_to_end_rtf"] > 0
     table = capsys.readouterr().out
     assert "tick_cpp_ns_median" in table and "machine:" in table
 

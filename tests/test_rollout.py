@@ -65,3 +65,77 @@ def test_the_loop_advances_mujoco_in_place():
         loop.run_until(ctrl, plant.arm.tool_pose(q0), 0.5)
     # Held at the target: the tool stays where it was.
     np.testing.assert_allclose(plant.tool_position(), plant.arm.tool_pose(q0)[:3, 3], atol=1e-4)
+
+
+@pytest.mark.parametrize(
+    "scenario, profile, variant, duration",
+    [
+        ("fig7", "ideal", "ours", 3.0),
+        ("elbow", "ideal", "paper", 3.5),
+        ("fig7", "ideal", "pseudo_inverse", 2.0),
+        ("elbow", "realistic", "ours", 3.5),
+    ],
+)
+def test_cpp_teleop_loop_reproduces_the_python_loop(scenario, profile, variant, duration):
+    from telesar.experiments.teleop import VARIANTS
+    from telesar.teleop import session
+    from telesar.teleop.operator import scripted
+
+    strategy, mapping, gain = VARIANTS[variant]
+    runs = {
+        engine: session.run(
+            scripted(scenario), profile, strategy, mapping, observer_gain=gain,
+            duration=duration, engine=engine,
+        )  # fmt: skip
+        for engine in ("python", "cpp")
+    }
+    (python, python_loop), (cpp, cpp_loop) = runs["python"], runs["cpp"]
+    a, b = python.arrays(), cpp.arrays()
+    assert a.keys() == b.keys() and abs(len(a["t"]) - duration / 1e-3) <= 1
+    # The same C++ pieces (TeleopTick, controller, sensor model), the same MuJoCo calls and the
+    # same master and sensor draws in the same order: the same numbers, bit for bit, in both
+    # profiles (unlike Fig. 5, no hand force is computed by numpy on one side and C++ on the
+    # other; measured difference 0 in the realistic profile too).
+    for key in a:
+        np.testing.assert_array_equal(b[key], a[key], err_msg=key)
+    assert cpp_loop.ticks == python_loop.ticks == len(a["t"])
+    assert cpp_loop.saturated_ticks == python_loop.saturated_ticks
+    assert cpp_loop.real_time_factor > 0
+
+
+def test_teleop_engines_are_chosen_and_checked():
+    from telesar.teleop import session
+    from telesar.teleop.operator import scripted
+
+    motion = scripted("fig7")
+    with pytest.raises(ValueError, match="unknown engine"):
+        session.run(motion, engine="gpu")
+    with pytest.raises(ValueError, match="robot_config"):
+        session.run(motion, engine="cpp", robot_config=object())
+    log, _ = session.run(motion, duration=0.05)  # auto: the C++ loop, arrays
+    assert isinstance(log.t, np.ndarray) and log.arrays()["q"].shape == (50, 7)
+
+
+def test_teleop_tables_must_cover_the_run():
+    from telesar.teleop import master_side, session
+    from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
+    from telesar.teleop.mapping import slave_geometry
+    from telesar.teleop.master import MasterArm
+    from telesar.teleop.operator import operator_geometry, scripted
+
+    plant = MujocoArm("ideal")
+    q0 = telesar.keyframe("fig4")
+    plant.reset(q0)
+    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
+    motion = scripted("fig7")
+    sensor = ElbowAccelerometer(motion)
+    tick = session._teleop_tick(
+        plant, MasterArm(), sensor, SwivelEstimator(operator_geometry()), None, q0
+    )
+    side = master_side.master_side(motion, 0.1, plant.model.opt.timestep, plant.substeps, 0)
+    assert len(side.t) == 100 and len(side.f_S) == 10 and side.sensor_period == sensor.period
+    geometry = slave_geometry().core
+    with pytest.raises(RuntimeError, match="master's table"):
+        rollout.teleop(plant, ctrl, tick, geometry, 0.2, q0, side.X_M, side.f_S)
+    with pytest.raises(RuntimeError, match="accelerometer's table"):
+        rollout.teleop(plant, ctrl, tick, geometry, 0.3, q0, np.tile(np.eye(4), (300, 1, 1)), [])

@@ -176,6 +176,7 @@ void bind_safety(py::module_& m);   // bind_safety.cpp
 void bind_host(py::module_& m);     // bind_host.cpp
 void bind_sim(py::module_& m);      // bind_sim.cpp
 void bind_master(py::module_& m);   // bind_master.cpp
+void bind_teleop(py::module_& m);   // bind_teleop.cpp
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
@@ -203,4 +204,5 @@ PYBIND11_MODULE(_core, m) {
   bind_host(m);
   bind_sim(m);
   bind_master(m);
+  bind_teleop(m);
 }

@@ -16,7 +16,7 @@ MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant
   if (sensors.settings().dof != plant.nv) throw std::invalid_argument("the sensor model has another dof");
 }
 
-void MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
+const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
   // Read the sensors now (the last torque still applied).
   if (noise_used_ >= plant_.noise_rows) throw std::runtime_error("the noise table is used up");
   mj_.forward(plant_.model, plant_.data);
@@ -30,6 +30,7 @@ void MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget&
   for (int k = 0; k < 6; ++k) noise[k] = plant_.noise[6 * noise_used_ + k];
   ++noise_used_;
   const SensorReading& reading = sensors_.sense(time_, q_, qd_, wrench_S, noise, tau_);
+  reading_ = &reading;
   const ImpedanceStep& step = controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, target);
   saturated_ += step.saturated != 0;
   // Hold the torque over the control period.
@@ -48,6 +49,7 @@ void MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget&
   for (int i = 0; i < plant_.nv; ++i)
     if (!std::isfinite(plant_.qpos[i]) || !std::isfinite(plant_.qvel[i]))
       throw std::runtime_error("the simulation diverged (non-finite joint state)");
+  return step;
 }
 
 long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end) {

@@ -78,12 +78,18 @@ class MujocoRollout {
   PushRecord push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
                   double record, double timeout);
 
+  // One control tick towards target: read, step_from_sensor, hold the torque over the period.
+  const ImpedanceStep& tick(ImpedanceController& controller, const ImpedanceTarget& target);
+  // The reading the controller saw in the last tick.
+  const SensorReading& last_reading() const { return *reading_; }
+  const MujocoPlant& plant() const { return plant_; }
+  long saturated_ticks() const { return saturated_; }  // since the rollout began
+
   double time() const { return time_; }
   double dt() const { return plant_.timestep * plant_.substeps; }  // [s] control period
   long noise_used() const { return noise_used_; }                  // rows of the noise table used
 
  private:
-  void tick(ImpedanceController& controller, const ImpedanceTarget& target);
 
   MujocoFunctions mj_;
   MujocoPlant plant_;
@@ -91,6 +97,7 @@ class MujocoRollout {
   double time_;
   long noise_used_ = 0;
   long saturated_ = 0;
+  const SensorReading* reading_ = nullptr;
   VectorXq q_, qd_, tau_;
   std::vector<double> jacp_;  // (3, nv) row-major
 };

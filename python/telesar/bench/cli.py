@@ -29,8 +29,9 @@ def add_parser(commands) -> None:
         help="time the control tick (C++, Python) against MuJoCo and Pinocchio, and the simulation",
         description="JSON keys: tick_cpp_ns_median, tick_cpp_ns_p999, step_python_ns_median, "
         "ratio_vs_mujoco_python, ratio_vs_pinocchio_python, ratio_vs_pinocchio_cpp (ours / theirs; "
-        "null without Pinocchio), sim_real_time_factor, allocations_per_tick, machine, and every "
-        "C++ part under 'cpp'.",
+        "null without Pinocchio), sim_real_time_factor (Fig. 5), sim_real_time_factor_fig7, "
+        "sim_real_time_factor_elbow (the teleoperation experiments), allocations_per_tick, "
+        "machine, and every C++ part under 'cpp'.",
     )
     sub.add_argument("--json", metavar="FILE", help="write the results as JSON")
     sub.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")

@@ -31,6 +31,8 @@ TARGETS = {
     "ratio_vs_pinocchio_python": ("<=", 0.1),
     "ratio_vs_mujoco_python": ("<=", 0.2),
     "sim_real_time_factor": (">=", 100.0),
+    "sim_real_time_factor_fig7": (">=", 100.0),
+    "sim_real_time_factor_elbow": (">=", 100.0),
 }
 STATES = 64  # states cycled through by the Python timings
 SPREAD = 0.3  # [rad] states within this of the Fig. 4 posture (the paper's workspace)
@@ -112,6 +114,35 @@ def simulation_rtf(quick: bool = False) -> dict:
     return out
 
 
+def teleop_rtf() -> dict:
+    """Real-time factors of the teleoperation experiments (ideal profile) in the C++ loop: the
+    three variants of Fig. 7 and of the elbow experiment (median, min; the ticks alone), and of
+    a whole variant with its master side computed in Python first (end to end, uncached)."""
+    from telesar.experiments.teleop import VARIANTS
+    from telesar.teleop import master_side, session
+    from telesar.teleop.operator import scripted
+
+    out: dict = {}
+    for scenario in ("fig7", "elbow"):
+        motion = scripted(scenario)
+        master_side._CACHE.clear()
+        start = time.perf_counter()
+        rtf = []
+        for strategy, mapping, gain in VARIANTS.values():
+            _, loop = session.run(motion, "ideal", strategy, mapping, observer_gain=gain)
+            rtf.append(loop.real_time_factor)
+            if len(rtf) == 1:  # the first run computed the master side
+                out[f"{scenario}_end_to_end_rtf"] = motion.t[-1] / (time.perf_counter() - start)
+        out[f"{scenario}_cpp_loop_rtf_median"] = float(np.median(rtf))
+        out[f"{scenario}_cpp_loop_rtf_min"] = float(np.min(rtf))
+    strategy, mapping, gain = VARIANTS["ours"]
+    _, loop = session.run(
+        scripted("fig7"), "ideal", strategy, mapping, observer_gain=gain, engine="python"
+    )
+    out["fig7_python_loop_rtf"] = loop.real_time_factor
+    return out
+
+
 def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] = print) -> dict:
     """Runs the suite; the result dict (see ``telesar bench --help`` for its keys)."""
     arm = load_arm()
@@ -176,6 +207,10 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
     log("closed-loop Fig. 5 simulation ...")
     result["simulation"] = simulation_rtf(quick)
     result["sim_real_time_factor"] = result["simulation"]["cpp_loop_rtf_median"]
+    log("closed-loop teleoperation (Fig. 7, elbow) ...")
+    result["simulation"] |= teleop_rtf()
+    result["sim_real_time_factor_fig7"] = result["simulation"]["fig7_cpp_loop_rtf_median"]
+    result["sim_real_time_factor_elbow"] = result["simulation"]["elbow_cpp_loop_rtf_median"]
     result["compiler"] = _compiler_version()
     return result
 
@@ -247,6 +282,16 @@ def format_table(result: dict) -> str:
         "of "
         f"6 cases, min {s['cpp_loop_rtf_min']:.0f}x), Python loop {s['python_loop_rtf']:.0f}x"
     )
+    if "fig7_cpp_loop_rtf_median" in s:
+        lines.append(
+            "teleoperation closed loop (ideal, 3 variants): C++ loop "
+            + ", ".join(
+                f"{e} {s[f'{e}_cpp_loop_rtf_median']:.0f}x (min {s[f'{e}_cpp_loop_rtf_min']:.0f}x, "
+                f"with the master side {s[f'{e}_end_to_end_rtf']:.0f}x)"
+                for e in ("fig7", "elbow")
+            )
+            + f"; Python loop (fig7, ours) {s['fig7_python_loop_rtf']:.0f}x"
+        )
     sweeps = {k: v for k, v in s.items() if k.startswith("sweep_") and k.endswith("_s")}
     lines.append(
         f"sweep of {s['sweep_cases']} cases: "

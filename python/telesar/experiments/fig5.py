@@ -167,12 +167,13 @@ def _simulate_python(plant, loop, X0, u, axis):
 def _simulate_cpp(plant, loop, X0, u, axis):
     """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
     loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2)
-    start = time.perf_counter()
-    ticks = loop_cpp.run_until(loop.controller, X0, SETTLE)
-    x0 = plant.tool_position()  # rest position
-    hand = PushingHand(u, x0, PUSH_DISTANCE)
-    record = loop_cpp.push(loop.controller, X0, hand, RECORD, TIMEOUT)
-    wall = time.perf_counter() - start
+    with rollout.without_profiling_timer():  # MuJoCo's profiling clock: no number depends on it
+        start = time.perf_counter()
+        ticks = loop_cpp.run_until(loop.controller, X0, SETTLE)
+        x0 = plant.tool_position()  # rest position
+        hand = PushingHand(u, x0, PUSH_DISTANCE)
+        record = loop_cpp.push(loop.controller, X0, hand, RECORD, TIMEOUT)
+        wall = time.perf_counter() - start
     if record["timed_out"]:
         raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
     ticks += record["ticks"]

@@ -10,8 +10,10 @@ beforehand from the plant's generator, one row per tick, in the order the Python
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
+import time
 from pathlib import Path
 
 import mujoco
@@ -22,14 +24,38 @@ from telesar.sim.plant import MujocoArm
 
 
 @functools.cache
-def mujoco_functions() -> dict[str, int]:
-    """Addresses of mj_step, mj_forward and mj_jacSite in the loaded MuJoCo library."""
+def _library() -> ctypes.CDLL:
+    """The MuJoCo library the mujoco package loaded."""
     folder = Path(mujoco.__file__).parent
     candidates = sorted(folder.glob("libmujoco.so*")) + sorted(folder.glob("libmujoco*.dylib"))
     candidates += sorted(folder.glob("mujoco*.dll"))
     if not candidates:
         raise RuntimeError(f"no MuJoCo library found beside the mujoco package in {folder}")
-    lib = ctypes.CDLL(str(candidates[0]))
+    return ctypes.CDLL(str(candidates[0]))
+
+
+@contextlib.contextmanager
+def without_profiling_timer():
+    """MuJoCo's profiling timer (``mjcb_time``, which the mujoco bindings set) off meanwhile.
+
+    It only fills ``mjData.timer`` (about 20 clock reads per step, 7 % of the C++ loop's
+    time); no number of the simulation depends on it. Restored afterwards."""
+    try:
+        timer = ctypes.c_void_p.in_dll(_library(), "mjcb_time")
+    except ValueError:  # a MuJoCo without the symbol: nothing to switch off
+        yield
+        return
+    saved, timer.value = timer.value, None
+    try:
+        yield
+    finally:
+        timer.value = saved
+
+
+@functools.cache
+def mujoco_functions() -> dict[str, int]:
+    """Addresses of mj_step, mj_forward and mj_jacSite in the loaded MuJoCo library."""
+    lib = _library()
     return {
         name: ctypes.cast(getattr(lib, symbol), ctypes.c_void_p).value
         for name, symbol in (
@@ -96,3 +122,49 @@ def rollout(plant: MujocoArm, max_ticks: int) -> _core.MujocoRollout:
         plant.sensors,
         float(d.time),
     )
+
+
+def teleop(
+    plant: MujocoArm,
+    controller: _core.ImpedanceController,
+    tick: _core.TeleopTick,
+    slave: _core.SwivelGeometry,
+    end: float,
+    q0: np.ndarray,
+    X_M: np.ndarray,
+    f_S: np.ndarray,
+) -> tuple[dict[str, np.ndarray], dict]:
+    """The teleoperation loop in C++ on ``plant`` while its time is < ``end`` [s].
+
+    ``X_M`` (ticks, 4, 4): the master's pose at every tick (slave world); ``f_S``
+    (samples, 3) [m/s^2]: the elbow accelerometer's readings in the order the tick reads
+    them; ``q0`` (dof,) [rad]: the joints the mapping starts from. Returns the rows (t,
+    target, slave, slave_R (ticks, 3, 3), estimated_swivel, slave_swivel, yaw_target, tau,
+    q; one per tick run) and {"ticks", "samples_used", "saturated_ticks", "wall_time"}, the
+    wall time [s] being that of the ticks alone (the set-up excluded, as for the push)."""
+    n, dof = len(X_M), plant.arm.dof
+    loop = rollout(plant, max(n, 1))
+    shapes = {
+        "t": (n,),
+        "target": (n, 3),
+        "slave": (n, 3),
+        "slave_R": (n, 3, 3),
+        "estimated_swivel": (n,),
+        "slave_swivel": (n,),
+        "yaw_target": (n,),
+        "tau": (n, dof),
+        "q": (n, dof),
+    }
+    out = {k: np.empty(s) for k, s in shapes.items()}
+    args = (
+        np.asarray(q0, dtype=float),
+        np.ascontiguousarray(X_M, dtype=float),
+        np.ascontiguousarray(f_S, dtype=float).reshape(-1, 3),
+    )
+    with without_profiling_timer():
+        start = time.perf_counter()
+        result = _core.run_teleop(
+            loop, controller, tick, slave, plant.data.site_xmat, end, *args, out
+        )
+        result["wall_time"] = time.perf_counter() - start
+    return {k: v[: result["ticks"]] for k, v in out.items()}, result

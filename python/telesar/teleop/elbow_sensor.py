@@ -25,11 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telesar import _core
 from telesar.model import ArmModel
 from telesar.teleop.operator import OPERATOR_XML, OperatorMotion
-from telesar.teleop.swivel import ArmGeometry, elbow_on_circle
+from telesar.teleop.swivel import ArmGeometry
 
-GRAVITY = 9.81  # [m/s^2]
+GRAVITY = _core.SwivelEstimator.GRAVITY  # [m/s^2] 9.81
 
 
 class ElbowAccelerometer:
@@ -79,7 +80,10 @@ class SwivelEstimate:
 
 
 class SwivelEstimator:
-    """Operator's swivel angle from the accelerometer and the hand pose (operator frame)."""
+    """Operator's swivel angle from the accelerometer and the hand pose (operator frame).
+
+    A thin wrapper of the C++ estimator (telesar/swivel_estimator.hpp, ``core``), which the
+    teleoperation tick uses in place."""
 
     def __init__(
         self,
@@ -93,52 +97,19 @@ class SwivelEstimator:
         self.geometry = geometry
         self.min_sensitivity, self.full_sensitivity = min_sensitivity, full_sensitivity
         self.accel_tolerance, self.filter_hz = accel_tolerance, filter_hz
-        self.psi = self._raw = psi0
+        self.core = _core.SwivelEstimator(
+            geometry.core, min_sensitivity, full_sensitivity, accel_tolerance, filter_hz, psi0
+        )
+
+    @property
+    def psi(self) -> float:
+        """[rad] the filtered estimate."""
+        return self.core.psi
 
     def predicted(self, X_hand: np.ndarray, psi: float) -> np.ndarray | None:
         """Unit (3,) direction of -g in the upper-arm frame at swivel psi; None if undefined."""
-        g = self.geometry
-        S, W = g.shoulder, g.wrist_from_hand(X_hand)
-        if (
-            not g.upper_arm_length - g.forearm_length
-            < np.linalg.norm(W - S)
-            < g.upper_arm_length + g.forearm_length
-        ):
-            return None
-        E = elbow_on_circle(S, W, psi, g.upper_arm_length, g.forearm_length)
-        if E is None:
-            return None
-        z = (S - E) / np.linalg.norm(S - E)
-        normal = np.cross(E - S, W - E)
-        if np.linalg.norm(normal) < 1e-3 * g.upper_arm_length * g.forearm_length:
-            return None  # elbow straight
-        y = -normal / np.linalg.norm(normal)
-        R = np.column_stack([np.cross(y, z), y, z])
-        return R.T @ np.array([0.0, 0.0, 1.0])
+        return self.core.predicted(X_hand, psi)
 
     def update(self, X_hand: np.ndarray, f_S: np.ndarray, dt: float) -> SwivelEstimate:
         """One update from the hand pose (4, 4), the reading f_S (3,) [m/s^2] and dt [s]."""
-        f_S = np.asarray(f_S, dtype=float)
-        weight, psi = 0.0, self._raw
-        norm = float(np.linalg.norm(f_S)) if np.all(np.isfinite(f_S)) else 0.0
-        if np.all(np.isfinite(X_hand)) and norm > 1e-6:
-            measured = f_S / norm
-            for _ in range(3):  # Gauss-Newton on the direction mismatch
-                h = 1e-5
-                p0, pp, pm = (self.predicted(X_hand, psi + d) for d in (0.0, h, -h))
-                if p0 is None or pp is None or pm is None:
-                    break
-                slope = (pp - pm) / (2 * h)
-                sensitivity = float(np.linalg.norm(slope))
-                if sensitivity < 1e-9:
-                    break
-                psi = psi + float(slope @ (measured - p0)) / sensitivity**2
-            else:
-                span = self.full_sensitivity - self.min_sensitivity
-                weight = float(np.clip((sensitivity - self.min_sensitivity) / span, 0.0, 1.0))
-                weight *= float(np.clip(1.0 - abs(norm - GRAVITY) / self.accel_tolerance, 0.0, 1.0))
-        if weight > 0.0 and np.isfinite(psi):
-            self._raw += weight * (np.angle(np.exp(1j * (psi - self._raw))))
-        alpha = 1.0 - np.exp(-2 * np.pi * self.filter_hz * max(dt, 0.0))
-        self.psi += alpha * (self._raw - self.psi)
-        return SwivelEstimate(float(self.psi), weight, weight > 0.0)
+        return SwivelEstimate(*self.core.update(X_hand, np.asarray(f_S, dtype=float), dt))

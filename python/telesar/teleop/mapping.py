@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from telesar import _core
 from telesar.models import ARM_XML
-from telesar.teleop.swivel import ArmGeometry, solve_ik
+from telesar.teleop.swivel import ArmGeometry
 
 YAW = "shoulder_yaw"
 
@@ -24,54 +25,47 @@ def slave_geometry() -> ArmGeometry:
 
 
 class PaperMapping:
+    """The paper's mapping (C++: telesar/swivel_mapping.hpp, ``core``)."""
+
     name = "paper"
 
     def __init__(self, geometry: ArmGeometry, q_ref: np.ndarray, psi_ref: float = 0.0) -> None:
         self.yaw = geometry.hand.joint_names.index(YAW)
-        # Self-motion with the hand still: the null space of J at q_ref.
-        null = np.linalg.svd(geometry.hand.jacobian(q_ref))[2][-1]
-        self.sign = float(np.sign((geometry.swivel_gradient(q_ref) @ null) / null[self.yaw]))
-        self.q_ref, self.psi_ref = float(q_ref[self.yaw]), psi_ref
+        # Self-motion with the hand still (the null space of J at q_ref) sets the sign.
+        self.core = _core.PaperMapping(geometry.core, self.yaw, q_ref, psi_ref)
+        self.sign, self.q_ref, self.psi_ref = self.core.sign, self.core.q_ref, psi_ref
 
     def __call__(self, psi: float, X_target: np.ndarray, q: np.ndarray) -> float:
         """Shoulder-yaw target [rad] for the operator's swivel psi [rad]."""
-        return self.q_ref + self.sign * (psi - self.psi_ref)
+        return self.core.yaw(psi, X_target, q)
 
 
 class SwivelMapping:
+    """The slave's swivel made equal to the operator's (C++: telesar/swivel_mapping.hpp,
+    ``core``): at most (1 + 8 bisections) x 30 Newton steps per call."""
+
     name = "swivel"
     LIMIT_MARGIN = 0.05  # [rad] kept from every joint limit by the chosen solution
 
     def __init__(self, geometry: ArmGeometry) -> None:
         self.geometry = geometry
         self.yaw = geometry.hand.joint_names.index(YAW)
-        self.lower = geometry.hand.lower_limits + self.LIMIT_MARGIN
-        self.upper = geometry.hand.upper_limits - self.LIMIT_MARGIN
-        self.clamped = False  # the last call had to pull psi back
-        self._q = None
+        self.core = _core.SwivelMapping(geometry.core, self.yaw, self.LIMIT_MARGIN)
+        self.lower, self.upper = self.core.lower, self.core.upper
 
-    def _feasible(self, q: np.ndarray) -> bool:
-        return bool(np.all(q >= self.lower) and np.all(q <= self.upper))
+    @property
+    def clamped(self) -> bool:
+        """The last call had to pull psi back."""
+        return self.core.clamped
+
+    @property
+    def _q(self) -> np.ndarray | None:
+        """(dof,) [rad] the last call's solution; None before the first."""
+        return self.core.solution
 
     def __call__(self, psi: float, X_target: np.ndarray, q: np.ndarray) -> float:
         """Shoulder-yaw target [rad] putting the slave's swivel at psi with the hand at X_target.
 
         q (dof,): the slave's measured joints (start of the search, assumed feasible).
         """
-        start = q if self._q is None else self._q
-        solution, ok = solve_ik(self.geometry, X_target, psi, start)
-        self.clamped = not (ok and self._feasible(solution))
-        if self.clamped:
-            # Bisect psi between the slave's current swivel and the wish.
-            good_psi, good_q = self.geometry.swivel(q), q
-            bad_psi = psi
-            for _ in range(8):
-                mid = 0.5 * (good_psi + bad_psi)
-                trial, ok = solve_ik(self.geometry, X_target, mid, good_q)
-                if ok and self._feasible(trial):
-                    good_psi, good_q = mid, trial
-                else:
-                    bad_psi = mid
-            solution = good_q
-        self._q = solution
-        return float(solution[self.yaw])
+        return self.core.yaw(psi, X_target, q)

@@ -1,13 +1,20 @@
 """Unilateral master-slave teleoperation in simulation: operator -> master + elbow sensor -> slave.
 
 Each slave tick (the plant's control rate): the operator's joints at t, the
-master's reading of the hand (slave world frame), the elbow sensor's swivel
-estimate and its mapping to the shoulder-yaw target at the sensor's rate, and
-the impedance controller with x0 = the master's hand pose. The target's
-velocity and acceleration (xd0, xdd0) come from a critically damped tracking
-filter on the master's position (feed-forward; the impedance about the moving
-target stays Md, Bd, Kd). At engagement the target moves from the slave's
-own pose to the master's along a minimum-jerk blend, so the torque does not jump.
+master's reading of the hand (slave world frame), then the slave side in C++
+(:class:`telesar._core.TeleopTick`, telesar/teleop.hpp): the engagement blend,
+the feed-forward filter, the elbow sensor's swivel estimate and its mapping to
+the shoulder-yaw target at the sensor's rate, the yaw filter; and the impedance
+controller with x0 = the blended master's hand pose. The target's velocity and
+acceleration (xd0, xdd0) come from a critically damped tracking filter on the
+master's position (feed-forward; the impedance about the moving target stays Md,
+Bd, Kd). At engagement the target moves from the slave's own pose to the
+master's along a minimum-jerk blend, so the torque does not jump.
+
+``engine="cpp"`` runs the slave's ticks in C++ (:func:`telesar.sim.rollout.teleop`)
+with the master side computed beforehand (:mod:`telesar.teleop.master_side`);
+``"python"`` ticks from Python through :class:`telesar.sim.ClosedLoop`; both run
+the same C++ pieces in the same order.
 """
 
 from __future__ import annotations
@@ -16,15 +23,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from telesar._core import rotation_vector
+from telesar import _core
 from telesar.control import ImpedanceController
 from telesar.hw.rig import hil_backend
 from telesar.models import keyframe
-from telesar.sim import ClosedLoop, MujocoArm
+from telesar.sim import ClosedLoop, MujocoArm, rollout
 from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
 from telesar.teleop.mapping import PaperMapping, SwivelMapping, slave_geometry
 from telesar.teleop.master import MasterArm
-from telesar.teleop.operator import OperatorMotion, minimum_jerk, operator_geometry
+from telesar.teleop.master_side import master_side
+from telesar.teleop.operator import OperatorMotion, operator_geometry
 
 ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
 FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
@@ -34,36 +42,41 @@ BD = 30.0  # [N s/m] chosen: damping ratio 0.71, no visible overshoot (Fig. 5)
 
 
 def _slerp_blend(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
-    """Pose s of the way from X_a to X_b (position linear, rotation geodesic)."""
-    X = np.eye(4)
-    X[:3, 3] = (1 - s) * X_a[:3, 3] + s * X_b[:3, 3]
-    w = s * rotation_vector(X_b[:3, :3] @ X_a[:3, :3].T)
-    angle = np.linalg.norm(w)
-    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / max(angle, 1e-300)
-    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K if angle > 0 else np.eye(3)
-    X[:3, :3] = R @ X_a[:3, :3]
-    return X
+    """Pose (4, 4) s of the way from X_a to X_b (position linear, rotation geodesic)."""
+    return _core.slerp_blend(X_a, X_b, s)
 
 
 class TrackingFilter:
-    """Critically damped second-order filter: a smooth copy of a signal with its rate and
-    acceleration (bandwidth ``hz``), integrated at ``dt`` [s]."""
+    """Critically damped second-order filter: a smooth copy of a signal (a scalar or up to six
+    channels) with its rate and acceleration (bandwidth ``hz``), integrated at ``dt`` [s].
+    A wrapper of the C++ filter (telesar/teleop_filter.hpp); values keep the signal's shape."""
 
     def __init__(self, value, hz: float, dt: float) -> None:
-        self.value = np.array(value, dtype=float)
-        self.rate = np.zeros_like(self.value)
-        self.acceleration = np.zeros_like(self.value)
-        self.w, self.dt = 2 * np.pi * hz, dt
+        value = np.array(value, dtype=float)
+        self._shape = value.shape
+        self._core = _core.TrackingFilter(value.ravel(), hz, dt)
+        self.w, self.dt = self._core.w, dt
 
     def update(self, target) -> None:
-        self.acceleration = self.w**2 * (np.asarray(target) - self.value) - 2 * self.w * self.rate
-        self.rate = self.rate + self.acceleration * self.dt
-        self.value = self.value + self.rate * self.dt
+        self._core.update(np.asarray(target, dtype=float).ravel())
+
+    @property
+    def value(self) -> np.ndarray:
+        return self._core.value.reshape(self._shape)
+
+    @property
+    def rate(self) -> np.ndarray:
+        return self._core.rate.reshape(self._shape)
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        return self._core.acceleration.reshape(self._shape)
 
 
 @dataclass
 class TeleopLog:
-    """Time series of one run, one row per slave tick."""
+    """Time series of one run, one row per slave tick (lists from the Python loop, arrays
+    from the C++ loop)."""
 
     t: list = field(default_factory=list)  # [s]
     master: list = field(default_factory=list)  # (3,) [m] master's hand position, slave frame
@@ -91,12 +104,22 @@ def run(
     control_rate: float = 1000.0,
     duration: float | None = None,
     robot_config=None,
+    engine: str = "auto",
 ) -> tuple[TeleopLog, ClosedLoop]:
     """Runs the motion (or its first ``duration`` s); mapping "paper", "swivel" or None
     (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer; with
-    ``robot_config`` the slave is driven through CanArm and simulated CAN drives."""
+    ``robot_config`` the slave is driven through CanArm and simulated CAN drives.
+
+    ``engine``: "python" ticks through :class:`telesar.sim.ClosedLoop`; "cpp" runs the slave's
+    ticks in C++ (the same numbers); "auto" takes "cpp" where it can (the MuJoCo plant without
+    hardware in the loop). The returned loop's ticks, saturated_ticks and wall_time (hence
+    real_time_factor) are those of the ticks, whichever engine ran them."""
+    if engine not in ("auto", "python", "cpp"):
+        raise ValueError(f"unknown engine '{engine}'; choose auto, python or cpp")
     if strategy != "pseudo_inverse" and mapping not in ("paper", "swivel"):
         raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
+    if engine == "cpp" and robot_config is not None:
+        raise ValueError("the C++ loop needs the MuJoCo plant directly (no robot_config)")
     plant = MujocoArm(profile, control_rate)
     controller = ImpedanceController(plant.arm, strategy)
     controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
@@ -107,8 +130,6 @@ def run(
     # The operator side is built before the (possibly CAN) arm is enabled: once it is,
     # the drives' watchdogs expect a SYNC every cycle.
     geometry = slave_geometry()
-    master = MasterArm(1.0 / plant.dt, seed=plant.profile.seed)
-    sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
     estimator = SwivelEstimator(operator_geometry())
     if strategy == "pseudo_inverse":
         mapper = None
@@ -118,46 +139,54 @@ def run(
         mapper = SwivelMapping(geometry)
     if mapper is not None:
         mapper(geometry.swivel(q0), plant.arm.tool_pose(q0), q0)  # warm start, before enabling
+    master = MasterArm(1.0 / plant.dt, seed=plant.profile.seed)
+    sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
+    tick = _teleop_tick(plant, master, sensor, estimator, mapper, q0)
+    end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
     with hil_backend(plant, robot_config) as arm:
         loop = ClosedLoop(arm, controller)
-        return _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, duration, q0)
+        direct = arm is plant and rollout.supports(plant) and engine != "python"
+        if engine == "cpp" and not direct:
+            raise ValueError("the C++ loop needs one motor per joint and the drives enabled")
+        if direct:
+            return _run_cpp(motion, plant, loop, geometry, tick, end, q0), loop
+        return _run(motion, plant, loop, geometry, master, sensor, tick, end, q0), loop
 
 
-def _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, duration, q0):
-    """The tick loop of :func:`run`."""
+def _teleop_tick(plant, master, sensor, estimator, mapper, q0) -> _core.TeleopTick:
+    """The C++ slave side of a tick for this run's plant, master and sensor."""
     X_start = plant.arm.tool_pose(q0)
-    yaw_index = plant.arm.joint_names.index("shoulder_yaw")
-    yaw_start = yaw_wish = float(q0[yaw_index])
-    yaw = TrackingFilter(yaw_start, YAW_FILTER_HZ, plant.dt)
-    target = TrackingFilter(X_start[:3, 3], FEEDFORWARD_HZ, plant.dt)
-    next_sensor, q_measured = 0.0, q0
+    yaw_start = float(q0[plant.arm.joint_names.index("shoulder_yaw")])
+    return _core.TeleopTick(
+        plant.dt,
+        ENGAGE_TIME,
+        FEEDFORWARD_HZ,
+        YAW_FILTER_HZ,
+        sensor.period,
+        X_start,
+        yaw_start,
+        np.linalg.inv(master.calibration),
+        master.scale,
+        estimator.core,
+        None if mapper is None else mapper.core,
+    )
+
+
+def _run(motion, plant, loop, geometry, master, sensor, tick, end, q0) -> TeleopLog:
+    """The tick loop of :func:`run` from Python (any arm interface)."""
+    q_measured = q0
+    hand = operator_geometry().hand
     log = TeleopLog()
-    end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
     ticks, max_ticks = 0, int(2 * end / plant.dt) + 100
     while plant.time < end:
         ticks += 1
         if ticks > max_ticks:  # e.g. CAN drives that faulted: the plant no longer advances
             raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
         t = plant.time
-        X_op = operator_geometry().hand.tool_pose(motion.at(t))
-        X_M = master.sample(t, X_op)
-        s = float(minimum_jerk(np.array(t / ENGAGE_TIME)))
-        X0 = _slerp_blend(X_start, X_M, s)
-        # Feed-forward: the target's velocity and acceleration, filtered.
-        target.update(X0[:3, 3])
-        xd0 = np.concatenate([target.rate, np.zeros(3)])
-        xdd0 = np.concatenate([target.acceleration, np.zeros(3)])
-        # Elbow sensor -> swivel estimate -> yaw target, at the sensor's rate.
-        if t >= next_sensor - 1e-9:
-            X_hand_master = np.linalg.inv(master.calibration) @ X_M
-            X_hand_master[:3, 3] /= master.scale
-            estimate = estimator.update(X_hand_master, sensor.sample(t), sensor.period)
-            if mapper is not None:
-                wish = mapper(estimate.psi, X0, q_measured)
-                yaw_wish = (1 - s) * yaw_start + s * wish
-            next_sensor = t + sensor.period
-        yaw.update(yaw_wish)
-        step = loop.tick(X0, xd0, xdd0, float(yaw.value), float(yaw.rate))
+        X_M = master.sample(t, hand.tool_pose(motion.at(t)))
+        f_S = sensor.sample(t) if tick.sensor_due(t) else None
+        X0, xd0, xdd0, yaw, yaw_rate, psi, _ = tick.tick(t, X_M, f_S, q_measured)
+        step = loop.tick(X0, xd0, xdd0, yaw, yaw_rate)
         q_measured = loop.last_reading.q
         q_true = plant.data.qpos
         log.t.append(t)
@@ -166,9 +195,34 @@ def _run(motion, plant, loop, geometry, master, sensor, estimator, mapper, durat
         log.slave.append(plant.tool_position())
         log.slave_R.append(plant.tool_rotation())
         log.operator_swivel.append(float(np.interp(t, motion.t, motion.swivel)))
-        log.estimated_swivel.append(estimate.psi)
+        log.estimated_swivel.append(psi)
         log.slave_swivel.append(geometry.swivel(q_true))
-        log.yaw_target.append(float(yaw.value))
+        log.yaw_target.append(yaw)
         log.tau.append(step.tau)
         log.q.append(q_true.copy())
-    return log, loop
+    return log
+
+
+def _run_cpp(motion, plant, loop, geometry, tick, end, q0) -> TeleopLog:
+    """The ticks of :func:`run` in C++ on the MuJoCo plant, the master side computed first."""
+    side = master_side(motion, end, plant.model.opt.timestep, plant.substeps, plant.profile.seed)
+    rows, result = rollout.teleop(
+        plant, loop.controller, tick, geometry.core, end, q0, side.X_M, side.f_S
+    )
+    loop.wall_time += result["wall_time"]
+    loop.ticks += result["ticks"]
+    loop.saturated_ticks += result["saturated_ticks"]
+    t = rows["t"]
+    return TeleopLog(
+        t=t,
+        master=side.X_M[: len(t), :3, 3].copy(),
+        target=rows["target"],
+        slave=rows["slave"],
+        slave_R=rows["slave_R"],
+        operator_swivel=np.interp(t, motion.t, motion.swivel),
+        estimated_swivel=rows["estimated_swivel"],
+        slave_swivel=rows["slave_swivel"],
+        yaw_target=rows["yaw_target"],
+        tau=rows["tau"],
+        q=rows["q"],
+    )
