@@ -7,9 +7,13 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import socket
 import struct
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -238,3 +242,26 @@ def test_open_socketcan_is_refused_clearly_here():
         pytest.skip(f"this kernel has SocketCAN (fd {fd})")
     assert "SocketCAN is not available: socket(PF_CAN) failed: " in str(error.value)
     print(error.value)
+
+
+CORE = ("model", "kinematics", "jacobian", "rnea", "crba", "damped_inverse", "wrist_sensor",
+        "momentum_observer", "impedance", "safety")  # fmt: skip
+
+
+@pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
+def test_tick_does_not_allocate(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    prefix = subprocess.run([sys.executable, "-m", "cmeel", "cmake"], capture_output=True,
+                            text=True, check=True).stdout.strip()  # fmt: skip
+    sources = [root / "cpp" / "src" / f"{name}.cpp" for name in CORE]
+    sources += sorted((root / "cpp" / "src" / "host").glob("*.cpp"))
+    exe = tmp_path / "host_no_alloc"
+    subprocess.run(
+        ["g++", "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pthread",
+         f"-I{root / 'cpp' / 'include'}", f"-I{Path(prefix) / 'include' / 'eigen3'}",
+         str(root / "tests" / "cpp" / "host_no_alloc.cpp"), *map(str, sources), "-o", str(exe)],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "allocations=0" in run.stdout

@@ -1,0 +1,96 @@
+// The C++ CAN host's tick: no heap allocation after construction (operator new
+// counted), gravity and impedance, over a socketpair with a minimal drive echo.
+// Built and run by tests/test_cpp_host.py; exit 0 on success.
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+
+#include "../../cpp/bench/count_allocations.hpp"
+#include "telesar/host/can_host.hpp"
+
+using namespace telesar;
+using namespace telesar::host;
+
+// The drives' side: answers each SYNC with TPDO1/TPDO2 of every node, a heartbeat and F/T frames.
+static void echo(int fd, int dof) {
+  Frame in;
+  while (::recv(fd, &in, sizeof in, MSG_DONTWAIT) == static_cast<ssize_t>(CAN_MTU)) {
+    if ((in.can_id & CAN_SFF_MASK) != 0x080) continue;
+    for (int node = 1; node <= dof; ++node) {
+      const std::uint8_t t1[4] = {0x37, 0x02, 10, 0}, t2[8] = {100, 0, 0, 0, 3, 0, 0, 0}, hb[1] = {5};
+      Frame f = make_frame(0x180 + node, t1, 4);
+      ::send(fd, &f, CAN_MTU, 0);
+      f = make_frame(0x280 + node, t2, 8);
+      ::send(fd, &f, CAN_MTU, 0);
+      f = make_frame(0x700 + node, hb, 1);
+      ::send(fd, &f, CAN_MTU, 0);
+    }
+    const std::uint8_t ft[6] = {1, 0, 2, 0, 3, 0};
+    Frame f = make_frame(0x1A0, ft, 6);
+    ::send(fd, &f, CAN_MTU, 0);
+    f = make_frame(0x1A1, ft, 6);
+    ::send(fd, &f, CAN_MTU, 0);
+    f = make_frame(0x123, ft, 2);  // unexpected
+    ::send(fd, &f, CAN_MTU, 0);
+  }
+}
+
+int main() {
+  std::vector<Link> links(7);
+  for (int i = 0; i < 7; ++i) {
+    Link& l = links[i];
+    l.joint_name = "joint_with_a_name_longer_than_sso_" + std::to_string(i);
+    l.X_PB.p = Vector3d(0.01 * i, -0.02, -0.1 - 0.01 * i);
+    l.axis_B = Vector3d(i % 3 == 0, i % 3 == 1, i % 3 == 2);
+    l.mass = 1.0 + 0.1 * i;
+    l.com_B = Vector3d(0.0, 0.01, -0.05);
+    l.I_com_B = Eigen::Vector3d(0.01, 0.012, 0.008).asDiagonal();
+    l.armature = 0.01;
+    l.tau_max = 50.0;
+  }
+  const ArmModel model(links, 6, Pose{}, Vector3d(0.0, 0.0, -9.81));
+  WristSensor sensor;
+  sensor.hand_mass = 0.4;
+  long total = 0;
+  int failures = 0;
+  for (int kind = 0; kind < 2; ++kind) {
+    int sv[2];
+    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0) return 2;
+    HostConfig c;
+    c.ports.push_back({sv[0], false});
+    for (int i = 0; i < 7; ++i) c.drives.push_back({0, i + 1, 1e-4, 1e-3, 0.01, 0.0});
+    c.ft = {0, 0x1A0, 0x1A1, 0.01, 0.001, false};
+    c.ring_capacity = 256;  // fills up: drops counted, nothing allocated
+    SafetyLimits limits = default_safety_limits(model);
+    ImpedanceController controller(model, Redundancy::kJointPd, 2);
+    controller.set_wrist_sensor(sensor);
+    CanHost host = kind == 0 ? CanHost(c, model, sensor, 1.0, limits) : CanHost(c, controller, limits);
+    // A gains change is applied by ImpedanceController::set_gains, which allocates (the
+    // strings of its error messages are built eagerly): counted apart, before the ticks.
+    host.staged().gains.Kd *= 2.0;
+    host.staged().gains_version = 1;
+    host.post();
+    const long before_gains = telesar_bench::allocations();
+    host.tick();
+    echo(sv[1], 7);
+    std::printf("kind=%d gains_tick_allocations=%ld\n", kind, telesar_bench::allocations() - before_gains);
+    const long before = telesar_bench::allocations();
+    for (int k = 1; k < 1000; ++k) {
+      host.tick();
+      echo(sv[1], 7);
+    }
+    const long used = telesar_bench::allocations() - before;
+    total += used;
+    const HostStats s = host.stats();
+    std::printf("kind=%d allocations=%ld ticks=%lld drops=%lld unexpected=%lld state=%d\n", kind, used,
+                static_cast<long long>(s.ticks), static_cast<long long>(s.drops),
+                static_cast<long long>(s.unexpected), static_cast<int>(host.supervisor().state()));
+    failures += s.ticks != 1000 || s.drops != 1000 - 256 || s.unexpected < 999;
+    ::close(sv[0]);
+    ::close(sv[1]);
+  }
+  std::printf("allocations=%ld\n", total);
+  return total == 0 && failures == 0 ? 0 : 1;
+}
