@@ -410,7 +410,7 @@ void CanHost::start(double rate_hz, int priority, int cpu, bool lock_memory) {
   running_.store(true, std::memory_order_release);
   std::promise<void> ready;
   std::future<void> applied = ready.get_future();
-  thread_ = std::thread([this, period_ns, &ready] {
+  thread_ = std::thread([this, period_ns, ready = std::move(ready)]() mutable {
     // Scheduling of this thread, each only when asked; the outcome reported.
     if (realtime_.priority > 0) {
       sched_param sp{};
