@@ -114,3 +114,59 @@ def test_bad_teleop_arguments():
         run_fig7("best", "ideal")
     with pytest.raises(ValueError, match="unknown experiment"):
         run_experiment("fig9", "/tmp", ["ideal"])
+
+
+def test_tracking_filter_is_the_second_order_recurrence():
+    scalar = session.TrackingFilter(0.5, 10.0, 1e-3)
+    vector = session.TrackingFilter([0.0, 1.0, 2.0], 15.0, 1e-3)
+    assert scalar.value.shape == () and vector.rate.shape == (3,)
+    value, rate, w = 0.5, 0.0, 2 * np.pi * 10.0
+    for _ in range(200):
+        scalar.update(1.0)
+        acceleration = w**2 * (1.0 - value) - 2 * w * rate
+        rate += acceleration * 1e-3
+        value += rate * 1e-3
+    assert float(scalar.value) == pytest.approx(value, abs=1e-12)
+    assert float(scalar.acceleration) == pytest.approx(acceleration, abs=1e-9)
+    with pytest.raises(ValueError, match="hz > 0"):
+        session.TrackingFilter(0.0, 0.0, 1e-3)
+
+
+def test_blend_ends_at_both_poses():
+    from telesar._core import minimum_jerk
+
+    X_a = np.eye(4)
+    X_b = np.eye(4)
+    X_b[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # 90 deg about z
+    X_b[:3, 3] = [0.1, 0.2, 0.3]
+    np.testing.assert_allclose(session._slerp_blend(X_a, X_b, 0.0), X_a, atol=1e-15)
+    np.testing.assert_allclose(session._slerp_blend(X_a, X_b, 1.0), X_b, atol=1e-15)
+    half = session._slerp_blend(X_a, X_b, 0.5)
+    assert np.degrees(np.arctan2(half[1, 0], half[0, 0])) == pytest.approx(45.0)
+    assert minimum_jerk(-1.0) == 0.0 and minimum_jerk(0.5) == 0.5 and minimum_jerk(2.0) == 1.0
+
+
+def test_teleop_tick_holds_the_start_and_reads_the_sensor_at_its_period():
+    from telesar.models import keyframe
+    from telesar.sim import MujocoArm
+    from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
+    from telesar.teleop.mapping import SwivelMapping, slave_geometry
+    from telesar.teleop.master import MasterArm
+    from telesar.teleop.operator import operator_geometry
+
+    plant, q0 = MujocoArm("ideal"), keyframe("fig4")
+    mapper = SwivelMapping(slave_geometry())
+    sensor = ElbowAccelerometer(scripted("elbow"))
+    tick = session._teleop_tick(
+        plant, MasterArm(), sensor, SwivelEstimator(operator_geometry()), mapper, q0
+    )
+    X_start = plant.arm.tool_pose(q0)
+    sensed = []
+    for k in range(25):
+        t = k * 1e-3
+        X0, xd0, xdd0, yaw, yaw_rate, psi, read = tick.tick(t, X_start, [0, 0, 9.81], q0)
+        sensed.append(read)
+    assert sensed == [k % 10 == 0 for k in range(25)]  # 100 Hz at 1 kHz ticks
+    np.testing.assert_allclose(X0, X_start, atol=1e-15)
+    assert yaw == pytest.approx(q0[2], abs=1e-12) and np.all(np.isfinite(xd0)) and np.isfinite(psi)
+    assert mapper._q is not None  # the mapping ran (and keeps its warm start)

@@ -71,7 +71,7 @@ void bind_geometry(py::module_& m) {
         return py::make_tuple(psi, observability);
       },
       py::arg("S"), py::arg("E"), py::arg("W"),
-      "(psi [rad], sin of the angle between the shoulder-wrist axis and the vertical) of S, E, W (3,) [m].");
+      "(psi [rad], sin of the shoulder-wrist axis's angle to the vertical) of S, E, W (3,) [m].");
   m.def(
       "elbow_on_circle",
       [](const Vector3d& S, const Vector3d& W, double psi, double l_upper, double l_fore) -> py::object {
@@ -263,7 +263,7 @@ void bind_run(py::module_& m) {
       },
       py::arg("rollout"), py::arg("controller"), py::arg("teleop"), py::arg("slave"), py::arg("site_xmat"),
       py::arg("end"), py::arg("q0"), py::arg("X_M"), py::arg("f_S"), py::arg("out"),
-      "The teleoperation loop in C++ while the time < end [s] (telesar.sim.rollout.teleop); rows into `out`.");
+      "The teleoperation loop in C++ while the time < end [s]; rows into `out` (see rollout.teleop).");
 }
 
 }  // namespace

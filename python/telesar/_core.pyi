@@ -17,20 +17,38 @@ import numpy.typing
 
 __all__: list[str] = [
     "ArmModel",
+    "CanHost",
     "FAULTS",
     "ImpedanceController",
     "ImpedanceStep",
     "Link",
+    "MASTER_PACKET_SIZE",
+    "MASTER_REJECTS",
     "MAX_DOF",
+    "MasterReceiver",
     "MujocoRollout",
+    "PaperMapping",
     "PushingHand",
     "Redundancy",
     "SafetyLimits",
     "SafetySupervisor",
     "SensorModel",
+    "SwivelEstimator",
+    "SwivelGeometry",
+    "SwivelMapping",
+    "TeleopTick",
+    "TrackingFilter",
     "WristSensor",
+    "YawMapping",
+    "elbow_on_circle",
+    "encode_master_packet",
+    "minimum_jerk",
+    "open_socketcan",
     "read_arm_file",
     "rotation_vector",
+    "run_teleop",
+    "slerp_blend",
+    "swivel_angle",
 ]
 
 class Link:
@@ -611,6 +629,114 @@ class SafetySupervisor:
         check() calls since construction.
         """
 
+class CanHost:
+    """
+    The real-time CAN host (C++): one tick = drain, decode, controller, supervisor,
+    RPDO1s, heartbeat, SYNC. Built by telesar.hw.cpp_host.CppHost.
+    """
+    def __init__(
+        self,
+        ports: collections.abc.Sequence[tuple[typing.SupportsInt | typing.SupportsIndex, bool]],
+        drives: collections.abc.Sequence[
+            tuple[
+                typing.SupportsInt | typing.SupportsIndex,
+                typing.SupportsInt | typing.SupportsIndex,
+                typing.SupportsFloat | typing.SupportsIndex,
+                typing.SupportsFloat | typing.SupportsIndex,
+                typing.SupportsFloat | typing.SupportsIndex,
+                typing.SupportsFloat | typing.SupportsIndex,
+            ]
+        ],
+        ft: tuple[
+            typing.SupportsInt | typing.SupportsIndex,
+            typing.SupportsInt | typing.SupportsIndex,
+            typing.SupportsInt | typing.SupportsIndex,
+            typing.SupportsFloat | typing.SupportsIndex,
+            typing.SupportsFloat | typing.SupportsIndex,
+            bool,
+        ]
+        | None,
+        host_node_id: typing.SupportsInt | typing.SupportsIndex,
+        heartbeat_every: typing.SupportsInt | typing.SupportsIndex,
+        heartbeat_lost_ticks: typing.SupportsInt | typing.SupportsIndex,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        first_cycle: typing.SupportsInt | typing.SupportsIndex,
+        ring_capacity: typing.SupportsInt | typing.SupportsIndex,
+        arm: ArmModel,
+        supervisor: SafetySupervisor,
+        controller: ImpedanceController,
+        sensor: WristSensor,
+        damping: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None:
+        """
+        ports: [(fd, fd_frames)]; drives: [(port, node_id, rad_per_count, rad_s_per_unit,
+        nm_per_mille,
+        zero_offset [rad])] in joint order; ft: (port, force_id, torque_id, N per count, N m per
+        count,
+        big_endian) or None; supervisor: its limits are used; controller: an ImpedanceController
+        (copied,
+        with a wrist sensor) or None for gravity compensation with sensor and damping [N m s/rad].
+        """
+    def drives(self) -> list:
+        """
+        Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.
+        """
+    def pop_records(self) -> dict:
+        """
+        Every record since the last call, as columns {name: array}.
+        """
+    def post(
+        self,
+        x0: typing.Any = None,
+        xd0: typing.Any = None,
+        xdd0: typing.Any = None,
+        q_joint0: typing.Any = None,
+        qd_joint0: typing.Any = None,
+        gains: dict = {},
+        stop: bool = False,
+    ) -> None:
+        """
+        Posts to the loop (applied at the next tick): target pose x0 (4, 4), twist xd0 (6,) [m/s;
+        rad/s],
+        acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},
+        stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.
+        """
+    def set_reference(self, tau: typing.Any) -> None:
+        """
+        The torque (dof,) [N m] the supervisor's rate limit starts from (not while running).
+        """
+    def start(
+        self,
+        rate_hz: typing.SupportsFloat | typing.SupportsIndex,
+        priority: typing.SupportsInt | typing.SupportsIndex = 0,
+        cpu: typing.SupportsInt | typing.SupportsIndex = -1,
+        lock_memory: bool = False,
+    ) -> None: ...
+    def stats(self) -> dict: ...
+    def stop(self) -> None: ...
+    def tick(self) -> None:
+        """
+        One cycle now (lockstep; the GIL is released). RuntimeError while the thread runs.
+        """
+    @property
+    def braked(self) -> bool: ...
+    @property
+    def cycle(self) -> int: ...
+    @property
+    def impedance(self) -> bool: ...
+    @property
+    def latched_bits(self) -> int: ...
+    @property
+    def realtime(self) -> dict:
+        """
+        What the last start() asked and got: {priority|cpu|lock_memory: {asked, granted,
+        value, error}}.
+        """
+    @property
+    def running(self) -> bool: ...
+    @property
+    def state(self) -> str: ...
+
 class PushingHand:
     """
     A simulated hand: pushes the tool, holds it, lets go (Fig. 4).
@@ -722,6 +848,276 @@ class MujocoRollout:
     @property
     def time(self) -> float: ...
 
+class MasterReceiver:
+    """
+    Decodes and checks the master's UDP packets (no socket).
+    """
+    def __init__(
+        self,
+        workspace_radius: typing.SupportsFloat | typing.SupportsIndex = 1.0,
+        max_jump: typing.SupportsFloat | typing.SupportsIndex = 0.5,
+        max_speed: typing.SupportsFloat | typing.SupportsIndex = 3.0,
+        resync_after: typing.SupportsInt | typing.SupportsIndex = 5,
+        max_per_poll: typing.SupportsInt | typing.SupportsIndex = 16,
+    ) -> None: ...
+    def consider(self, packet: bytes, now: typing.SupportsFloat | typing.SupportsIndex) -> bool:
+        """
+        One datagram received at now [s]; True if accepted.
+        """
+    def poll(
+        self,
+        fd: typing.SupportsInt | typing.SupportsIndex,
+        now: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> int:
+        """
+        Reads at most max_per_poll datagrams from a non-blocking socket.
+        """
+    def stale(
+        self,
+        now: typing.SupportsFloat | typing.SupportsIndex,
+        stale_after: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> bool: ...
+    @property
+    def accepted(self) -> int: ...
+    @property
+    def latest(self) -> typing.Any: ...
+    @property
+    def max_per_poll(self) -> int: ...
+    @property
+    def rejected(self) -> dict: ...
+    @property
+    def resyncs(self) -> int: ...
+
+class SwivelGeometry:
+    """
+    An arm's hand, elbow and wrist models for the swivel angle.
+    """
+    def __init__(self, hand: ArmModel, elbow: ArmModel, wrist: ArmModel) -> None: ...
+    def points(
+        self, q: typing.Any
+    ) -> tuple[
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+    ]:
+        """
+        Shoulder, elbow and wrist centres (3,) [m] at q (dof,) [rad].
+        """
+    def solve_ik(
+        self,
+        X_target: typing.Any,
+        psi: typing.SupportsFloat | typing.SupportsIndex,
+        q0: typing.Any,
+        tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10,
+        iterations: typing.SupportsInt | typing.SupportsIndex = 30,
+    ) -> tuple[numpy.typing.NDArray[numpy.float64], bool]:
+        """
+        (q (dof,) [rad], converged): the hand at X_target (4, 4), swivel psi [rad].
+        """
+    def swivel(self, q: typing.Any) -> float:
+        """
+        psi [rad] at q (dof,) [rad].
+        """
+    def swivel_gradient(
+        self, q: typing.Any, h: typing.SupportsFloat | typing.SupportsIndex = 1e-07
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        d psi / dq (dof,) at q (dof,) [rad].
+        """
+    def wrist_from_hand(self, X_hand: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m] the wrist centre of a hand pose (4, 4).
+        """
+    @property
+    def dof(self) -> int: ...
+    @property
+    def forearm_length(self) -> float: ...
+    @property
+    def shoulder(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def upper_arm_length(self) -> float: ...
+    @property
+    def wrist_in_hand(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class SwivelEstimator:
+    """
+    The operator's swivel from the upper-arm accelerometer.
+    """
+
+    GRAVITY: typing.ClassVar[float] = 9.81
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        min_sensitivity: typing.SupportsFloat | typing.SupportsIndex = 0.15,
+        full_sensitivity: typing.SupportsFloat | typing.SupportsIndex = 0.35,
+        accel_tolerance: typing.SupportsFloat | typing.SupportsIndex = 1.5,
+        filter_hz: typing.SupportsFloat | typing.SupportsIndex = 8.0,
+        psi0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> None: ...
+    def predicted(
+        self, X_hand: typing.Any, psi: typing.SupportsFloat | typing.SupportsIndex
+    ) -> typing.Any:
+        """
+        Unit (3,) direction of -g in the upper-arm frame; None if undefined.
+        """
+    def update(
+        self, X_hand: typing.Any, f_S: typing.Any, dt: typing.SupportsFloat | typing.SupportsIndex
+    ) -> tuple:
+        """
+        (psi [rad], weight, observable) after one update.
+        """
+    @property
+    def psi(self) -> float: ...
+    @property
+    def raw(self) -> float: ...
+
+class YawMapping:
+    """
+    Operator's swivel -> the slave's shoulder-yaw target.
+    """
+    def yaw(
+        self, psi: typing.SupportsFloat | typing.SupportsIndex, X_target: typing.Any, q: typing.Any
+    ) -> float:
+        """
+        Shoulder-yaw target [rad].
+        """
+
+class PaperMapping(YawMapping):
+    """
+    The paper's one-to-one swivel -> yaw mapping.
+    """
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        joint: typing.SupportsInt | typing.SupportsIndex,
+        q_ref: typing.Any,
+        psi_ref: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> None: ...
+    @property
+    def psi_ref(self) -> float: ...
+    @property
+    def q_ref(self) -> float: ...
+    @property
+    def sign(self) -> float: ...
+
+class SwivelMapping(YawMapping):
+    """
+    The slave's swivel set to the operator's (IK, limits).
+    """
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        joint: typing.SupportsInt | typing.SupportsIndex,
+        limit_margin: typing.SupportsFloat | typing.SupportsIndex = 0.05,
+        bisections: typing.SupportsInt | typing.SupportsIndex = 8,
+        ik_iterations: typing.SupportsInt | typing.SupportsIndex = 30,
+        tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10,
+    ) -> None: ...
+    @property
+    def clamped(self) -> bool: ...
+    @property
+    def lower(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def solution(self) -> typing.Any: ...
+    @property
+    def upper(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class TrackingFilter:
+    """
+    Critically damped second-order tracking filter (1 to 6 channels).
+    """
+    def __init__(
+        self,
+        value: typing.Any,
+        hz: typing.SupportsFloat | typing.SupportsIndex,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None: ...
+    def update(self, target: typing.Any) -> None: ...
+    @property
+    def acceleration(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def rate(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def value(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def w(self) -> float: ...
+
+class TeleopTick:
+    """
+    The slave side of one teleoperation tick (telesar/teleop.hpp).
+    """
+    def __init__(
+        self,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        engage_time: typing.SupportsFloat | typing.SupportsIndex,
+        feedforward_hz: typing.SupportsFloat | typing.SupportsIndex,
+        yaw_filter_hz: typing.SupportsFloat | typing.SupportsIndex,
+        sensor_period: typing.SupportsFloat | typing.SupportsIndex,
+        X_start: typing.Any,
+        yaw_start: typing.SupportsFloat | typing.SupportsIndex,
+        X_operator_master: typing.Any,
+        master_scale: typing.SupportsFloat | typing.SupportsIndex,
+        estimator: SwivelEstimator,
+        mapping: YawMapping,
+    ) -> None: ...
+    def sensor_due(self, t: typing.SupportsFloat | typing.SupportsIndex) -> bool:
+        """
+        True if the tick at t [s] reads the sensor.
+        """
+    def tick(
+        self,
+        t: typing.SupportsFloat | typing.SupportsIndex,
+        X_M: typing.Any,
+        f_S: typing.Any,
+        q_measured: typing.Any,
+    ) -> tuple[
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+        numpy.typing.NDArray[numpy.float64],
+        float,
+        float,
+        float,
+        bool,
+    ]:
+        """
+        (x0 (4, 4), xd0 (6,), xdd0 (6,), yaw [rad], yaw rate [rad/s], estimated psi [rad], sensed).
+        """
+
+def elbow_on_circle(
+    S: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"],
+    W: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"],
+    psi: typing.SupportsFloat | typing.SupportsIndex,
+    l_upper: typing.SupportsFloat | typing.SupportsIndex,
+    l_fore: typing.SupportsFloat | typing.SupportsIndex,
+) -> typing.Any:
+    """
+    Elbow (3,) [m] at swivel psi [rad]; None where psi is undefined.
+    """
+
+def encode_master_packet(
+    seq: typing.SupportsInt | typing.SupportsIndex,
+    timestamp: typing.SupportsFloat | typing.SupportsIndex,
+    position: typing.Any,
+    quaternion: typing.Any,
+    elbow_accel: typing.Any,
+) -> bytes:
+    """
+    One 104-byte packet: position (3,) [m], quaternion (4,) (w, x, y, z), elbow_accel (3,) [m/s^2].
+    """
+
+def minimum_jerk(s: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    10 s^3 - 15 s^4 + 6 s^5 for s clipped to [0, 1].
+    """
+
+def open_socketcan(ifname: str, fd_frames: bool = False) -> int:
+    """
+    A raw SocketCAN socket bound to ifname (non-blocking, error frames on); returns the fd.
+    RuntimeError saying which call failed (e.g. no AF_CAN in the kernel).
+    """
+
 def read_arm_file(
     path: str,
 ) -> tuple[
@@ -737,6 +1133,38 @@ def read_arm_file(
 def rotation_vector(R: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """
     Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).
+    """
+
+def run_teleop(
+    rollout: MujocoRollout,
+    controller: ImpedanceController,
+    teleop: TeleopTick,
+    slave: SwivelGeometry,
+    site_xmat: typing.Any,
+    end: typing.SupportsFloat | typing.SupportsIndex,
+    q0: typing.Any,
+    X_M: typing.Any,
+    f_S: typing.Any,
+    out: dict,
+) -> dict:
+    """
+    The teleoperation loop in C++ while the time < end [s]; rows into `out` (see rollout.teleop).
+    """
+
+def slerp_blend(
+    X_a: typing.Any, X_b: typing.Any, s: typing.SupportsFloat | typing.SupportsIndex
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Pose (4, 4) s of the way from X_a to X_b (position linear, rotation geodesic).
+    """
+
+def swivel_angle(
+    S: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"],
+    E: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"],
+    W: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"],
+) -> tuple[float, float]:
+    """
+    (psi [rad], sin of the shoulder-wrist axis's angle to the vertical) of S, E, W (3,) [m].
     """
 
 FAULTS: dict = {
@@ -758,4 +1186,15 @@ FAULTS: dict = {
     "torque_clamped": 65536,
     "torque_rate_limited": 131072,
 }
+MASTER_PACKET_SIZE: int = 104
+MASTER_REJECTS: tuple = (
+    "malformed",
+    "corrupt",
+    "invalid",
+    "outside",
+    "duplicate",
+    "out_of_order",
+    "jump",
+    "speed",
+)
 MAX_DOF: int = 16
