@@ -43,12 +43,12 @@ void require_bounded(const Matrix3d& G, const char* name) {
 void require_invertible_mass(const Matrix3d& M, const char* name) {
   const Vector3d lambda = eigenvalues(M);  // ascending
   const double smallest = lambda[0], largest = lambda[2];
+  const bool small = !(smallest >= kMinMassEigenvalue), ill = !(largest <= kMaxMassCondition * smallest);
+  if (!small && !ill) return;  // the message is built only on failure: a tick may set gains
   const std::string rule = std::string(name) + " must be symmetric positive definite with eigenvalues >= " +
                            num(kMinMassEigenvalue) + " and condition number <= " + num(kMaxMassCondition);
-  if (!(smallest >= kMinMassEigenvalue))
-    throw std::invalid_argument(rule + " (smallest eigenvalue " + num(smallest) + ")");
-  if (!(largest <= kMaxMassCondition * smallest))
-    throw std::invalid_argument(rule + " (condition number " + num(largest / smallest) + ")");
+  throw std::invalid_argument(small ? rule + " (smallest eigenvalue " + num(smallest) + ")"
+                                    : rule + " (condition number " + num(largest / smallest) + ")");
 }
 
 }  // namespace

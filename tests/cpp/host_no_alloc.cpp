@@ -67,15 +67,16 @@ int main() {
     ImpedanceController controller(model, Redundancy::kJointPd, 2);
     controller.set_wrist_sensor(sensor);
     CanHost host = kind == 0 ? CanHost(c, model, sensor, 1.0, limits) : CanHost(c, controller, limits);
-    // A gains change is applied by ImpedanceController::set_gains, which allocates (the
-    // strings of its error messages are built eagerly): counted apart, before the ticks.
+    // A gains change, applied at the first tick's boundary (ImpedanceController::set_gains).
     host.staged().gains.Kd *= 2.0;
     host.staged().gains_version = 1;
     host.post();
     const long before_gains = telesar_bench::allocations();
     host.tick();
     echo(sv[1], 7);
-    std::printf("kind=%d gains_tick_allocations=%ld\n", kind, telesar_bench::allocations() - before_gains);
+    const long gains_tick = telesar_bench::allocations() - before_gains;
+    std::printf("kind=%d gains_tick_allocations=%ld\n", kind, gains_tick);
+    total += gains_tick;
     const long before = telesar_bench::allocations();
     for (int k = 1; k < 1000; ++k) {
       host.tick();

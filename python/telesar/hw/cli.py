@@ -154,8 +154,9 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
                     # Engagement: a minimum-jerk blend from the slave's pose to the master's.
                     s = float(minimum_jerk(np.array(k * arm.dt / ENGAGE_TIME)))
                     X0 = _slerp_blend(X_start, _master_pose(arm, sample), s)
-                    if k % elbow_every == 0:
-                        wish = elbow(sample, X0, loop.last_reading or reading, elbow_every * arm.dt)
+                    last = loop.last_reading or reading
+                    if k % elbow_every == 0 and np.all(np.isfinite(last.q)):
+                        wish = elbow(sample, X0, last, elbow_every * arm.dt)
                         yaw = (1 - s) * yaw_start + s * wish
             loop.tick(X0, q_joint0=yaw, external=tuple(sorted(external)))
             reported = _report(supervisor, arm, reported)
