@@ -36,7 +36,8 @@ target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
 target_sources(telesar_core PRIVATE cpp/src/swivel.cpp cpp/src/swivel_ik.cpp cpp/src/swivel_estimator.cpp
   cpp/src/swivel_mapping.cpp cpp/src/teleop.cpp)
 # The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
-target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp)
+target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp
+  cpp/src/host/host_teleop.cpp)
 
 # The Python module telesar._core.
 find_package(pybind11 CONFIG REQUIRED)

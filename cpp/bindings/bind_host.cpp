@@ -11,6 +11,7 @@
 #include "arm.hpp"
 #include "convert.hpp"
 #include "telesar/host/can_host.hpp"
+#include "telesar/host/host_teleop.hpp"
 #include "telesar/so3.hpp"
 
 namespace py = pybind11;
@@ -144,6 +145,52 @@ void bind_host(py::module_& m) {
            py::arg("rate_hz"), py::arg("priority") = 0, py::arg("cpu") = -1, py::arg("lock_memory") = false,
            py::call_guard<py::gil_scoped_release>())
       .def("stop", [](PyHost& h) { h.host->stop(); }, py::call_guard<py::gil_scoped_release>())
+      .def(
+          "enable_teleop",
+          [](PyHost& h, int udp_fd, double stale_after, double grace, const py::handle& X_world_master,
+             double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
+             const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
+             const telesar::YawMapping* mapping, const py::dict& limits) {
+            not_running(h, "enable_teleop");
+            telesar::TeleopSettings s;
+            s.dt = h.host->config().dt, s.engage_time = engage_time, s.feedforward_hz = feedforward_hz;
+            s.yaw_filter_hz = yaw_filter_hz, s.sensor_period = sensor_period;
+            s.X_start = cv::pose(X_start, "X_start"), s.yaw_start = yaw_start;
+            const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
+            s.X_operator_master = telesar::Pose{X_wm.R.transpose(), -(X_wm.R.transpose() * X_wm.p)};
+            telesar::MasterLimits l;
+            for (const auto& [key, value] : limits) {
+              const std::string k = py::str(key);
+              if (k == "workspace_radius") l.workspace_radius = value.cast<double>();
+              else if (k == "max_jump") l.max_jump = value.cast<double>();
+              else if (k == "max_speed") l.max_speed = value.cast<double>();
+              else if (k == "resync_after") l.resync_after = value.cast<int>();
+              else if (k == "max_per_poll") l.max_per_poll = value.cast<int>();
+              else throw py::value_error("unknown master limit '" + k + "'");
+            }
+            h.host->enable_teleop(std::make_unique<telesar::host::HostTeleop>(udp_fd, l, stale_after, grace, X_wm, s,
+                                                                              estimator, mapping));
+          },
+          py::arg("udp_fd"), py::arg("stale_after"), py::arg("grace"), py::arg("X_world_master"),
+          py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"), py::arg("sensor_period"),
+          py::arg("X_start"), py::arg("yaw_start"), py::arg("estimator"), py::arg("mapping").none(true),
+          py::arg("limits") = py::dict(),
+          "Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking socket)\n"
+          "and sets the target through the C++ teleop tick (impedance control only).")
+      .def_property_readonly("master", [](const PyHost& h) -> py::object {
+        const telesar::host::HostTeleop* t = h.host->teleop();
+        if (!t) return py::none();
+        not_running(h, "master");
+        py::dict rejected;
+        for (int k = 0; k < telesar::kMasterRejectCount; ++k)
+          if (t->master().rejected()[static_cast<std::size_t>(k)])
+            rejected[telesar::kMasterRejectNames[k]] = t->master().rejected()[static_cast<std::size_t>(k)];
+        py::dict d;
+        d["accepted"] = t->master().accepted();
+        d["resyncs"] = t->master().resyncs();
+        d["rejected"] = rejected;
+        return std::move(d);
+      })
       .def(
           "set_reference",
           [](PyHost& h, const py::handle& tau) {

@@ -12,16 +12,11 @@ namespace cv = telesar::py_convert;
 using telesar::MasterLimits;
 using telesar::MasterReceiver;
 
-namespace {
-
-const char* const kRejectNames[telesar::kMasterRejectCount] = {
-    "malformed", "corrupt", "invalid", "outside", "duplicate", "out_of_order", "jump", "speed"};
-
-}  // namespace
+using telesar::kMasterRejectNames;
 
 void bind_master(py::module_& m) {
   py::list names;
-  for (const char* n : kRejectNames) names.append(n);
+  for (const char* n : kMasterRejectNames) names.append(n);
   m.attr("MASTER_REJECTS") = py::tuple(names);
   m.attr("MASTER_PACKET_SIZE") = telesar::kMasterPacketSize;
 
@@ -76,7 +71,7 @@ void bind_master(py::module_& m) {
                                py::dict d;
                                for (int k = 0; k < telesar::kMasterRejectCount; ++k)
                                  if (r.rejected()[static_cast<std::size_t>(k)])
-                                   d[kRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
+                                   d[kMasterRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
                                return d;
                              })
       .def_property_readonly("latest", [](const MasterReceiver& r) -> py::object {

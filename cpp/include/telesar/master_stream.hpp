@@ -29,6 +29,8 @@ enum MasterReject : int {
   kSpeed,           // faster than max_speed by the sender's timestamps
   kMasterRejectCount
 };
+inline constexpr const char* kMasterRejectNames[kMasterRejectCount] = {
+    "malformed", "corrupt", "invalid", "outside", "duplicate", "out_of_order", "jump", "speed"};
 
 struct MasterSample {
   std::uint32_t seq = 0;

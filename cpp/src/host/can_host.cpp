@@ -109,6 +109,13 @@ void CanHost::set_reference(const VectorXq& tau) {
   supervisor_.set_reference(tau);
 }
 
+void CanHost::enable_teleop(std::unique_ptr<HostTeleop> teleop) {
+  if (running()) throw std::runtime_error("CanHost.enable_teleop: the loop thread is running; stop() it first");
+  if (!impedance_) throw std::invalid_argument("CanHost.enable_teleop: teleoperation needs impedance control");
+  teleop_ = std::move(teleop);
+  teleop_ticks_ = 0;
+}
+
 void CanHost::post() {
   mailbox_.back() = staged_;
   mailbox_.publish();
@@ -147,7 +154,12 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   ft_age_ = ft_fresh_[0] && ft_fresh_[1] ? 0 : ft_age_ + 1;
   sensor_age_ = config_.ft.port >= 0 ? ft_age_ : -1;
   if (lateness > supervisor_.limits().overrun_time) ++overruns_;
-  const std::uint32_t external = bus_faults() | loop_faults | (stop_requested_ ? kStopRequested : 0u);
+  // Teleoperation: the master's stream sets the target.
+  std::uint32_t teleop_faults = 0;
+  if (teleop_)
+    teleop_faults = teleop_->step(t, static_cast<double>(teleop_ticks_++) * config_.dt, q_, target_, has_target_);
+  const std::uint32_t external =
+      bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
   const VectorXq& tau = supervisor_.check(q_, qd_, command_, f_ext_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.

@@ -29,6 +29,7 @@
 
 #include "telesar/host/can_port.hpp"
 #include "telesar/host/host_config.hpp"
+#include "telesar/host/host_teleop.hpp"
 #include "telesar/host/mailbox.hpp"
 #include "telesar/host/record_ring.hpp"
 #include "telesar/impedance.hpp"
@@ -106,6 +107,11 @@ class CanHost {
   // The gravity/impedance kind and the controller for validation (caller's thread only).
   bool impedance() const { return impedance_; }
 
+  // Teleoperation: each tick reads the master's stream and sets the impedance target
+  // (HostTeleop) instead of the mailbox's. Impedance control only; not while running.
+  void enable_teleop(std::unique_ptr<HostTeleop> teleop);
+  const HostTeleop* teleop() const { return teleop_.get(); }  // safe only while not running
+
   RecordRing& ring() { return ring_; }
   HostStats stats() const;
   const RealtimeReport& realtime() const { return realtime_; }
@@ -158,6 +164,10 @@ class CanHost {
   std::int64_t cycle_ = 0, enabled_at_ = 0, ticks_ = 0, unexpected_ = 0, malformed_ = 0, overruns_ = 0, gains_refused_ = 0;
   bool enabled_ = true, braked_ = false, stop_requested_ = false;
   std::array<Frame, 64> rx_buf_{};
+
+  // Teleoperation (optional).
+  std::unique_ptr<HostTeleop> teleop_;
+  std::int64_t teleop_ticks_ = 0;
 
   // Commands.
   HostCommand staged_;          // the writer's copy
