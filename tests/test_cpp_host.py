@@ -244,16 +244,12 @@ def test_open_socketcan_is_refused_clearly_here():
     print(error.value)
 
 
-CORE = ("model", "kinematics", "jacobian", "rnea", "crba", "damped_inverse", "wrist_sensor",
-        "momentum_observer", "impedance", "safety")  # fmt: skip
-
-
 @pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
 def test_tick_does_not_allocate(tmp_path):
     root = Path(__file__).resolve().parents[1]
     prefix = subprocess.run([sys.executable, "-m", "cmeel", "cmake"], capture_output=True,
                             text=True, check=True).stdout.strip()  # fmt: skip
-    sources = [root / "cpp" / "src" / f"{name}.cpp" for name in CORE]
+    sources = sorted((root / "cpp" / "src").glob("*.cpp"))  # the core, as telesar_core
     sources += sorted((root / "cpp" / "src" / "host").glob("*.cpp"))
     exe = tmp_path / "host_no_alloc"
     subprocess.run(

@@ -93,6 +93,7 @@ py::dict pop_records(CanHost& host) {
   joints("tau_measured", [](const Record& r) { return r.tau_measured; }, n);
   joints("wrench_S", [](const Record& r) { return r.wrench_S; }, 6);
   joints("f_ext", [](const Record& r) { return r.f_ext; }, 6);
+  joints("x0", [](const Record& r) { return r.x0; }, 3);
   column("state", [](const Record& r) { return r.state; });
   column("active", [](const Record& r) { return r.active; });
   column("latched", [](const Record& r) { return r.latched; });

@@ -191,6 +191,7 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
       r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
     }
     for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->f_ext[k] = f_ext_[k];
+    for (int k = 0; k < 3; ++k) r->x0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;
     r->state = static_cast<std::int32_t>(supervisor_.state());
     r->active = supervisor_.active();
     r->latched = supervisor_.latched();

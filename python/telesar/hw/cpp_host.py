@@ -29,7 +29,7 @@ def record_dtype(dof: int) -> np.dtype:
     return np.dtype([
         ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"),
         ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
-        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)),
+        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)), ("x0", "f8", (3,)),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
     ])  # fmt: skip
@@ -150,6 +150,38 @@ class CppHost:
         (sticky: kStopRequested). Everything is validated first (ValueError: nothing posted);
         what is not given keeps its last posted value."""
         self._host.post(x0, xd0, xdd0, q_joint0, qd_joint0, gains, stop)
+
+    def enable_teleop(
+        self,
+        receiver,
+        X_world_master: np.ndarray,
+        X_start: np.ndarray,
+        yaw_start: float,
+        estimator,
+        mapping,
+        sensor_period: float,
+        grace: float,
+    ) -> None:
+        """Teleoperation in the loop (impedance only): each tick reads the master's stream
+        on ``receiver``'s socket (a :class:`telesar.hw.master_stream.MasterReceiver`, which
+        Python then no longer polls; its limits and stale time) and runs the C++ teleop
+        tick: X_world_master (4, 4) the master frame in the slave's world, X_start (4, 4) the
+        tool's pose and yaw_start [rad] the shoulder yaw at the start, ``estimator`` and
+        ``mapping`` (telesar.teleop SwivelEstimator / SwivelMapping or PaperMapping, or None),
+        the elbow sensor's period [s], and ``grace`` [s] before a silent stream is a fault."""
+        from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+
+        self._host.enable_teleop(
+            receiver._socket.fileno(), receiver.stale_after, grace, X_world_master,
+            ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ, sensor_period, X_start, yaw_start,
+            estimator.core, None if mapping is None else mapping.core, receiver.limits,
+        )  # fmt: skip
+
+    @property
+    def master(self) -> dict | None:
+        """The loop's master stream counts {accepted, resyncs, rejected} (teleop; not while
+        the thread runs)."""
+        return self._host.master
 
     # Loop -> Python.
     def records(self) -> np.ndarray:

@@ -105,6 +105,7 @@ class MasterReceiver:
         if not (np.isfinite(stale_after) and stale_after > 0):
             raise ValueError(f"stale_after must be finite and > 0, got {stale_after}")
         self._core = _core.MasterReceiver(**limits)
+        self.limits = dict(limits)  # what the C++ host's own receiver is given (HostTeleop)
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._socket.bind(address)

@@ -38,29 +38,89 @@ def simulated(config: RobotConfig, plant: MujocoArm, mode: str = "lockstep"):
 
 
 @contextlib.contextmanager
+def simulated_sockets(config: RobotConfig, plant: MujocoArm, mode: str = "lockstep"):
+    """Yields (CanArm, drives, fds): simulated drives over socketpairs carrying struct
+    can_frame (the C++ host's transport; fds: the host's ends by bus), the CanArm on them
+    not yet enabled. Lockstep: ``drives`` is a SocketDrives that answers each frame the
+    CanArm sends, and that the caller serves between the C++ host's ticks; wallclock: a
+    DriveProcess serving them on the wall clock in a process of its own."""
+    import socket
+
+    from telesar.hw.drive_process import DriveProcess
+    from telesar.hw.drive_sim import DriveNetwork, SocketDrives
+    from telesar.hw.fdbus import FdBus
+
+    if mode not in ("lockstep", "wallclock"):
+        raise ValueError(f"mode must be 'lockstep' or 'wallclock', got {mode!r}")
+    pairs = {n: socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET) for n in config.buses}
+    ends = {n: p[1].fileno() for n, p in pairs.items()}
+    try:
+        if mode == "lockstep":
+            drives = SocketDrives(DriveNetwork(config, plant), ends)
+            buses = {n: FdBus(p[0].fileno(), n, on_send=drives.serve) for n, p in pairs.items()}
+            arm = CanArm(config, plant.arm, plant.wrist_sensor, buses=buses,
+                         clock=lambda: drives.time, feedback_timeout=0.0)  # fmt: skip
+        else:
+            drives = DriveProcess(config, plant, ends).start()
+            buses = {n: FdBus(p[0].fileno(), n) for n, p in pairs.items()}
+            arm = CanArm(config, plant.arm, plant.wrist_sensor, buses=buses)
+        try:
+            yield arm, drives, {n: p[0].fileno() for n, p in pairs.items()}
+        finally:
+            arm.close()
+            if mode == "wallclock":
+                drives.stop()
+    finally:
+        for a, b in pairs.values():
+            a.close()
+            b.close()
+
+
+def bus_fds(arm: CanArm) -> dict[str, int]:
+    """The file descriptors of a CanArm's SocketCAN buses, for the C++ host."""
+    fds = {}
+    for name, bus in arm.buses.items():
+        sock = getattr(bus, "socket", None)
+        if sock is None:
+            raise ValueError(
+                f"bus {name}: the C++ host needs a SocketCAN bus (interface 'socketcan'), this is "
+                f"{type(bus).__name__}: use --host python"
+            )
+        fds[name] = sock.fileno() if hasattr(sock, "fileno") else int(sock)
+    return fds
+
+
+@contextlib.contextmanager
 def open_arm(
     config_path: Path | str,
     sim: str | None = None,
     interface: str | None = None,
     channel: str | None = None,
     profile: str = "ideal",
+    host: str = "python",
 ):
-    """Yields (CanArm enabled, the MuJoCo plant or None, SimulatedArm or None). With ``sim``
-    ("lockstep" or "wallclock") the drives are simulated around a MuJoCo arm at the Fig. 4
-    posture. On the way out the drives are braked, never left with zero torque."""
+    """Yields (CanArm enabled, the MuJoCo plant or None, the simulated drives or None, the
+    buses' descriptors for the C++ host or None). With ``sim`` ("lockstep" or "wallclock")
+    the drives are simulated around a MuJoCo arm at the Fig. 4 posture (over socketpairs
+    for ``host="cpp"``). On the way out the drives are braked, never left with zero torque."""
     plant = MujocoArm(profile)
     config = load_config(config_path, plant.arm)
     with contextlib.ExitStack() as stack:
+        fds = None
         if sim:
             plant.reset(keyframe("fig4"))
-            arm, rig = stack.enter_context(simulated(config, plant, sim))
+            if host == "cpp":
+                arm, rig, fds = stack.enter_context(simulated_sockets(config, plant, sim))
+            else:
+                arm, rig = stack.enter_context(simulated(config, plant, sim))
         else:
             channels = {name: channel for name in config.buses} if channel else None
             arm, rig = CanArm(config, plant.arm, plant.wrist_sensor, interface, channels), None
             stack.callback(arm.close)
+            fds = bus_fds(arm) if host == "cpp" else None
         arm.enable()
         try:
-            yield arm, (plant if sim else None), rig
+            yield arm, (plant if sim else None), rig, fds
         finally:
             with contextlib.suppress(Exception):
                 if arm.enabled:

@@ -23,6 +23,7 @@ struct Record {
   std::array<double, kMaxDof> tau_measured{};  // [N m] the drives' torque actual
   std::array<double, 6> wrench_S{};  // [N; N m] raw wrist reading, sensor axes
   std::array<double, 6> f_ext{};     // [N; N m] external wrench on the tool, world
+  std::array<double, 3> x0{};        // [m] the impedance target's position, world (0 for gravity)
   std::int32_t state = 0;            // supervisor: 0 running, 1 controlled stop, 2 disabled
   std::uint32_t active = 0, latched = 0;  // fault bits (safety.hpp)
   std::int32_t feedback_age = 0, sensor_age = 0;  // [ticks]
