@@ -60,8 +60,11 @@ if(TELESAR_BUILD_BENCHMARKS)
   # The timer floor: a bare periodic loop, the reference of `telesar hw bench`.
   add_executable(telesar_timer_floor cpp/bench/timer_floor.cpp)
   target_link_libraries(telesar_timer_floor PRIVATE pthread)
+  # The C++ host's tick over a socketpair, heap allocations counted (`telesar hw bench`, tests).
+  add_executable(telesar_host_alloc tests/cpp/host_no_alloc.cpp)
+  target_link_libraries(telesar_host_alloc PRIVATE telesar_core pthread)
   if(SKBUILD)
-    install(TARGETS telesar_bench telesar_timer_floor DESTINATION telesar/bin)
+    install(TARGETS telesar_bench telesar_timer_floor telesar_host_alloc DESTINATION telesar/bin)
   endif()
 endif()
 

@@ -7,11 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import socket
 import struct
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -244,20 +242,11 @@ def test_open_socketcan_is_refused_clearly_here():
     print(error.value)
 
 
-@pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
-def test_tick_does_not_allocate(tmp_path):
-    root = Path(__file__).resolve().parents[1]
-    prefix = subprocess.run([sys.executable, "-m", "cmeel", "cmake"], capture_output=True,
-                            text=True, check=True).stdout.strip()  # fmt: skip
-    sources = sorted((root / "cpp" / "src").glob("*.cpp"))  # the core, as telesar_core
-    sources += sorted((root / "cpp" / "src" / "host").glob("*.cpp"))
-    exe = tmp_path / "host_no_alloc"
-    subprocess.run(
-        ["g++", "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pthread",
-         f"-I{root / 'cpp' / 'include'}", f"-I{Path(prefix) / 'include' / 'eigen3'}",
-         str(root / "tests" / "cpp" / "host_no_alloc.cpp"), *map(str, sources), "-o", str(exe)],
-        check=True, capture_output=True, text=True,
-    )  # fmt: skip
+def test_tick_does_not_allocate():
+    """telesar_host_alloc (tests/cpp/host_no_alloc.cpp, built with the wheel): operator new
+    counted over 1000 ticks of each controller and a gains change."""
+    exe = Path(_core.__file__).resolve().parent / "bin" / "telesar_host_alloc"
+    assert exe.exists(), "the wheel is built with TELESAR_BUILD_BENCHMARKS (pyproject.toml)"
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "allocations=0" in run.stdout

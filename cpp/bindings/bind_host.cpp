@@ -198,6 +198,13 @@ void bind_host(py::module_& m) {
             h.host->set_reference(cv::vector<telesar::VectorXq>(tau, h.host->dof(), "tau"));
           },
           py::arg("tau"), "The torque (dof,) [N m] the supervisor's rate limit starts from (not while running).")
+      .def(
+          "seed",
+          [](PyHost& h, const py::handle& q, const py::handle& qd) {
+            h.host->seed(cv::vector<telesar::VectorXq>(q, h.host->dof(), "q"),
+                         cv::vector<telesar::VectorXq>(qd, h.host->dof(), "qd"));
+          },
+          py::arg("q"), py::arg("qd"), "The joint state measured before the host took over.")
       .def_property_readonly("running", [](const PyHost& h) { return h.host->running(); })
       .def_property_readonly("impedance", [](const PyHost& h) { return h.host->impedance(); })
       .def(

@@ -109,6 +109,14 @@ void CanHost::set_reference(const VectorXq& tau) {
   supervisor_.set_reference(tau);
 }
 
+void CanHost::seed(const VectorXq& q, const VectorXq& qd) {
+  if (running()) throw std::runtime_error("CanHost.seed: the loop thread is running; stop() it first");
+  if (q.size() != dof_ || qd.size() != dof_ || !q.allFinite() || !qd.allFinite())
+    throw std::invalid_argument("seed: q and qd must be finite with dof entries");
+  q_ = q;
+  qd_ = qd;
+}
+
 void CanHost::enable_teleop(std::unique_ptr<HostTeleop> teleop) {
   if (running()) throw std::runtime_error("CanHost.enable_teleop: the loop thread is running; stop() it first");
   if (!impedance_) throw std::invalid_argument("CanHost.enable_teleop: teleoperation needs impedance control");

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 
 import numpy as np
@@ -59,6 +60,16 @@ def add_parser(commands) -> None:
             help="simulated drives: lockstep (simulated time, repeatable; the default) or "
             "wallclock (a thread on virtual buses, for timing work)",
         )
+        p.add_argument(
+            "--host",
+            choices=("cpp", "python"),
+            default="cpp",
+            help="the control loop: cpp (the C++ host: SocketCAN or --sim; the default) or "
+            "python (python-can: any interface, at the rates a Python loop holds)",
+        )
+        p.add_argument("--priority", type=int, default=0, help="SCHED_FIFO priority (C++ host)")
+        p.add_argument("--cpu", type=int, default=-1, help="CPU to pin the C++ loop to")
+        p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
         p.add_argument("--log", help="CSV run log to write")
         p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
         if name == "impedance":
@@ -83,9 +94,13 @@ def run(args: argparse.Namespace, drill=None) -> int:
     with contextlib.ExitStack() as stack:
         if stream[0] is not None:
             stack.callback(stream[0].close)
-        arm, _plant, rig = stack.enter_context(
-            open_arm(args.config, args.sim, args.interface, args.channel)
+        host = "python" if args.hw_command == "check" else args.host
+        arm, _plant, rig, fds = stack.enter_context(
+            open_arm(args.config, args.sim, args.interface, args.channel, host=host,
+                     enable=host != "cpp", drives_cpu=_other_cpu(args))  # fmt: skip
         )
+        if host == "cpp":
+            return _control_cpp(args, arm, rig, fds, stream, drill)
         reading = arm.read()
         if args.hw_command == "check":
             return _check(arm, reading)
@@ -115,6 +130,42 @@ def _controller(args, arm):
     gains = {k: getattr(args, k, d) for k, d in (("Md", 1.5), ("Bd", 30.0), ("Kd", 300.0))}
     controller.set_impedance(**gains)
     return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
+
+
+def _other_cpu(args) -> int:
+    """With --sim wallclock and the C++ loop pinned (--cpu), the simulated drives get another."""
+    if args.sim != "wallclock" or getattr(args, "cpu", -1) < 0 or os.cpu_count() < 2:
+        return -1
+    return 0 if args.cpu != 0 else 1
+
+
+def _control_cpp(args, arm, rig, fds, stream, drill) -> int:
+    from telesar.hw.run_cpp import control_cpp, lock_memory
+
+    controller, gains = _controller(args, arm)
+    log = _open_log(args, arm.arm, arm.config, gains)
+    receiver, sender = stream
+    teleop = None
+    if receiver is not None:
+        from telesar.teleop.elbow_sensor import SwivelEstimator
+        from telesar.teleop.mapping import SwivelMapping, slave_geometry
+        from telesar.teleop.operator import operator_geometry
+
+        X_world_master = np.eye(4)
+        X_world_master[:3, 3] = arm.arm.link_poses(np.zeros(arm.arm.dof))[0, :3, 3]
+        teleop = {
+            "X_world_master": X_world_master,
+            "estimator": SwivelEstimator(operator_geometry()),
+            "mapping": SwivelMapping(slave_geometry()),
+            "sensor_period": ELBOW_PERIOD,
+            "grace": MASTER_GRACE,
+        }
+    if args.lock_memory:  # before enabling: locking a process's pages takes a while
+        print(f"real time: lock_memory {lock_memory()}")
+    # Enabled last: from the first cycle the drives' watchdogs expect the host every tick.
+    arm.enable()
+    arm.read()
+    return control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill)
 
 
 def _control(args, arm, rig, stream, elbow, drill) -> int:

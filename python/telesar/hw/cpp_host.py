@@ -29,7 +29,8 @@ def record_dtype(dof: int) -> np.dtype:
     return np.dtype([
         ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"),
         ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
-        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)), ("x0", "f8", (3,)),
+        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)),
+        ("x0", "f8", (3,)),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
     ])  # fmt: skip
@@ -98,6 +99,7 @@ class CppHost:
             controller=impedance if controller == "impedance" else None,
             sensor=arm.wrist_sensor, damping=damping,
         )  # fmt: skip
+        self._host.seed(arm.q, arm.qd)  # the CanArm's last reading: the first tick's state
 
     # The loop.
     def tick(self) -> None:

@@ -19,10 +19,21 @@ from telesar.hw.config import RobotConfig
 from telesar.sim.plant import MujocoArm
 
 
-def _serve(config: RobotConfig, plant: MujocoArm, fds: dict[str, int], stop_fd: int) -> None:
+def _serve(
+    config: RobotConfig, plant: MujocoArm, fds: dict[str, int], stop_fd: int, priority: int,
+    cpu: int,
+) -> None:  # fmt: skip
     from telesar.hw.drive_sim import DriveNetwork, SocketDrives
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops us (Ctrl-C is its own)
+    # Real drives do not share the host's CPU: the simulated ones may ask for their own.
+    if cpu >= 0:
+        os.sched_setaffinity(0, {cpu})
+    if priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except PermissionError:
+            pass  # the drives then run at normal priority: their timing is noisier
     epoch = time.monotonic()
     network = DriveNetwork(config, plant, clock=lambda: time.monotonic() - epoch)
     drives = SocketDrives(network, fds)
@@ -45,14 +56,17 @@ def _serve(config: RobotConfig, plant: MujocoArm, fds: dict[str, int], stop_fd: 
 
 
 class DriveProcess:
-    """Starts :func:`_serve` in a forked process on ``fds`` (the drives' ends); ``stop()``."""
+    """Starts :func:`_serve` in a forked process on ``fds`` (the drives' ends), optionally
+    at SCHED_FIFO ``priority`` and pinned to ``cpu``; ``stop()``."""
 
-    def __init__(self, config: RobotConfig, plant: MujocoArm, fds: dict[str, int]) -> None:
+    def __init__(
+        self, config: RobotConfig, plant: MujocoArm, fds: dict[str, int], priority: int = 0,
+        cpu: int = -1,
+    ) -> None:  # fmt: skip
         self._stop_r, self._stop_w = os.pipe()
         ctx = multiprocessing.get_context("fork")
-        self.process = ctx.Process(
-            target=_serve, args=(config, plant, fds, self._stop_r), daemon=True
-        )
+        args = (config, plant, fds, self._stop_r, priority, cpu)
+        self.process = ctx.Process(target=_serve, args=args, daemon=True)
 
     def start(self) -> DriveProcess:
         self.process.start()

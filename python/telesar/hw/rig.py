@@ -38,12 +38,15 @@ def simulated(config: RobotConfig, plant: MujocoArm, mode: str = "lockstep"):
 
 
 @contextlib.contextmanager
-def simulated_sockets(config: RobotConfig, plant: MujocoArm, mode: str = "lockstep"):
+def simulated_sockets(
+    config: RobotConfig, plant: MujocoArm, mode: str = "lockstep", priority: int = 0, cpu: int = -1
+):
     """Yields (CanArm, drives, fds): simulated drives over socketpairs carrying struct
     can_frame (the C++ host's transport; fds: the host's ends by bus), the CanArm on them
     not yet enabled. Lockstep: ``drives`` is a SocketDrives that answers each frame the
     CanArm sends, and that the caller serves between the C++ host's ticks; wallclock: a
-    DriveProcess serving them on the wall clock in a process of its own."""
+    DriveProcess serving them on the wall clock in a process of its own (at ``priority``,
+    on ``cpu``, if given)."""
     import socket
 
     from telesar.hw.drive_process import DriveProcess
@@ -61,7 +64,7 @@ def simulated_sockets(config: RobotConfig, plant: MujocoArm, mode: str = "lockst
             arm = CanArm(config, plant.arm, plant.wrist_sensor, buses=buses,
                          clock=lambda: drives.time, feedback_timeout=0.0)  # fmt: skip
         else:
-            drives = DriveProcess(config, plant, ends).start()
+            drives = DriveProcess(config, plant, ends, priority, cpu).start()
             buses = {n: FdBus(p[0].fileno(), n) for n, p in pairs.items()}
             arm = CanArm(config, plant.arm, plant.wrist_sensor, buses=buses)
         try:
@@ -98,11 +101,15 @@ def open_arm(
     channel: str | None = None,
     profile: str = "ideal",
     host: str = "python",
+    enable: bool = True,
+    drives_cpu: int = -1,
 ):
     """Yields (CanArm enabled, the MuJoCo plant or None, the simulated drives or None, the
     buses' descriptors for the C++ host or None). With ``sim`` ("lockstep" or "wallclock")
     the drives are simulated around a MuJoCo arm at the Fig. 4 posture (over socketpairs
-    for ``host="cpp"``). On the way out the drives are braked, never left with zero torque."""
+    for ``host="cpp"``). ``enable=False``: the caller enables (after its slow set-up: the
+    drives' watchdogs run from the first cycle). On the way out the drives are braked, never
+    left with zero torque."""
     plant = MujocoArm(profile)
     config = load_config(config_path, plant.arm)
     with contextlib.ExitStack() as stack:
@@ -110,7 +117,9 @@ def open_arm(
         if sim:
             plant.reset(keyframe("fig4"))
             if host == "cpp":
-                arm, rig, fds = stack.enter_context(simulated_sockets(config, plant, sim))
+                priority = 40 if drives_cpu >= 0 else 0  # the drives' own CPU: real time too
+                sockets = simulated_sockets(config, plant, sim, priority, drives_cpu)
+                arm, rig, fds = stack.enter_context(sockets)
             else:
                 arm, rig = stack.enter_context(simulated(config, plant, sim))
         else:
@@ -118,7 +127,8 @@ def open_arm(
             arm, rig = CanArm(config, plant.arm, plant.wrist_sensor, interface, channels), None
             stack.callback(arm.close)
             fds = bus_fds(arm) if host == "cpp" else None
-        arm.enable()
+        if enable:
+            arm.enable()
         try:
             yield arm, (plant if sim else None), rig, fds
         finally:

@@ -101,6 +101,10 @@ class CanHost {
   // torque the brakes hold). Throws std::runtime_error while the thread runs.
   void set_reference(const VectorXq& tau);
 
+  // The joint state [rad, rad/s] measured before the host took over (the CanArm's last
+  // reading): the first tick uses it if that cycle's frames were already read.
+  void seed(const VectorXq& q, const VectorXq& qd);
+
   // Mailbox (one writer): edit staged(), then post().
   HostCommand& staged() { return staged_; }
   void post();

@@ -1,0 +1,176 @@
+"""``telesar hw gravity|impedance|teleop`` through the C++ host (the default ``--host cpp``).
+
+Python configures, starts, watches and logs; the cycle is C++
+(:class:`telesar.hw.cpp_host.CppHost`). Lockstep simulation: Python calls each
+tick and serves the simulated drives between ticks (simulated time, the same
+numbers on any machine). Otherwise the loop runs in its C++ thread at the
+control rate and Python reads its records at 100 Hz (for the log, the fault
+reports and Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+
+import numpy as np
+
+from telesar import _core
+from telesar.hw.cpp_host import CppHost, fault_names
+
+READ_PERIOD = 0.01  # [s] Python reads the loop's records this often (thread mode)
+
+
+class _Watch:
+    """Prints faults as they latch (tick, time, what the drives report) and logs rows."""
+
+    def __init__(self, host: CppHost, arm, log, lockstep: bool) -> None:
+        self.host, self.arm, self.log, self.lockstep = host, arm, log, lockstep
+        self.latched, self.last = 0, None
+        self.all_lateness: list[np.ndarray] = []  # [s] per tick, thread mode
+        self.all_work: list[np.ndarray] = []  # [s] per tick
+
+    def take(self) -> None:
+        records = self.host.records()
+        model = self.arm.arm
+        for r in records:
+            new = int(r["latched"]) & ~self.latched
+            if new:
+                self.latched |= new
+                for name in fault_names(new):
+                    print(f"tick {r['tick']} ({r['t']:.3f} s): {name}", flush=True)
+                if self.lockstep:
+                    for line in self._details():
+                        print(f"  {line}", flush=True)
+            if self.log is not None:
+                q = r["q"]
+                self.log.append(
+                    r["t"], r["t"], r["lateness"], *model.tool_pose(q)[:3, 3], *r["x0"], *q,
+                    *r["qd"], *r["tau_command"], *r["tau_measured"], *r["f_ext"], r["state"],
+                    r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
+                )  # fmt: skip
+        if len(records):
+            self.last = records[-1]
+            self.all_lateness.append(records["lateness"])
+            self.all_work.append(records["work"])
+
+    def _details(self) -> list[str]:
+        from telesar.hw.cia402 import state
+        from telesar.hw.drive_setup import emcy_text
+
+        out = []
+        for j, d in zip(self.arm.joints, self.host.drives(), strict=True):
+            if d["emergency"]:
+                out.append(f"{j.name}: EMCY {emcy_text(d['emergency_code'])}")
+            s = state(d["statusword"])
+            if "FAULT" in s or d["nmt"] != 5:
+                out.append(f"{j.name}: {s} (0x{d['statusword']:04X}), NMT state {d['nmt']}")
+        return out
+
+
+def lock_memory() -> str:
+    """mlockall(MCL_CURRENT | MCL_FUTURE) for this process: "granted" or "refused: why"."""
+    import ctypes
+    import os
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.mlockall(3) == 0:
+        return "granted"
+    return f"refused: {os.strerror(ctypes.get_errno())}"
+
+
+def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill) -> int:
+    """Runs the command for ``args.duration`` through the C++ host; returns the exit code."""
+    config, model = arm.config, arm.arm
+    kind = "gravity" if args.hw_command == "gravity" else "impedance"
+    from telesar.hw.cli import HAND_GUIDING_DAMPING
+
+    supervisor = _core.SafetySupervisor(model, arm.dt, config.safety_limits(model))
+    impedance = controller if kind == "impedance" else None
+    host = CppHost(arm, fds, kind, HAND_GUIDING_DAMPING, impedance, supervisor)
+    q0 = arm.q.copy()
+    host.set_reference(model.gravity_torques(q0))
+    yaw = float(q0[model.joint_names.index("shoulder_yaw")])
+    if kind == "impedance":
+        host.post(x0=model.tool_pose(q0), q_joint0=yaw)
+    if teleop is not None:
+        host.enable_teleop(receiver, X_start=model.tool_pose(q0), yaw_start=yaw, **teleop)
+    lockstep = hasattr(rig, "serve")
+    watch = _Watch(host, arm, log, lockstep)
+    stop = {"asked": 0}
+    ticks = config.ticks(args.duration)
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
+    try:
+        if lockstep:
+            for k in range(ticks):
+                faults = set(drill(k, arm, rig, host) or ()) if drill is not None else set()
+                if stop["asked"] or "stop_requested" in faults:
+                    host.post(stop=True)
+                if sender is not None:
+                    sender(k * arm.dt)
+                host.tick()
+                rig.serve()
+                watch.take()
+                if stop["asked"] > 1 or (stop["asked"] and host.state == "disabled"):
+                    break
+        else:
+            _threaded(host, args, ticks * arm.dt, sender, stop, watch)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        host.stop()
+        watch.take()
+        if log is not None:
+            log.close()
+    return _summary(args, host, watch, receiver)
+
+
+def _threaded(host: CppHost, args, duration: float, sender, stop, watch) -> None:
+    """The C++ thread at the control rate; a master sender thread at it too (``--sim``)."""
+    done = threading.Event()
+    if sender is not None:
+        def send() -> None:
+            t0 = time.monotonic()
+            while not done.wait(host.dt):
+                sender(time.monotonic() - t0)
+
+        threading.Thread(target=send, daemon=True).start()
+    report = host.start(priority=args.priority, cpu=args.cpu)  # memory: locked before enabling
+    asked = {k: v for k, v in report.items() if v["asked"]}
+    for name, v in asked.items():
+        print(f"real time: {name} {'granted' if v['granted'] else 'refused: ' + v['error']}")
+    end = time.monotonic() + duration
+    try:
+        while time.monotonic() < end:
+            time.sleep(READ_PERIOD)
+            if stop["asked"]:
+                host.post(stop=True)
+            watch.take()
+            state = watch.last["state"] if watch.last is not None else 0
+            if stop["asked"] > 1 or (stop["asked"] and state == 2):
+                break
+    finally:
+        done.set()
+
+
+def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
+    stats = host.stats()
+    lateness = np.concatenate(watch.all_lateness) if watch.all_lateness else np.zeros(1)
+    work = np.concatenate(watch.all_work) if watch.all_work else np.zeros(1)
+    state = ("running", "controlled_stop", "disabled")[int(watch.last["state"])] if (
+        watch.last is not None) else host.state  # fmt: skip
+    latched = fault_names(watch.latched)
+    print(
+        f"{args.hw_command} (C++ host): {stats['ticks']} ticks, lateness p99.9 "
+        f"{np.quantile(lateness, 0.999) * 1e6:.0f} us, max {lateness.max() * 1e6:.0f} us, "
+        f"work median {np.median(work) * 1e6:.1f} us, overruns {stats['overruns']}, "
+        f"ring drops {stats['drops']}; supervisor {state}, faults {latched or 'none'}"
+    )
+    master = host.master
+    if master is not None:
+        rejected = ", ".join(f"{k} {v}" for k, v in sorted(master["rejected"].items()))
+        print(
+            f"master stream: accepted {master['accepted']}, rejected {rejected or 'none'}, "
+            f"resynchronised {master['resyncs']}"
+        )
+    return 0 if state == "running" else 1
