@@ -24,18 +24,26 @@ def test_check_reports_every_drive(capsys):
     assert "bus can3: " in out and "load 62%" in out
 
 
+HOSTS = pytest.mark.parametrize("host", ["cpp", "python"])
+
+
+@HOSTS
 @pytest.mark.parametrize("command", ["gravity", "impedance"])
-def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command):
+def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command, host):
     log = tmp_path / f"{command}.csv"
     argv = ["hw", command, "--sim", "--config", CONFIG, "--duration", "0.4", "--log", str(log)]
+    argv += ["--host", host]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    assert "supervisor running, faults none" in out and "jitter" in out
+    assert "supervisor running, faults none" in out and "400 ticks" in out
+    assert ("(C++ host)" in out) == (host == "cpp")
     header = log.read_text().splitlines()[:3]
     assert header[0].startswith(f"# telesar 0.1.0 hw {command} sim=lockstep")
     assert "control_rate 1000 Hz" in header[1] and "force_transient=280" in header[2]
     data = load_log(log)
-    assert len(data) == 400 and set(data["state"]) == {0} and data["sensor_age"].max() == 0
+    assert len(data) == 400 and set(data["state"]) == {0}
+    # The C++ host's first tick uses the CanArm's reading of the enabling cycle: age 1.
+    assert data["sensor_age"][1:].max() == 0 and data["feedback_age"].max() <= 1
     q = np.column_stack([data[f"q{i}"] for i in range(7)])
     assert np.abs(q - q[0]).max() < 0.01  # held: the arm does not fall
     # A second run does not overwrite the log unless told to.
@@ -43,9 +51,10 @@ def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command):
     assert main([*argv, "--overwrite"]) == 0
 
 
-def test_a_stop_is_printed_and_the_held_arm_logged(tmp_path, capsys):
+@HOSTS
+def test_a_stop_is_printed_and_the_held_arm_logged(tmp_path, capsys, host):
     log = tmp_path / "stop.csv"
-    argv = ["hw", "impedance", "--sim", "--duration", "1.0", "--log", str(log)]
+    argv = ["hw", "impedance", "--sim", "--duration", "1.0", "--log", str(log), "--host", host]
 
     def drill(k, arm, rig, loop):
         if k == 100:
@@ -62,8 +71,9 @@ def test_a_stop_is_printed_and_the_held_arm_logged(tmp_path, capsys):
     assert np.abs(tool[-300:] - tool[-1]).max() < 5e-3
 
 
-def test_ctrl_c_stops_the_arm_and_ends_with_the_summary(capsys):
-    argv = ["hw", "gravity", "--sim", "--duration", "5.0"]
+@HOSTS
+def test_ctrl_c_stops_the_arm_and_ends_with_the_summary(capsys, host):
+    argv = ["hw", "gravity", "--sim", "--duration", "5.0", "--host", host]
 
     def drill(k, arm, rig, loop):
         if k == 200:
@@ -71,14 +81,19 @@ def test_ctrl_c_stops_the_arm_and_ends_with_the_summary(capsys):
 
     assert cli.run(build_parser().parse_args(argv), drill) == 1
     out = capsys.readouterr().out
-    assert "tick 201 (0.201 s): stop_requested" in out  # the signal lands after the drill
-    ticks = int(out.split("gravity: ")[1].split(" ticks")[0])
+    # The signal lands after the drill: the Python loop sees it at the next tick, the C++ host
+    # at this tick's post (before the tick runs).
+    tick = 200 if host == "cpp" else 201
+    assert f"tick {tick} (0.{tick} s): stop_requested" in out
+    ticks = int(out.split("gravity")[-1].split(": ")[1].split(" ticks")[0])
     assert 700 <= ticks < 800  # the 0.5 s controlled stop, braked, then the end
     assert "supervisor disabled" in out
 
 
-def test_teleop_follows_the_udp_stream(capsys):
-    argv = ["hw", "teleop", "--sim", "--config", CONFIG, "--duration", "1.5", "--port", "47123"]
+@HOSTS
+def test_teleop_follows_the_udp_stream(capsys, host):
+    argv = ["hw", "teleop", "--sim", "--config", CONFIG, "--duration", "1.5", "--host", host]
+    argv += ["--port", str(47123 + (host == "cpp"))]
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "supervisor running" in out
