@@ -12,6 +12,7 @@ import telesar
 from telesar.cli import build_parser
 from telesar.hw import cli
 from telesar.hw.config import ROBOT_TOML
+from telesar.hw.cpp_host import CppHost
 
 INJECT = 300  # tick of the fault
 DURATION = 1.6  # [s] the whole run: the stop, then the held arm
@@ -43,10 +44,15 @@ def _push(force, ticks: int = 10**9):
     def drill(k, arm, rig, loop):
         if k == INJECT:
             rig.plant.push(np.array(force, dtype=float))
-        if k == INJECT + ticks or (k > INJECT and loop.supervisor.state != "running"):
+        if k == INJECT + ticks or (k > INJECT and _state(loop) != "running"):
             rig.plant.push(np.zeros(3))
 
     return drill
+
+
+def _state(loop) -> str:
+    """The supervisor's state: the Python host's ClosedLoop, or the C++ host."""
+    return loop.state if isinstance(loop, CppHost) else loop.supervisor.state
 
 
 def _at(action):
@@ -134,21 +140,24 @@ FAULTS = {
     "rebooted": (_at(lambda arm, rig, loop: rig.reboot("elbow")), None, "", "all"),
 }
 EXPECTED = {"host_stall": "emergency", "rebooted": "node_state"}
+# Faults injected into the Python host's objects (its reading, its controller, its loop's
+# lateness): the C++ host has no such hook (its overrun comes from its own clock).
+PYTHON_ONLY = {"non_finite_input", "non_finite_torque", "overrun"}
 
 
-def _run(tmp_path, mode: str, fault: str):
+def _run(tmp_path, mode: str, fault: str, host: str):
     """`telesar hw MODE --sim` with the fault's drill: the tool path (ticks, 3) [m], the
     supervisor's state per tick and the rig at the end."""
     drill, edit, safety, _ = FAULTS[fault]
     config = _toml(tmp_path, edit, safety)
-    argv = ["hw", mode, "--sim", "--config", config, "--duration", str(DURATION)]
+    argv = ["hw", mode, "--sim", "--config", config, "--duration", str(DURATION), "--host", host]
     if mode == "teleop":
-        argv += ["--port", str(47200 + list(FAULTS).index(fault))]
+        argv += ["--port", str(47200 + 2 * list(FAULTS).index(fault) + (host == "cpp"))]
     path, states, seen = [], [], {}
 
     def record(k, arm, rig, loop):
         path.append(rig.plant.tool_position())
-        states.append(loop.supervisor.state)
+        states.append(_state(loop))
         seen["rig"] = rig
         return drill(k, arm, rig, loop)
 
@@ -158,8 +167,11 @@ def _run(tmp_path, mode: str, fault: str):
 
 @pytest.mark.parametrize("fault", list(FAULTS))
 @pytest.mark.parametrize("mode", ["gravity", "impedance", "teleop"])
-def test_every_stop_holds_the_arm(tmp_path, capsys, mode, fault):
-    path, states, rig = _run(tmp_path, mode, fault)
+@pytest.mark.parametrize("host", ["cpp", "python"])
+def test_every_stop_holds_the_arm(tmp_path, capsys, host, mode, fault):
+    if host == "cpp" and fault in PYTHON_ONLY:
+        pytest.skip("injected into the Python host's objects")
+    path, states, rig = _run(tmp_path, mode, fault, host)
     out = capsys.readouterr().out
     expected = EXPECTED.get(fault, fault)
     assert re.search(rf"tick \d+ \([\d.]+ s\): {expected}", out), out
@@ -170,7 +182,7 @@ def test_every_stop_holds_the_arm(tmp_path, capsys, mode, fault):
     held = np.linalg.norm(path[rest:] - path[rest], axis=1).max()
     travel = np.linalg.norm(path[rest] - path[stop])
     print(
-        f"{mode} {fault}: stop at tick {stop}, v0 {v0 * 1e3:.1f} mm/s, "
+        f"{host} {mode} {fault}: stop at tick {stop}, v0 {v0 * 1e3:.1f} mm/s, "
         f"travel {travel * 1e3:.2f} mm, held {held * 1e3:.2f} mm"
     )
     assert rest < len(path) - 300, "not at rest 0.3 s before the end"

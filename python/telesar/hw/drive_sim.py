@@ -361,6 +361,14 @@ class SocketDrives:
         """[s] the drives' clock."""
         return self.network.time
 
+    @property
+    def plant(self) -> MujocoArm:
+        return self.network.plant
+
+    def advance(self, seconds: float) -> None:
+        """Lockstep: ``seconds`` pass with the host silent (a host stall)."""
+        self._inject(lambda: self.network.advance(seconds))
+
     def _read(self, fd: int) -> list[tuple[int, bytes]]:
         frames = []
         while True:
