@@ -16,6 +16,7 @@ import argparse
 import contextlib
 import os
 import signal
+import time
 
 import numpy as np
 
@@ -80,6 +81,9 @@ def add_parser(commands) -> None:
             p.add_argument("--port", type=int, default=47000, help="UDP port of the master stream")
             p.add_argument("--bind", default="127.0.0.1", help="address to receive it on")
         p.set_defaults(func=run)
+    from telesar.hw.bench import add_parser as add_bench
+
+    add_bench(sub)
 
 
 def run(args: argparse.Namespace, drill=None) -> int:
@@ -209,10 +213,12 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
                     if k % elbow_every == 0 and np.all(np.isfinite(last.q)):
                         wish = elbow(sample, X0, last, elbow_every * arm.dt)
                         yaw = (1 - s) * yaw_start + s * wish
+            start = time.perf_counter()
             loop.tick(X0, q_joint0=yaw, external=tuple(sorted(external)))
+            work = time.perf_counter() - start
             reported = _report(supervisor, arm, reported)
             if log is not None:
-                _log_row(log, loop, model, X0, rate, supervisor)
+                _log_row(log, loop, model, X0, rate, supervisor, work)
             if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
                 break
     finally:
@@ -220,6 +226,10 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
         if log is not None:
             log.close()
     stats = rate.stats()
+    args.result = {
+        "ticks": stats["ticks"], "overruns": stats["overruns"], "drops": 0,
+        "state": supervisor.state, "latched": supervisor.latched, "realtime": None,
+    }  # fmt: skip
     print(
         f"{args.hw_command}: {stats['ticks']} ticks, "
         f"period {stats['period_mean_s'] * 1e3:.3f} ms, "
@@ -253,7 +263,7 @@ def _open_log(args, model, config, gains: str) -> RunLog | None:
     if not args.log:
         return None
     n = model.dof
-    columns = ["t", "wall", "lateness", "x", "y", "z", "x0", "y0", "z0"]
+    columns = ["t", "wall", "lateness", "work", "x", "y", "z", "x0", "y0", "z0"]
     for name in ("q", "qd", "tau", "tau_measured"):
         columns += [f"{name}{i}" for i in range(n)]
     columns += [f"f_ext{i}" for i in range(6)]
@@ -272,7 +282,7 @@ def _limits_text(limits) -> str:
     return " ".join(f"{k}={getattr(limits, k):g}" for k in names)
 
 
-def _log_row(log, loop, model, X0, rate, supervisor) -> None:
+def _log_row(log, loop, model, X0, rate, supervisor, work: float) -> None:
     r = loop.last_reading
     sent = np.zeros(model.dof) if loop.last_command is None else loop.last_command
     bits = lambda names: sum(FAULTS[f] for f in names)  # noqa: E731
@@ -280,6 +290,7 @@ def _log_row(log, loop, model, X0, rate, supervisor) -> None:
         r.t,
         rate.starts[-1] - rate.starts[0],
         rate.lateness,
+        work,
         *model.tool_pose(r.q)[:3, 3],
         *X0[:3, 3],
         *r.q,

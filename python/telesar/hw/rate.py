@@ -23,15 +23,14 @@ class RateLoop:
         self.period, self.clock, self.sleep = 1.0 / rate, clock, sleep
         self.starts: list[float] = []
         self.overruns = 0
-        self.lateness = 0.0  # [s] how late the current tick started
+        self.lateness = 0.0  # [s] how late the current tick started (woke up) after its deadline
 
     def ticks(self, count: int):
         """Runs ``count`` ticks; each yield is the tick's index."""
         deadline = self.clock()
         for k in range(count):
-            now = self.clock()
-            self.lateness = max(now - deadline, 0.0)
-            if self.lateness > self.period:  # late by more than a period
+            now, scheduled = self.clock(), deadline
+            if now - deadline > self.period:  # late by more than a period
                 self.overruns += 1
                 deadline = now
             while True:
@@ -41,6 +40,7 @@ class RateLoop:
                 if wait > self.SPIN:
                     self.sleep(wait - self.SPIN)
             self.starts.append(self.clock())
+            self.lateness = max(self.starts[-1] - scheduled, 0.0)
             yield k
             deadline += self.period
 

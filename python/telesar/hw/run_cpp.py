@@ -46,9 +46,9 @@ class _Watch:
             if self.log is not None:
                 q = r["q"]
                 self.log.append(
-                    r["t"], r["t"], r["lateness"], *model.tool_pose(q)[:3, 3], *r["x0"], *q,
-                    *r["qd"], *r["tau_command"], *r["tau_measured"], *r["f_ext"], r["state"],
-                    r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
+                    r["t"], r["t"], r["lateness"], r["work"], *model.tool_pose(q)[:3, 3],
+                    *r["x0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"], *r["f_ext"],
+                    r["state"], r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
                 )  # fmt: skip
         if len(records):
             self.last = records[-1]
@@ -160,6 +160,8 @@ def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
     state = ("running", "controlled_stop", "disabled")[int(watch.last["state"])] if (
         watch.last is not None) else host.state  # fmt: skip
     latched = fault_names(watch.latched)
+    args.result = {"ticks": stats["ticks"], "overruns": stats["overruns"], "drops": stats["drops"],
+                   "state": state, "latched": latched, "realtime": host.realtime}  # fmt: skip
     print(
         f"{args.hw_command} (C++ host): {stats['ticks']} ticks, lateness p99.9 "
         f"{np.quantile(lateness, 0.999) * 1e6:.0f} us, max {lateness.max() * 1e6:.0f} us, "

@@ -1,0 +1,150 @@
+"""``telesar hw bench --sim``: the hosts' timing on this machine, beside its floor, in one run.
+
+Cases, each for ``--duration`` seconds at the configuration's control rate:
+- ``floor``: a bare C++ timer loop (telesar_timer_floor): what any loop gets here;
+- ``cpp_gravity``, ``cpp_teleop``: the C++ host in its thread, against simulated drives
+  in a process of their own (socketpairs, wall clock), teleop with the master stream at
+  the control rate, Python reading the records at 100 Hz;
+- ``python_gravity``, ``python_teleop``: the Python host in the same setting.
+Each is exactly the ``telesar hw ... --sim wallclock`` command, measured from its run log:
+wake-up latency after each tick's deadline (p50, p99, p99.9, max [us]), late ticks (woken
+more than one period late), ticks; and the C++ tick's work (sleep excluded). Plus the ring's
+drops and the heap allocations of the C++ tick (telesar_host_alloc).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from telesar import _core, load_arm
+from telesar.hw.config import ROBOT_TOML, load_config
+from telesar.hw.runlog import load_log
+
+BIN = Path(_core.__file__).resolve().parent / "bin"
+CASES = ("cpp_gravity", "cpp_teleop", "python_gravity", "python_teleop")
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "bench", help="timing of the C++ and Python hosts beside the machine's floor"
+    )
+    p.add_argument("--sim", action="store_true", required=True, help="simulated drives (needed)")
+    p.add_argument("--config", default=str(ROBOT_TOML), help="robot configuration TOML")
+    p.add_argument("--duration", type=float, default=5.0, help="[s] per case")
+    p.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the loops")
+    p.add_argument("--cpu", type=int, default=1, help="CPU of the loops (the drives get another)")
+    p.add_argument("--json", help="write the results to this JSON file")
+    p.set_defaults(func=run)
+
+
+def _wakeups(lateness_s: np.ndarray, period: float) -> dict:
+    us = np.asarray(lateness_s, dtype=float) * 1e6
+    return {
+        "wakeup_us_p50": float(np.quantile(us, 0.5)),
+        "wakeup_us_p99": float(np.quantile(us, 0.99)),
+        "wakeup_us_p999": float(np.quantile(us, 0.999)),
+        "wakeup_us_max": float(us.max()),
+        "late_ticks": int(np.sum(us > period * 1e6)),
+        "ticks": int(us.size),
+    }
+
+
+def _floor(rate: float, duration: float, priority: int, cpu: int) -> tuple[dict | None, str]:
+    exe = BIN / "telesar_timer_floor"
+    if not exe.exists():
+        return None, f"{exe} is missing (built with TELESAR_BUILD_BENCHMARKS)"
+    out = subprocess.run([str(exe), str(rate), str(duration), str(priority), str(cpu)],
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    floor = json.loads(out)
+    return floor, f"floor: SCHED_FIFO {floor['sched_fifo']}, affinity {floor['affinity']}"
+
+
+def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
+    """Runs one case as its hw command; (its run log's timing, the command's result)."""
+    from telesar.cli import build_parser
+    from telesar.hw.cli import run as run_hw
+
+    host, command = case.split("_")
+    log = folder / f"{case}.csv"
+    argv = ["hw", command, "--sim", "wallclock", "--host", host, "--config", args.config,
+            "--duration", str(args.duration), "--log", str(log), "--overwrite"]  # fmt: skip
+    if host == "cpp":
+        argv += ["--priority", str(args.priority), "--cpu", str(args.cpu), "--lock-memory"]
+    if command == "teleop":
+        argv += ["--port", "0"]
+    hw_args = build_parser().parse_args(argv)
+    with contextlib.redirect_stdout(io.StringIO()):
+        run_hw(hw_args)
+    data = load_log(log)
+    period = 1.0 / load_config(args.config, load_arm()).control_rate
+    return {**_wakeups(data["lateness"], period), "work": data["work"]}, hw_args.result
+
+
+def run(args: argparse.Namespace) -> int:
+    config = load_config(args.config, load_arm())
+    rate = config.control_rate
+    out: dict = {"control_rate_hz": rate, "duration_s": args.duration, "notes": []}
+    floor, note = _floor(rate, args.duration, args.priority, args.cpu)
+    out["floor"] = floor
+    out["notes"].append(note)
+    drops, granted = 0, None
+    with tempfile.TemporaryDirectory() as folder:
+        for case in CASES:
+            timing, result = _case(case, args, Path(folder))
+            work = timing.pop("work")
+            out[case] = timing
+            drops += result["drops"]
+            if case.startswith("cpp"):
+                out[f"{case}_work_us_p50"] = float(np.quantile(work, 0.5) * 1e6)
+                out[f"{case}_work_us_p999"] = float(np.quantile(work, 0.999) * 1e6)
+                granted = bool(result["realtime"]["priority"]["granted"])
+            out["notes"].append(
+                f"{case}: supervisor {result['state']}, faults {result['latched'] or 'none'}"
+            )
+    out["rt_priority_granted"] = granted
+    out["cpp_tick_work_us_p50"] = out["cpp_teleop_work_us_p50"]
+    out["cpp_tick_work_us_p999"] = out["cpp_teleop_work_us_p999"]
+    out["ring_drops"] = drops
+    out["allocations_in_loop"] = _allocations()
+    _print(out)
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+def _allocations() -> int | None:
+    exe = BIN / "telesar_host_alloc"
+    if not exe.exists():
+        return None
+    text = subprocess.run([str(exe)], capture_output=True, text=True).stdout
+    return int(text.rsplit("allocations=", 1)[1].split()[0])
+
+
+def _print(out: dict) -> None:
+    head = f"{'p50 us':>9}{'p99 us':>9}{'p99.9 us':>10}{'max us':>9}{'late':>6}{'ticks':>7}"
+    print(f"{'case':<16}{head}")
+    for case in ("floor", *CASES):
+        r = out[case]
+        if r is None:
+            print(f"{case:<16} (not run)")
+            continue
+        print(f"{case:<16}{r['wakeup_us_p50']:>9.0f}{r['wakeup_us_p99']:>9.0f}"
+              f"{r['wakeup_us_p999']:>10.0f}{r['wakeup_us_max']:>9.0f}{r['late_ticks']:>6}"
+              f"{r['ticks']:>7}")  # fmt: skip
+    print(
+        f"C++ tick work: gravity p50 {out['cpp_gravity_work_us_p50']:.1f} us, "
+        f"p99.9 {out['cpp_gravity_work_us_p999']:.1f} us; teleop p50 "
+        f"{out['cpp_teleop_work_us_p50']:.1f} us, p99.9 {out['cpp_teleop_work_us_p999']:.1f} us; "
+        f"ring drops {out['ring_drops']}; allocations in the loop {out['allocations_in_loop']}; "
+        f"SCHED_FIFO {'granted' if out['rt_priority_granted'] else 'refused'}"
+    )
+    for note in out["notes"]:
+        print(f"  {note}")
