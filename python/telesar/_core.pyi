@@ -681,6 +681,27 @@ class CanHost:
         """
         Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.
         """
+    def enable_teleop(
+        self,
+        udp_fd: typing.SupportsInt | typing.SupportsIndex,
+        stale_after: typing.SupportsFloat | typing.SupportsIndex,
+        grace: typing.SupportsFloat | typing.SupportsIndex,
+        X_world_master: typing.Any,
+        engage_time: typing.SupportsFloat | typing.SupportsIndex,
+        feedforward_hz: typing.SupportsFloat | typing.SupportsIndex,
+        yaw_filter_hz: typing.SupportsFloat | typing.SupportsIndex,
+        sensor_period: typing.SupportsFloat | typing.SupportsIndex,
+        X_start: typing.Any,
+        yaw_start: typing.SupportsFloat | typing.SupportsIndex,
+        estimator: ...,
+        mapping: ...,
+        limits: dict = {},
+    ) -> None:
+        """
+        Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking
+        socket)
+        and sets the target through the C++ teleop tick (impedance control only).
+        """
     def pop_records(self) -> dict:
         """
         Every record since the last call, as columns {name: array}.
@@ -700,6 +721,10 @@ class CanHost:
         rad/s],
         acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},
         stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.
+        """
+    def seed(self, q: typing.Any, qd: typing.Any) -> None:
+        """
+        The joint state measured before the host took over.
         """
     def set_reference(self, tau: typing.Any) -> None:
         """
@@ -726,6 +751,8 @@ class CanHost:
     def impedance(self) -> bool: ...
     @property
     def latched_bits(self) -> int: ...
+    @property
+    def master(self) -> typing.Any: ...
     @property
     def realtime(self) -> dict:
         """

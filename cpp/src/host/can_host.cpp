@@ -358,11 +358,13 @@ void CanHost::send_cycle(std::uint16_t controlword, const VectorXq& tau) {
   fresh2_.fill(false);
   ft_fresh_[0] = ft_fresh_[1] = false;
   for (int p = 0; p < static_cast<int>(ports_.size()); ++p) send(p, kSync, nullptr, 0);
+  // Each port's frames in order, one system call per port.
+  for (CanPort& port : ports_) port.flush();
   ++cycle_;
 }
 
 void CanHost::send(int port, std::uint32_t id, const std::uint8_t* data, int len) {
-  ports_[static_cast<size_t>(port)].write(make_frame(id, data, len));
+  ports_[static_cast<size_t>(port)].queue(make_frame(id, data, len));  // sent by send_cycle's flush
 }
 
 void CanHost::publish_stats(double work, double lateness) {

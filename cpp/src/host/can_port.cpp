@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -18,43 +19,68 @@ CanPort::CanPort(int fd, bool fd_frames) : fd_(fd), fd_frames_(fd_frames) {
 
 int CanPort::read_all(Frame* out, int capacity) {
   int n = 0;
+  std::array<mmsghdr, kBatch> msgs{};
+  std::array<iovec, kBatch> iov{};
   while (n < capacity) {
-    Frame& f = out[n];
-    // One message per recv; a longer one is truncated (MSG_TRUNC reports its size).
-    const ssize_t got = ::recv(fd_, &f, sizeof(Frame), MSG_DONTWAIT | MSG_TRUNC);
+    // One batch: each message into the next free slot of out (a longer one is truncated).
+    const int want = std::min(kBatch, capacity - n);
+    for (int k = 0; k < want; ++k) {
+      iov[k] = {&out[n + k], sizeof(Frame)};
+      msgs[k] = {};
+      msgs[k].msg_hdr.msg_iov = &iov[k];
+      msgs[k].msg_hdr.msg_iovlen = 1;
+    }
+    const int got = ::recvmmsg(fd_, msgs.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
     if (got < 0) {
-      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) ++stats_.read_errors;
       if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) ++stats_.read_errors;
       break;
     }
-    if (got == 0) {  // end of file: the peer closed
-      ++stats_.read_errors;
-      break;
+    if (got == 0) break;
+    // Keep the good frames, compacted at the front of the batch.
+    int kept = 0;
+    for (int k = 0; k < got; ++k) {
+      Frame& f = out[n + k];
+      const std::size_t len = msgs[k].msg_len;
+      const bool truncated = msgs[k].msg_hdr.msg_flags & MSG_TRUNC;
+      if (len == 0) {  // an empty message: the peer closed (end of file)
+        ++stats_.read_errors;
+        continue;
+      }
+      const bool classical = !truncated && len == CAN_MTU && f.len <= CAN_MAX_DLEN;
+      const bool fd_frame = !truncated && fd_frames_ && len == CANFD_MTU && f.len <= CANFD_MAX_DLEN;
+      if (!classical && !fd_frame) {
+        ++stats_.malformed;
+        continue;
+      }
+      if (f.can_id & CAN_ERR_FLAG) {
+        ++stats_.error_frames;
+        if (f.can_id & CAN_ERR_BUSOFF) bus_off_ = true;
+        continue;
+      }
+      if (kept != k) out[n + kept] = f;
+      ++stats_.rx;
+      ++kept;
     }
-    const bool classical = got == static_cast<ssize_t>(CAN_MTU) && f.len <= CAN_MAX_DLEN;
-    const bool fd_frame = fd_frames_ && got == static_cast<ssize_t>(CANFD_MTU) && f.len <= CANFD_MAX_DLEN;
-    if (!classical && !fd_frame) {
-      ++stats_.malformed;
-      continue;
-    }
-    if (f.can_id & CAN_ERR_FLAG) {
-      ++stats_.error_frames;
-      if (f.can_id & CAN_ERR_BUSOFF) bus_off_ = true;
-      continue;
-    }
-    ++stats_.rx;
-    ++n;
+    n += kept;
+    if (got < want) break;  // drained
   }
   return n;
 }
 
-bool CanPort::write(const Frame& frame) {
+bool CanPort::sendable(const Frame& frame, std::size_t& size) {
   const bool fd_frame = fd_frames_ && (frame.len > CAN_MAX_DLEN || (frame.flags & CANFD_FDF));
   if (!fd_frame && frame.len > CAN_MAX_DLEN) {
     ++stats_.tx_failed;
     return false;
   }
-  const size_t size = fd_frame ? CANFD_MTU : CAN_MTU;
+  size = fd_frame ? CANFD_MTU : CAN_MTU;
+  return true;
+}
+
+bool CanPort::write(const Frame& frame) {
+  std::size_t size = 0;
+  if (!sendable(frame, size)) return false;
   const ssize_t sent = ::send(fd_, &frame, size, MSG_DONTWAIT | MSG_NOSIGNAL);
   if (sent != static_cast<ssize_t>(size)) {
     ++stats_.tx_failed;
@@ -62,6 +88,37 @@ bool CanPort::write(const Frame& frame) {
   }
   ++stats_.tx;
   return true;
+}
+
+void CanPort::queue(const Frame& frame) {
+  std::size_t size = 0;
+  if (!sendable(frame, size)) return;
+  if (queued_ == kBatch) flush();
+  out_[static_cast<std::size_t>(queued_)] = frame;
+  out_size_[static_cast<std::size_t>(queued_)] = size;
+  ++queued_;
+}
+
+int CanPort::flush() {
+  std::array<mmsghdr, kBatch> msgs{};
+  std::array<iovec, kBatch> iov{};
+  for (int k = 0; k < queued_; ++k) {
+    iov[k] = {&out_[static_cast<std::size_t>(k)], out_size_[static_cast<std::size_t>(k)]};
+    msgs[k].msg_hdr.msg_iov = &iov[k];
+    msgs[k].msg_hdr.msg_iovlen = 1;
+  }
+  int sent = 0;
+  while (sent < queued_) {
+    const int n = ::sendmmsg(fd_, msgs.data() + sent, static_cast<unsigned>(queued_ - sent),
+                             MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // the descriptor refused the rest (full, closed): counted below
+    sent += n;
+  }
+  stats_.tx += sent;
+  stats_.tx_failed += queued_ - sent;
+  queued_ = 0;
+  return sent;
 }
 
 Frame make_frame(std::uint32_t can_id, const std::uint8_t* data, int len) {

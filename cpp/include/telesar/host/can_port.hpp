@@ -9,6 +9,8 @@
 // The port does not own its descriptor (close it yourself).
 #pragma once
 
+#include <array>
+
 #include <linux/can.h>
 
 #include <cstdint>
@@ -34,13 +36,21 @@ class CanPort {
   // fd: a socket carrying can_frame messages (and canfd_frame ones if fd_frames).
   explicit CanPort(int fd, bool fd_frames = false);
 
-  // Up to capacity frames queued now (recv with MSG_DONTWAIT until EAGAIN or
-  // capacity); error frames and malformed messages are counted and skipped.
+  // Up to capacity frames queued now (recvmmsg with MSG_DONTWAIT, a batch per
+  // system call, until EAGAIN or capacity); error frames and malformed messages
+  // are counted and skipped.
   int read_all(Frame* out, int capacity);
 
   // Sends one frame (classical when len <= 8 and not an FD port's FD frame);
   // false if the descriptor refused it (counted in tx_failed).
   bool write(const Frame& frame);
+
+  // Queues a frame for flush() (at most kBatch: beyond, flushed first), and sends
+  // the queue in order with one sendmmsg; returns the frames sent.
+  void queue(const Frame& frame);
+  int flush();
+
+  static constexpr int kBatch = 64;
 
   int fd() const { return fd_; }
   bool fd_frames() const { return fd_frames_; }
@@ -48,10 +58,15 @@ class CanPort {
   const PortStats& stats() const { return stats_; }
 
  private:
+  bool sendable(const Frame& frame, std::size_t& size);
+
   int fd_;
   bool fd_frames_;
   bool bus_off_ = false;
   PortStats stats_;
+  std::array<Frame, kBatch> out_{};
+  std::array<std::size_t, kBatch> out_size_{};
+  int queued_ = 0;
 };
 
 // A classical data frame (standard 11-bit id), data copied (len <= 8).
