@@ -250,3 +250,18 @@ def test_tick_does_not_allocate():
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "allocations=0" in run.stdout
+
+
+def test_fig5_push_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
+    from telesar.experiments.fig5 import run_case
+
+    config = load_config(ROBOT_TOML, telesar.load_arm())
+    direct = run_case("x", 7.5, "ideal")
+    hil = run_case("x", 7.5, "ideal", robot_config=config, host="cpp")
+    again = run_case("x", 7.5, "ideal", robot_config=config, host="cpp")
+    assert hil.metrics["backend"] == "can"
+    np.testing.assert_array_equal(hil.x_measured, again.x_measured)  # lockstep: identical
+    n = min(len(direct.t), len(hil.t))
+    # The CAN path's quantisation (encoders, rpm, per-mille torque, F/T counts): 0.5 mm.
+    assert np.abs(direct.x_measured[:n] - hil.x_measured[:n]).max() < 5e-4
+    assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01

@@ -64,6 +64,7 @@ def run_case(
     observer_gain: float | None = None,
     robot_config=None,
     engine: str = "auto",
+    host: str = "python",
 ) -> Fig5Case:
     """Runs one push along ``axis`` ("x", "y", "z") with the paper's controller, plus the
     momentum observer of bandwidth ``observer_gain`` [1/s] if given.
@@ -72,7 +73,8 @@ def run_case(
     through CanArm and simulated CiA 402 drives on virtual CAN buses (hardware in the loop).
     ``engine``: "python" ticks through :class:`telesar.sim.ClosedLoop`; "cpp" runs the whole
     loop in C++ (:mod:`telesar.sim.rollout`, the same numbers); "auto" takes "cpp" where it
-    can (the MuJoCo plant without hardware in the loop).
+    can (the MuJoCo plant without hardware in the loop). ``host`` (with ``robot_config``):
+    "python" (CanArm + ClosedLoop) or "cpp" (the C++ host, lockstep, over socketpairs).
     """
     if engine not in ("auto", "python", "cpp"):
         raise ValueError(f"unknown engine '{engine}'; choose auto, python or cpp")
@@ -85,15 +87,34 @@ def run_case(
         controller.set_disturbance_observer(observer_gain, plant.dt, plant.profile.delay_ticks)
     q0 = keyframe("fig4")
     plant.reset(q0)
+    if robot_config is not None and host == "cpp":
+        return _push_cpp_host(axis, Bd, Md, Kd, plant, controller, q0, robot_config)
     with hil_backend(plant, robot_config) as arm:
         return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0, engine)
+
+
+def _push_cpp_host(axis, Bd, Md, Kd, plant, controller, q0, robot_config) -> Fig5Case:
+    """The push through the C++ host on lockstep simulated drives over socketpairs."""
+    from telesar.hw.cpp_host import CppHost, LockstepLoop
+    from telesar.hw.rig import simulated_sockets
+
+    if not controller.has_wrist_sensor:
+        controller.set_wrist_sensor(plant.wrist_sensor)
+    with simulated_sockets(robot_config, plant) as (arm, drives, fds):
+        arm.enable()
+        arm.read()
+        host = CppHost(arm, fds, "impedance", impedance=controller)
+        host.set_reference(plant.arm.gravity_torques(arm.q))
+        loop = LockstepLoop(host, drives, controller)
+        return _push(axis, Bd, Md, Kd, plant, loop, q0, "python")
 
 
 def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     """Settle, push, hold, let go and record; the metrics against theory."""
     X0 = plant.arm.tool_pose(q0)
     u = np.asarray(AXES[axis])
-    direct = loop.plant is plant and loop.supervisor is None and rollout.supports(plant)
+    direct = loop.plant is plant and getattr(loop, "supervisor", None) is None
+    direct = direct and rollout.supports(plant)
     if engine == "cpp" and not direct:
         raise ValueError("the C++ loop needs the MuJoCo plant directly and no supervisor")
     direct = direct and engine != "python"

@@ -227,4 +227,25 @@ class CppHost:
         self.close()
 
 
-__all__ = ["STATES", "CppHost", "fault_names", "record_dtype"]
+class LockstepLoop:
+    """The C++ host ticked from Python against lockstep simulated drives (``SocketDrives``):
+    the tick interface of :class:`telesar.sim.ClosedLoop` (``tick(x0)``, ``ticks``,
+    ``controller``, ``plant``) for experiments run through the C++ host."""
+
+    def __init__(self, host: CppHost, drives, controller: ImpedanceController) -> None:
+        self.host, self.drives, self.controller = host, drives, controller
+        self.plant = host.arm  # the CanArm: what the experiment talks to is the CAN path
+        self.ticks, self.saturated_ticks = 0, 0
+        self.real_time_factor = float("nan")
+        self._x0 = None
+
+    def tick(self, x0: np.ndarray) -> None:
+        if self._x0 is None or not np.array_equal(x0, self._x0):
+            self.host.post(x0=x0)
+            self._x0 = np.array(x0)
+        self.host.tick()
+        self.drives.serve()
+        self.ticks += 1
+
+
+__all__ = ["STATES", "CppHost", "LockstepLoop", "fault_names", "record_dtype"]
