@@ -29,8 +29,6 @@ from telesar.hw.rate import RateLoop
 from telesar.hw.rig import open_arm
 from telesar.hw.runlog import RunLog
 from telesar.sim.loop import ClosedLoop
-from telesar.teleop.operator import minimum_jerk
-from telesar.teleop.session import ENGAGE_TIME, _slerp_blend
 
 DEFAULT_CONFIG = ROBOT_TOML
 HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
@@ -94,21 +92,48 @@ def run(args: argparse.Namespace, drill=None) -> int:
     # quick-stop them if the host's RPDOs or heartbeat stop for more than a few cycles.
     teleop = args.hw_command == "teleop"
     stream = _master_stream(args) if teleop else (None, None)
-    elbow = _ElbowToYaw() if teleop else None
+    pieces = _teleop_pieces() if teleop else None
     with contextlib.ExitStack() as stack:
         if stream[0] is not None:
             stack.callback(stream[0].close)
         host = "python" if args.hw_command == "check" else args.host
         arm, _plant, rig, fds = stack.enter_context(
-            open_arm(args.config, args.sim, args.interface, args.channel, host=host,
-                     enable=host != "cpp", drives_cpu=_other_cpu(args))  # fmt: skip
+            open_arm(
+                args.config,
+                args.sim,
+                args.interface,
+                args.channel,
+                host=host,
+                enable=host != "cpp",
+                drives_cpu=_other_cpu(args),
+            )  # fmt: skip
         )
         if host == "cpp":
-            return _control_cpp(args, arm, rig, fds, stream, drill)
+            return _control_cpp(args, arm, rig, fds, stream, pieces, drill)
         reading = arm.read()
         if args.hw_command == "check":
             return _check(arm, reading)
-        return _control(args, arm, rig, stream, elbow, drill)
+        return _control(args, arm, rig, stream, pieces, drill)
+
+
+def _teleop_pieces() -> dict:
+    """The elbow swivel estimator and the swivel mapping (slow to build: before enabling)."""
+    from telesar.teleop.elbow_sensor import SwivelEstimator
+    from telesar.teleop.mapping import SwivelMapping, slave_geometry
+    from telesar.teleop.operator import operator_geometry
+
+    return {
+        "estimator": SwivelEstimator(operator_geometry()),
+        "mapping": SwivelMapping(slave_geometry()),
+    }
+
+
+def _world_master(model) -> np.ndarray:
+    """(4, 4) the master frame in the slave's world: its origin at the slave's shoulder (the
+    MasterArm's default calibration)."""
+    X = np.eye(4)
+    X[:3, 3] = model.link_poses(np.zeros(model.dof))[0, :3, 3]
+    return X
 
 
 def _check(arm, reading) -> int:
@@ -143,7 +168,7 @@ def _other_cpu(args) -> int:
     return 0 if args.cpu != 0 else 1
 
 
-def _control_cpp(args, arm, rig, fds, stream, drill) -> int:
+def _control_cpp(args, arm, rig, fds, stream, pieces, drill) -> int:
     from telesar.hw.run_cpp import control_cpp, lock_memory
 
     controller, gains = _controller(args, arm)
@@ -151,19 +176,8 @@ def _control_cpp(args, arm, rig, fds, stream, drill) -> int:
     receiver, sender = stream
     teleop = None
     if receiver is not None:
-        from telesar.teleop.elbow_sensor import SwivelEstimator
-        from telesar.teleop.mapping import SwivelMapping, slave_geometry
-        from telesar.teleop.operator import operator_geometry
-
-        X_world_master = np.eye(4)
-        X_world_master[:3, 3] = arm.arm.link_poses(np.zeros(arm.arm.dof))[0, :3, 3]
-        teleop = {
-            "X_world_master": X_world_master,
-            "estimator": SwivelEstimator(operator_geometry()),
-            "mapping": SwivelMapping(slave_geometry()),
-            "sensor_period": ELBOW_PERIOD,
-            "grace": MASTER_GRACE,
-        }
+        teleop = {"X_world_master": _world_master(arm.arm), "sensor_period": ELBOW_PERIOD,
+                  "grace": MASTER_GRACE, **pieces}  # fmt: skip
     if args.lock_memory:  # before enabling: locking a process's pages takes a while
         print(f"real time: lock_memory {lock_memory()}")
     # Enabled last: from the first cycle the drives' watchdogs expect the host every tick.
@@ -172,7 +186,7 @@ def _control_cpp(args, arm, rig, fds, stream, drill) -> int:
     return control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill)
 
 
-def _control(args, arm, rig, stream, elbow, drill) -> int:
+def _control(args, arm, rig, stream, pieces, drill) -> int:
     config, model = arm.config, arm.arm
     controller, gains = _controller(args, arm)
     supervisor = SafetySupervisor(model, arm.dt, config.safety_limits(model))
@@ -181,14 +195,16 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
     loop = ClosedLoop(arm, controller, supervisor)
     X0 = model.tool_pose(reading.q)
     receiver, sender = stream
-    X_start, yaw_index = X0.copy(), model.joint_names.index("shoulder_yaw")
-    yaw = yaw_start = float(reading.q[yaw_index])
+    yaw = float(reading.q[model.joint_names.index("shoulder_yaw")])
+    xd0 = xdd0 = np.zeros(6)
+    yaw_rate = 0.0
+    teleop = _teleop_tick(arm, X0, yaw, pieces) if receiver is not None else None
     clock = (lambda: rig.time) if rig is not None and rig.mode == "lockstep" else None
     rate = RateLoop(config.control_rate, clock=clock, sleep=lambda s: None) if clock else None
     rate = rate or RateLoop(config.control_rate)
     limits = supervisor.limits
     log = _open_log(args, model, config, gains)
-    elbow_every, grace = config.ticks(ELBOW_PERIOD), config.ticks(MASTER_GRACE)
+    grace = config.ticks(MASTER_GRACE)
     stop = {"asked": 0}
     previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
     reported = 0
@@ -205,16 +221,15 @@ def _control(args, arm, rig, stream, elbow, drill) -> int:
                 sample = receiver.poll()
                 if receiver.stale and k > grace:
                     external.add("master_stale")
-                if sample is not None:
-                    # Engagement: a minimum-jerk blend from the slave's pose to the master's.
-                    s = float(minimum_jerk(np.array(k * arm.dt / ENGAGE_TIME)))
-                    X0 = _slerp_blend(X_start, _master_pose(arm, sample), s)
-                    last = loop.last_reading or reading
-                    if k % elbow_every == 0 and np.all(np.isfinite(last.q)):
-                        wish = elbow(sample, X0, last, elbow_every * arm.dt)
-                        yaw = (1 - s) * yaw_start + s * wish
+                last = loop.last_reading or reading
+                if sample is not None and np.all(np.isfinite(last.q)):
+                    # The C++ teleop tick (as the C++ host's): blend, feed-forward, swivel, yaw.
+                    X_M = _world_master(model) @ _pose(sample)
+                    X0, xd0, xdd0, yaw, yaw_rate, _, _ = teleop.tick(
+                        k * arm.dt, X_M, sample.elbow_accel, last.q
+                    )
             start = time.perf_counter()
-            loop.tick(X0, q_joint0=yaw, external=tuple(sorted(external)))
+            loop.tick(X0, xd0, xdd0, yaw, yaw_rate, external=tuple(sorted(external)))
             work = time.perf_counter() - start
             reported = _report(supervisor, arm, reported)
             if log is not None:
@@ -322,20 +337,16 @@ def _master_stream(args):
     )
 
 
-class _ElbowToYaw:
-    """Elbow accelerometer + hand pose -> swivel estimate -> the slave's shoulder-yaw target."""
+def _teleop_tick(arm, X_start: np.ndarray, yaw_start: float, pieces: dict):
+    """The C++ slave side of a teleop tick (telesar._core.TeleopTick), as the C++ host runs it."""
+    from telesar import _core
+    from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 
-    def __init__(self) -> None:
-        from telesar.teleop.elbow_sensor import SwivelEstimator
-        from telesar.teleop.mapping import SwivelMapping, slave_geometry
-        from telesar.teleop.operator import operator_geometry
-
-        self.estimator = SwivelEstimator(operator_geometry())
-        self.mapping = SwivelMapping(slave_geometry())
-
-    def __call__(self, sample, X0: np.ndarray, reading, dt: float) -> float:
-        psi = self.estimator.update(_pose(sample), sample.elbow_accel, dt).psi
-        return self.mapping(psi, X0, reading.q)
+    return _core.TeleopTick(
+        arm.dt, ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ, ELBOW_PERIOD, X_start, yaw_start,
+        np.linalg.inv(_world_master(arm.arm)), 1.0, pieces["estimator"].core,
+        pieces["mapping"].core,
+    )  # fmt: skip
 
 
 def _pose(sample) -> np.ndarray:
@@ -344,11 +355,4 @@ def _pose(sample) -> np.ndarray:
     X, R = np.eye(4), np.zeros(9)
     mujoco.mju_quat2Mat(R, sample.quaternion)
     X[:3, :3], X[:3, 3] = R.reshape(3, 3), sample.position
-    return X
-
-
-def _master_pose(arm, sample) -> np.ndarray:
-    """The master's hand pose in the slave's world (the MasterArm's default calibration)."""
-    X = _pose(sample)
-    X[:3, 3] += arm.arm.link_poses(np.zeros(arm.arm.dof))[0, :3, 3]  # master origin at the shoulder
     return X
