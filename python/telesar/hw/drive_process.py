@@ -39,8 +39,11 @@ def _serve(
     drives = SocketDrives(network, fds)
     dt, last_step = network.dt, 0.0
     watch = [*fds.values(), stop_fd]
+    # On a CPU of their own the drives poll (as a drive's firmware does): a host frame then
+    # costs the host no wake-up of a sleeping process (which a CAN controller never needs).
+    wait = 0.0 if cpu >= 0 else dt / 4
     while True:
-        ready, _, _ = select.select(watch, [], [], dt / 4)
+        ready, _, _ = select.select(watch, [], [], wait)
         if stop_fd in ready:
             return
         steps = network.cycles
@@ -57,7 +60,7 @@ def _serve(
 
 class DriveProcess:
     """Starts :func:`_serve` in a forked process on ``fds`` (the drives' ends), optionally
-    at SCHED_FIFO ``priority`` and pinned to ``cpu``; ``stop()``."""
+    at SCHED_FIFO ``priority`` and pinned to ``cpu`` (then it polls that CPU); ``stop()``."""
 
     def __init__(
         self, config: RobotConfig, plant: MujocoArm, fds: dict[str, int], priority: int = 0,

@@ -117,8 +117,9 @@ def open_arm(
         if sim:
             plant.reset(keyframe("fig4"))
             if host == "cpp":
-                priority = 40 if drives_cpu >= 0 else 0  # the drives' own CPU: real time too
-                sockets = simulated_sockets(config, plant, sim, priority, drives_cpu)
+                # The drives poll a CPU of their own, at normal priority (a SCHED_FIFO busy loop
+                # would starve that CPU's kernel work: RT throttling stalls of ~50 ms).
+                sockets = simulated_sockets(config, plant, sim, 0, drives_cpu)
                 arm, rig, fds = stack.enter_context(sockets)
             else:
                 arm, rig = stack.enter_context(simulated(config, plant, sim))
