@@ -169,7 +169,7 @@ def _other_cpu(args) -> int:
 
 
 def _control_cpp(args, arm, rig, fds, stream, pieces, drill) -> int:
-    from telesar.hw.run_cpp import control_cpp, lock_memory
+    from telesar.hw.run_cpp import control_cpp, lock_memory, unlock_memory
 
     controller, gains = _controller(args, arm)
     log = _open_log(args, arm.arm, arm.config, gains)
@@ -183,7 +183,11 @@ def _control_cpp(args, arm, rig, fds, stream, pieces, drill) -> int:
     # Enabled last: from the first cycle the drives' watchdogs expect the host every tick.
     arm.enable()
     arm.read()
-    return control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill)
+    try:
+        return control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill)
+    finally:
+        if args.lock_memory:
+            unlock_memory()
 
 
 def _control(args, arm, rig, stream, pieces, drill) -> int:

@@ -80,6 +80,13 @@ def lock_memory() -> str:
     return f"refused: {os.strerror(ctypes.get_errno())}"
 
 
+def unlock_memory() -> None:
+    """munlockall(): the command is over (the process may go on, e.g. a notebook)."""
+    import ctypes
+
+    ctypes.CDLL(None).munlockall()
+
+
 def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill) -> int:
     """Runs the command for ``args.duration`` through the C++ host; returns the exit code."""
     config, model = arm.config, arm.arm
