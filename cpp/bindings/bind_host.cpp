@@ -110,6 +110,8 @@ void not_running(const PyHost& h, const char* what) {
 
 }  // namespace
 
+py::dict master_rejected(const telesar::MasterReceiver& r);  // bind_master.cpp
+
 void bind_host(py::module_& m) {
   py::class_<PyHost>(m, "CanHost",
                      "The real-time CAN host (C++): one tick = drain, decode, controller, supervisor,\n"
@@ -182,14 +184,10 @@ void bind_host(py::module_& m) {
         const telesar::host::HostTeleop* t = h.host->teleop();
         if (!t) return py::none();
         not_running(h, "master");
-        py::dict rejected;
-        for (int k = 0; k < telesar::kMasterRejectCount; ++k)
-          if (t->master().rejected()[static_cast<std::size_t>(k)])
-            rejected[telesar::kMasterRejectNames[k]] = t->master().rejected()[static_cast<std::size_t>(k)];
         py::dict d;
         d["accepted"] = t->master().accepted();
         d["resyncs"] = t->master().resyncs();
-        d["rejected"] = rejected;
+        d["rejected"] = master_rejected(t->master());
         return std::move(d);
       })
       .def(

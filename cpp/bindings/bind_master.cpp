@@ -14,6 +14,14 @@ using telesar::MasterReceiver;
 
 using telesar::kMasterRejectNames;
 
+// {reason: count} of the rejections so far (only the reasons that occurred).
+py::dict master_rejected(const MasterReceiver& r) {
+  py::dict d;
+  for (int k = 0; k < telesar::kMasterRejectCount; ++k)
+    if (r.rejected()[static_cast<std::size_t>(k)]) d[kMasterRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
+  return d;
+}
+
 void bind_master(py::module_& m) {
   py::list names;
   for (const char* n : kMasterRejectNames) names.append(n);
@@ -66,14 +74,7 @@ void bind_master(py::module_& m) {
       .def_property_readonly("accepted", &MasterReceiver::accepted)
       .def_property_readonly("resyncs", &MasterReceiver::resyncs)
       .def_property_readonly("max_per_poll", [](const MasterReceiver& r) { return r.limits().max_per_poll; })
-      .def_property_readonly("rejected",
-                             [](const MasterReceiver& r) {
-                               py::dict d;
-                               for (int k = 0; k < telesar::kMasterRejectCount; ++k)
-                                 if (r.rejected()[static_cast<std::size_t>(k)])
-                                   d[kMasterRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
-                               return d;
-                             })
+      .def_property_readonly("rejected", &master_rejected)
       .def_property_readonly("latest", [](const MasterReceiver& r) -> py::object {
         if (!r.has_sample()) return py::none();
         const telesar::MasterSample& s = r.latest();

@@ -230,7 +230,8 @@ class CppHost:
 class LockstepLoop:
     """The C++ host ticked from Python against lockstep simulated drives (``SocketDrives``):
     the tick interface of :class:`telesar.sim.ClosedLoop` (``tick(x0)``, ``ticks``,
-    ``controller``, ``plant``) for experiments run through the C++ host."""
+    ``controller``, ``plant``, ``saturated_ticks``: ticks that sent a torque at its limit)
+    for experiments run through the C++ host."""
 
     def __init__(self, host: CppHost, drives, controller: ImpedanceController) -> None:
         self.host, self.drives, self.controller = host, drives, controller
@@ -246,6 +247,9 @@ class LockstepLoop:
         self.host.tick()
         self.drives.serve()
         self.ticks += 1
+        sent = self.host.records()["tau_command"]
+        limits = self.host.arm.arm.torque_limits * (1 - 1e-12)
+        self.saturated_ticks += int(np.any(np.abs(sent) >= limits, axis=1).sum())
 
 
 __all__ = ["STATES", "CppHost", "LockstepLoop", "fault_names", "record_dtype"]

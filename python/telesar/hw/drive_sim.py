@@ -184,8 +184,8 @@ class _LockstepBus(can.BusABC):
 class SimulatedArm:
     """The drives and F/T sensor of ``config`` moving ``plant``; see the module docstring.
 
-    ``bus(name)`` is the host's python-can bus (lockstep), or pass ``"virtual"`` and
-    ``channels`` to :class:`telesar.hw.can_arm.CanArm` (wallclock).
+    ``buses`` are the host's python-can buses (lockstep); in wallclock mode pass
+    ``"virtual"`` and ``channels`` to :class:`telesar.hw.can_arm.CanArm`.
     """
 
     def __init__(
@@ -224,12 +224,6 @@ class SimulatedArm:
     @property
     def cycles(self) -> int:
         return self.network.cycles
-
-    def bus(self, name: str) -> can.BusABC:
-        """The host's bus ``name`` (lockstep mode)."""
-        if self.mode != "lockstep":
-            raise ValueError("bus() is for lockstep mode; open the virtual channels instead")
-        return self.buses[name]
 
     def start(self) -> SimulatedArm:
         if self.mode == "wallclock":

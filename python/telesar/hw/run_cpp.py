@@ -88,14 +88,14 @@ def unlock_memory() -> None:
 
 
 def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill) -> int:
-    """Runs the command for ``args.duration`` through the C++ host; returns the exit code."""
+    """Runs the command for ``args.duration`` through the C++ host; returns the exit code.
+    ``controller``: a GravityCompensation (its damping is used) or an ImpedanceController."""
     config, model = arm.config, arm.arm
     kind = "gravity" if args.hw_command == "gravity" else "impedance"
-    from telesar.hw.cli import HAND_GUIDING_DAMPING
-
     supervisor = _core.SafetySupervisor(model, arm.dt, config.safety_limits(model))
     impedance = controller if kind == "impedance" else None
-    host = CppHost(arm, fds, kind, HAND_GUIDING_DAMPING, impedance, supervisor)
+    damping = controller.damping if kind == "gravity" else 0.0
+    host = CppHost(arm, fds, kind, damping, impedance, supervisor)
     q0 = arm.q.copy()
     host.set_reference(model.gravity_torques(q0))
     yaw = float(q0[model.joint_names.index("shoulder_yaw")])

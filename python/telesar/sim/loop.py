@@ -38,6 +38,7 @@ class ClosedLoop:
         self.wall_time = 0.0  # [s] spent in tick()
         self.last_reading = None  # the ArmReading the controller saw last
         self.last_command = None  # (dof,) [N m] the torque written last; None: braked
+        self._nan = np.full(plant.arm.dof, np.nan)  # a non-finite command for the supervisor
 
     def tick(
         self,
@@ -54,7 +55,7 @@ class ClosedLoop:
         start = time.perf_counter()
         reading = self.last_reading = self.plant.read()
         finite = all(np.all(np.isfinite(v)) for v in (reading.q, reading.qd, reading.wrench_S))
-        nan = np.full(self.plant.arm.dof, np.nan)
+        nan = self._nan
         command = nan
         if finite or self.supervisor is None:
             tau = self.controller.step_from_sensor(
@@ -95,9 +96,8 @@ class ClosedLoop:
         reading = self.last_reading = self.plant.read()
         self.controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, np.eye(4))
         faults = sorted(reading.faults)
-        nan = np.full(self.plant.arm.dof, np.nan)
         self.supervisor.check(
-            reading.q, reading.qd, nan, self.controller.last.f_ext, faults,
+            reading.q, reading.qd, self._nan, self.controller.last.f_ext, faults,
             reading.feedback_age, reading.sensor_age,
         )  # fmt: skip
         if not self.supervisor.reset():
