@@ -16,15 +16,20 @@ from telesar.hw.runlog import load_log
 CONFIG = str(ROBOT_TOML)
 
 
-def test_check_reports_every_drive(capsys):
-    assert main(["hw", "check", "--sim", "--config", CONFIG]) == 0
+HOSTS = pytest.mark.parametrize("host", ["cpp", "python"])
+
+
+@HOSTS
+def test_check_reports_every_drive(capsys, host):
+    assert main(["hw", "check", "--sim", "--config", CONFIG, "--host", host]) == 0
     out = capsys.readouterr().out
     assert out.count("0x0233 (SWITCHED ON)") == 7  # check enables no torque
     assert "faults none" in out
     assert "bus can3: " in out and "load 62%" in out
-
-
-HOSTS = pytest.mark.parametrize("host", ["cpp", "python"])
+    # What the host decoded of the drives: the Fig. 4 posture (elbow at 90 degrees).
+    assert "elbow               4  can1    1.5708" in out
+    assert ("check (C++ host): 50 cycles" in out) == (host == "cpp")
+    assert "0 malformed, 0 unexpected" in out or host == "python"
 
 
 @HOSTS

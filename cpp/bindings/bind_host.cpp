@@ -87,6 +87,7 @@ py::dict pop_records(CanHost& host) {
   column("t", [](const Record& r) { return r.t; });
   column("lateness", [](const Record& r) { return r.lateness; });
   column("work", [](const Record& r) { return r.work; });
+  column("io", [](const Record& r) { return r.io; });
   joints("q", [](const Record& r) { return r.q; }, n);
   joints("qd", [](const Record& r) { return r.qd; }, n);
   joints("tau_command", [](const Record& r) { return r.tau_command; }, n);
@@ -94,6 +95,8 @@ py::dict pop_records(CanHost& host) {
   joints("wrench_S", [](const Record& r) { return r.wrench_S; }, 6);
   joints("f_ext", [](const Record& r) { return r.f_ext; }, 6);
   joints("x0", [](const Record& r) { return r.x0; }, 3);
+  column("yaw_target", [](const Record& r) { return r.yaw_target; });
+  column("swivel_estimate", [](const Record& r) { return r.swivel_estimate; });
   column("state", [](const Record& r) { return r.state; });
   column("active", [](const Record& r) { return r.active; });
   column("latched", [](const Record& r) { return r.latched; });
@@ -301,6 +304,10 @@ void bind_host(py::module_& m) {
                                return h.host->supervisor().latched();
                              })
       .def_property_readonly("braked", [](const PyHost& h) { return h.host->braked(); })
+      .def("monitor_only", [](PyHost& h) { h.host->monitor_only(); },
+           "Every cycle keeps the drives switched on (controlword 0x0007, zero torque, brakes\n"
+           "closed) while the host reads them (telesar hw check). Not while running; no way back.")
+      .def_property_readonly("monitoring", [](const PyHost& h) { return h.host->monitoring(); })
       .def_property_readonly("cycle", [](const PyHost& h) { return h.host->cycle(); })
       .def("drives",
            [](const PyHost& h) {

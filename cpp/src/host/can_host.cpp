@@ -124,6 +124,12 @@ void CanHost::enable_teleop(std::unique_ptr<HostTeleop> teleop) {
   teleop_ticks_ = 0;
 }
 
+void CanHost::monitor_only() {
+  if (running()) throw std::runtime_error("CanHost.monitor_only: the loop thread is running; stop() it first");
+  monitor_ = true;
+  enabled_ = false, braked_ = true;  // "switched on" is then the expected state, not a fault
+}
+
 void CanHost::post() {
   mailbox_.back() = staged_;
   mailbox_.publish();
@@ -153,6 +159,7 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     }
   }
   drain();
+  std::int64_t io_ns = now_ns() - t0;  // the mailbox's few ns included
   // Ages: drive feedback (both TPDOs of every drive), F/T frames, heartbeats.
   feedback_age_ = 0;
   for (int i = 0; i < dof_; ++i) {
@@ -164,14 +171,19 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   if (lateness > supervisor_.limits().overrun_time) ++overruns_;
   // Teleoperation: the master's stream sets the target.
   std::uint32_t teleop_faults = 0;
-  if (teleop_)
+  if (teleop_) {
     teleop_faults = teleop_->step(t, static_cast<double>(teleop_ticks_++) * config_.dt, q_, target_, has_target_);
+    io_ns += teleop_->poll_ns();
+  }
   const std::uint32_t external =
       bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
   const VectorXq& tau = supervisor_.check(q_, qd_, command_, f_ext_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
-  if (supervisor_.state() == SafetyState::kDisabled) {
+  if (monitor_) {
+    send_cycle(kDisableOperation, zeros_);
+    tau_sent_.setZero();
+  } else if (supervisor_.state() == SafetyState::kDisabled) {
     if (!braked_) by_sdo_.fill(false);
     enabled_ = false, braked_ = true;
     for (int i = 0; i < dof_; ++i) {
@@ -188,18 +200,23 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     send_cycle(kEnableOperation, tau);
     tau_sent_ = tau;
   }
+  io_ns += flush_ns_;
   // The record.
   const double work = static_cast<double>(now_ns() - t0) * 1e-9;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   if (Record* r = ring_.claim()) {
     r->tick = ticks_;
     r->t = t;
     r->lateness = lateness;
     r->work = work;
+    r->io = static_cast<double>(io_ns) * 1e-9;
     for (int i = 0; i < dof_; ++i) {
       r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
     }
     for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->f_ext[k] = f_ext_[k];
     for (int k = 0; k < 3; ++k) r->x0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;
+    r->yaw_target = impedance_ ? target_.q_joint0 : nan;
+    r->swivel_estimate = teleop_ ? teleop_->teleop().last().estimate.psi : nan;
     r->state = static_cast<std::int32_t>(supervisor_.state());
     r->active = supervisor_.active();
     r->latched = supervisor_.latched();
@@ -359,7 +376,9 @@ void CanHost::send_cycle(std::uint16_t controlword, const VectorXq& tau) {
   ft_fresh_[0] = ft_fresh_[1] = false;
   for (int p = 0; p < static_cast<int>(ports_.size()); ++p) send(p, kSync, nullptr, 0);
   // Each port's frames in order, one system call per port.
+  const std::int64_t t_flush = now_ns();
   for (CanPort& port : ports_) port.flush();
+  flush_ns_ = now_ns() - t_flush;
   ++cycle_;
 }
 

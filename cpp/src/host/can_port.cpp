@@ -19,14 +19,13 @@ CanPort::CanPort(int fd, bool fd_frames) : fd_(fd), fd_frames_(fd_frames) {
 
 int CanPort::read_all(Frame* out, int capacity) {
   int n = 0;
-  std::array<mmsghdr, kBatch> msgs{};
-  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch>& msgs = rx_msgs_;  // no name, no control: zeroed once
+  std::array<iovec, kBatch>& iov = rx_iov_;
   while (n < capacity) {
     // One batch: each message into the next free slot of out (a longer one is truncated).
     const int want = std::min(kBatch, capacity - n);
     for (int k = 0; k < want; ++k) {
       iov[k] = {&out[n + k], sizeof(Frame)};
-      msgs[k] = {};
       msgs[k].msg_hdr.msg_iov = &iov[k];
       msgs[k].msg_hdr.msg_iovlen = 1;
     }
@@ -100,8 +99,8 @@ void CanPort::queue(const Frame& frame) {
 }
 
 int CanPort::flush() {
-  std::array<mmsghdr, kBatch> msgs{};
-  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch>& msgs = tx_msgs_;  // no name, no control: zeroed once
+  std::array<iovec, kBatch>& iov = tx_iov_;
   for (int k = 0; k < queued_; ++k) {
     iov[k] = {&out_[static_cast<std::size_t>(k)], out_size_[static_cast<std::size_t>(k)]};
     msgs[k].msg_hdr.msg_iov = &iov[k];

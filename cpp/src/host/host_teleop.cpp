@@ -1,5 +1,7 @@
 #include "telesar/host/host_teleop.hpp"
 
+#include <time.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
@@ -36,7 +38,11 @@ HostTeleop::HostTeleop(int udp_fd, const MasterLimits& limits, double stale_afte
 
 std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
                                bool& has_target) {
+  timespec a, b;
+  clock_gettime(CLOCK_MONOTONIC, &a);
   master_.poll(fd_, t);
+  clock_gettime(CLOCK_MONOTONIC, &b);
+  poll_ns_ = (b.tv_sec - a.tv_sec) * 1000000000LL + (b.tv_nsec - a.tv_nsec);
   std::uint32_t faults = 0;
   if (t_teleop > grace_ && master_.stale(t, stale_after_)) faults |= kMasterStale;
   // The master's pose in the slave's world, then the slave side of the teleop tick.

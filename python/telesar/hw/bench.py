@@ -8,7 +8,8 @@ Cases, each for ``--duration`` seconds at the configuration's control rate:
 - ``python_gravity``, ``python_teleop``: the Python host in the same setting.
 Each is exactly the ``telesar hw ... --sim wallclock`` command, measured from its run log:
 wake-up latency after each tick's deadline (p50, p99, p99.9, max [us]), late ticks (woken
-more than one period late), ticks; and the C++ tick's work (sleep excluded). Plus the ring's
+more than one period late), ticks; and the C++ tick's work (sleep excluded), split into its
+frame and datagram system calls (io) and the rest (compute). Plus the ring's
 drops and the heap allocations of the C++ tick (telesar_host_alloc).
 """
 
@@ -85,7 +86,8 @@ def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
         run_hw(hw_args)
     data = load_log(log)
     period = 1.0 / load_config(args.config, load_arm()).control_rate
-    return {**_wakeups(data["lateness"], period), "work": data["work"]}, hw_args.result
+    timing = {**_wakeups(data["lateness"], period), "work": data["work"], "io": data["io"]}
+    return timing, hw_args.result
 
 
 def run(args: argparse.Namespace) -> int:
@@ -99,12 +101,14 @@ def run(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory() as folder:
         for case in CASES:
             timing, result = _case(case, args, Path(folder))
-            work = timing.pop("work")
+            work, io_s = timing.pop("work"), timing.pop("io")
             out[case] = timing
             drops += result["drops"]
             if case.startswith("cpp"):
                 out[f"{case}_work_us_p50"] = float(np.quantile(work, 0.5) * 1e6)
                 out[f"{case}_work_us_p999"] = float(np.quantile(work, 0.999) * 1e6)
+                out[f"{case}_io_us_p50"] = float(np.quantile(io_s, 0.5) * 1e6)
+                out[f"{case}_compute_us_p50"] = float(np.quantile(work - io_s, 0.5) * 1e6)
                 granted = bool(result["realtime"]["priority"]["granted"])
             out["notes"].append(
                 f"{case}: supervisor {result['state']}, faults {result['latched'] or 'none'}"
@@ -143,6 +147,9 @@ def _print(out: dict) -> None:
         f"C++ tick work: gravity p50 {out['cpp_gravity_work_us_p50']:.1f} us, "
         f"p99.9 {out['cpp_gravity_work_us_p999']:.1f} us; teleop p50 "
         f"{out['cpp_teleop_work_us_p50']:.1f} us, p99.9 {out['cpp_teleop_work_us_p999']:.1f} us; "
+        f"of which frame/datagram system calls p50 {out['cpp_gravity_io_us_p50']:.1f} / "
+        f"{out['cpp_teleop_io_us_p50']:.1f} us (the rest, the computing: "
+        f"{out['cpp_gravity_compute_us_p50']:.1f} / {out['cpp_teleop_compute_us_p50']:.1f} us); "
         f"ring drops {out['ring_drops']}; allocations in the loop {out['allocations_in_loop']}; "
         f"SCHED_FIFO {'granted' if out['rt_priority_granted'] else 'refused'}"
     )

@@ -27,10 +27,10 @@ STATES = ("running", "controlled_stop", "disabled")  # Record.state 0, 1, 2
 def record_dtype(dof: int) -> np.dtype:
     """The numpy dtype of one tick's record for an arm of ``dof`` joints (units: SI)."""
     return np.dtype([
-        ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"),
+        ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"), ("io", "f8"),
         ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
         ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)),
-        ("x0", "f8", (3,)),
+        ("x0", "f8", (3,)), ("yaw_target", "f8"), ("swivel_estimate", "f8"),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
     ])  # fmt: skip
@@ -48,7 +48,8 @@ class CppHost:
     Args:
         controller: ``"gravity"`` (G(q) - damping qd, ``damping`` [N m s/rad]) or
             ``"impedance"`` (``impedance``: an ImpedanceController, copied; default: the
-            arm's with its wrist sensor).
+            arm's with its wrist sensor), or ``"monitor"`` (the drives kept switched on,
+            brakes closed: the host only reads and checks them, as ``telesar hw check``).
         supervisor: its limits are used (default: the configuration's safety limits).
         ring_capacity: records kept for :meth:`records` (a power of two); beyond, dropped.
     """
@@ -63,8 +64,10 @@ class CppHost:
         supervisor: _core.SafetySupervisor | None = None,
         ring_capacity: int = 4096,
     ) -> None:
-        if controller not in ("gravity", "impedance"):
-            raise ValueError(f"controller must be 'gravity' or 'impedance', got {controller!r}")
+        if controller not in ("gravity", "impedance", "monitor"):
+            raise ValueError(
+                f"controller must be 'gravity', 'impedance' or 'monitor', got {controller!r}"
+            )
         if not arm.enabled or arm.braked or any(u is None for u in arm.units):
             raise ValueError("the CanArm must be enabled (arm.enable()) before the C++ host")
         config = arm.config
@@ -100,6 +103,8 @@ class CppHost:
             sensor=arm.wrist_sensor, damping=damping,
         )  # fmt: skip
         self._host.seed(arm.q, arm.qd)  # the CanArm's last reading: the first tick's state
+        if controller == "monitor":
+            self._host.monitor_only()
 
     # The loop.
     def tick(self) -> None:
@@ -240,16 +245,20 @@ class LockstepLoop:
         self.real_time_factor = float("nan")
         self._x0 = None
 
-    def tick(self, x0: np.ndarray) -> None:
-        if self._x0 is None or not np.array_equal(x0, self._x0):
+    def tick(self, x0: np.ndarray | None = None) -> np.ndarray:
+        """One host tick, then the drives served (the plant steps); x0 (4, 4) posted if it
+        changed (None: the loop's own target, e.g. the master's stream in teleoperation).
+        Returns the tick's records (:func:`record_dtype`)."""
+        if x0 is not None and (self._x0 is None or not np.array_equal(x0, self._x0)):
             self.host.post(x0=x0)
             self._x0 = np.array(x0)
         self.host.tick()
         self.drives.serve()
         self.ticks += 1
-        sent = self.host.records()["tau_command"]
+        records = self.host.records()
         limits = self.host.arm.arm.torque_limits * (1 - 1e-12)
-        self.saturated_ticks += int(np.any(np.abs(sent) >= limits, axis=1).sum())
+        self.saturated_ticks += int(np.any(np.abs(records["tau_command"]) >= limits, axis=1).sum())
+        return records
 
 
 __all__ = ["STATES", "CppHost", "LockstepLoop", "fault_names", "record_dtype"]

@@ -17,9 +17,11 @@ import time
 import numpy as np
 
 from telesar import _core
-from telesar.hw.cpp_host import CppHost, fault_names
+from telesar.hw.cpp_host import STATES, CppHost, fault_names
+from telesar.hw.report import print_check, print_fault, print_master
 
 READ_PERIOD = 0.01  # [s] Python reads the loop's records this often (thread mode)
+CHECK_TIME = 0.05  # [s] `telesar hw check` cycles the drives this long
 
 
 class _Watch:
@@ -38,15 +40,14 @@ class _Watch:
             new = int(r["latched"]) & ~self.latched
             if new:
                 self.latched |= new
+                lines = self._details() if self.lockstep else ()
                 for name in fault_names(new):
-                    print(f"tick {r['tick']} ({r['t']:.3f} s): {name}", flush=True)
-                if self.lockstep:
-                    for line in self._details():
-                        print(f"  {line}", flush=True)
+                    print_fault(int(r["tick"]), float(r["t"]), name, lines=lines)
+                    lines = ()
             if self.log is not None:
                 q = r["q"]
                 self.log.append(
-                    r["t"], r["t"], r["lateness"], r["work"], *model.tool_pose(q)[:3, 3],
+                    r["t"], r["t"], r["lateness"], r["work"], r["io"], *model.tool_pose(q)[:3, 3],
                     *r["x0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"], *r["f_ext"],
                     r["state"], r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
                 )  # fmt: skip
@@ -87,6 +88,35 @@ def unlock_memory() -> None:
     ctypes.CDLL(None).munlockall()
 
 
+def check_cpp(arm, rig, fds) -> int:
+    """``telesar hw check`` through the C++ host: CHECK_TIME of cycles with the drives
+    switched on (brakes closed, nothing enabled), then the drives' table from what the host
+    decoded; 0 if no fault latched."""
+    host = CppHost(arm, fds, "monitor")
+    host.set_reference(arm.arm.gravity_torques(arm.q))
+    ticks = arm.config.ticks(CHECK_TIME)
+    if hasattr(rig, "serve"):  # lockstep
+        for _ in range(ticks):
+            host.tick()
+            rig.serve()
+    else:
+        host.start()
+        time.sleep(ticks * arm.dt)
+        host.stop()
+    records, drives = host.records(), host.drives()
+    if not len(records):
+        raise RuntimeError("the C++ host ran no cycle")
+    last = records[-1]
+    stats = host.stats()
+    print(f"check (C++ host): {stats['ticks']} cycles, {stats['rx']} frames received, "
+          f"{stats['malformed']} malformed, {stats['unexpected']} unexpected")  # fmt: skip
+    faults = fault_names(int(np.bitwise_or.reduce(records["latched"])))
+    return print_check(
+        arm, last["q"], last["tau_measured"], [d["statusword"] for d in drives],
+        last["wrench_S"], faults, [d["nmt"] for d in drives],
+    )  # fmt: skip
+
+
 def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, drill) -> int:
     """Runs the command for ``args.duration`` through the C++ host; returns the exit code.
     ``controller``: a GravityCompensation (its damping is used) or an ImpedanceController."""
@@ -116,6 +146,7 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
                     host.post(stop=True)
                 if sender is not None:
                     sender(k * arm.dt)
+                    receiver.wait()  # queued before the tick reads it: the same run every time
                 host.tick()
                 rig.serve()
                 watch.take()
@@ -136,6 +167,7 @@ def _threaded(host: CppHost, args, duration: float, sender, stop, watch) -> None
     """The C++ thread at the control rate; a master sender thread at it too (``--sim``)."""
     done = threading.Event()
     if sender is not None:
+
         def send() -> None:
             t0 = time.monotonic()
             while not done.wait(host.dt):
@@ -164,8 +196,7 @@ def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
     stats = host.stats()
     lateness = np.concatenate(watch.all_lateness) if watch.all_lateness else np.zeros(1)
     work = np.concatenate(watch.all_work) if watch.all_work else np.zeros(1)
-    state = ("running", "controlled_stop", "disabled")[int(watch.last["state"])] if (
-        watch.last is not None) else host.state  # fmt: skip
+    state = STATES[int(watch.last["state"])] if watch.last is not None else host.state
     latched = fault_names(watch.latched)
     args.result = {"ticks": stats["ticks"], "overruns": stats["overruns"], "drops": stats["drops"],
                    "state": state, "latched": latched, "realtime": host.realtime}  # fmt: skip
@@ -175,11 +206,5 @@ def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
         f"work median {np.median(work) * 1e6:.1f} us, overruns {stats['overruns']}, "
         f"ring drops {stats['drops']}; supervisor {state}, faults {latched or 'none'}"
     )
-    master = host.master
-    if master is not None:
-        rejected = ", ".join(f"{k} {v}" for k, v in sorted(master["rejected"].items()))
-        print(
-            f"master stream: accepted {master['accepted']}, rejected {rejected or 'none'}, "
-            f"resynchronised {master['resyncs']}"
-        )
+    print_master(host.master)
     return 0 if state == "running" else 1

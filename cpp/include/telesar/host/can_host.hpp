@@ -114,6 +114,12 @@ class CanHost {
   // Teleoperation: each tick reads the master's stream and sets the impedance target
   // (HostTeleop) instead of the mailbox's. Impedance control only; not while running.
   void enable_teleop(std::unique_ptr<HostTeleop> teleop);
+
+  // Monitoring only (telesar hw check): every cycle keeps the drives out of "operation
+  // enabled" (controlword 0x0007, zero torque: switched on, brakes closed) while the host
+  // reads and checks them as usual. Not while running; there is no way back.
+  void monitor_only();
+  bool monitoring() const { return monitor_; }
   const HostTeleop* teleop() const { return teleop_.get(); }  // safe only while not running
 
   RecordRing& ring() { return ring_; }
@@ -165,8 +171,9 @@ class CanHost {
   std::array<bool, kMaxDof> fresh1_{}, fresh2_{}, emcy_{}, by_sdo_{};
   bool ft_fresh_[2] = {false, false};
   int ft_age_ = 0, feedback_age_ = 0, sensor_age_ = -1, rx_this_tick_ = 0;
+  std::int64_t flush_ns_ = 0;  // [ns] the last send_cycle's system calls
   std::int64_t cycle_ = 0, enabled_at_ = 0, ticks_ = 0, unexpected_ = 0, malformed_ = 0, overruns_ = 0, gains_refused_ = 0;
-  bool enabled_ = true, braked_ = false, stop_requested_ = false;
+  bool enabled_ = true, braked_ = false, stop_requested_ = false, monitor_ = false;
   std::array<Frame, 64> rx_buf_{};
 
   // Teleoperation (optional).

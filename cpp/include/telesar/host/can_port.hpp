@@ -12,6 +12,7 @@
 #include <array>
 
 #include <linux/can.h>
+#include <sys/socket.h>
 
 #include <cstdint>
 #include <string>
@@ -67,6 +68,9 @@ class CanPort {
   std::array<Frame, kBatch> out_{};
   std::array<std::size_t, kBatch> out_size_{};
   int queued_ = 0;
+  // recvmmsg / sendmmsg headers, kept so that a tick does not clear them (pointers set per call).
+  std::array<mmsghdr, kBatch> rx_msgs_{}, tx_msgs_{};
+  std::array<iovec, kBatch> rx_iov_{}, tx_iov_{};
 };
 
 // A classical data frame (standard 11-bit id), data copied (len <= 8).

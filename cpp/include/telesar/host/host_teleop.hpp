@@ -27,6 +27,7 @@ class HostTeleop {
   std::uint32_t step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
 
   const MasterReceiver& master() const { return master_; }
+  std::int64_t poll_ns() const { return poll_ns_; }  // [ns] the last step's datagram reads
   const TeleopTick& teleop() const { return *tick_; }
 
  private:
@@ -37,6 +38,7 @@ class HostTeleop {
   SwivelEstimator estimator_;
   std::unique_ptr<YawMapping> mapping_;
   std::unique_ptr<TeleopTick> tick_;
+  std::int64_t poll_ns_ = 0;
 };
 
 }  // namespace telesar::host

@@ -18,12 +18,15 @@ struct Record {
   double t = 0.0;              // [s] host clock: tick * dt (lockstep) or monotonic since first start
   double lateness = 0.0;       // [s] wake-up after the deadline (thread mode; 0 in lockstep)
   double work = 0.0;           // [s] the tick's work, sleep excluded
+  double io = 0.0;             // [s] of work: the frame and datagram system calls (read, send)
   std::array<double, kMaxDof> q{}, qd{};  // [rad, rad/s] measured
   std::array<double, kMaxDof> tau_command{};   // [N m] sent (0 when braked)
   std::array<double, kMaxDof> tau_measured{};  // [N m] the drives' torque actual
   std::array<double, 6> wrench_S{};  // [N; N m] raw wrist reading, sensor axes
   std::array<double, 6> f_ext{};     // [N; N m] external wrench on the tool, world
   std::array<double, 3> x0{};        // [m] the impedance target's position, world (0 for gravity)
+  double yaw_target = 0.0;           // [rad] the impedance target's q_joint0 (NaN for gravity)
+  double swivel_estimate = 0.0;      // [rad] teleop: the elbow sensor's latest estimate (else NaN)
   std::int32_t state = 0;            // supervisor: 0 running, 1 controlled stop, 2 disabled
   std::uint32_t active = 0, latched = 0;  // fault bits (safety.hpp)
   std::int32_t feedback_age = 0, sensor_age = 0;  // [ticks]

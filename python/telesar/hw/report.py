@@ -1,0 +1,77 @@
+"""What ``telesar hw`` commands print and log, the same for both hosts.
+
+One run-log layout (:func:`open_run_log`), one line per fault as it latches
+(:func:`print_fault`), the master stream's counts (:func:`print_master`) and
+the drives' table of ``telesar hw check`` (:func:`print_check`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import telesar
+from telesar.hw import cia402 as co
+from telesar.hw.runlog import RunLog
+
+LIMIT_NAMES = ("force_transient", "force_quasi_static", "quasi_static_time", "torque_rate_max",
+               "stale_time", "ft_stale_time", "stop_time", "overrun_time")  # fmt: skip
+
+
+def log_columns(dof: int) -> list[str]:
+    """The run log's columns: times [s] (io: the part of the work in frame and datagram
+    system calls, C++ host; NaN for the Python host), tool and target [m], joints [rad,
+    rad/s, N m], the external wrench [N, N m], the supervisor (state, fault bits) and the
+    ages [ticks]."""
+    columns = ["t", "wall", "lateness", "work", "io", "x", "y", "z", "x0", "y0", "z0"]
+    for name in ("q", "qd", "tau", "tau_measured"):
+        columns += [f"{name}{i}" for i in range(dof)]
+    columns += [f"f_ext{i}" for i in range(6)]
+    return columns + ["state", "active", "latched", "feedback_age", "sensor_age"]
+
+
+def open_run_log(args, model, config, gains: str) -> RunLog | None:
+    """The ``--log`` CSV of a command (None without ``--log``), its configuration and safety
+    limits in the comment lines."""
+    if not args.log:
+        return None
+    limits = config.safety_limits(model)
+    comment = (
+        f"telesar {telesar.__version__} hw {args.hw_command} sim={args.sim or 'no'} "
+        f"host={args.host} {gains}\n"
+        f"config {config.path} control_rate {config.control_rate:g} Hz\n"
+        f"safety {' '.join(f'{k}={getattr(limits, k):g}' for k in LIMIT_NAMES)}"
+    )
+    return RunLog(args.log, log_columns(model.dof), comment=comment, overwrite=args.overwrite)
+
+
+def print_fault(tick: int, t: float, fault: str, detail: str = "", lines=()) -> None:
+    """A fault as it latches: tick, time [s], name, what was measured, what the bus said."""
+    print(f"tick {tick} ({t:.3f} s): {fault}{detail}", flush=True)
+    for line in lines:
+        print(f"  {line}", flush=True)
+
+
+def print_master(counts: dict | None) -> None:
+    """The master stream's summary: {accepted, resyncs, rejected: {reason: n}}."""
+    if counts is None:
+        return
+    rejected = ", ".join(f"{k} {v}" for k, v in sorted(counts["rejected"].items()))
+    print(
+        f"master stream: accepted {counts['accepted']}, rejected {rejected or 'none'}, "
+        f"resynchronised {counts['resyncs']}"
+    )
+
+
+def print_check(arm, q, tau, status, wrench_S, faults, nmt=None) -> int:
+    """The drives' table of ``telesar hw check``; 0 if nothing is wrong, else 1."""
+    print(f"{'joint':<16}{'node':>5}{'bus':>6}{'q [rad]':>10}{'tau [N m]':>11}  status")
+    for i, j in enumerate(arm.joints):
+        extra = "" if nmt is None or nmt[i] == co.NMT_OPERATIONAL else f", NMT state {nmt[i]}"
+        print(
+            f"{j.name:<16}{j.node_id:>5}{j.bus:>6}{q[i]:>10.4f}{tau[i]:>11.3f}  "
+            f"0x{int(status[i]):04X} ({co.state(int(status[i]))}){extra}"
+        )
+    for b in arm.config.buses.values():
+        print(f"bus {b.name}: {b.interface}/{b.channel} {b.bitrate} bit/s, load {b.load:.0%}")
+    print(f"F/T wrench_S {np.round(wrench_S, 3)}; faults {sorted(faults) or 'none'}")
+    return 0 if not faults else 1

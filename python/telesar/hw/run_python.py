@@ -1,0 +1,144 @@
+"""``telesar hw gravity|impedance|teleop --host python``: the python-can host.
+
+Each tick is :meth:`telesar.sim.ClosedLoop.tick` (read -> controller -> safety
+supervisor -> write, or brake once the supervisor has disabled the arm), the
+runner the simulation uses, at the configuration's control rate
+(:class:`telesar.hw.rate.RateLoop`); in teleop the C++ teleop tick
+(``telesar._core.TeleopTick``, as the C++ host runs it) maps the master's
+stream to the target first. For interfaces SocketCAN does not reach and for
+scripts, at rates a Python loop holds (see the README's host benchmark).
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+
+from telesar import _core
+from telesar._core import FAULTS
+from telesar.hw.cpp_host import STATES
+from telesar.hw.rate import RateLoop
+from telesar.hw.report import print_fault, print_master
+from telesar.sim.loop import ClosedLoop
+
+
+def control_python(args, arm, rig, controller, receiver, sender, teleop, log, drill) -> int:
+    """Runs the command for ``args.duration`` on the enabled CanArm; returns the exit code.
+    ``teleop``: {X_world_master, sensor_period, grace, estimator, mapping} or None;
+    ``drill(k, arm, rig, loop)``, if given, runs before tick k and may return fault names."""
+    config, model = arm.config, arm.arm
+    supervisor = _core.SafetySupervisor(model, arm.dt, config.safety_limits(model))
+    reading = arm.read()
+    supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
+    loop = ClosedLoop(arm, controller, supervisor)
+    X0 = model.tool_pose(reading.q)
+    yaw = float(reading.q[model.joint_names.index("shoulder_yaw")])
+    xd0 = xdd0 = np.zeros(6)
+    yaw_rate = 0.0
+    tick = _teleop_tick(arm, X0, yaw, teleop) if teleop is not None else None
+    lockstep = rig is not None and rig.mode == "lockstep"
+    rate = RateLoop(config.control_rate, clock=lambda: rig.time, sleep=lambda s: None) if (
+        lockstep) else RateLoop(config.control_rate)  # fmt: skip
+    grace = config.ticks(teleop["grace"]) if teleop is not None else 0
+    stop = {"asked": 0}
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
+    reported = 0
+    try:
+        for k in rate.ticks(config.ticks(args.duration)):
+            external = {"overrun"} if rate.lateness > supervisor.limits.overrun_time else set()
+            if stop["asked"]:
+                external.add("stop_requested")
+            if drill is not None:
+                external |= set(drill(k, arm, rig, loop) or ())
+            if tick is not None:
+                if sender is not None:
+                    sender(k * arm.dt)
+                sample = receiver.poll()
+                if receiver.stale and k > grace:
+                    external.add("master_stale")
+                last = loop.last_reading or reading
+                if sample is not None and np.all(np.isfinite(last.q)):
+                    X_M = teleop["X_world_master"] @ _pose(sample)
+                    X0, xd0, xdd0, yaw, yaw_rate, _, _ = tick.tick(
+                        k * arm.dt, X_M, sample.elbow_accel, last.q
+                    )
+            start = time.perf_counter()
+            loop.tick(X0, xd0, xdd0, yaw, yaw_rate, external=tuple(sorted(external)))
+            work = time.perf_counter() - start
+            reported = _report(supervisor, arm, reported)
+            if log is not None:
+                _log_row(log, loop, model, X0, rate, supervisor, work)
+            if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
+                break
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if log is not None:
+            log.close()
+    return _summary(args, rate, supervisor, receiver if tick is not None else None)
+
+
+def _teleop_tick(arm, X_start: np.ndarray, yaw_start: float, teleop: dict) -> _core.TeleopTick:
+    """The C++ slave side of a teleop tick, built as the C++ host builds its own."""
+    from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+
+    mapping = teleop["mapping"]
+    return _core.TeleopTick(
+        arm.dt, ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ, teleop["sensor_period"], X_start,
+        yaw_start, np.linalg.inv(teleop["X_world_master"]), 1.0, teleop["estimator"].core,
+        None if mapping is None else mapping.core,
+    )  # fmt: skip
+
+
+def _pose(sample) -> np.ndarray:
+    """(4, 4) the master's hand pose of a stream sample, master frame."""
+    import mujoco
+
+    X, R = np.eye(4), np.zeros(9)
+    mujoco.mju_quat2Mat(R, sample.quaternion)
+    X[:3, :3], X[:3, 3] = R.reshape(3, 3), sample.position
+    return X
+
+
+def _report(supervisor, arm, reported: int) -> int:
+    """Prints the faults that latched since the last call; returns how many are printed."""
+    events = supervisor.events
+    for e in events[reported if reported <= len(events) else 0 :]:
+        joint = "" if e["joint"] is None else f" joint {arm.joints[e['joint']].name}"
+        measured = f" value {e['value']:.4g} limit {e['limit']:.4g}" if e["limit"] else ""
+        lines = [detail for name, detail in arm.faults() if name == e["fault"]]
+        print_fault(e["tick"], e["time"], e["fault"], joint + measured, lines)
+    return len(events)
+
+
+def _log_row(log, loop, model, X0, rate, supervisor, work: float) -> None:
+    r = loop.last_reading
+    sent = np.zeros(model.dof) if loop.last_command is None else loop.last_command
+    bits = lambda names: sum(FAULTS[f] for f in names)  # noqa: E731
+    log.append(
+        r.t, rate.starts[-1] - rate.starts[0], rate.lateness, work, np.nan,
+        *model.tool_pose(r.q)[:3, 3], *X0[:3, 3], *r.q, *r.qd, *sent,
+        *(r.tau if r.tau is not None else np.zeros(model.dof)),
+        *loop.controller.last.f_ext, STATES.index(supervisor.state), bits(supervisor.active),
+        bits(supervisor.latched), r.feedback_age, r.sensor_age,
+    )  # fmt: skip
+
+
+def _summary(args, rate: RateLoop, supervisor, receiver) -> int:
+    stats = rate.stats()
+    args.result = {
+        "ticks": stats["ticks"], "overruns": stats["overruns"], "drops": 0,
+        "state": supervisor.state, "latched": supervisor.latched, "realtime": None,
+    }  # fmt: skip
+    print(
+        f"{args.hw_command}: {stats['ticks']} ticks, "
+        f"period {stats['period_mean_s'] * 1e3:.3f} ms, "
+        f"jitter std {stats['jitter_std_s'] * 1e6:.0f} us, "
+        f"max {stats['jitter_max_s'] * 1e6:.0f} us, overruns {stats['overruns']}; "
+        f"supervisor {supervisor.state}, faults {supervisor.latched or 'none'}"
+    )
+    if receiver is not None:
+        print_master({"accepted": receiver.accepted, "resyncs": receiver.resyncs,
+                      "rejected": receiver.rejected})  # fmt: skip
+    return 0 if supervisor.state == "running" else 1
