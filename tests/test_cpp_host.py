@@ -265,3 +265,36 @@ def test_fig5_push_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again
     # The CAN path's quantisation (encoders, rpm, per-mille torque, F/T counts): 0.5 mm.
     assert np.abs(direct.x_measured[:n] - hil.x_measured[:n]).max() < 5e-4
     assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01
+
+
+def test_fig7_teleop_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
+    from telesar.experiments.teleop import VARIANTS
+    from telesar.teleop.operator import scripted
+    from telesar.teleop.session import run
+
+    config = load_config(ROBOT_TOML, telesar.load_arm())
+    # "ours", 3 s: the engagement (1 s), the first dwell and the first 5 cm move along x.
+    strategy, mapping, gain = VARIANTS["ours"]
+    kw = {"mapping": mapping, "observer_gain": gain, "duration": 3.0}
+    direct = run(scripted("fig7"), "ideal", strategy, **kw)[0].arrays()
+    log, loop = run(scripted("fig7"), "ideal", strategy, robot_config=config, host="cpp", **kw)
+    hil = log.arrays()
+    again = run(scripted("fig7"), "ideal", strategy, robot_config=config, host="cpp", **kw)[0]
+    for name, values in again.arrays().items():  # lockstep, loopback UDP: identical
+        np.testing.assert_array_equal(hil[name], values, err_msg=name)
+    n = len(direct["t"])
+    assert loop.host.master == {"accepted": n, "resyncs": 0, "rejected": {}}
+    np.testing.assert_array_equal(hil["t"], direct["t"])
+    np.testing.assert_array_equal(hil["master"], direct["master"])
+    # The target from the packet: the master frame's round trip and the quaternion's only.
+    assert np.abs(hil["target"] - direct["target"]).max() < 1e-12
+    assert np.ptp(direct["slave"][:, 0]) > 0.045  # [m] the slave followed the move
+    # The CAN path's quantisation (encoders, rpm, per-mille torque, F/T counts): measured
+    # 0.050 mm on the tool (the Python host on CanArm: 0.064 mm); 0.2 mm.
+    assert np.linalg.norm(hil["slave"] - direct["slave"], axis=1).max() < 2e-4
+    assert np.abs(hil["slave_swivel"] - direct["slave_swivel"]).max() < 1e-3  # [rad]
+    # The host's swivel estimate and yaw target (its records): the same C++ pieces on the same
+    # accelerometer readings and nearly the same joints (measured 3e-13 and 1e-13 rad).
+    for name in ("estimated_swivel", "yaw_target"):
+        assert np.ptp(direct[name]) > 1e-3
+        assert np.abs(hil[name] - direct[name]).max() < 1e-9, name

@@ -150,3 +150,13 @@ def test_bad_receiver_settings_are_refused():
             MasterReceiver(taken.address)
     finally:
         taken.close()
+
+
+def test_wait_returns_once_the_datagram_is_queued_and_times_out_clearly(link):
+    receiver, raw, clock = link
+    with pytest.raises(TimeoutError, match="no master datagram arrived"):
+        receiver.wait(0.01)
+    for seq in (1, 2, 3):  # lockstep: send, wait, read; every datagram read by its tick
+        raw.sendto(encode(seq, 0.001 * seq, P, Q1, A), receiver.address)
+        receiver.wait()
+        assert receiver.poll().seq == seq

@@ -61,10 +61,13 @@ def _common(variant: str, profile: str, loop) -> dict:
     }
 
 
-def run_fig7(variant: str, profile: str) -> TeleopRun:
-    """Scenario (a): the master's hand moves back and forth along x; the slave follows."""
+def run_fig7(variant: str, profile: str, robot_config=None, host: str = "python") -> TeleopRun:
+    """Scenario (a): the master's hand moves back and forth along x; the slave follows.
+    ``robot_config`` and ``host``: as :func:`telesar.teleop.session.run`'s (simulated CAN
+    drives; "cpp": through the C++ host)."""
     strategy, mapping, gain = _variant(variant)
-    log, loop = run(scripted("fig7"), profile, strategy, mapping, observer_gain=gain)
+    hil = {"robot_config": robot_config, "host": host}
+    log, loop = run(scripted("fig7"), profile, strategy, mapping, observer_gain=gain, **hil)
     a = log.arrays()
     t, error = a["t"], a["slave"][:, 0] - a["master"][:, 0]
     tracked = t >= dwells("fig7")[0][1]  # after engagement and the first dwell
@@ -89,10 +92,12 @@ def _angle(R0: np.ndarray, R: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
-def run_elbow(variant: str, profile: str) -> TeleopRun:
-    """Scenario (b): the operator's hand still, the elbow swinging; does the slave's follow?"""
+def run_elbow(variant: str, profile: str, robot_config=None, host: str = "python") -> TeleopRun:
+    """Scenario (b): the operator's hand still, the elbow swinging; does the slave's follow?
+    ``robot_config`` and ``host`` as in :func:`run_fig7`."""
     strategy, mapping, gain = _variant(variant)
-    log, loop = run(scripted("elbow"), profile, strategy, mapping, observer_gain=gain)
+    hil = {"robot_config": robot_config, "host": host}
+    log, loop = run(scripted("elbow"), profile, strategy, mapping, observer_gain=gain, **hil)
     a = log.arrays()
     t = a["t"]
     swing = t >= dwells("elbow")[0][1]

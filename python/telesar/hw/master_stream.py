@@ -32,6 +32,7 @@ for ``stale_after`` seconds.
 
 from __future__ import annotations
 
+import select
 import socket
 import time
 from collections import Counter
@@ -125,6 +126,20 @@ class MasterReceiver:
         if self._core.accepted != accepted:
             self.latest = MasterSample(**self._core.latest)
         return self.latest
+
+    def wait(self, timeout: float = 1.0) -> None:
+        """Blocks until a datagram waits on the socket, at most ``timeout`` [s] (TimeoutError).
+
+        Lockstep: after a send over loopback and before the tick that reads it (the C++
+        host's or :meth:`poll`), so that the tick sees the datagram on every run. The
+        reader drains the socket every tick, hence what is waiting is what was just sent.
+        """
+        readable, _, _ = select.select([self._socket], [], [], timeout)
+        if not readable:
+            raise TimeoutError(
+                f"no master datagram arrived on {self.address} within {timeout:g} s "
+                "(lockstep: the sender's datagram must be queued before the tick reads it)"
+            )
 
     @property
     def accepted(self) -> int:

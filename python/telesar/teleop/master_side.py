@@ -31,6 +31,7 @@ class MasterSide:
     X_M: np.ndarray  # (ticks, 4, 4) the master's reading of the hand, slave world
     f_S: np.ndarray  # (samples, 3) [m/s^2] accelerometer readings, in the order read
     sensor_period: float  # [s]
+    sensed: np.ndarray  # (ticks,) bool: the tick read the accelerometer (the next row of f_S)
 
 
 def tick_times(end: float, timestep: float, substeps: int, start: float = 0.0) -> np.ndarray:
@@ -63,12 +64,13 @@ def master_side(
     q = np.array([np.interp(t, motion.t, motion.q[:, j]) for j in range(motion.q.shape[1])]).T
     X_M = np.empty((len(t), 4, 4))
     samples, next_sensor = [], 0.0
+    sensed = np.zeros(len(t), dtype=bool)
     for k, time in enumerate(t):
         X_M[k] = master.sample(float(time), hand.tool_pose(q[k]))
         if time >= next_sensor - SENSOR_SLACK:
             samples.append(sensor.sample(float(time)))
-            next_sensor = time + sensor.period
-    side = MasterSide(t, X_M, np.array(samples).reshape(-1, 3), sensor.period)
+            next_sensor, sensed[k] = time + sensor.period, True
+    side = MasterSide(t, X_M, np.array(samples).reshape(-1, 3), sensor.period, sensed)
     _CACHE[key] = (motion, side)
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)

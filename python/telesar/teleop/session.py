@@ -14,12 +14,15 @@ master's along a minimum-jerk blend, so the torque does not jump.
 ``engine="cpp"`` runs the slave's ticks in C++ (:func:`telesar.sim.rollout.teleop`)
 with the master side computed beforehand (:mod:`telesar.teleop.master_side`);
 ``"python"`` ticks from Python through :class:`telesar.sim.ClosedLoop`; both run
-the same C++ pieces in the same order.
+the same C++ pieces in the same order. With a robot configuration, ``host="cpp"`` runs the
+slave through the C++ real-time host on lockstep simulated drives, the master's samples
+sent to it as UDP datagrams (:mod:`telesar.teleop.host_run`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +36,9 @@ from telesar.teleop.mapping import PaperMapping, SwivelMapping, slave_geometry
 from telesar.teleop.master import MasterArm
 from telesar.teleop.master_side import master_side
 from telesar.teleop.operator import OperatorMotion, operator_geometry
+
+if TYPE_CHECKING:
+    from telesar.hw.cpp_host import LockstepLoop
 
 ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
 FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
@@ -105,17 +111,25 @@ def run(
     duration: float | None = None,
     robot_config=None,
     engine: str = "auto",
-) -> tuple[TeleopLog, ClosedLoop]:
+    host: str = "python",
+) -> tuple[TeleopLog, ClosedLoop | LockstepLoop]:
     """Runs the motion (or its first ``duration`` s); mapping "paper", "swivel" or None
     (pseudo-inverse: no yaw); observer_gain [1/s] switches on the momentum observer; with
-    ``robot_config`` the slave is driven through CanArm and simulated CAN drives.
+    ``robot_config`` the slave is driven through simulated CAN drives.
 
     ``engine``: "python" ticks through :class:`telesar.sim.ClosedLoop`; "cpp" runs the slave's
     ticks in C++ (the same numbers); "auto" takes "cpp" where it can (the MuJoCo plant without
     hardware in the loop). The returned loop's ticks, saturated_ticks and wall_time (hence
-    real_time_factor) are those of the ticks, whichever engine ran them."""
+    real_time_factor) are those of the ticks, whichever engine ran them. ``host`` (with
+    ``robot_config``): "python" (CanArm + ClosedLoop) or "cpp" (the C++ host reading the
+    master's stream over loopback UDP, lockstep, over socketpairs:
+    :mod:`telesar.teleop.host_run`; the loop returned is a LockstepLoop)."""
     if engine not in ("auto", "python", "cpp"):
         raise ValueError(f"unknown engine '{engine}'; choose auto, python or cpp")
+    if host not in ("python", "cpp"):
+        raise ValueError(f"unknown host '{host}'; choose python or cpp")
+    if host == "cpp" and robot_config is None:
+        raise ValueError("the C++ host drives CAN: host='cpp' needs a robot_config")
     if strategy != "pseudo_inverse" and mapping not in ("paper", "swivel"):
         raise ValueError(f"unknown mapping '{mapping}'; choose 'paper' or 'swivel'")
     if engine == "cpp" and robot_config is not None:
@@ -140,9 +154,14 @@ def run(
     if mapper is not None:
         mapper(geometry.swivel(q0), plant.arm.tool_pose(q0), q0)  # warm start, before enabling
     master = MasterArm(1.0 / plant.dt, seed=plant.profile.seed)
+    end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
+    if host == "cpp":
+        from telesar.teleop.host_run import run_cpp_host
+
+        args = (motion, plant, controller, geometry, master, estimator, mapper, end, q0)
+        return run_cpp_host(*args, robot_config)
     sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
     tick = _teleop_tick(plant, master, sensor, estimator, mapper, q0)
-    end = motion.t[-1] if duration is None else min(duration, motion.t[-1])
     with hil_backend(plant, robot_config) as arm:
         loop = ClosedLoop(arm, controller)
         direct = arm is plant and rollout.supports(plant) and engine != "python"
