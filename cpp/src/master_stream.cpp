@@ -2,6 +2,7 @@
 
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -131,13 +132,19 @@ bool MasterReceiver::consider(const std::uint8_t* p, int size, double now) {
 }
 
 int MasterReceiver::poll(int fd, double now) {
-  std::uint8_t buffer[2048];
   int read = 0;
   while (read < limits_.max_per_poll) {
-    const ssize_t n = recv(fd, buffer, sizeof(buffer), MSG_DONTWAIT);
-    if (n < 0) break;  // EAGAIN: nothing more (other errors: nothing to read either)
-    consider(buffer, static_cast<int>(n), now);
-    ++read;
+    const int want = std::min(kPollBatch, limits_.max_per_poll - read);
+    for (int k = 0; k < want; ++k) {
+      iov_[k] = {buffers_[k].data(), buffers_[k].size()};
+      msgs_[k].msg_hdr.msg_iov = &iov_[k];
+      msgs_[k].msg_hdr.msg_iovlen = 1;
+    }
+    const int got = recvmmsg(fd, msgs_.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
+    if (got <= 0) break;  // EAGAIN: nothing more (other errors: nothing to read either)
+    for (int k = 0; k < got; ++k) consider(buffers_[k].data(), static_cast<int>(msgs_[k].msg_len), now);
+    read += got;
+    if (got < want) break;  // drained
   }
   return read;
 }

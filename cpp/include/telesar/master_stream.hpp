@@ -9,6 +9,8 @@
 // and reads at most `max_per_poll` datagrams per poll. No allocation.
 #pragma once
 
+#include <sys/socket.h>
+
 #include <array>
 #include <cstdint>
 
@@ -64,8 +66,10 @@ class MasterReceiver {
   // Considers one datagram received at `now` [s]; true if it was accepted.
   bool consider(const std::uint8_t* packet, int size, double now);
 
-  // Reads at most max_per_poll datagrams from the non-blocking socket fd; returns how many.
+  // Reads at most max_per_poll datagrams from the non-blocking socket fd, kPollBatch per
+  // recvmmsg (one system call when one datagram waits); returns how many.
   int poll(int fd, double now);
+  static constexpr int kPollBatch = 8;
 
   bool has_sample() const { return has_; }
   const MasterSample& latest() const { return latest_; }
@@ -86,6 +90,10 @@ class MasterReceiver {
   std::array<long, kMasterRejectCount> rejected_{};
   std::uint32_t new_last_ = 0;
   int new_count_ = 0;  // packets in order from a restarted master
+  // poll()'s datagram buffers (larger than a packet: an oversized datagram is seen as such).
+  std::array<std::array<std::uint8_t, 2048>, kPollBatch> buffers_{};
+  std::array<mmsghdr, kPollBatch> msgs_{};  // no name, no control: zeroed once
+  std::array<iovec, kPollBatch> iov_{};
 };
 
 }  // namespace telesar
