@@ -99,3 +99,35 @@ def test_sweep_results_do_not_depend_on_the_number_of_processes():
     assert one == two and [m["Bd"] for m in one] == [10.0, 30.0]
     with pytest.raises(ValueError, match="jobs"):
         sweep_fig5([10.0], jobs=0)
+
+
+@pytest.mark.parametrize(
+    ("gains", "problem"),
+    [
+        ({"Kd": 1e5, "Bd": 1.0}, "omega_n*dt = sqrt(Kd/Md)*dt = 0.258 exceeds 0.2"),
+        ({"Md": 1e-3, "Bd": 30.0}, "Bd/Md*dt = 30 exceeds 0.25"),
+        ({"Kd": 1e4, "Bd": 1.0}, "rendered damping ratio -0.0163 <= 0"),
+    ],
+)
+def test_gains_the_control_rate_cannot_render_warn_and_flag(gains, problem):
+    from telesar.analysis import DivergedRunWarning, UnrenderableImpedanceWarning
+    from telesar.experiments.fig5 import run_case
+
+    with pytest.warns(UnrenderableImpedanceWarning, match="cannot be rendered at dt=0.001 s"):
+        with pytest.warns(DivergedRunWarning, match="the push along x diverged"):
+            metrics = run_case("x", **gains).metrics
+    assert metrics["renderable"] is False and metrics["diverged"] is True
+    assert any(problem in p for p in metrics["problems"])
+    assert metrics["peak_displacement_m"] > 2 * metrics["energy_bound_m"]
+
+
+def test_papers_gains_run_without_a_warning():
+    import warnings
+
+    from telesar.experiments.fig5 import run_case
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        metrics = run_case("x", 30.0).metrics
+    assert metrics["renderable"] is True and metrics["diverged"] is False
+    assert metrics["peak_displacement_m"] <= metrics["energy_bound_m"] + 1e-9

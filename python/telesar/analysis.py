@@ -2,9 +2,98 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
+
 import numpy as np
 
 SETTLING_BAND = 0.02  # settled once |x| stays within 2 % of the initial displacement
+# Bounds of the sampled impedance (see ``renderability``).
+OMEGA_N_DT_MAX = 0.2  # sqrt(Kd/Md) dt: hold + one-tick delay remove <= 0.15 of damping ratio
+DAMPING_DT_MAX = 0.25  # Bd dt / Md: the delayed velocity loop z^2 - z + c keeps real poles
+
+
+class UnrenderableImpedanceWarning(UserWarning):
+    """The target impedance cannot be rendered at the control rate."""
+
+
+class DivergedRunWarning(UserWarning):
+    """A run's response grew past what its target impedance allows: its metrics are void."""
+
+
+@dataclass(frozen=True)
+class Renderability:
+    """How the sampled loop renders Md xdd + Bd xd + Kd x = F at the period dt (closed form).
+
+    A tick holds the acceleration computed from a reading ``delay_ticks`` old for dt, so the
+    stiffness acts (d + 1/2) dt late, which is a negative damper Kd dt (d + 1/2): the rendered
+    damping ratio is zeta - omega_n dt (d + 1/2) / 2 (first order in omega_n dt; for d = 0 its
+    sign is Colgate and Schenkel's passivity condition Bd > Kd dt / 2 of a sampled spring).
+    """
+
+    omega_n_dt: float  # sqrt(Kd / Md) dt
+    omega_n_dt_max: float
+    damping_dt: float  # Bd dt / Md
+    damping_dt_max: float
+    damping_ratio: float  # zeta of the target
+    rendered_damping_ratio: float  # zeta - omega_n dt (d + 1/2) / 2
+    problems: tuple[str, ...]  # one sentence per bound exceeded; empty when renderable
+
+    @property
+    def renderable(self) -> bool:
+        return not self.problems
+
+    def as_metrics(self) -> dict:
+        """The numbers and the flag, for a run's metrics (``"renderable": bool`` first)."""
+        fields = asdict(self)
+        fields["problems"] = list(self.problems)
+        return {"renderable": self.renderable, **fields}
+
+
+def renderability(
+    Md: float, Bd: float, Kd: float, dt: float, delay_ticks: int = 0
+) -> Renderability:
+    """Checks the gains Md [kg] > 0, Bd [N s/m] >= 0, Kd [N/m] >= 0 at the control period
+    dt [s] > 0 with readings ``delay_ticks`` old, against three bounds:
+
+    - omega_n dt <= OMEGA_N_DT_MAX = 0.2: the hold and a one-tick delay take away
+      0.75 omega_n dt <= 0.15 of damping ratio (the paper's lightest case has 0.177), and
+      this first-order account stays within 0.03 of the exact discrete damping ratio;
+    - Bd dt / Md <= DAMPING_DT_MAX = 0.25: the velocity loop alone, v+ = v - c v_prev with a
+      one-tick delay, has real poles only for c <= 1/4 (unstable from c = 1; without delay
+      v+ = (1 - c) v alternates in sign from c = 1): beyond it the damper chatters;
+    - rendered damping ratio > 0: otherwise the sampled loop grows (unstable) whatever dt.
+    """
+    for name, value, low in (("Md", Md, 0.0), ("dt", dt, 0.0)):
+        if not (np.isfinite(value) and value > low):
+            raise ValueError(f"{name} must be finite and > 0, got {value}")
+    for name, value in (("Bd", Bd), ("Kd", Kd)):
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be finite and >= 0, got {value}")
+    if int(delay_ticks) != delay_ticks or delay_ticks < 0:
+        raise ValueError(f"delay_ticks must be an integer >= 0, got {delay_ticks}")
+    # The three numbers in closed form.
+    omega_n_dt = float(np.sqrt(Kd / Md) * dt)
+    damping_dt = float(Bd * dt / Md)
+    lost = Kd * dt * (delay_ticks + 0.5)  # [N s/m] negative damping of the held, delayed spring
+    zeta = float(damping_ratio(Md, Bd, Kd))
+    rendered = float((Bd - lost) / (2.0 * np.sqrt(Md * Kd))) if Kd > 0 else zeta
+    # One sentence per bound exceeded.
+    problems = []
+    if omega_n_dt > OMEGA_N_DT_MAX:
+        problems.append(
+            f"omega_n*dt = sqrt(Kd/Md)*dt = {omega_n_dt:.3g} exceeds {OMEGA_N_DT_MAX} "
+            f"(natural frequency {omega_n_dt / dt:.3g} rad/s at a {dt:g} s control period)"
+        )
+    if damping_dt > DAMPING_DT_MAX:
+        problems.append(f"Bd/Md*dt = {damping_dt:.3g} exceeds {DAMPING_DT_MAX}")
+    if rendered <= 0:
+        problems.append(
+            f"rendered damping ratio {rendered:.3g} <= 0: the held spring's Kd*dt*(d + 1/2) = "
+            f"{lost:.3g} N s/m (d = {delay_ticks} ticks of delay) outweighs Bd = {Bd:g} N s/m"
+        )
+    return Renderability(
+        omega_n_dt, OMEGA_N_DT_MAX, damping_dt, DAMPING_DT_MAX, zeta, rendered, tuple(problems)
+    )
 
 
 def damping_ratio(Md: float, Bd: float, Kd: float) -> float:
@@ -32,6 +121,17 @@ def free_response(
     r1, r2 = -sigma + np.sqrt(disc) / (2 * Md), -sigma - np.sqrt(disc) / (2 * Md)
     a = (v0 - r2 * x0) / (r1 - r2)
     return a * np.exp(r1 * t) + (x0 - a) * np.exp(r2 * t)
+
+
+def free_response_bound(Md: float, Bd: float, Kd: float, x0: float, v0: float) -> float:
+    """Largest |x| [m] the free response from x0 [m], v0 [m/s] can reach (closed form).
+
+    The target is passive: Md v^2 / 2 + Kd x^2 / 2 never grows, so |x| <= sqrt(x0^2 +
+    Md v0^2 / Kd); for Kd = 0 the damper stops it within |x0| + Md |v0| / Bd.
+    """
+    if Kd > 0:
+        return float(np.sqrt(x0 * x0 + Md * v0 * v0 / Kd))
+    return float(abs(x0) + Md * abs(v0) / Bd) if Bd > 0 else np.inf
 
 
 def overshoot(x: np.ndarray) -> float:

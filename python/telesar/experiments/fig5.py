@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,7 @@ PUSH_DISTANCE = 0.03  # [m]
 SETTLE = 2.0  # [s] at rest before the push starts
 RECORD = 2.0  # [s] after release
 TIMEOUT = 10.0  # [s] the push must have been let go by then
+DIVERGED = 2.0  # a run whose tool goes this many times past the target's energy bound diverged
 
 
 @dataclass
@@ -118,9 +120,32 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     if engine == "cpp" and not direct:
         raise ValueError("the C++ loop needs the MuJoCo plant directly and no supervisor")
     direct = direct and engine != "python"
+    # Gains the control rate cannot render: said before the run, flagged in its metrics.
+    rendering = analysis.renderability(Md, Bd, Kd, plant.dt, plant.profile.delay_ticks)
+    if not rendering.renderable:
+        warnings.warn(
+            f"Md={Md:g} kg, Bd={Bd:g} N s/m, Kd={Kd:g} N/m cannot be rendered at "
+            f"dt={plant.dt:g} s: " + "; ".join(rendering.problems),
+            analysis.UnrenderableImpedanceWarning,
+            stacklevel=3,
+        )
     simulate = _simulate_cpp if direct else _simulate_python
     t, d, v0, x0, real_time_factor, saturated = simulate(plant, loop, X0, u, axis)
+    if not (np.all(np.isfinite(d)) and np.isfinite(v0)):
+        raise RuntimeError(f"the push along {axis} diverged: non-finite tool position")
     x = d @ u
+    # A response past DIVERGED times the target's energy bound: the run diverged.
+    peak = float(np.linalg.norm(d, axis=1).max())
+    bound = analysis.free_response_bound(Md, Bd, Kd, float(x[0]), v0)
+    diverged = peak > DIVERGED * bound
+    if diverged:
+        warnings.warn(
+            f"the push along {axis} diverged: the tool went {peak:.3g} m from rest, past "
+            f"{DIVERGED:g} x {bound:.3g} m that the target impedance allows from its state at "
+            "release; the metrics compare nothing",
+            analysis.DivergedRunWarning,
+            stacklevel=3,
+        )
     # Theory from the measured state at release.
     x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t)
     off_axis = np.linalg.norm(d - np.outer(x, u), axis=1)
@@ -143,6 +168,10 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
         "saturated_ticks": saturated,
         "compensation": "momentum_observer" if loop.controller.has_disturbance_observer else "none",
         "backend": ("mujoco_cpp" if direct else "mujoco") if loop.plant is plant else "can",
+        "diverged": diverged,
+        "peak_displacement_m": peak,
+        "energy_bound_m": bound,
+        **rendering.as_metrics(),
     }
     return Fig5Case(
         axis,
