@@ -1,20 +1,39 @@
 """The C++ host in its thread against drives in a process of their own (wall clock): the drives
-stall (SIGSTOP), the host goes silent. Asserted on what each side must do, not on timing."""
+stall (SIGSTOP), the host goes silent; and the host in a process of its own, stopped (SIGSTOP),
+against drives in this one. Asserted on what each side must do, not on timing.
+
+Run as a script (``python this_file.py '{"can0": fd, ...}'``), this file is that host process.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import json
+import os
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
 import time
 
 import numpy as np
 
 import telesar
+from telesar.hw.can_arm import CanArm
 from telesar.hw.config import ROBOT_TOML, load_config
 from telesar.hw.cpp_host import STATES, CppHost
+from telesar.hw.drive_process import DriveThread
+from telesar.hw.fdbus import FdBus, unpack_frame
 from telesar.hw.rig import simulated_sockets
 from telesar.sim import MujocoArm
 
 FIG4_Q = telesar.keyframe("fig4")
+HOST_LOST = {0x8250, 0x8130}  # EMCY: RPDO deadline, host heartbeat lost
+# SCHED_FIFO of the host process's C++ thread and of the drives' thread, where granted: on a
+# loaded machine a 10 ms RPDO deadline otherwise trips before the host is stopped.
+PRIORITY = 50
 
 
 def _drives_say(host) -> list[dict]:
@@ -23,6 +42,14 @@ def _drives_say(host) -> list[dict]:
         host.tick()
         time.sleep(0.05)
     return host.drives()
+
+
+def _holding(arm: CanArm, fds: dict[str, int]) -> CppHost:
+    """The C++ host (impedance, not started) on an enabled CanArm, holding its pose."""
+    host = CppHost(arm, fds, "impedance")
+    host.set_reference(arm.arm.gravity_torques(arm.q))
+    host.post(x0=arm.arm.tool_pose(arm.q), q_joint0=float(arm.q[2]))
+    return host
 
 
 @contextlib.contextmanager
@@ -34,9 +61,7 @@ def _running():
     with simulated_sockets(config, plant, "wallclock") as (arm, drives, fds):
         arm.enable()
         arm.read()
-        host = CppHost(arm, fds, "impedance")
-        host.set_reference(plant.arm.gravity_torques(arm.q))
-        host.post(x0=plant.arm.tool_pose(arm.q), q_joint0=float(arm.q[2]))
+        host = _holding(arm, fds)
         host.start()
         try:
             yield plant, arm, drives, host
@@ -70,5 +95,108 @@ def test_a_silent_host_makes_the_drives_stop_on_their_own():
         time.sleep(0.3)  # > the RPDO deadline (10 ms) and the heartbeat timeout (50 ms)
         drives_now = _drives_say(host)
         codes = {d["emergency_code"] for d in drives_now}
-        assert codes & {0x8250, 0x8130}, codes  # RPDO deadline or host heartbeat lost
+        assert codes & HOST_LOST, codes
         assert all(d["statusword"] & 0x6F != 0x27 for d in drives_now)
+
+
+class _TracedArm(MujocoArm):
+    """The plant, keeping its tool position (3,) [m] after each control period (``trace``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.trace: list[np.ndarray] = []
+
+    def step(self, tau: np.ndarray) -> None:
+        super().step(tau)
+        self.trace.append(self.tool_position())
+
+
+@contextlib.contextmanager
+def _host_process(fds: dict[str, int]):
+    """The child process running this file on the host's ends ``fds``, once it said "running"
+    (its C++ host holds the arm); killed on the way out, stopped or not."""
+    child = subprocess.Popen(
+        [sys.executable, __file__, json.dumps(fds)],
+        pass_fds=tuple(fds.values()), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+    )  # fmt: skip
+    try:
+        ready, _, _ = select.select([child.stdout], [], [], 60.0)  # imports and SDO set-up
+        assert ready and child.stdout.readline() == b"running\n", "the host did not start"
+        yield child
+    finally:
+        child.kill()
+        child.wait()
+        child.stdin.close()
+        child.stdout.close()
+
+
+def _emergencies(fds: dict[str, int]) -> dict[int, set[int]]:
+    """The EMCY codes waiting on the host's ends ``fds`` (what it did not read), by node."""
+    out: dict[int, set[int]] = {}
+    for fd in fds.values():
+        os.set_blocking(fd, False)
+        with contextlib.suppress(BlockingIOError):
+            while frame := unpack_frame(os.read(fd, 72)):
+                can_id, data, _ = frame
+                if 0x080 < can_id < 0x100 and len(data) == 8:
+                    out.setdefault(can_id - 0x080, set()).add(struct.unpack_from("<H", data)[0])
+    return out
+
+
+def test_a_stopped_host_process_makes_the_drives_brake_within_5_mm():
+    plant = _TracedArm("ideal")
+    plant.reset(FIG4_Q)
+    config = load_config(ROBOT_TOML, plant.arm)
+    pairs = {n: socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET) for n in config.buses}
+    host_fds = {n: p[0].fileno() for n, p in pairs.items()}
+    drive_fds = {n: p[1].fileno() for n, p in pairs.items()}
+    try:
+        with (
+            DriveThread(config, plant, drive_fds, PRIORITY) as drives,
+            _host_process(host_fds) as child,
+        ):
+            time.sleep(0.2)  # the host holds the arm
+            held = [d.statusword & 0x6F == 0x27 for d in drives.network.drives]
+            stalled_from = len(plant.trace)
+            os.kill(child.pid, signal.SIGSTOP)  # no RPDO, no heartbeat, no SYNC from now on
+            assert os.WIFSTOPPED(os.waitpid(child.pid, os.WUNTRACED)[1])
+            time.sleep(0.5)  # > the RPDO deadline (10 ms) and the heartbeat timeout (50 ms)
+            drives.stop()
+            assert drives.error is None and drives.alive is False
+        # Every drive was enabled when the host stopped; then each, on its own: EMCY on the
+        # bus, out of operation enabled, its brake gripping; the tool within 5 mm throughout.
+        assert all(held), held
+        sent = _emergencies(host_fds)
+        for d in drives.network.drives:
+            assert sent.get(d.node, set()) & HOST_LOST, (d.node, sent)
+            assert d.statusword & 0x6F != 0x27, hex(d.statusword)
+        assert plant.brakes.all(), plant.brakes
+        x_stop = plant.trace[stalled_from - 1]
+        moved = np.linalg.norm(np.array(plant.trace[stalled_from:]) - x_stop, axis=1)
+        assert len(moved) * plant.dt >= 0.25 and moved.max() <= 0.005, moved.max()
+    finally:
+        for a, b in pairs.values():
+            a.close()
+            b.close()
+
+
+def _host_main(fds: dict[str, int]) -> None:
+    """The host's process: a CanArm on FdBus over ``fds`` (the host's ends), enabled, then the
+    C++ host in its thread holding the arm; "running" on stdout, then on until killed (or
+    stdin closes: the test process is gone)."""
+    model = MujocoArm("ideal")  # the arm's models only: the plant is the test process's
+    config = load_config(ROBOT_TOML, model.arm)
+    buses = {name: FdBus(fd, name) for name, fd in fds.items()}
+    arm = CanArm(config, model.arm, model.wrist_sensor, buses=buses)
+    arm.enable()
+    arm.read()
+    host = _holding(arm, fds)
+    host.start(priority=PRIORITY)
+    print("running", flush=True)
+    sys.stdin.buffer.read()
+    host.stop()
+    arm.close()
+
+
+if __name__ == "__main__":
+    _host_main(json.loads(sys.argv[1]))

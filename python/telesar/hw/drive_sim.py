@@ -332,8 +332,10 @@ class SocketDrives:
     and returns. Frames of one host cycle are delivered as a host writes them on parallel
     buses: every bus's frames before its SYNC, then the SYNCs in bus order (the plant steps
     at the first bus's SYNC, with every drive's new command). Works from any process that
-    holds the descriptors. Fault injection: :meth:`kill`, :meth:`reboot`, :meth:`emergency`,
-    :meth:`nmt`, :meth:`kill_ft` (as :class:`SimulatedArm`'s).
+    holds the descriptors. A frame for a host whose queue is full is lost (``dropped``), as a
+    SocketCAN socket's full receive queue drops it: the drives go on. Fault injection:
+    :meth:`kill`, :meth:`reboot`, :meth:`emergency`, :meth:`nmt`, :meth:`kill_ft` (as
+    :class:`SimulatedArm`'s).
     """
 
     def __init__(self, network: DriveNetwork, fds: dict[str, int]) -> None:
@@ -346,6 +348,7 @@ class SocketDrives:
         self._pack, self._unpack = pack_frame, unpack_frame
         self._lock = threading.RLock()
         self.malformed = 0  # messages that were not a struct can_frame
+        self.dropped = 0  # frames the host's full receive queue lost (as SocketCAN drops them)
         for fd in self.fds.values():
             os.set_blocking(fd, False)
         self._flush()
@@ -407,7 +410,10 @@ class SocketDrives:
 
     def _flush(self) -> None:
         for bus, can_id, data in self.network.take():
-            os.write(self.fds[bus], self._pack(can_id, data))
+            try:
+                os.write(self.fds[bus], self._pack(can_id, data))
+            except BlockingIOError:  # the host's queue is full (it does not read): lost
+                self.dropped += 1
 
     # Fault injection.
     def _inject(self, fn) -> None:
