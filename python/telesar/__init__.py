@@ -1,5 +1,7 @@
 """telesar: impedance control of a 7-DOF anthropomorphic slave arm for teleexistence."""
 
+from importlib import metadata as _metadata
+
 from telesar._core import (
     FAULTS,
     MAX_DOF,
@@ -32,4 +34,4 @@ __all__ = [
     "load_wrist_sensor",
     "wrist_sensor_from_mujoco",
 ]
-__version__ = "0.1.0"
+__version__ = _metadata.version("telesar")  # one source: pyproject.toml
