@@ -15,6 +15,12 @@ if(CMEEL_PREFIX)
 endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
+# Warnings on for every target; errors with -DTELESAR_WERROR=ON (CI).
+option(TELESAR_WERROR "Treat compiler warnings as errors" OFF)
+function(telesar_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TELESAR_WERROR}>:-Werror>)
+endfunction()
+
 # The core: no Python, no MuJoCo.
 add_library(telesar_core STATIC
   cpp/src/model.cpp
@@ -31,7 +37,7 @@ add_library(telesar_core STATIC
   cpp/src/master_stream.cpp)
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
-target_compile_options(telesar_core PRIVATE -Wall -Wextra -Wpedantic)
+telesar_warnings(telesar_core)
 # The teleoperation tick (telesar/teleop.hpp): swivel geometry, IK, estimator, mappings.
 target_sources(telesar_core PRIVATE cpp/src/swivel.cpp cpp/src/swivel_ik.cpp cpp/src/swivel_estimator.cpp
   cpp/src/swivel_mapping.cpp cpp/src/teleop.cpp)
@@ -50,6 +56,7 @@ target_include_directories(_core PRIVATE cpp/sim)
 target_sources(_core PRIVATE cpp/bindings/bind_teleop.cpp cpp/sim/teleop_rollout.cpp)
 target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
 target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
+telesar_warnings(_core)
 install(TARGETS _core DESTINATION telesar)
 
 # The C++ benchmark (no Python): telesar_bench MODEL; shipped in the wheel, run by `telesar bench`.
@@ -63,6 +70,9 @@ if(TELESAR_BUILD_BENCHMARKS)
   # The C++ host's tick over a socketpair, heap allocations counted (`telesar hw bench`, tests).
   add_executable(telesar_host_alloc tests/cpp/host_no_alloc.cpp)
   target_link_libraries(telesar_host_alloc PRIVATE telesar_core pthread)
+  foreach(target telesar_bench telesar_timer_floor telesar_host_alloc)
+    telesar_warnings(${target})
+  endforeach()
   if(SKBUILD)
     install(TARGETS telesar_bench telesar_timer_floor telesar_host_alloc DESTINATION telesar/bin)
   endif()
