@@ -61,7 +61,7 @@ def test_array_likes_accepted(arm):
         (np.float64(0.0), r"must have shape \(7,\), got \(\)"),
         ([0, 0, 0, np.nan, 0, 0, 0], "must be finite, got nan at flat index 3"),
         ([0, 0, 0, 0, 0, 0, np.inf], "must be finite, got inf at flat index 6"),
-        (["a"] * 7, "must be an array of floats"),
+        ([[0.0], [0.0, 1.0]] + [0.0] * 5, "must be an array of floats"),
         (None, "must be an array of floats, got None"),
     ],
 )
@@ -76,6 +76,79 @@ def test_bad_joint_vectors_raise_value_error(calls, arg, bad, message):
     for name in uses:
         with pytest.raises(ValueError, match=f"^{arg} {message}"):
             calls[name](args["q"], args["qd"], args["qdd"], None)
+
+
+@pytest.mark.parametrize(
+    ("bad", "dtype"),
+    [
+        (np.zeros(DOF) + 1j, "complex128"),
+        (np.zeros(DOF, np.complex64), "complex64"),
+        (np.array(["0.5"] * DOF), "<U3"),
+        (["0.5"] * DOF, "<U3"),
+        (np.array([b"0"] * DOF), "|S1"),
+        (np.zeros(DOF, "datetime64[s]"), "datetime64[s]"),
+        (np.zeros(DOF, "timedelta64[ms]"), "timedelta64[ms]"),
+        (np.zeros(DOF, [("x", float)]), "[('x', '<f8')]"),
+        ([0, None, 0, 0, 0, 0, 0], "object"),
+    ],
+)
+def test_arrays_of_non_real_numbers_raise_type_error(calls, bad, dtype):
+    # Complex parts, strings, dates and records are never read as numbers.
+    for name, call in calls.items():
+        with pytest.raises(TypeError) as info:
+            call(bad, GOOD, GOOD, None)
+        expected = f"q must be an array of real numbers (float, int or bool), got dtype {dtype}"
+        assert str(info.value) == expected, name
+    with pytest.raises(TypeError, match="^qd must be .* got dtype complex128"):
+        calls["inverse_dynamics"](GOOD, GOOD + 1j, GOOD, None)
+    with pytest.raises(TypeError, match="^f_ext must be .* got dtype complex128"):
+        calls["inverse_dynamics"](GOOD, GOOD, GOOD, np.zeros(6) + 1j)
+
+
+def test_bool_int_and_unmasked_arrays_convert(arm):
+    q = np.array([0, 1, 0, 1, 0, 0, 1])
+    expected = arm.tool_pose(q.astype(float))
+    for same in (
+        q.astype(bool),
+        q.astype(np.int32),
+        q.astype(np.uint8),
+        np.ma.array(q, dtype=float),
+    ):
+        np.testing.assert_array_equal(arm.tool_pose(same), expected)
+    np.testing.assert_array_equal(arm.tool_pose(np.ma.array(q, mask=np.zeros(DOF))), expected)
+
+
+def test_masked_entries_raise_value_error(arm):
+    q = np.ma.array(np.zeros(DOF), mask=[0, 0, 1, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match=r"^q has masked entries; pass a plain array"):
+        arm.tool_pose(q)
+    with pytest.raises(ValueError, match=r"^qdd has masked entries"):
+        arm.inverse_dynamics(GOOD, GOOD, q)
+
+
+def test_redundancy_values_are_the_enumerators():
+    assert _core.Redundancy(0) == _core.Redundancy.JOINT_PD
+    assert _core.Redundancy(1) == _core.Redundancy.PSEUDO_INVERSE
+    for bad in (7, -1, 2):
+        with pytest.raises(
+            ValueError,
+            match=f"Redundancy value must be 0 .JOINT_PD. or 1 .PSEUDO_INVERSE., got {bad}",
+        ):
+            _core.Redundancy(bad)
+
+
+def test_wrist_sensor_setters_check_shapes():
+    sensor = _core.WristSensor()
+    with pytest.raises(ValueError, match=r"^hand_com_S must have shape \(3,\), got \(2,\)$"):
+        sensor.hand_com_S = np.zeros(2)
+    with pytest.raises(ValueError, match=r"^hand_I_com_S must have shape \(3, 3\), got \(3,\)$"):
+        sensor.hand_I_com_S = np.zeros(3)
+    with pytest.raises(ValueError, match=r"^hand_com_S must be finite"):
+        sensor.hand_com_S = [0.0, np.nan, 0.0]
+    sensor.hand_com_S = [0.1, 0.2, 0.3]
+    sensor.hand_I_com_S = np.eye(3) * 0.01
+    np.testing.assert_array_equal(sensor.hand_com_S, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(sensor.hand_I_com_S, np.eye(3) * 0.01)
 
 
 @pytest.mark.parametrize(

@@ -76,3 +76,35 @@ def test_kinetic_energy_rate_is_power():
         rate = (kinetic(h) - kinetic(-h)) / (2 * h)
         power = qd @ (arm.inverse_dynamics(q, qd, qdd) - arm.gravity_torques(q))
         np.testing.assert_allclose(rate, power, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("arg", "value", "culprit"),
+    [("qd", 1e200, "qd"), ("qdd", 1e308, "qdd"), ("f_ext", 1e308, "f_ext")],
+)
+def test_overflow_raises_naming_the_input(arg, value, culprit):
+    # Finite inputs so large that tau is not finite: a clear error, never a NaN torque.
+    arm = telesar.ArmModel.from_mujoco(mj_model_of("telesar_arm"))
+    args = {"q": np.full(7, 0.3), "qd": np.zeros(7), "qdd": np.zeros(7), "f_ext": np.zeros(6)}
+    args[arg] = np.full(args[arg].shape, value)
+    if arg == "f_ext":
+        args["f_ext"][3:] = -value  # force and torque that do not cancel
+        args["f_ext"][:3] = value
+    message = f"^inverse_dynamics: the result overflowed .* every input is finite; {culprit} too"
+    with pytest.raises(ValueError, match=message):
+        arm.inverse_dynamics(**args)
+
+
+def test_jacobian_dot_qdot_overflow_raises():
+    arm = telesar.ArmModel.from_mujoco(mj_model_of("telesar_arm"))
+    with pytest.raises(
+        ValueError, match="^jacobian_dot_qdot: the result overflowed .* qd too large"
+    ):
+        arm.jacobian_dot_qdot(np.full(7, 0.3), np.full(7, 1e200))
+    # Large but representable: finite, and still MuJoCo's answer scaled (quadratic in qd).
+    qd = np.linspace(-1.0, 1.0, 7)
+    np.testing.assert_allclose(
+        arm.jacobian_dot_qdot(np.full(7, 0.3), 1e100 * qd),
+        1e200 * arm.jacobian_dot_qdot(np.full(7, 0.3), qd),
+        rtol=1e-12,
+    )

@@ -164,6 +164,107 @@ def test_unsupported_models_are_rejected(xml, message):
         telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
 
 
+# Features that change MuJoCo's dynamics but that the core does not model: refused by name.
+@pytest.mark.parametrize(
+    ("body", "extra", "message"),
+    [
+        (
+            ONE_LINK.replace('axis="0 1 0"', 'axis="0 1 0" stiffness="30" springref="20"'),
+            "",
+            r"joint 'a' has a spring \(stiffness 30 N m/rad about springref 0.349066 rad\)",
+        ),
+        (
+            ONE_LINK.replace("<body>", '<body name="arm" gravcomp="0.5">'),
+            "",
+            "body 'arm' has gravcomp 0.5; gravity compensation is not in the core's dynamics",
+        ),
+        (
+            ONE_LINK,
+            '<actuator><position name="servo" joint="a" kp="100"/></actuator>',
+            "actuator 'servo' on joint 'a' has no torque bound: give it a forcerange",
+        ),
+        (
+            ONE_LINK,
+            '<actuator><motor name="free" joint="a"/></actuator>',
+            "actuator 'free' on joint 'a' has no torque bound",
+        ),
+        (
+            ONE_LINK,
+            '<actuator><motor name="on_site" site="tool" gear="0 0 0 0 1 0"/></actuator>',
+            "actuator 'on_site' has a site transmission; only joint actuators",
+        ),
+    ],
+)
+def test_unmodelled_dynamics_are_refused(body, extra, message):
+    with pytest.raises(ValueError, match=message):
+        telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(_xml(body, extra)))
+
+
+GEOM_ARM = '<geom type="capsule" fromto="0 0 0 0.5 0 0" size="0.03" mass="1.5"/>'
+
+
+def test_spring_holding_torque_reproducer():
+    # The issue's arm: the core held it with -5.5 N m where MuJoCo needs -27.9 N m.
+    spring = ONE_LINK.replace('axis="0 1 0"', 'axis="0 1 0" stiffness="30"')
+    xml = f'<mujoco><worldbody><body pos="0 0 1">{spring}</body></worldbody></mujoco>'
+    model = mujoco.MjModel.from_xml_string(xml.replace('<geom size="0.05"/>', GEOM_ARM))
+    data = mujoco.MjData(model)
+    data.qpos[:] = 0.8
+    mujoco.mj_forward(model, data)
+    assert abs(data.qfrc_bias[0] - data.qfrc_passive[0]) > 2 * abs(data.qfrc_bias[0])
+    with pytest.raises(ValueError, match="joint 'a' has a spring"):
+        telesar.ArmModel.from_mujoco(model)
+
+
+@pytest.mark.parametrize(
+    ("body", "flags"),
+    [
+        # Springs disabled, gravity disabled (gravcomp has nothing to cancel), zero stiffness.
+        (ONE_LINK.replace('axis="0 1 0"', 'axis="0 1 0" stiffness="30"'), 'spring="disable"'),
+        (ONE_LINK.replace("<body>", '<body gravcomp="1">'), 'gravity="disable"'),
+        (ONE_LINK.replace('axis="0 1 0"', 'axis="0 1 0" stiffness="0" springref="1"'), ""),
+    ],
+)
+def test_passive_features_without_effect_are_accepted(body, flags):
+    option = f"<option><flag {flags}/></option>" if flags else ""
+    xml = f"<mujoco>{option}<worldbody>{body}</worldbody></mujoco>"
+    assert telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml)).dof == 1
+
+
+def test_gravcomp_of_a_body_welded_to_the_world_is_accepted():
+    fixed = '<body name="pedestal" gravcomp="1" pos="0 0 -1"><geom size="0.1"/></body>'
+    model = mujoco.MjModel.from_xml_string(_xml(ONE_LINK + fixed))
+    assert telesar.ArmModel.from_mujoco(model).dof == 1
+
+
+@pytest.mark.parametrize(
+    ("joint", "actuators", "tau_max"),
+    [
+        # motor: gear * gain * ctrlrange, capped by forcerange (before the gear).
+        ("", '<motor joint="a" gear="3" ctrlrange="-2 2"/>', 6.0),
+        ("", '<motor joint="a" gear="3" ctrlrange="-2 2" forcerange="-1.5 1.5"/>', 4.5),
+        ("", '<general joint="a" gainprm="4" ctrlrange="-1 1"/>', 4.0),
+        # A servo's bound is its forcerange (its ctrlrange is a position).
+        ("", '<position joint="a" kp="100" ctrlrange="-1 1" forcerange="-7 7" gear="2"/>', 14.0),
+        ("", '<velocity joint="a" kv="10" forcerange="-5 5"/>', 5.0),
+        # Two actuators on one joint add up; the joint's actuatorfrcrange caps the sum.
+        (
+            "",
+            '<motor joint="a" ctrlrange="-2 2"/><position joint="a" kp="9" forcerange="-3 3"/>',
+            5.0,
+        ),
+        ('actuatorfrcrange="-2.5 2.5"', '<position joint="a" kp="100"/>', 2.5),
+        ('actuatorfrcrange="-2.5 2.5"', "", 2.5),
+        ("", "", np.inf),  # no actuator at all: no bound known
+    ],
+)
+def test_torque_limits_of_every_actuator_kind(joint, actuators, tau_max):
+    body = ONE_LINK.replace('axis="0 1 0"', f'axis="0 1 0" {joint}')
+    xml = _xml(body, f"<actuator>{actuators}</actuator>" if actuators else "")
+    arm = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(xml))
+    np.testing.assert_allclose(arm.torque_limits, [tau_max], rtol=1e-15)
+
+
 def test_too_many_joints_rejected():
     n = telesar.MAX_DOF + 1
     body = "".join(

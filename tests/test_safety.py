@@ -175,6 +175,9 @@ def test_bad_configuration_and_inputs(arm):
         supervisor.check(np.zeros(6), np.zeros(7), np.zeros(7))
     with pytest.raises(ValueError, match="unknown external fault 'gremlins'"):
         supervisor.check(FIG4_Q, np.zeros(7), np.zeros(7), external=["gremlins"])
+    with pytest.raises(ValueError, match=r"^feedback_age must be >= 0 .*, got -5$"):
+        supervisor.check(FIG4_Q, np.zeros(7), np.zeros(7), feedback_age=-5)
+    assert supervisor.ticks == 0  # refused calls are not ticks
     assert set(telesar.FAULTS) >= {"heartbeat_lost", "position_limit", "torque_rate_limited"}
 
 

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import mujoco
 import numpy as np
+import pytest
 
 import telesar
 from telesar.validate import QUANTITIES, compare_with_mujoco
@@ -61,3 +65,46 @@ def test_random_arms_cover_every_feature():
         seen["three_joints"] += arm.dof == 3
         assert np.linalg.norm(model.opt.gravity - [0, 0, -9.81]) > 0.1
     assert all(seen.values()), seen
+
+
+@pytest.mark.parametrize("n_states", [0, -3, 2.5, True])
+def test_no_states_is_refused(n_states):
+    model = mujoco.MjModel.from_xml_path(str(telesar.ARM_XML))
+    with pytest.raises(ValueError, match=f"n_states must be an integer >= 1, got {n_states!r}"):
+        compare_with_mujoco(model, n_states=n_states)
+
+
+def test_cli_refuses_zero_states():
+    run = subprocess.run(
+        [sys.executable, "-m", "telesar", "validate", "--states", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 2
+    assert "telesar validate" in run.stderr and ">= 1, got" in run.stderr and "0" in run.stderr
+    assert "FAIL" not in run.stdout and "random states" not in run.stdout
+
+
+@pytest.mark.parametrize(
+    ("edit", "refused"),
+    [
+        (('<joint name="j2"', '<joint name="j2" stiffness="40" springref="15"'), "has a spring"),
+        (('<body name="b3"', '<body name="b3" gravcomp="0.7"'), "has gravcomp 0.7"),
+    ],
+)
+def test_passive_forces_are_in_the_reference(edit, refused):
+    # A core without the spring / gravcomp is refused, and fails against that model: the
+    # reference is qfrc_bias minus them (mj_rne alone would pass it at 1e-15).
+    plain_xml = random_arm_xml(3)
+    model = mujoco.MjModel.from_xml_string(plain_xml.replace(*edit))
+    with pytest.raises(ValueError, match=refused):
+        compare_with_mujoco(model, n_states=5)
+    arm = telesar.ArmModel.from_mujoco(mujoco.MjModel.from_xml_string(plain_xml))
+    errors = compare_with_mujoco(model, n_states=50, seed=2, arm=arm)
+    for quantity in ("inverse_dynamics_rne", "inverse_dynamics_inverse", "gravity_torques"):
+        assert errors[quantity] > 1e-3, quantity
+    # mj_rne less qfrc_spring and qfrc_gravcomp is what mj_inverse subtracts too.
+    assert abs(errors["inverse_dynamics_rne"] - errors["inverse_dynamics_inverse"]) <= 1e-9
+    for quantity in ("tool_position", "jacobian", "mass_matrix"):
+        assert errors[quantity] <= TOLERANCE, quantity

@@ -66,8 +66,14 @@ void bind_sensor(py::module_& m) {
           [](WristSensor& s, const py::handle& T) { s.X_BS = cv::pose(T, "X_BS"); },
           "(4, 4) sensor frame in the tool link's body frame")
       .def_readwrite("hand_mass", &WristSensor::hand_mass, "[kg] mass beyond the sensor")
-      .def_readwrite("hand_com_S", &WristSensor::hand_com_S, "(3,) [m] its com in the sensor frame")
-      .def_readwrite("hand_I_com_S", &WristSensor::hand_I_com_S, "(3, 3) [kg m^2] its inertia about the com")
+      .def_property(
+          "hand_com_S", [](const WristSensor& s) { return cv::to_numpy(s.hand_com_S); },
+          [](WristSensor& s, const py::handle& v) { s.hand_com_S = cv::vector<telesar::Vector3d>(v, 3, "hand_com_S"); },
+          "(3,) [m] its com in the sensor frame")
+      .def_property(
+          "hand_I_com_S", [](const WristSensor& s) { return cv::to_numpy_2d(s.hand_I_com_S); },
+          [](WristSensor& s, const py::handle& v) { s.hand_I_com_S = cv::matrix<Matrix3d>(v, 3, 3, "hand_I_com_S"); },
+          "(3, 3) [kg m^2] its inertia about the com")
       .def(
           "external_wrench",
           [](const WristSensor& s, Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd,
@@ -84,9 +90,18 @@ void bind_sensor(py::module_& m) {
 }
 
 void bind_impedance(py::module_& m) {
+  // Redundancy(value) from an int: only the enumerators' values (pybind11's own
+  // constructor would make any int an enum the controller cannot handle).
   py::enum_<Redundancy>(m, "Redundancy")
       .value("JOINT_PD", Redundancy::kJointPd)
-      .value("PSEUDO_INVERSE", Redundancy::kPseudoInverse);
+      .value("PSEUDO_INVERSE", Redundancy::kPseudoInverse)
+      .def(py::init([](int value) {
+             if (value != static_cast<int>(Redundancy::kJointPd) && value != static_cast<int>(Redundancy::kPseudoInverse))
+               throw py::value_error("Redundancy value must be 0 (JOINT_PD) or 1 (PSEUDO_INVERSE), got " +
+                                     std::to_string(value));
+             return static_cast<Redundancy>(value);
+           }),
+           py::arg("value"), py::prepend());
 
   py::class_<ImpedanceStep>(m, "ImpedanceStep", "What one control tick computed (a copy).")
       .def_property_readonly("tau", [](const ImpedanceStep& s) { return cv::to_numpy(s.tau); })
@@ -104,6 +119,8 @@ void bind_impedance(py::module_& m) {
 
   py::class_<ImpedanceController>(m, "ImpedanceController")
       .def(py::init([](const Arm& arm, Redundancy redundancy, int joint, double threshold, double max_damping) {
+             if (redundancy != Redundancy::kJointPd && redundancy != Redundancy::kPseudoInverse)
+               throw py::value_error("redundancy must be Redundancy.JOINT_PD or Redundancy.PSEUDO_INVERSE");
              return ImpedanceController(arm.model, redundancy, joint, threshold, max_damping);
            }),
            py::arg("arm"), py::arg("redundancy"), py::arg("joint"), py::arg("singular_threshold") = 0.02,

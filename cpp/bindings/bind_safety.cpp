@@ -189,7 +189,10 @@ void bind_safety(py::module_& m) {
           "check",
           [](SafetySupervisor& s, const py::handle& q, const py::handle& qd, const py::handle& tau,
              const py::handle& f_ext, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
-            // Non-finite values are the supervisor's business here: only shapes are enforced.
+            // Non-finite values are the supervisor's business here: only shapes and ages are enforced.
+            if (feedback_age < 0)
+              throw py::value_error("feedback_age must be >= 0 (ticks since the drive feedback arrived), got " +
+                                    std::to_string(feedback_age));
             const int n = static_cast<int>(s.torque().size());
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q", true), qdv = cv::vector<VectorXq>(qd, n, "qd", true),
                            tv = cv::vector<VectorXq>(tau, n, "tau", true);

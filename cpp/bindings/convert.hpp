@@ -15,12 +15,39 @@ namespace telesar::py_convert {
 namespace py = pybind11;
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-// Converts obj to a C-contiguous float64 array or raises ValueError.
+// Refuses arrays whose dtype is not a real number (complex, str, bytes, datetime64,
+// timedelta64, structured, object): TypeError naming the argument and the dtype.
+inline void check_real_dtype(const py::array& a, const char* name) {
+  const char kind = a.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
+    throw py::type_error(std::string(name) + " must be an array of real numbers (float, int or bool), got dtype " +
+                         py::str(a.dtype()).cast<std::string>());
+}
+
+// Refuses a numpy.ma.MaskedArray with any masked entry (ValueError); an unmasked one
+// is read as its data. Plain ndarrays (the common case) are not looked at.
+inline void check_unmasked(const py::handle& obj, const char* name) {
+  if (!py::isinstance<py::array>(obj) || Py_TYPE(obj.ptr()) == py::detail::npy_api::get().PyArray_Type_) return;
+  if (!py::hasattr(obj, "mask")) return;
+  const py::array mask = py::array::ensure(obj.attr("mask"));
+  if (!mask) return;
+  const py::array flags = py::array::ensure(mask.attr("any")());
+  if (flags && py::bool_(flags.attr("item")()))
+    throw py::value_error(std::string(name) + " has masked entries; pass a plain array (e.g. a.filled(value))");
+}
+
+// Converts obj to a C-contiguous float64 array: TypeError for a dtype that is not a
+// real number, ValueError for None, masked entries or what numpy cannot convert.
 inline Array as_array(const py::handle& obj, const char* name) {
   if (obj.is_none()) throw py::value_error(std::string(name) + " must be an array of floats, got None");
+  check_unmasked(obj, name);
   // A C-contiguous float64 ndarray is used as it is (no conversion call).
   if (Array::check_(obj)) return py::reinterpret_borrow<Array>(obj);
-  Array a = Array::ensure(obj);
+  // numpy's own dtype first (a str or complex must not be cast to float), then float64.
+  const py::array any = py::array::ensure(obj);
+  if (!any) throw py::value_error(std::string(name) + " must be an array of floats");
+  check_real_dtype(any, name);
+  Array a = Array::ensure(any);
   if (!a) throw py::value_error(std::string(name) + " must be an array of floats");
   return a;
 }

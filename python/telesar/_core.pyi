@@ -279,23 +279,19 @@ class WristSensor:
     @X_BS.setter
     def X_BS(self, arg1: typing.Any) -> None: ...
     @property
-    def hand_I_com_S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+    def hand_I_com_S(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3, 3) [kg m^2] its inertia about the com
         """
     @hand_I_com_S.setter
-    def hand_I_com_S(
-        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 3]"]
-    ) -> None: ...
+    def hand_I_com_S(self, arg1: typing.Any) -> None: ...
     @property
-    def hand_com_S(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+    def hand_com_S(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         (3,) [m] its com in the sensor frame
         """
     @hand_com_S.setter
-    def hand_com_S(
-        self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]
-    ) -> None: ...
+    def hand_com_S(self, arg1: typing.Any) -> None: ...
     @property
     def hand_mass(self) -> float:
         """

@@ -26,6 +26,9 @@ from telesar.mjcf import (
 )
 from telesar.models import ARM_XML
 
+# A hinge's torque enters through either (identical for hinges).
+_JOINT_TRANSMISSIONS = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+
 
 def _check_supported(m: mujoco.MjModel) -> None:
     """Raises ValueError unless the model is a serial chain of hinge joints."""
@@ -44,6 +47,13 @@ def _check_supported(m: mujoco.MjModel) -> None:
         )
     if m.neq:
         raise ValueError(f"model has {m.neq} equality constraint(s); they are not supported")
+    for k in range(m.nu):
+        if int(m.actuator_trntype[k]) not in _JOINT_TRANSMISSIONS:
+            kind = mujoco.mjtTrn(m.actuator_trntype[k]).name.removeprefix("mjTRN_").lower()
+            raise ValueError(
+                f"actuator '{name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, k)}' has a {kind} "
+                "transmission; only joint actuators are supported"
+            )
     if m.njnt > _core.MAX_DOF:
         raise ValueError(f"model has {m.njnt} joints; at most {_core.MAX_DOF} are supported")
     # Each jointed body must descend from the previous one: no branches.
@@ -60,34 +70,76 @@ def _check_supported(m: mujoco.MjModel) -> None:
             )
 
 
+def _check_passive(m: mujoco.MjModel) -> None:
+    """Raises ValueError for joint springs and gravity compensation: forces MuJoCo applies
+    that the core's gravity_torques and inverse_dynamics leave out."""
+    springs_on = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SPRING
+    for j in range(m.njnt):
+        if springs_on and (m.jnt_stiffness[j] != 0.0 or np.any(m.jnt_stiffnesspoly[j] != 0.0)):
+            spring_ref = float(m.qpos_spring[m.jnt_qposadr[j]])
+            raise ValueError(
+                f"joint '{name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' has a spring (stiffness "
+                f"{m.jnt_stiffness[j]:g} N m/rad about springref {spring_ref:g} rad); joint "
+                "springs are not in the core's dynamics: set stiffness to 0 or disable springs"
+            )
+    gravity_on = not m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_GRAVITY
+    if not gravity_on or not np.any(m.opt.gravity):
+        return
+    for b in range(1, m.nbody):
+        if m.body_gravcomp[b] != 0.0 and m.body_mass[b] > 0.0 and jointed_ancestor(m, b):
+            raise ValueError(
+                f"body '{name(m, mujoco.mjtObj.mjOBJ_BODY, b)}' has gravcomp "
+                f"{m.body_gravcomp[b]:g}; gravity compensation is not in the core's dynamics: "
+                "remove it"
+            )
+
+
+def _actuator_limit(m: mujoco.MjModel, k: int) -> float:
+    """Bound [N m] of actuator k's joint torque: gear times its forcerange, or, for a motor
+    (fixed gain, no bias, no activation dynamics), gear times gain times its ctrlrange."""
+    limit = np.inf
+    if m.actuator_forcelimited[k]:
+        limit = float(min(abs(m.actuator_forcerange[k])))
+    is_motor = (
+        m.actuator_gaintype[k] == mujoco.mjtGain.mjGAIN_FIXED
+        and m.actuator_biastype[k] == mujoco.mjtBias.mjBIAS_NONE
+        and m.actuator_dyntype[k] == mujoco.mjtDyn.mjDYN_NONE
+    )
+    if is_motor and m.actuator_ctrllimited[k]:
+        gain = abs(m.actuator_gainprm[k, 0])
+        limit = min(limit, gain * float(min(abs(m.actuator_ctrlrange[k]))))
+    return abs(float(m.actuator_gear[k, 0])) * limit
+
+
 def _torque_limit(m: mujoco.MjModel, j: int) -> float:
-    """Symmetric torque bound [N m] of joint j from its actuators and actuatorfrcrange."""
-    bounds = []
+    """Symmetric torque bound [N m] of joint j: the sum of its actuators' bounds, clamped
+    by the joint's actuatorfrcrange; inf for a joint with neither (no actuator, no range).
+
+    Raises ValueError naming the actuator if one has no bound and the joint no
+    actuatorfrcrange: a servo (e.g. ``<position>``) is bounded only by its forcerange.
+    """
+    joint = name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
     total, any_actuator = 0.0, False
     for k in range(m.nu):
-        if m.actuator_trntype[k] != mujoco.mjtTrn.mjTRN_JOINT or m.actuator_trnid[k, 0] != j:
+        if int(m.actuator_trntype[k]) not in _JOINT_TRANSMISSIONS or m.actuator_trnid[k, 0] != j:
             continue
         any_actuator = True
-        gear = abs(m.actuator_gear[k, 0])
-        limit = np.inf
-        if m.actuator_forcelimited[k]:
-            limit = min(abs(m.actuator_forcerange[k]))
-        is_motor = (
-            m.actuator_gaintype[k] == mujoco.mjtGain.mjGAIN_FIXED
-            and m.actuator_biastype[k] == mujoco.mjtBias.mjBIAS_NONE
-        )
-        if is_motor and m.actuator_ctrllimited[k]:
-            limit = min(limit, abs(m.actuator_gainprm[k, 0]) * min(abs(m.actuator_ctrlrange[k])))
-        total += gear * limit
-    if any_actuator:
-        bounds.append(total)
+        limit = _actuator_limit(m, k)
+        if not np.isfinite(limit) and not m.jnt_actfrclimited[j]:
+            raise ValueError(
+                f"actuator '{name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, k)}' on joint '{joint}' has no "
+                "torque bound: give it a forcerange (a motor: a ctrlrange), or give the joint an "
+                "actuatorfrcrange"
+            )
+        total += limit
+    bounds = [total] if any_actuator else []
     if m.jnt_actfrclimited[j]:
-        bounds.append(min(abs(m.jnt_actfrcrange[j])))
+        bounds.append(float(min(abs(m.jnt_actfrcrange[j]))))
     tau_max = min(bounds, default=np.inf)
     if not tau_max > 0.0:
         raise ValueError(
-            f"joint '{name(m, mujoco.mjtObj.mjOBJ_JOINT, j)}' has a torque range that excludes "
-            "zero or is asymmetric about it; not supported"
+            f"joint '{joint}' has a torque range that excludes zero or is asymmetric about it; "
+            "not supported"
         )
     return float(tau_max)
 
@@ -95,6 +147,7 @@ def _torque_limit(m: mujoco.MjModel, j: int) -> float:
 def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
     """The links, tool link, X_BT (4, 4) and gravity (3,) [m/s^2] of an MjModel."""
     _check_supported(m)
+    _check_passive(m)
     site = site_id(m, tool_site)
 
     # Link index of each jointed body: its last joint carries the body's mass.
@@ -139,6 +192,13 @@ def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
     return links, last_link[owner], X_BT, gravity
 
 
+def _overflow(function: str, inputs: list[str]) -> str:
+    return (
+        f"{function}: the result overflowed (not finite) although every input is finite; "
+        f"{' and '.join(inputs)} too large"
+    )
+
+
 class ArmModel(_core.ArmModel):
     """A serial arm of hinge joints (C++ core) with MJCF/MuJoCo constructors.
 
@@ -162,6 +222,41 @@ class ArmModel(_core.ArmModel):
         if not os.path.isfile(path):
             raise ValueError(f"no MJCF file at '{path}'")
         return cls.from_mujoco(mujoco.MjModel.from_xml_path(os.fspath(path)), tool_site)
+
+    def inverse_dynamics(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        qdd: np.ndarray,
+        f_ext: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1)
+        for q, qd, qdd (dof,) [rad, rad/s, rad/s^2] and f_ext (6,) [N; N m] on the tool.
+
+        Raises ValueError naming the input if finite inputs overflow (a non-finite tau).
+        """
+        tau = super().inverse_dynamics(q, qd, qdd, f_ext)
+        if np.isfinite(tau).all():
+            return tau
+        # Which input overflowed: each alone, the others zero (q enters only bounded).
+        zero = np.zeros(self.dof)
+        alone = {
+            "qd": lambda: super(ArmModel, self).inverse_dynamics(q, qd, zero),
+            "qdd": lambda: super(ArmModel, self).inverse_dynamics(q, zero, qdd),
+            "f_ext": lambda: super(ArmModel, self).inverse_dynamics(q, zero, zero, f_ext),
+        }
+        culprits = [n for n, run in alone.items() if not np.isfinite(run()).all()]
+        raise ValueError(_overflow("inverse_dynamics", culprits or ["qd, qdd and f_ext together"]))
+
+    def jacobian_dot_qdot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2] for q, qd (dof,) [rad, rad/s].
+
+        Raises ValueError naming qd if it overflows (a non-finite result).
+        """
+        out = super().jacobian_dot_qdot(q, qd)
+        if not np.isfinite(out).all():
+            raise ValueError(_overflow("jacobian_dot_qdot", ["qd"]))
+        return out
 
     def save(self, path: str | os.PathLike) -> None:
         """Writes the arm as a text file that C++ programs load (``telesar/model_io.hpp``)."""

@@ -5,6 +5,12 @@ For every state the core's answer is compared with MuJoCo's own functions
 ``mj_inverse``, ``mj_fullM``, ``mj_applyFT``); the error of one quantity in
 one state is ``max|core - mujoco| / max|mujoco|``, and the report keeps the
 largest over all states.
+
+The dynamics are compared with what the controller relies on: the torque that
+produces the acceleration in MuJoCo, ``M qacc + qfrc_bias`` less the position-
+dependent passive forces (``qfrc_spring``, ``qfrc_gravcomp``), which ``mj_rne``
+alone leaves out. Viscous damping and friction are not in the core's inverse
+dynamics by design (``Link.damping``) and stay out of the comparison.
 """
 
 from __future__ import annotations
@@ -27,11 +33,9 @@ QUANTITIES = (
     "mass_matrix",
 )
 
-# mj_inverse then returns M qacc + bias: no springs, dampers or constraints.
-_NO_PASSIVE_OR_CONSTRAINT = (
-    mujoco.mjtDisableBit.mjDSBL_SPRING
-    | mujoco.mjtDisableBit.mjDSBL_DAMPER
-    | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+# mj_inverse then returns M qacc + bias - springs - gravcomp: no dampers or constraints.
+_NO_DAMPER_OR_CONSTRAINT = (
+    mujoco.mjtDisableBit.mjDSBL_DAMPER | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
 )
 
 
@@ -72,11 +76,13 @@ def compare_with_mujoco(
     """Largest relative error of each quantity in ``QUANTITIES`` over ``n_states`` random states.
 
     ``arm`` defaults to ``ArmModel.from_mujoco(model, tool_site)``; pass another
-    to check a core model against this MuJoCo model.
+    to check a core model against this MuJoCo model. ValueError if ``n_states < 1``.
     """
+    if isinstance(n_states, bool) or not isinstance(n_states, int) or n_states < 1:
+        raise ValueError(f"n_states must be an integer >= 1, got {n_states!r}")
     arm = ArmModel.from_mujoco(model, tool_site) if arm is None else arm
     inv_model = copy.copy(model)
-    inv_model.opt.disableflags |= _NO_PASSIVE_OR_CONSTRAINT
+    inv_model.opt.disableflags |= _NO_DAMPER_OR_CONSTRAINT
     data, inv_data = mujoco.MjData(model), mujoco.MjData(inv_model)
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, tool_site)
     body = int(model.site_bodyid[site])
@@ -107,9 +113,12 @@ def compare_with_mujoco(
         # Dynamics: the wrench enters through MuJoCo's own J^T F (mj_applyFT).
         qfrc_ext[:] = 0.0
         mujoco.mj_applyFT(model, data, f_ext[:3], f_ext[3:], p_tool, body, qfrc_ext)
+        # Springs and gravcomp (functions of q, from mj_forward) enter the reference.
+        position_passive = data.qfrc_spring + data.qfrc_gravcomp
         tau = arm.inverse_dynamics(q, qd, qdd, f_ext)
         mujoco.mj_rne(model, data, 1, rne)
-        record("inverse_dynamics_rne", tau, rne + model.dof_armature * qdd - qfrc_ext)
+        rne_reference = rne + model.dof_armature * qdd - position_passive - qfrc_ext
+        record("inverse_dynamics_rne", tau, rne_reference)
         inv_data.qpos[:], inv_data.qvel[:], inv_data.qacc[:] = q, qd, qdd
         mujoco.mj_inverse(inv_model, inv_data)
         record("inverse_dynamics_inverse", tau, inv_data.qfrc_inverse - qfrc_ext)
@@ -117,5 +126,5 @@ def compare_with_mujoco(
         data.qvel[:] = 0.0
         mujoco.mj_comVel(model, data)
         mujoco.mj_rne(model, data, 0, rne)
-        record("gravity_torques", arm.gravity_torques(q), rne)
+        record("gravity_torques", arm.gravity_torques(q), rne - position_passive)
     return worst
