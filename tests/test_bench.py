@@ -132,3 +132,31 @@ def test_bench_without_the_cpp_program_reports_why(monkeypatch, tmp_path):
     assert any("C++ tick skipped" in note for note in result["notes"])
     assert result["step_python_ns_median"] > 0  # the rest still ran
     assert "n/a" in suite.format_table(result)
+
+
+def test_native_command_runs_the_installed_program(tmp_path, capsys, arm_file):
+    assert main(["bench", "--native", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("the bundled arm: 7 dof, 20000 calls per case")
+    assert "tick " in out and "allocs" in out
+    path = tmp_path / "native.json"
+    argv = ["bench", "--native", "--arm", str(arm_file), "--repeat", "10000", "--json", str(path)]
+    assert main(argv) == 0
+    report = json.loads(path.read_text())
+    assert report["repeat"] == 10000 and report["cases"]["tick"]["allocations_per_call"] == 0.0
+
+
+def test_native_command_without_the_program_says_so(monkeypatch, tmp_path, capsys):
+    missing = tmp_path / "bin" / "telesar_bench"
+    monkeypatch.setattr(native, "PROGRAM", missing)
+    assert main(["bench", "--native"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        f"telesar bench: the C++ benchmark program is not installed: no {missing}"
+    )
+    assert "TELESAR_BUILD_BENCHMARKS=ON" in err
+
+
+def test_native_options_without_native_are_refused(capsys, arm_file):
+    assert main(["bench", "--arm", str(arm_file)]) == 2
+    assert "--arm and --repeat are options of --native" in capsys.readouterr().err

@@ -110,3 +110,45 @@ def test_bad_hardware_configuration_is_reported(tmp_path, capsys):
     bad.write_text("control_rate = 1000.0\n")
     assert main(["hw", "check", "--sim", "--config", str(bad)]) == 2
     assert "config.buses: missing" in capsys.readouterr().err
+
+
+def test_no_adapter_names_what_was_tried_and_what_to_do(capsys):
+    # A channel no machine has: SocketCAN missing (errno 97) or the device missing (19).
+    argv = ["hw", "check", "--channel", "telesar_none0", "--config", CONFIG]
+    for host in ("cpp", "python"):
+        assert main([*argv, "--host", host]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(
+            "telesar hw: bus can0: cannot open CAN interface 'socketcan', channel 'telesar_none0': "
+        )
+        assert "--sim runs simulated drives; --interface and --channel choose another" in err
+        assert "Traceback" not in err and len(err.splitlines()) == 2
+
+
+def test_an_unknown_interface_is_reported_the_same_way(capsys):
+    assert main(["hw", "gravity", "--interface", "no_such_interface", "--host", "python"]) == 2
+    err = capsys.readouterr().err
+    assert "bus can0: cannot open CAN interface 'no_such_interface', channel 'can0'" in err
+    assert "--sim" in err
+
+
+def test_a_bus_that_fails_to_open_closes_those_opened(monkeypatch):
+    import can
+
+    from telesar import load_arm
+    from telesar.hw.can_arm import BusUnavailable, open_buses
+    from telesar.hw.config import load_config
+
+    opened, real = [], can.Bus
+
+    def bus(interface, channel, bitrate):
+        if channel == "can1":
+            raise OSError(19, "No such device")
+        opened.append(real(interface="virtual", channel=f"test_{channel}"))
+        return opened[-1]
+
+    monkeypatch.setattr(can, "Bus", bus)
+    expected = r"bus can1: .*'can1': \[Errno 19\] No such device \(is the adapter plugged in"
+    with pytest.raises(BusUnavailable, match=expected + r".*ip link set can1 up"):
+        open_buses(load_config(CONFIG, load_arm()))
+    assert len(opened) == 1 and opened[0]._is_shutdown

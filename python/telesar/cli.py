@@ -1,17 +1,24 @@
-"""The ``telesar`` command line.
+"""The ``telesar`` command line (``telesar --help``; each command's ``--help``).
 
-telesar info [--model PATH] [--tool-site NAME]       the arm: joints, limits, tool pose
-telesar validate [--model PATH] [--states N] [--seed S]   the core against MuJoCo
+telesar info | validate | export-arm        the arm model, the core against MuJoCo, its file
+telesar fig5 | fig7 | elbow | reproduce     the paper's experiments, figures, summary.md
+telesar hw check | gravity | impedance | teleop | bench    the real arm, or --sim drives
+telesar bench [--native]                    the control tick's timing
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import textwrap
+from importlib import metadata
+from typing import TextIO
 
 import mujoco
 import numpy as np
 
+from telesar.cli_args import Parser, existing_file, new_file, nonnegative_int, positive_int
 from telesar.model import ArmModel
 from telesar.models import ARM_XML
 from telesar.validate import compare_with_mujoco
@@ -79,41 +86,48 @@ def export_arm(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress(done: int, total: int, label: str) -> None:
-    """A progress bar on stderr."""
+def progress(done: int, total: int, label: str, stream: TextIO | None = None) -> None:
+    """Progress on ``stream`` (stderr): a bar redrawn in place on a terminal, else (a log
+    file, a pipe, a notebook's captured output) one plain line per step."""
+    stream = stream or sys.stderr
+    if not stream.isatty():
+        print(f"{done}/{total} {label}", file=stream, flush=True)
+        return
     width = 30
-    filled = width * done // total
+    filled = width * done // total if total else width
     end = "\n" if done == total else ""
-    print(
-        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<24}",
-        end=end,
-        file=sys.stderr,
-        flush=True,
-    )
+    bar = f"[{'#' * filled}{'.' * (width - filled)}]"
+    print(f"\r{bar} {done}/{total} {label:<24}", end=end, file=stream, flush=True)
+
+
+def _print_table(kind: str, labels: list[str], rows: list[tuple[list[str], dict]]) -> None:
+    """An experiment's table with the columns and notes of summary.md (same units): the
+    labels left-aligned, the metrics right-aligned."""
+    from telesar.experiments.reproduce import COLUMNS, NOTES, cells
+
+    table = [labels + [title for title, *_ in COLUMNS[kind]]]
+    table += [row_labels + cells(kind, metrics) for row_labels, metrics in rows]
+    widths = [max(len(row[i]) for row in table) for i in range(len(table[0]))]
+    n = len(labels)
+    for row in table:
+        aligned = [
+            f"{c:<{w}}" if i < n else f"{c:>{w}}"
+            for i, (c, w) in enumerate(zip(row, widths, strict=True))
+        ]
+        print("  ".join(aligned))
+    print(textwrap.fill(NOTES[kind], width=100))
 
 
 def fig5(args: argparse.Namespace) -> int:
     """Runs the Fig. 5 push experiment; writes figure, CSVs and metrics; prints a summary."""
+    from telesar.control import OBSERVER_GAIN
     from telesar.experiments.fig5 import run_fig5
 
     profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
-    from telesar.control import OBSERVER_GAIN
-
     gain = {"none": None, "observer": OBSERVER_GAIN}[args.compensation]
-    results = run_fig5(args.out, profiles, _progress, gain, args.jobs)
-    print(
-        f"{'profile':<10}{'axis':<5}{'Bd':>6}{'x(0) [mm]':>10}{'overshoot':>10}{'theory':>8}"
-        f"{'rms err':>9}{'settle [s]':>11}{'off-axis [mm]':>14}"
-    )
-    for case in results:
-        m = case.metrics
-        settle = "-" if m["settling_time_s"] is None else f"{m['settling_time_s']:.3f}"
-        print(
-            f"{case.profile:<10}{case.axis:<5}{case.Bd:>6g}"
-            f"{m['initial_displacement_m'] * 1e3:>10.2f}{m['overshoot_measured']:>10.3f}"
-            f"{m['overshoot_theory']:>8.3f}"
-            f"{m['rms_error_vs_theory']:>9.4f}{settle:>11}{m['off_axis_drift_m'] * 1e3:>14.2f}"
-        )
+    results = run_fig5(args.out, profiles, progress, gain, args.jobs)
+    rows = [([c.profile, c.axis, f"{c.Bd:g}"], c.metrics) for c in results]
+    _print_table("fig5", ["profile", "axis", "Bd [N s/m]"], rows)
     rtf = sum(c.real_time_factor for c in results) / len(results)
     print(f"real-time factor of the control loop: {rtf:.1f} (simulated s per wall-clock s)")
     print(f"wrote {args.out}/fig5.png, fig5_metrics.json and {len(results)} CSV files")
@@ -124,16 +138,10 @@ def _teleop(kind: str, args: argparse.Namespace) -> int:
     from telesar.experiments.teleop import run_experiment
 
     profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
-    runs = run_experiment(kind, args.out, profiles, _progress)
-    keys = {
-        "fig7": ("max_error_m", "steady_state_error_m", "rms_error_m"),
-        "elbow": ("hand_position_drift_m", "swivel_tracking_rms_rad", "swivel_amplitude_rad"),
-    }[kind]
-    print(f"{'profile':<10}{'variant':<16}" + "".join(f"{k:>24}" for k in keys))
-    for r in runs:
-        print(f"{r.profile:<10}{r.variant:<16}" + "".join(f"{r.metrics[k]:>24.5f}" for k in keys))
+    runs = run_experiment(kind, args.out, profiles, progress)
+    _print_table(kind, ["profile", "variant"], [([r.profile, r.variant], r.metrics) for r in runs])
     rtf = sum(r.metrics["real_time_factor"] for r in runs) / len(runs)
-    print(f"real-time factor of the control loop: {rtf:.1f}")
+    print(f"real-time factor of the control loop: {rtf:.1f} (simulated s per wall-clock s)")
     print(f"wrote {args.out}/{kind}.png, {kind}_metrics.json and {len(runs)} CSV files")
     return 0
 
@@ -152,64 +160,99 @@ def reproduce(args: argparse.Namespace) -> int:
     """Every experiment in both profiles, the figures and summary.md."""
     from telesar.experiments.reproduce import reproduce as run_all
 
-    path = run_all(args.out, _progress)
+    path = run_all(args.out, progress)
     print(path.read_text())
     print(f"wrote {path}")
     return 0
 
 
+def _version() -> str:
+    """The installed package's version (its metadata: pyproject.toml's, the one source)."""
+    try:
+        return metadata.version("telesar")
+    except metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def _model_options(sub: argparse.ArgumentParser) -> None:
+    sub.add_argument("--model", type=existing_file, default=ARM_XML, metavar="PATH",
+                     help="MJCF file of the arm [default: the bundled arm]")  # fmt: skip
+    sub.add_argument("--tool-site", default="tool", metavar="NAME", help="site of the tool")
+
+
+def _experiment_options(sub: argparse.ArgumentParser) -> None:
+    sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
+                     help="physics profile(s) to run")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The ``telesar`` command line."""
-    parser = argparse.ArgumentParser(
+    """The ``telesar`` command line: every subcommand, its options typed and validated
+    (:mod:`telesar.cli_args`), their units and defaults in the help."""
+    parser = Parser(
         prog="telesar", description="telesar: impedance control of a teleexistence slave arm"
     )
-    commands = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, func, help_text in (
         ("info", info, "print the arm's joints, limits and tool pose"),
         ("validate", validate, "check the C++ core against MuJoCo"),
         ("export-arm", export_arm, "write the arm file for C++ programs (telesar_bench)"),
     ):
-        sub = commands.add_parser(name, help=help_text)
-        sub.add_argument("--model", default=ARM_XML, help="MJCF file (default: the bundled arm)")
-        sub.add_argument("--tool-site", default="tool", help="site of the tool (default: tool)")
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        _model_options(sub)
         sub.set_defaults(func=func)
-    commands.choices["export-arm"].add_argument("--out", required=True, help="arm file to write")
-    commands.choices["validate"].add_argument("--states", type=int, default=1000)
-    commands.choices["validate"].add_argument("--seed", type=int, default=0)
-    sub = commands.add_parser("fig5", help="the paper's Fig. 5: push, let go, compare with theory")
-    sub.add_argument("--out", required=True, help="output folder")
-    sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
+    commands.choices["export-arm"].add_argument(
+        "--out", required=True, type=new_file, metavar="FILE", help="arm file to write"
+    )
+    check = commands.choices["validate"]
+    check.add_argument("--states", type=positive_int, default=1000, help="random states compared")
+    check.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the states")
+    help_text = "the paper's Fig. 5: push, let go, compare with theory"
+    sub = commands.add_parser("fig5", help=help_text, description=help_text)
+    _experiment_options(sub)
     sub.add_argument(
         "--compensation",
         choices=["none", "observer"],
         default="none",
         help="none: the paper's controller; observer: plus the momentum observer",
     )
-    sub.add_argument("--jobs", type=int, default=1, help="cases run in parallel (processes)")
+    sub.add_argument(
+        "--jobs", type=positive_int, default=1, help="cases run in parallel (processes)"
+    )
     sub.set_defaults(func=fig5)
     for name, func, help_text in (
         ("fig7", fig7, "master-slave tracking along x (Fig. 7)"),
         ("elbow", elbow, "the elbow experiment"),
     ):
-        sub = commands.add_parser(name, help=help_text)
-        sub.add_argument("--out", required=True, help="output folder")
-        sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all")
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        _experiment_options(sub)
         sub.set_defaults(func=func)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw
 
     add_hw(commands)
     add_bench(commands)
-    sub = commands.add_parser("reproduce", help="every experiment of the paper and summary.md")
-    sub.add_argument("--out", required=True, help="output folder")
+    help_text = "every experiment of the paper and summary.md"
+    sub = commands.add_parser("reproduce", help=help_text, description=help_text)
+    sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     sub.set_defaults(func=reproduce)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Runs the command line; its exit code: 0 done, 1 failed (a check, a stop), 2 an error
+    (a bad argument or input, reported in one line on stderr, no traceback)."""
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # here, where a closed pipe can still be caught
+        return code
+    except BrokenPipeError:
+        # The reader went away (`telesar info | head -2`): end quietly, as CPython advises,
+        # with stdout on devnull so that the interpreter's last flush does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (ValueError, OSError, RuntimeError) as error:
         print(f"telesar {args.command}: {error}", file=sys.stderr)
         return 2

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from telesar.analysis import SETTLING_BAND
 from telesar.control import OBSERVER_GAIN
-from telesar.experiments.fig5 import run_fig5
-from telesar.experiments.teleop import VARIANTS, run_experiment
+from telesar.experiments.fig5 import RECORD, run_fig5
+from telesar.experiments.teleop import STEADY_WINDOW, VARIANTS, run_experiment
 from telesar.render import render_strip
 from telesar.teleop.operator import scripted
 from telesar.teleop.session import run
@@ -32,12 +33,69 @@ def render_strips(out: Path) -> dict[str, str]:
     return status
 
 
-def _fmt(x: float | None, scale: float = 1.0, digits: int = 2) -> str:
+DEG = 180.0 / np.pi  # [deg/rad]
+# The metric columns of each experiment's table, in summary.md and on the terminal:
+# (title with its unit, metric key, scale from the metric's SI unit, decimals).
+COLUMNS = {
+    "fig5": (
+        ("x(0) [mm]", "initial_displacement_m", 1e3, 2),
+        ("overshoot", "overshoot_measured", 1.0, 3),
+        ("theory", "overshoot_theory", 1.0, 3),
+        ("rms error / x(0)", "rms_error_vs_theory", 1.0, 4),
+        ("settling [s]", "settling_time_s", 1.0, 3),
+        ("off-axis [mm]", "off_axis_drift_m", 1e3, 2),
+    ),
+    "fig7": (
+        ("max error [mm]", "max_error_m", 1e3, 2),
+        ("steady-state error [mm]", "steady_state_error_m", 1e3, 2),
+        ("rms error [mm]", "rms_error_m", 1e3, 2),
+    ),
+    "elbow": (
+        ("hand drift [mm]", "hand_position_drift_m", 1e3, 2),
+        ("hand rotation [deg]", "hand_orientation_drift_rad", DEG, 2),
+        ("operator swivel [deg]", "swivel_amplitude_rad", DEG, 1),
+        ("swivel tracking rms [deg]", "swivel_tracking_rms_rad", DEG, 2),
+    ),
+}
+# What the columns mean, printed under each table.
+NOTES = {
+    "fig5": "x(0): the hand's displacement from the target x0 at release. overshoot: the largest "
+    "excursion past x0, as a fraction of x(0) (theory: the target impedance's). rms error: RMS "
+    "of measured minus theory, as a fraction of x(0). settling: time after release until |x| "
+    f"stays within {SETTLING_BAND:.0%} of x(0); '-': not within the {RECORD:g} s recorded. "
+    "off-axis: the largest displacement across the pushed axis.",
+    "fig7": "Error: slave hand x minus master hand x, after engagement and the first dwell; "
+    f"steady state: the worst dwell's mean |error| over its last {STEADY_WINDOW:g} s.",
+    "elbow": "While the elbow swings: hand drift and rotation of the slave's hand from the start "
+    "of the swing; operator swivel: the swing's amplitude; swivel tracking: RMS of the slave's "
+    "swivel angle minus the operator's.",
+}
+
+
+def cell(metrics: dict, key: str, scale: float, digits: int) -> str:
+    """One metric as shown in a table; '-' for a metric without a value (None)."""
+    x = metrics[key]
     return "-" if x is None else f"{x * scale:.{digits}f}"
+
+
+def cells(kind: str, metrics: dict) -> list[str]:
+    """The metric cells of one row of ``kind``'s table (see COLUMNS)."""
+    return [cell(metrics, key, scale, digits) for _, key, scale, digits in COLUMNS[kind]]
+
+
+def _label(value: str | None) -> str:
+    """A configuration name in a table: "none" where there is none (None)."""
+    return "none" if value is None else str(value)
+
+
+def _table(head: list[str], rows: list[list[str]]) -> list[str]:
+    lines = [f"| {' | '.join(head)} |", "|" + "---|" * len(head)]
+    return lines + [f"| {' | '.join(row)} |" for row in rows]
 
 
 def summary(fig5, fig7, elbow, strips) -> str:
     """summary.md: our numbers beside the paper's."""
+    titles = {kind: [c[0] for c in columns] for kind, columns in COLUMNS.items()}
     lines = [
         "# telesar: the paper's experiments reproduced in MuJoCo",
         "",
@@ -51,55 +109,36 @@ def summary(fig5, fig7, elbow, strips) -> str:
         "The paper: at Bd = 7.5 N s/m the tip overshoots as the theory says; at Bd = 30 the "
         "overshoot disappears; measured and theoretical curves differ by modelling errors.",
         "",
-        "| profile | compensation | axis | Bd [N s/m] | x(0) [mm] | overshoot | theory "
-        "| rms error / x(0) | settling [s] |",
-        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for c in fig5:
-        m = c.metrics
-        lines.append(
-            f"| {c.profile} | {m['compensation']} | {c.axis} | {c.Bd:g} | "
-            f"{_fmt(m['initial_displacement_m'], 1e3)} | "
-            f"{m['overshoot_measured']:.3f} | {m['overshoot_theory']:.3f} | "
-            f"{m['rms_error_vs_theory']:.4f} | {_fmt(m['settling_time_s'], 1, 3)} |"
-        )
-    lines += [
-        "",
-        "## Fig. 7: master-slave tracking along x (Bd 30 N s/m)",
-        "",
-        "| profile | variant | strategy | mapping | compensation | max error [mm] | "
-        "steady-state error [mm] | rms [mm] |",
-        "|---|---|---|---|---|---|---|---|",
-        "| paper (real arm) | - | shoulder yaw PD | elbow sensor 1:1 | none | 7 | 3 | - |",
+    rows = [
+        [c.profile, c.metrics["compensation"], c.axis, f"{c.Bd:g}", *cells("fig5", c.metrics)]
+        for c in fig5
     ]
-    for r in fig7:
-        m = r.metrics
-        lines.append(
-            f"| {r.profile} | {r.variant} | {m['strategy']} | {m['mapping']} | "
-            f"{m['compensation']} | {_fmt(m['max_error_m'], 1e3)} | "
-            f"{_fmt(m['steady_state_error_m'], 1e3)} | {_fmt(m['rms_error_m'], 1e3)} |"
-        )
+    head = ["profile", "compensation", "axis", "Bd [N s/m]", *titles["fig5"]]
+    lines += [*_table(head, rows), "", NOTES["fig5"], ""]
+    lines += ["## Fig. 7: master-slave tracking along x (Bd 30 N s/m)", ""]
+    paper = ["paper (real arm)", "-", "shoulder yaw PD", "elbow sensor 1:1", "none", "7", "3", "-"]
+    rows = [paper] + [
+        [r.profile, r.variant, r.metrics["strategy"], _label(r.metrics["mapping"]),
+         r.metrics["compensation"], *cells("fig7", r.metrics)]
+        for r in fig7
+    ]  # fmt: skip
+    head = ["profile", "variant", "strategy", "mapping", "compensation", *titles["fig7"]]
+    lines += [*_table(head, rows), "", NOTES["fig7"], ""]
     lines += [
-        "",
         "## The elbow experiment: hand still, elbow swinging 30 deg",
         "",
         "The paper: the slave follows the operator's elbow (with the pseudo-inverse it could "
         "not: the hand fixed freezes the arm).",
         "",
-        "| profile | variant | mapping | hand drift [mm] | hand rotation [deg] | "
-        "operator swivel [deg] | swivel tracking rms [deg] |",
-        "|---|---|---|---|---|---|---|",
     ]
-    for r in elbow:
-        m = r.metrics
-        lines.append(
-            f"| {r.profile} | {r.variant} | {m['mapping']} | "
-            f"{_fmt(m['hand_position_drift_m'], 1e3)} | "
-            f"{np.degrees(m['hand_orientation_drift_rad']):.2f} | "
-            f"{np.degrees(m['swivel_amplitude_rad']):.1f} | "
-            f"{np.degrees(m['swivel_tracking_rms_rad']):.2f} |"
-        )
-    lines += ["", "## Pictures", "", "`fig5.png`, `fig7.png`, `elbow.png`"]
+    rows = [
+        [r.profile, r.variant, _label(r.metrics["mapping"]), *cells("elbow", r.metrics)]
+        for r in elbow
+    ]
+    head = ["profile", "variant", "mapping", *titles["elbow"]]
+    lines += [*_table(head, rows), "", NOTES["elbow"], ""]
+    lines += ["## Pictures", "", "`fig5.png`, `fig7.png`, `elbow.png`"]
     lines += [f"- {k}: {v}" for k, v in strips.items()]
     return "\n".join(lines) + "\n"
 

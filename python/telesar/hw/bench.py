@@ -19,6 +19,7 @@ import argparse
 import contextlib
 import io
 import json
+import os
 import subprocess
 import tempfile
 from pathlib import Path
@@ -26,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar import _core, load_arm
+from telesar.cli_args import cpu, existing_file, new_file, positive_float, priority
 from telesar.hw.config import ROBOT_TOML, load_config
 from telesar.hw.runlog import load_log
 
@@ -34,15 +36,17 @@ CASES = ("cpp_gravity", "cpp_teleop", "python_gravity", "python_teleop")
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser(
-        "bench", help="timing of the C++ and Python hosts beside the machine's floor"
-    )
+    """Adds ``bench`` to ``telesar hw``."""
+    help_text = "timing of the C++ and Python hosts beside the machine's floor"
+    p = sub.add_parser("bench", help=help_text, description=help_text)
     p.add_argument("--sim", action="store_true", required=True, help="simulated drives (needed)")
-    p.add_argument("--config", default=str(ROBOT_TOML), help="robot configuration TOML")
-    p.add_argument("--duration", type=float, default=5.0, help="[s] per case")
-    p.add_argument("--priority", type=int, default=50, help="SCHED_FIFO priority of the loops")
-    p.add_argument("--cpu", type=int, default=1, help="CPU of the loops (the drives get another)")
-    p.add_argument("--json", help="write the results to this JSON file")
+    p.add_argument("--config", type=existing_file, default=str(ROBOT_TOML), metavar="TOML",
+                   help="robot configuration")  # fmt: skip
+    p.add_argument("--duration", type=positive_float, default=5.0, metavar="S", help="[s] per case")
+    p.add_argument("--priority", type=priority, default=50, help="SCHED_FIFO priority of the loops")
+    p.add_argument("--cpu", type=cpu, default=1 if (os.cpu_count() or 1) > 1 else 0,
+                   help="CPU of the loops (the drives get another)")  # fmt: skip
+    p.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
     p.set_defaults(func=run)
 
 
@@ -75,7 +79,7 @@ def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
 
     host, command = case.split("_")
     log = folder / f"{case}.csv"
-    argv = ["hw", command, "--sim", "wallclock", "--host", host, "--config", args.config,
+    argv = ["hw", command, "--sim", "wallclock", "--host", host, "--config", str(args.config),
             "--duration", str(args.duration), "--log", str(log), "--overwrite"]  # fmt: skip
     if host == "cpp":
         argv += ["--priority", str(args.priority), "--cpu", str(args.cpu), "--lock-memory"]

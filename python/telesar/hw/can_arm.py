@@ -32,6 +32,39 @@ from telesar.hw.drive_setup import DriveError, emcy_text, set_up, switch_on
 from telesar.model import ArmModel
 
 HEARTBEAT_LOST_AFTER = 3.0  # heartbeat periods without a heartbeat
+# What an errno of opening a SocketCAN bus means, and what to do ({channel}, {bitrate}).
+OPEN_ERRORS = {
+    97: "this machine's kernel has no SocketCAN",
+    19: "is the adapter plugged in and its link up? ip link set {channel} up type can "
+    "bitrate {bitrate}",
+}
+
+
+class BusUnavailable(OSError):
+    """A bus of the configuration cannot be opened (no adapter, driver or permission)."""
+
+
+def open_buses(
+    config: RobotConfig, interface: str | None = None, channels: dict[str, str] | None = None
+) -> dict[str, can.BusABC]:
+    """Every bus of ``config`` by name (``interface``, ``channels``: python-can overrides).
+    On a failure, closes those opened and raises BusUnavailable naming the bus, the
+    interface and channel tried and why."""
+    buses: dict[str, can.BusABC] = {}
+    for name, b in config.buses.items():
+        kind, channel = interface or b.interface, (channels or {}).get(name, b.channel)
+        try:
+            buses[name] = can.Bus(interface=kind, channel=channel, bitrate=b.bitrate)
+        except (OSError, can.CanError, ImportError, ValueError) as error:
+            for bus in buses.values():
+                bus.shutdown()
+            why = OPEN_ERRORS.get(getattr(error, "errno", None), "")
+            why = why.format(channel=channel, bitrate=b.bitrate)
+            raise BusUnavailable(
+                f"bus {name}: cannot open CAN interface {kind!r}, channel {channel!r}: "
+                f"{error}{f' ({why})' if why else ''}"
+            ) from error
+    return buses
 
 
 class CanArm:
@@ -59,15 +92,7 @@ class CanArm:
         self.config, self.arm, self.wrist_sensor = config, model, wrist_sensor
         self.dt, self.clock = 1.0 / config.control_rate, clock
         self.feedback_timeout = feedback_timeout
-        channels = channels or {}
-        self.buses = buses or {
-            name: can.Bus(
-                interface=interface or b.interface,
-                channel=channels.get(name, b.channel),
-                bitrate=b.bitrate,
-            )
-            for name, b in config.buses.items()
-        }
+        self.buses = buses or open_buses(config, interface, channels)
         self.networks = {name: canopen.Network(bus) for name, bus in self.buses.items()}
         self.joints = config.joints
         self.nodes = []
@@ -295,4 +320,4 @@ class CanArm:
         self.buses[bus].send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False))
 
 
-__all__ = ["CanArm", "DriveError"]
+__all__ = ["BusUnavailable", "CanArm", "DriveError", "open_buses"]

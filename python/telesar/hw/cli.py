@@ -20,7 +20,9 @@ import os
 
 import numpy as np
 
+from telesar.cli_args import cpu, existing_file, new_file, port, positive_float, priority
 from telesar.control import GravityCompensation, ImpedanceController
+from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.report import open_run_log, print_check
 from telesar.hw.rig import open_arm
@@ -31,48 +33,60 @@ DEFAULT_CONFIG = ROBOT_TOML
 HAND_GUIDING_DAMPING = 0.5  # [N m s/rad] per joint in `telesar hw gravity`
 ELBOW_PERIOD = 0.01  # [s] the elbow sensor's period in `telesar hw teleop`
 MASTER_GRACE = 0.1  # [s] after the start before a silent master stream is a fault
+NO_ADAPTER = (
+    "no CAN adapter? --sim runs simulated drives; --interface and --channel choose another "
+    "(e.g. --interface pcan --channel PCAN_USBBUS1 --host python)"
+)
+DEFAULT_GAINS = {"Md": 1.5, "Bd": 30.0, "Kd": 300.0}  # [kg], [N s/m], [N/m] of `hw impedance`
 
 
 def add_parser(commands) -> None:
+    """Adds ``hw`` and its commands to the ``telesar`` command line."""
     hw = commands.add_parser("hw", help="the real arm over CAN (or --sim drives)")
-    sub = hw.add_subparsers(dest="hw_command", required=True)
+    sub = hw.add_subparsers(dest="hw_command", required=True, metavar="COMMAND")
     for name, help_text in (
         ("check", "bring the buses up, read every drive, report"),
         ("gravity", "gravity compensation: hand guiding"),
         ("impedance", "hold the current pose with Md, Bd, Kd"),
         ("teleop", "master-slave from the UDP master stream"),
     ):
-        p = sub.add_parser(name, help=help_text)
-        p.add_argument("--config", default=str(DEFAULT_CONFIG), help="robot configuration TOML")
-        p.add_argument("--interface", help="python-can interface for every bus")
-        p.add_argument("--channel", help="python-can channel for every bus")
-        p.add_argument("--duration", type=float, default=2.0, help="[s]")
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--config", type=existing_file, default=str(DEFAULT_CONFIG),
+                       metavar="TOML", help="robot configuration")  # fmt: skip
+        p.add_argument("--interface", help="python-can interface for every bus [default: the "
+                       "configuration's, socketcan]")  # fmt: skip
+        p.add_argument("--channel", help="python-can channel for every bus [default: the "
+                       "configuration's, can0..can3]")  # fmt: skip
+        p.add_argument("--duration", type=positive_float, default=2.0, metavar="S",
+                       help="[s] of control (ticks at the configuration's rate)")  # fmt: skip
         p.add_argument(
             "--sim",
             nargs="?",
             const="lockstep",
             choices=("lockstep", "wallclock"),
-            help="simulated drives: lockstep (simulated time, repeatable; the default) or "
-            "wallclock (a thread on virtual buses, for timing work)",
+            help="simulated drives: lockstep (simulated time, repeatable; what --sim alone "
+            "means) or wallclock (a thread on virtual buses, for timing work) [default: none, "
+            "the real arm]",
         )
         p.add_argument(
             "--host",
             choices=("cpp", "python"),
             default="cpp",
-            help="the control loop: cpp (the C++ host: SocketCAN or --sim; the default) or "
+            help="the control loop: cpp (the C++ host: SocketCAN or --sim) or "
             "python (python-can: any interface, at the rates a Python loop holds)",
         )
-        p.add_argument("--priority", type=int, default=0, help="SCHED_FIFO priority (C++ host)")
-        p.add_argument("--cpu", type=int, default=-1, help="CPU to pin the C++ loop to")
+        p.add_argument("--priority", type=priority, default=0,
+                       help="SCHED_FIFO priority of the C++ loop, 0: none")  # fmt: skip
+        p.add_argument("--cpu", type=cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
         p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
-        p.add_argument("--log", help="CSV run log to write")
+        p.add_argument("--log", type=new_file, metavar="CSV", help="run log to write")
         p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
         if name == "impedance":
-            p.add_argument("--Md", type=float, default=1.5, help="[kg]")
-            p.add_argument("--Bd", type=float, default=30.0, help="[N s/m]")
-            p.add_argument("--Kd", type=float, default=300.0, help="[N/m]")
+            for gain, unit in (("Md", "kg"), ("Bd", "N s/m"), ("Kd", "N/m")):
+                p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
+                               help=f"[{unit}] target {gain}")  # fmt: skip
         if name == "teleop":
-            p.add_argument("--port", type=int, default=47000, help="UDP port of the master stream")
+            p.add_argument("--port", type=port, default=47000, help="UDP port of the master stream")
             p.add_argument("--bind", default="127.0.0.1", help="address to receive it on")
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
@@ -92,17 +106,20 @@ def run(args: argparse.Namespace, drill=None) -> int:
     with contextlib.ExitStack() as stack:
         if receiver is not None:
             stack.callback(receiver.close)
-        arm, _plant, rig, fds = stack.enter_context(
-            open_arm(
-                args.config,
-                args.sim,
-                args.interface,
-                args.channel,
-                host=args.host,
-                enable=False,
-                drives_cpu=_other_cpu(args),
-            )  # fmt: skip
-        )
+        try:
+            arm, _plant, rig, fds = stack.enter_context(
+                open_arm(
+                    args.config,
+                    args.sim,
+                    args.interface,
+                    args.channel,
+                    host=args.host,
+                    enable=False,
+                    drives_cpu=_other_cpu(args),
+                )  # fmt: skip
+            )
+        except BusUnavailable as error:
+            raise BusUnavailable(f"{error}\n  {NO_ADAPTER}") from None
         if args.hw_command == "check":
             arm.enable()  # set-up and "switched on": the brakes hold, nothing is enabled
             if args.host == "cpp":
@@ -155,7 +172,7 @@ def _controller(args, arm):
     if args.hw_command == "gravity":
         return GravityCompensation(model, HAND_GUIDING_DAMPING, arm.wrist_sensor), ""
     controller = ImpedanceController(model, wrist_sensor=arm.wrist_sensor)
-    gains = {k: getattr(args, k, d) for k, d in (("Md", 1.5), ("Bd", 30.0), ("Kd", 300.0))}
+    gains = {k: getattr(args, k, d) for k, d in DEFAULT_GAINS.items()}
     controller.set_impedance(**gains)
     return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
 

@@ -1,0 +1,103 @@
+"""Typed arguments of the ``telesar`` command line, shared by every subcommand.
+
+Each helper is an argparse ``type``: it returns the value or raises
+:class:`argparse.ArgumentTypeError`, which argparse reports as
+``telesar fig5: error: argument --jobs: expected an integer >= 1, got '0'`` (exit code 2).
+:class:`Parser` shows every option's default in its help.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Appends "(default: ...)" to each option's help, unless the help already states its
+    default or there is none to state (None, or False of a flag)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text or action.default is None or action.default is False:
+            return text
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose help gives the defaults; its subparsers are Parsers too."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+def _number(text: str, kind: type) -> float | int:
+    """``text`` as a ``kind`` (int or float), or the argparse error naming what was expected."""
+    try:
+        return kind(text)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def finite_float(text: str) -> float:
+    """A finite number (not inf or nan)."""
+    value = _number(text, float)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0: durations [s], gains (Md [kg], Bd [N s/m], Kd [N/m])."""
+    value = _number(text, float)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def int_range(low: int, high: int | None = None, meaning: str = "") -> Callable[[str], int]:
+    """An integer in [low, high] (no upper bound for high=None); ``meaning`` explains the range
+    in the error, e.g. "-1: not pinned"."""
+
+    def parse(text: str) -> int:
+        value = _number(text, int)
+        if value < low or (high is not None and value > high):
+            bounds = f">= {low}" if high is None else f"in {low}..{high}"
+            note = f" ({meaning})" if meaning else ""
+            raise argparse.ArgumentTypeError(f"expected an integer {bounds}{note}, got {text!r}")
+        return value
+
+    parse.__name__ = f"int_range({low}, {high})"
+    return parse
+
+
+positive_int = int_range(1)
+nonnegative_int = int_range(0)
+port = int_range(0, 65535, "0: any free port")
+priority = int_range(0, 99, "SCHED_FIFO priority, 0: none")
+cpu = int_range(-1, (os.cpu_count() or 1) - 1, f"-1: not pinned, else one of {os.cpu_count()} CPUs")
+
+
+def existing_file(text: str) -> Path:
+    """The path of a file that exists."""
+    path = Path(text)
+    if not path.is_file():
+        reason = "is a folder" if path.is_dir() else "does not exist"
+        raise argparse.ArgumentTypeError(f"expected an existing file, got {text!r} ({reason})")
+    return path
+
+
+def new_file(text: str) -> Path:
+    """The path of a file to write, in a folder that exists."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"expected a file to write, got {text!r} (a folder)")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(
+            f"expected a file in an existing folder, got {text!r} (no folder {str(path.parent)!r})"
+        )
+    return path
