@@ -23,7 +23,7 @@ BAD_OPTIONS = [
     (["hw", "gravity", "--sim"], "--duration", "nan", "a finite number > 0"),
     (["hw", "gravity", "--sim"], "--duration", "0", "a finite number > 0"),
     (["hw", "gravity", "--sim"], "--duration", "-1", "a finite number > 0"),
-    (["hw", "check", "--sim"], "--duration", "two", "a number"),
+    (["hw", "impedance", "--sim"], "--duration", "two", "a number"),
     (["hw", "bench", "--sim"], "--duration", "inf", "a finite number > 0"),
     (["fig5", "--out", "unused"], "--jobs", "0", "an integer >= 1"),
     (["validate"], "--states", "0", "an integer >= 1"),

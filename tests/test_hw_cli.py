@@ -152,3 +152,11 @@ def test_a_bus_that_fails_to_open_closes_those_opened(monkeypatch):
     with pytest.raises(BusUnavailable, match=expected + r".*ip link set can1 up"):
         open_buses(load_config(CONFIG, load_arm()))
     assert len(opened) == 1 and opened[0]._is_shutdown
+
+
+@pytest.mark.parametrize("option", ["--duration=1", "--log=check.csv", "--cpu=0"])
+def test_check_refuses_the_options_it_would_ignore(capsys, option):
+    with pytest.raises(SystemExit) as exit_:
+        main(["hw", "check", "--sim", option])
+    assert exit_.value.code == 2
+    assert f"unrecognized arguments: {option}" in capsys.readouterr().err

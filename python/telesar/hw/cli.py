@@ -51,36 +51,9 @@ def add_parser(commands) -> None:
         ("teleop", "master-slave from the UDP master stream"),
     ):
         p = sub.add_parser(name, help=help_text, description=help_text)
-        p.add_argument("--config", type=existing_file, default=str(DEFAULT_CONFIG),
-                       metavar="TOML", help="robot configuration")  # fmt: skip
-        p.add_argument("--interface", help="python-can interface for every bus [default: the "
-                       "configuration's, socketcan]")  # fmt: skip
-        p.add_argument("--channel", help="python-can channel for every bus [default: the "
-                       "configuration's, can0..can3]")  # fmt: skip
-        p.add_argument("--duration", type=positive_float, default=2.0, metavar="S",
-                       help="[s] of control (ticks at the configuration's rate)")  # fmt: skip
-        p.add_argument(
-            "--sim",
-            nargs="?",
-            const="lockstep",
-            choices=("lockstep", "wallclock"),
-            help="simulated drives: lockstep (simulated time, repeatable; what --sim alone "
-            "means) or wallclock (a thread on virtual buses, for timing work) [default: none, "
-            "the real arm]",
-        )
-        p.add_argument(
-            "--host",
-            choices=("cpp", "python"),
-            default="cpp",
-            help="the control loop: cpp (the C++ host: SocketCAN or --sim) or "
-            "python (python-can: any interface, at the rates a Python loop holds)",
-        )
-        p.add_argument("--priority", type=priority, default=0,
-                       help="SCHED_FIFO priority of the C++ loop, 0: none")  # fmt: skip
-        p.add_argument("--cpu", type=cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
-        p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
-        p.add_argument("--log", type=new_file, metavar="CSV", help="run log to write")
-        p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
+        _arm_options(p)
+        if name != "check":  # check runs a fixed number of cycles, logs nothing
+            _control_options(p)
         if name == "impedance":
             for gain, unit in (("Md", "kg"), ("Bd", "N s/m"), ("Kd", "N/m")):
                 p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
@@ -92,6 +65,43 @@ def add_parser(commands) -> None:
     from telesar.hw.bench import add_parser as add_bench
 
     add_bench(sub)
+
+
+def _arm_options(p: argparse.ArgumentParser) -> None:
+    """The options of every hw command: which arm, over which buses, by which host."""
+    p.add_argument("--config", type=existing_file, default=str(DEFAULT_CONFIG), metavar="TOML",
+                   help="robot configuration")  # fmt: skip
+    p.add_argument("--interface", help="python-can interface for every bus [default: the "
+                   "configuration's, socketcan]")  # fmt: skip
+    p.add_argument("--channel", help="python-can channel for every bus [default: the "
+                   "configuration's, can0..can3]")  # fmt: skip
+    p.add_argument(
+        "--sim",
+        nargs="?",
+        const="lockstep",
+        choices=("lockstep", "wallclock"),
+        help="simulated drives: lockstep (simulated time, repeatable; what --sim alone means) "
+        "or wallclock (a thread on virtual buses, for timing work) [default: none, the real arm]",
+    )
+    p.add_argument(
+        "--host",
+        choices=("cpp", "python"),
+        default="cpp",
+        help="the control loop: cpp (the C++ host: SocketCAN or --sim) or "
+        "python (python-can: any interface, at the rates a Python loop holds)",
+    )
+
+
+def _control_options(p: argparse.ArgumentParser) -> None:
+    """The options of the commands that control the arm: how long, real time, the run log."""
+    p.add_argument("--duration", type=positive_float, default=2.0, metavar="S",
+                   help="[s] of control (ticks at the configuration's rate)")  # fmt: skip
+    p.add_argument("--priority", type=priority, default=0,
+                   help="SCHED_FIFO priority of the C++ loop, 0: none")  # fmt: skip
+    p.add_argument("--cpu", type=cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
+    p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
+    p.add_argument("--log", type=new_file, metavar="CSV", help="run log to write")
+    p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
 
 
 def run(args: argparse.Namespace, drill=None) -> int:
