@@ -52,6 +52,49 @@ def test_a_diverged_state_stops_the_cpp_loop():
         loop.run_until(ctrl, plant.arm.tool_pose(telesar.keyframe("fig4")), 0.1)
 
 
+@pytest.mark.parametrize("integrator", ["mjINT_EULER", "mjINT_IMPLICITFAST", "mjINT_RK4"])
+def test_every_integrator_steps_as_mj_step(integrator):
+    import mujoco
+
+    from telesar.sim import ClosedLoop
+
+    q0 = telesar.keyframe("fig4")
+    plants = []
+    for _ in range(2):
+        plant = MujocoArm("ideal")
+        plant.model.opt.integrator = getattr(mujoco.mjtIntegrator, integrator)
+        plant.reset(q0, np.full(7, 0.3))
+        plants.append(plant)
+    python, cpp = plants
+    X0 = python.arm.tool_pose(q0)
+    loop = ClosedLoop(python, telesar.ImpedanceController(python.arm))
+    for _ in range(100):
+        loop.tick(X0)
+    ctrl = telesar.ImpedanceController(cpp.arm, wrist_sensor=cpp.wrist_sensor)
+    assert rollout.rollout(cpp, 100).run_until(ctrl, X0, 0.1) == 100
+    assert cpp.time == python.time
+    np.testing.assert_array_equal(cpp.data.qpos, python.data.qpos)
+    np.testing.assert_array_equal(cpp.data.qvel, python.data.qvel)
+
+
+def test_the_snapshot_is_the_state_at_the_last_read():
+    plant = MujocoArm("ideal")
+    q0 = telesar.keyframe("fig4")
+    plant.reset(q0, np.full(7, 0.2))
+    idle = plant.snapshot()
+    assert (idle.t, idle.ticks) == (0.0, 0)
+    np.testing.assert_array_equal(idle.q, q0)
+    np.testing.assert_allclose(idle.X_WT, plant.arm.tool_pose(q0), atol=1e-12)
+    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
+    loop = rollout.rollout(plant, 50)
+    assert loop.snapshot().ticks == 0 and loop.snapshot().t == 0.0
+    loop.run_until(ctrl, plant.arm.tool_pose(q0), 0.05)
+    last = loop.snapshot()  # the read of tick 49, at t = 49 ms
+    assert last.ticks == 49 and last.t == pytest.approx(0.049, abs=1e-12)
+    np.testing.assert_allclose(last.X_WT, plant.arm.tool_pose(last.q), atol=1e-9)
+    assert plant.snapshot().t == plant.time and not np.array_equal(plant.snapshot().q, last.q)
+
+
 def test_the_loop_advances_mujoco_in_place():
     plant = MujocoArm("ideal")
     q0 = telesar.keyframe("fig4")
@@ -84,8 +127,13 @@ def test_cpp_teleop_loop_reproduces_the_python_loop(scenario, profile, variant, 
     strategy, mapping, gain = VARIANTS[variant]
     runs = {
         engine: session.run(
-            scripted(scenario), profile, strategy, mapping, observer_gain=gain,
-            duration=duration, engine=engine,
+            scripted(scenario),
+            profile,
+            strategy,
+            mapping,
+            observer_gain=gain,
+            duration=duration,
+            engine=engine,
         )  # fmt: skip
         for engine in ("python", "cpp")
     }

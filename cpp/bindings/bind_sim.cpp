@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "convert.hpp"
 #include "mujoco_rollout.hpp"
@@ -27,12 +30,101 @@ const char* phase_name(PushingHand::Phase p) {
   }
 }
 
-// The buffer of a float64 C-contiguous numpy array of exactly `size` entries.
-double* buffer(const py::handle& obj, py::ssize_t size, const char* name) {
-  if (!cv::Array::check_(obj)) throw py::value_error(std::string(name) + " must be a float64 C-contiguous array");
-  py::array_t<double> a = py::reinterpret_borrow<py::array_t<double>>(obj);
-  if (a.size() != size) throw py::value_error(std::string(name) + " has the wrong size");
-  return a.mutable_data();
+std::string type_name(const py::handle& obj) { return py::str(py::type::of(obj).attr("__name__")); }
+
+// The buffer of obj, a float64 C-contiguous numpy array of exactly `size` entries (the caller keeps
+// obj alive): TypeError if obj is not one, ValueError if its size differs or it is read-only.
+double* buffer(const py::handle& obj, py::ssize_t size, const std::string& name, bool writeable = true) {
+  if (!py::isinstance<py::array>(obj))
+    throw py::type_error(name + " must be a numpy.ndarray, got " + type_name(obj));
+  py::array a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(py::dtype::of<double>()) || !(a.flags() & py::array::c_style))
+    throw py::type_error(name + " must be a float64 C-contiguous array, got dtype " +
+                         py::str(a.dtype()).cast<std::string>());
+  if (a.size() != size)
+    throw py::value_error(name + " must have " + std::to_string(size) + " entries, got " + std::to_string(a.size()));
+  if (writeable && !a.writeable()) throw py::value_error(name + " must be writeable");
+  return static_cast<double*>(a.mutable_data());
+}
+
+// index in [0, end) or ValueError naming it.
+int index(int value, int end, const char* name, const char* bound) {
+  if (value < 0 || value >= end)
+    throw py::value_error(std::string(name) + " must be in [0, " + bound + " = " + std::to_string(end) + "), got " +
+                          std::to_string(value));
+  return value;
+}
+
+// TypeError naming the argument unless obj is a mujoco.<type>.
+void check_mujoco(const py::object& obj, const char* type, const char* name) {
+  if (!py::isinstance(obj, py::module_::import("mujoco").attr(type)))
+    throw py::type_error(std::string(name) + " must be a mujoco." + type + ", got " + type_name(obj));
+}
+
+template <class F>
+F function(const py::dict& table, const char* name) {
+  const py::object address = table[name];
+  return address.is_none() ? nullptr : reinterpret_cast<F>(address.cast<std::uintptr_t>());
+}
+
+// The rollout on mjData `data` of mjModel `model`, every argument checked: the function table and
+// the views come from the mujoco package itself (telesar.sim.rollout), never from the caller.
+std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::object& data, const py::handle& noise,
+                                            int substeps, int tool_site, int hand_body, int force_adr,
+                                            int torque_adr, SensorModel& sensors) {
+  check_mujoco(model, "MjModel", "model");
+  check_mujoco(data, "MjData", "data");
+  if (!data.attr("model").attr("_address").equal(model.attr("_address")))
+    throw py::value_error("data must be an mjData of model");
+  const int nv = model.attr("nv").cast<int>(), nbody = model.attr("nbody").cast<int>();
+  const int nsite = model.attr("nsite").cast<int>(), nsensor = model.attr("nsensordata").cast<int>();
+  if (model.attr("nq").cast<int>() != nv || model.attr("nu").cast<int>() != nv)
+    throw py::value_error("model must have one hinge joint and one motor per dof (nq = nv = nu)");
+  if (substeps < 1) throw py::value_error("substeps must be >= 1, got " + std::to_string(substeps));
+  if (force_adr < 0 || torque_adr < 0 || force_adr + 3 > nsensor || torque_adr + 3 > nsensor)
+    throw py::value_error("force_adr and torque_adr must address 3 entries of sensordata (" +
+                          std::to_string(nsensor) + "), got " + std::to_string(force_adr) + " and " +
+                          std::to_string(torque_adr));
+  if (!py::isinstance<py::array>(noise) || py::reinterpret_borrow<py::array>(noise).ndim() != 2 ||
+      py::reinterpret_borrow<py::array>(noise).shape(1) != 6 || py::reinterpret_borrow<py::array>(noise).shape(0) < 1)
+    throw py::value_error("noise must be a numpy array of shape (ticks >= 1, 6)");
+  const py::dict fn = py::module_::import("telesar.sim.rollout").attr("_functions_for")(model);
+  telesar::sim::MujocoFunctions mj;
+  mj.forward = function<decltype(mj.forward)>(fn, "forward");
+  mj.jac_site = function<decltype(mj.jac_site)>(fn, "jac_site");
+  mj.forward_skip = function<decltype(mj.forward_skip)>(fn, "forward_skip");
+  mj.integrate = function<decltype(mj.integrate)>(fn, "integrate");
+  mj.runge_kutta = function<decltype(mj.runge_kutta)>(fn, "runge_kutta");
+  mj.stage_vel = fn["stage_vel"].cast<int>();
+  MujocoPlant p;
+  p.model = reinterpret_cast<const void*>(model.attr("_address").cast<std::uintptr_t>());
+  p.data = reinterpret_cast<void*>(data.attr("_address").cast<std::uintptr_t>());
+  p.nv = nv, p.timestep = model.attr("opt").attr("timestep").cast<double>(), p.substeps = substeps;
+  p.tool_site = index(tool_site, nsite, "tool_site", "nsite");
+  p.hand_body = index(hand_body, nbody, "hand_body", "nbody");
+  p.force_adr = force_adr, p.torque_adr = torque_adr;
+  p.qpos = buffer(data.attr("qpos"), nv, "data.qpos");
+  p.qvel = buffer(data.attr("qvel"), nv, "data.qvel");
+  p.qacc = buffer(data.attr("qacc"), nv, "data.qacc");
+  p.ctrl = buffer(data.attr("ctrl"), nv, "data.ctrl");
+  p.actuator_force = buffer(data.attr("actuator_force"), nv, "data.actuator_force");
+  p.xfrc_applied = buffer(data.attr("xfrc_applied"), 6 * nbody, "data.xfrc_applied");
+  p.xipos = buffer(data.attr("xipos"), 3 * nbody, "data.xipos");
+  p.site_xpos = buffer(data.attr("site_xpos"), 3 * nsite, "data.site_xpos");
+  p.site_xmat = buffer(data.attr("site_xmat"), 9 * nsite, "data.site_xmat");
+  p.sensordata = buffer(data.attr("sensordata"), nsensor, "data.sensordata");
+  const py::ssize_t rows = py::reinterpret_borrow<py::array>(noise).shape(0);
+  p.noise = buffer(noise, 6 * rows, "noise", false);
+  p.noise_rows = static_cast<long>(rows);
+  return std::make_unique<MujocoRollout>(mj, p, sensors, data.attr("time").cast<double>());
+}
+
+// RuntimeError if r is running (its state is the loop's until it returns).
+const MujocoRollout& idle(const MujocoRollout& r, const char* what) {
+  if (const char* running = r.running())
+    throw std::runtime_error(std::string(what) + " is not readable while the C++ loop runs " + running +
+                             ": read snapshot() meanwhile");
+  return r;
 }
 
 }  // namespace
@@ -98,50 +190,37 @@ void bind_sim(py::module_& m) {
           py::arg("t"), py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("noise"), py::arg("tau"),
           "(t, q, qd, wrench_S, tau) delay_ticks old, after a reading of the true state now.");
 
-  py::class_<MujocoRollout>(m, "MujocoRollout", "The closed loop in C++ on one MuJoCo mjData (see telesar.sim.rollout).")
-      .def(py::init([](const py::dict& fn, std::uintptr_t model, std::uintptr_t data, const py::dict& views, int nv,
-                       double timestep, int substeps, int tool_site, int hand_body, int force_adr, int torque_adr,
-                       SensorModel& sensors, double time) {
-             telesar::sim::MujocoFunctions mj;
-             mj.step = reinterpret_cast<decltype(mj.step)>(fn["step"].cast<std::uintptr_t>());
-             mj.forward = reinterpret_cast<decltype(mj.forward)>(fn["forward"].cast<std::uintptr_t>());
-             mj.jac_site = reinterpret_cast<decltype(mj.jac_site)>(fn["jac_site"].cast<std::uintptr_t>());
-             if (fn.contains("forward_skip") && fn.contains("integrate") && !fn["integrate"].is_none()) {
-               mj.forward_skip = reinterpret_cast<decltype(mj.forward_skip)>(fn["forward_skip"].cast<std::uintptr_t>());
-               mj.integrate = reinterpret_cast<decltype(mj.integrate)>(fn["integrate"].cast<std::uintptr_t>());
-               mj.stage_vel = fn["stage_vel"].cast<int>();
-             }
-             MujocoPlant p;
-             p.model = reinterpret_cast<const void*>(model);
-             p.data = reinterpret_cast<void*>(data);
-             p.nv = nv, p.timestep = timestep, p.substeps = substeps, p.tool_site = tool_site;
-             p.hand_body = hand_body, p.force_adr = force_adr, p.torque_adr = torque_adr;
-             p.qpos = buffer(views["qpos"], nv, "qpos");
-             p.qvel = buffer(views["qvel"], nv, "qvel");
-             p.ctrl = buffer(views["ctrl"], nv, "ctrl");
-             const py::ssize_t nbody = py::reinterpret_borrow<py::array>(views["xipos"]).shape(0);
-             const py::ssize_t nsite = py::reinterpret_borrow<py::array>(views["site_xpos"]).shape(0);
-             const py::ssize_t nsensor = py::reinterpret_borrow<py::array>(views["sensordata"]).size();
-             if (hand_body < 0 || hand_body >= nbody || tool_site < 0 || tool_site >= nsite || force_adr < 0 ||
-                 torque_adr < 0 || force_adr + 3 > nsensor || torque_adr + 3 > nsensor)
-               throw py::value_error("MujocoRollout: an index is out of range of the mjData");
-             p.xfrc_applied = buffer(views["xfrc_applied"], 6 * nbody, "xfrc_applied");
-             p.xipos = buffer(views["xipos"], 3 * nbody, "xipos");
-             p.site_xpos = buffer(views["site_xpos"], 3 * nsite, "site_xpos");
-             p.sensordata = buffer(views["sensordata"], nsensor, "sensordata");
-             p.actuator_force = buffer(views["actuator_force"], nv, "actuator_force");
-             const py::ssize_t noise_size = py::reinterpret_borrow<py::array>(views["noise"]).size();
-             if (noise_size % 6 != 0) throw py::value_error("noise must have shape (n, 6)");
-             p.noise = buffer(views["noise"], noise_size, "noise");
-             p.noise_rows = static_cast<long>(noise_size / 6);
-             return MujocoRollout(mj, p, sensors, time);
-           }),
-           py::arg("functions"), py::arg("model"), py::arg("data"), py::arg("views"), py::arg("nv"),
-           py::arg("timestep"), py::arg("substeps"), py::arg("tool_site"), py::arg("hand_body"),
-           py::arg("force_adr"), py::arg("torque_adr"), py::arg("sensors"), py::arg("time"),
-           py::keep_alive<1, 5>(), py::keep_alive<1, 13>())
-      .def_property_readonly("noise_used", &MujocoRollout::noise_used)
-      .def_property_readonly("time", &MujocoRollout::time)
+  py::class_<MujocoRollout>(m, "_MujocoRollout",
+                            "Private: the closed loop in C++ on one mjData (use telesar.sim.rollout).")
+      .def(py::init(&make_rollout), py::arg("model"), py::arg("data"), py::arg("noise"), py::arg("substeps"),
+           py::arg("tool_site"), py::arg("hand_body"), py::arg("force_adr"), py::arg("torque_adr"),
+           py::arg("sensors"), py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(),
+           py::keep_alive<1, 10>())
+      .def_property_readonly("noise_used", [](const MujocoRollout& r) { return idle(r, "noise_used").noise_used(); })
+      .def_property(
+          "time", [](const MujocoRollout& r) { return idle(r, "time").time(); },
+          [](MujocoRollout& r, double t) {
+            idle(r, "time");
+            r.set_time(t);
+          },
+          "[s] the mjData's time as the loop counts it; set it where something else advanced the mjData.")
+      .def_property_readonly("running",
+                             [](const MujocoRollout& r) -> py::object {
+                               if (const char* what = r.running()) return py::str(what);
+                               return py::none();
+                             })
+      .def(
+          "snapshot",
+          [](const MujocoRollout& r) {
+            const telesar::sim::RolloutSnapshot s = r.snapshot();
+            telesar::Pose X;
+            X.R = s.R_WT, X.p = s.p_WT;
+            py::dict d;
+            d["t"] = s.t, d["ticks"] = s.ticks, d["q"] = cv::to_numpy(s.q), d["qd"] = cv::to_numpy(s.qd);
+            d["X_WT"] = cv::to_numpy_2d(cv::homogeneous(X));
+            return d;
+          },
+          "{t [s], ticks, q (nv,) [rad], qd (nv,) [rad/s], X_WT (4, 4)}: the state at the last tick's read.")
       .def(
           "run_until",
           [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& x0, double t_end) {

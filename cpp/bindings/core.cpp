@@ -3,6 +3,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "arm.hpp"
@@ -169,6 +172,37 @@ void bind_arm(py::module_& m) {
            "M(q) + diag(armature) (dof, dof) [kg m^2], as MuJoCo's mj_fullM.");
 }
 
+// An instance made by __new__ alone (no __init__) holds no C++ object; pybind11 then allocates
+// one, unconstructed, the first time a method reads it. Each class's allocator below raises
+// TypeError instead, naming the class (one allocator per class: pybind11 hands it only a size).
+constexpr std::size_t kMaxClasses = 64;
+std::array<const char*, kMaxClasses> class_names{};
+
+template <std::size_t I>
+void* refuse_uninitialised(std::size_t) {
+  throw py::type_error(std::string(class_names[I]) + ".__init__ was not called (the object was made by __new__ " +
+                       "alone): it holds no C++ object to use");
+}
+
+template <std::size_t... I>
+constexpr std::array<void* (*)(std::size_t), sizeof...(I)> refusers(std::index_sequence<I...>) {
+  return {&refuse_uninitialised<I>...};
+}
+
+void guard_uninitialised(py::module_& m) {
+  static constexpr auto allocators = refusers(std::make_index_sequence<kMaxClasses>{});
+  std::size_t n = 0;
+  for (const auto& [name, value] : m.attr("__dict__").cast<py::dict>()) {
+    if (!PyType_Check(value.ptr())) continue;
+    auto* type = reinterpret_cast<PyTypeObject*>(value.ptr());
+    py::detail::type_info* info = py::detail::get_type_info(type);
+    if (!info || info->type != type) continue;  // not a class bound here
+    if (n == kMaxClasses) py::pybind11_fail("guard_uninitialised: raise kMaxClasses");
+    class_names[n] = type->tp_name;
+    info->operator_new = allocators[n++];
+  }
+}
+
 }  // namespace
 
 void bind_control(py::module_& m);  // bind_control.cpp
@@ -205,4 +239,5 @@ PYBIND11_MODULE(_core, m) {
   bind_sim(m);
   bind_master(m);
   bind_teleop(m);
+  guard_uninitialised(m);
 }

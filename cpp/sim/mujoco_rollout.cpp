@@ -1,25 +1,89 @@
 #include "mujoco_rollout.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
 
 namespace telesar::sim {
+
+namespace {
+
+constexpr double kMaxValue = 1e10;  // mjMAXVAL: MuJoCo's bound of a sane state
+
+// Throws MuJoCo's warning (mju_warningText) if an entry of x (n,) is NaN or beyond mjMAXVAL, as
+// mj_checkPos / mj_checkVel / mj_checkAcc find it; t [s]: the time of the state.
+void check_state(const double* x, int n, const char* what, double t) {
+  for (int i = 0; i < n; ++i) {
+    if (!(std::abs(x[i]) <= kMaxValue)) {
+      char message[200];
+      std::snprintf(message, sizeof message,
+                    "the simulation diverged at t = %.6f s: MuJoCo warning: Nan, Inf or huge value in %s at "
+                    "DOF %d. The simulation is unstable.",
+                    t, what, i);
+      throw std::runtime_error(message);
+    }
+  }
+}
+
+}  // namespace
+
+MujocoRollout::Running::Running(MujocoRollout& rollout, const char* what) : rollout_(rollout) {
+  const char* idle = nullptr;
+  if (!rollout.running_.compare_exchange_strong(idle, what))
+    throw std::runtime_error(std::string("the C++ loop is already running ") + idle + " on this rollout");
+}
 
 MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors,
                              double time)
     : mj_(mj), plant_(plant), sensors_(sensors), time_(time), q_(plant.nv), qd_(plant.nv), tau_(plant.nv),
       jacp_(static_cast<size_t>(3 * plant.nv)) {
-  if (!mj.step || !mj.forward || !mj.jac_site) throw std::invalid_argument("MuJoCo functions missing");
+  if (!mj.forward || !mj.jac_site || !mj.forward_skip || !(mj.integrate || mj.runge_kutta))
+    throw std::invalid_argument("MuJoCo functions missing");
   if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
       !(plant.timestep > 0.0))
     throw std::invalid_argument("invalid MuJoCo plant");
   if (sensors.settings().dof != plant.nv) throw std::invalid_argument("the sensor model has another dof");
+  snapshot_.q.resize(plant.nv), snapshot_.qd.resize(plant.nv);
+  publish();
+}
+
+void MujocoRollout::publish() {
+  const double* p = plant_.site_xpos + 3 * plant_.tool_site;
+  const double* R = plant_.site_xmat + 9 * plant_.tool_site;
+  const std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  snapshot_.t = time_;
+  snapshot_.ticks = noise_used_;
+  for (int i = 0; i < plant_.nv; ++i) snapshot_.q[i] = plant_.qpos[i], snapshot_.qd[i] = plant_.qvel[i];
+  for (int r = 0; r < 3; ++r) {
+    snapshot_.p_WT[r] = p[r];
+    for (int c = 0; c < 3; ++c) snapshot_.R_WT(r, c) = R[3 * r + c];
+  }
+}
+
+RolloutSnapshot MujocoRollout::snapshot() const {
+  const std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  return snapshot_;
+}
+
+void MujocoRollout::physics_step(bool first) {
+  // mj_step's order: the checks of qpos and qvel, the forward dynamics, the check of qacc, the integrator.
+  check_state(plant_.qpos, plant_.nv, "QPOS", time_);
+  check_state(plant_.qvel, plant_.nv, "QVEL", time_);
+  mj_.forward_skip(plant_.model, plant_.data, first ? mj_.stage_vel : 0, 1);
+  check_state(plant_.qacc, plant_.nv, "QACC", time_);
+  if (mj_.integrate)
+    mj_.integrate(plant_.model, plant_.data);
+  else
+    mj_.runge_kutta(plant_.model, plant_.data, 4);
+  time_ += plant_.timestep;
 }
 
 const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
   // Read the sensors now (the last torque still applied).
   if (noise_used_ >= plant_.noise_rows) throw std::runtime_error("the noise table is used up");
   mj_.forward(plant_.model, plant_.data);
+  publish();
   Vector6d wrench_S, noise;
   for (int i = 0; i < plant_.nv; ++i)
     q_[i] = plant_.qpos[i], qd_[i] = plant_.qvel[i], tau_[i] = plant_.actuator_force[i];
@@ -35,24 +99,12 @@ const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const 
   saturated_ += step.saturated != 0;
   // Hold the torque over the control period.
   for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = step.tau[i];
-  const bool split = mj_.forward_skip && mj_.integrate;
-  for (int s = 0; s < plant_.substeps; ++s) {
-    if (split) {
-      mj_.forward_skip(plant_.model, plant_.data, s == 0 ? mj_.stage_vel : 0, 1);
-      mj_.integrate(plant_.model, plant_.data);
-    } else {
-      mj_.step(plant_.model, plant_.data);
-    }
-    time_ += plant_.timestep;
-  }
-  // mj_step's own checks are skipped: stop on a diverged state instead.
-  for (int i = 0; i < plant_.nv; ++i)
-    if (!std::isfinite(plant_.qpos[i]) || !std::isfinite(plant_.qvel[i]))
-      throw std::runtime_error("the simulation diverged (non-finite joint state)");
+  for (int s = 0; s < plant_.substeps; ++s) physics_step(s == 0);
   return step;
 }
 
 long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end) {
+  const Running running(*this, "run_until");
   long ticks = 0;
   while (time_ < t_end - 0.5 * dt()) {
     tick(controller, target);
@@ -63,6 +115,7 @@ long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTa
 
 PushRecord MujocoRollout::push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
                                double record, double timeout) {
+  const Running running(*this, "push");
   PushRecord out;
   const double* xpos = plant_.site_xpos + 3 * plant_.tool_site;
   const double* com = plant_.xipos + 3 * plant_.hand_body;

@@ -8,8 +8,14 @@
 // velocity filter, F/T noise from a sample table, delay),
 // ImpedanceController::step_from_sensor, then the torque held over `substeps`
 // physics steps.
+//
+// Threads: the loop runs with the GIL released. One run at a time per rollout
+// (a second one throws); while it runs, the state it publishes each tick
+// (snapshot()) is the only thing of it another thread may read.
 #pragma once
 
+#include <atomic>
+#include <mutex>
 #include <vector>
 
 #include "pushing_hand.hpp"
@@ -19,18 +25,19 @@
 namespace telesar::sim {
 
 // MuJoCo's C API as plain function pointers (mjModel / mjData as void*).
-// With forward_skip and integrate (the model's integrator: mj_Euler or
-// mj_implicit), a physics step is mj_forwardSkip + integrate without the
-// sensors (read once per tick, by mj_forward), and the first step of a tick
-// reuses the position and velocity stages of that mj_forward: the same
-// numbers as mj_step, less work. Without them every step is mj_step.
+// A physics step is what mj_step does: MuJoCo's checks of qpos and qvel,
+// mj_forwardSkip without the sensors (read once per tick, by mj_forward; the
+// first step of a tick reuses that mj_forward's position and velocity stages),
+// the check of qacc, then the model's integrator: integrate (mj_Euler or
+// mj_implicit) or, for RK4, runge_kutta(m, d, 4). A failed check throws
+// (where mj_step would reset the mjData and go on).
 struct MujocoFunctions {
-  void (*step)(const void* m, void* d) = nullptr;     // mj_step
   void (*forward)(const void* m, void* d) = nullptr;  // mj_forward
   void (*jac_site)(const void* m, const void* d, double* jacp, double* jacr, int site) = nullptr;  // mj_jacSite
   void (*forward_skip)(const void* m, void* d, int skip_stage, int skip_sensor) = nullptr;  // mj_forwardSkip
-  void (*integrate)(const void* m, void* d) = nullptr;  // mj_Euler or mj_implicit
-  int stage_vel = 2;                                    // mjSTAGE_VEL
+  void (*integrate)(const void* m, void* d) = nullptr;      // mj_Euler or mj_implicit, or null
+  void (*runge_kutta)(const void* m, void* d, int n) = nullptr;  // mj_RungeKutta, if integrate is null
+  int stage_vel = 2;                                        // mjSTAGE_VEL
 };
 
 // Buffers of one mjData and the indices the loop needs (checked by the caller).
@@ -44,10 +51,12 @@ struct MujocoPlant {
   int force_adr = 0, torque_adr = 0;  // sensordata addresses of the F/T sensor
   double* qpos = nullptr;          // (nv,)
   double* qvel = nullptr;          // (nv,)
+  const double* qacc = nullptr;    // (nv,)
   double* ctrl = nullptr;          // (nv,) one motor per joint
   double* xfrc_applied = nullptr;  // (nbody, 6)
   const double* sensordata = nullptr;
   const double* site_xpos = nullptr;  // (nsite, 3)
+  const double* site_xmat = nullptr;  // (nsite, 9) row-major rotations
   const double* xipos = nullptr;      // (nbody, 3)
   const double* actuator_force = nullptr;  // (nv,)
   const double* noise = nullptr;      // (noise_rows, 6) F/T noise samples, one row per tick
@@ -64,8 +73,30 @@ struct PushRecord {
   bool timed_out = false;       // the hand never let go before `timeout`
 };
 
+// The plant's state at the read of one tick (after its mj_forward), for other threads.
+struct RolloutSnapshot {
+  double t = 0.0;  // [s]
+  long ticks = 0;  // ticks the rollout had completed at this state
+  VectorXq q, qd;  // [rad], [rad/s] true joints (nv,)
+  Vector3d p_WT = Vector3d::Zero();      // [m] true tool position
+  Matrix3d R_WT = Matrix3d::Identity();  // true tool orientation
+};
+
 class MujocoRollout {
  public:
+  // Marks the rollout as running `what` for its lifetime; throws std::runtime_error,
+  // naming what runs, if a run is already under way.
+  class Running {
+   public:
+    Running(MujocoRollout& rollout, const char* what);
+    ~Running() { rollout_.running_.store(nullptr); }
+    Running(const Running&) = delete;
+    Running& operator=(const Running&) = delete;
+
+   private:
+    MujocoRollout& rollout_;
+  };
+
   // time: the mjData's current time [s] (kept here as MuJoCo advances it).
   // sensors: the plant's sensor model, used (and advanced) in place.
   MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors, double time);
@@ -85,11 +116,20 @@ class MujocoRollout {
   const MujocoPlant& plant() const { return plant_; }
   long saturated_ticks() const { return saturated_; }  // since the rollout began
 
+  // What runs now ("run_until", "push", "run_teleop"), or null.
+  const char* running() const { return running_.load(); }
+  // A copy of the state published at the last tick's read (at construction: the state then).
+  RolloutSnapshot snapshot() const;
+
   double time() const { return time_; }
+  // The mjData's time [s] again, after something else (Python, another rollout) advanced it.
+  void set_time(double time) { time_ = time; }
   double dt() const { return plant_.timestep * plant_.substeps; }  // [s] control period
   long noise_used() const { return noise_used_; }                  // rows of the noise table used
 
  private:
+  void publish();                    // the state now into the snapshot
+  void physics_step(bool first);     // one mj_step's worth, MuJoCo's checks throwing
 
   MujocoFunctions mj_;
   MujocoPlant plant_;
@@ -100,6 +140,9 @@ class MujocoRollout {
   const SensorReading* reading_ = nullptr;
   VectorXq q_, qd_, tau_;
   std::vector<double> jacp_;  // (3, nv) row-major
+  std::atomic<const char*> running_{nullptr};
+  mutable std::mutex snapshot_mutex_;
+  RolloutSnapshot snapshot_;
 };
 
 }  // namespace telesar::sim

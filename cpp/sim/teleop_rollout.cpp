@@ -7,6 +7,7 @@ namespace telesar::sim {
 TeleopRunResult run_teleop(MujocoRollout& loop, ImpedanceController& controller, TeleopTick& teleop,
                            const SwivelGeometry& slave, const double* site_xmat, double end,
                            const VectorXq& q_measured0, const TeleopInputs& in, const TeleopOutputs& out) {
+  const MujocoRollout::Running running(loop, "run_teleop");
   const MujocoPlant& p = loop.plant();
   const int n = p.nv;
   if (slave.dof() != n || q_measured0.size() != n) throw std::invalid_argument("run_teleop: dof mismatch");

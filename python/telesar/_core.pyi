@@ -26,7 +26,6 @@ __all__: list[str] = [
     "MASTER_REJECTS",
     "MAX_DOF",
     "MasterReceiver",
-    "MujocoRollout",
     "PaperMapping",
     "PushingHand",
     "Redundancy",
@@ -839,25 +838,21 @@ class SensorModel:
         (t, q, qd, wrench_S, tau) delay_ticks old, after a reading of the true state now.
         """
 
-class MujocoRollout:
+class _MujocoRollout:
     """
-    The closed loop in C++ on one MuJoCo mjData (see telesar.sim.rollout).
+    Private: the closed loop in C++ on one mjData (use telesar.sim.rollout).
     """
     def __init__(
         self,
-        functions: dict,
-        model: typing.SupportsInt | typing.SupportsIndex,
-        data: typing.SupportsInt | typing.SupportsIndex,
-        views: dict,
-        nv: typing.SupportsInt | typing.SupportsIndex,
-        timestep: typing.SupportsFloat | typing.SupportsIndex,
+        model: typing.Any,
+        data: typing.Any,
+        noise: typing.Any,
         substeps: typing.SupportsInt | typing.SupportsIndex,
         tool_site: typing.SupportsInt | typing.SupportsIndex,
         hand_body: typing.SupportsInt | typing.SupportsIndex,
         force_adr: typing.SupportsInt | typing.SupportsIndex,
         torque_adr: typing.SupportsInt | typing.SupportsIndex,
         sensors: SensorModel,
-        time: typing.SupportsFloat | typing.SupportsIndex,
     ) -> None: ...
     def push(
         self,
@@ -873,10 +868,21 @@ class MujocoRollout:
         x0: typing.Any,
         t_end: typing.SupportsFloat | typing.SupportsIndex,
     ) -> int: ...
+    def snapshot(self) -> dict:
+        """
+        {t [s], ticks, q (nv,) [rad], qd (nv,) [rad/s], X_WT (4, 4)}: the state at the last tick's read.
+        """
     @property
     def noise_used(self) -> int: ...
     @property
-    def time(self) -> float: ...
+    def running(self) -> str | None: ...
+    @property
+    def time(self) -> float:
+        """
+        [s] the mjData's time as the loop counts it; set it where something else advanced the mjData.
+        """
+    @time.setter
+    def time(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
 
 class MasterReceiver:
     """
@@ -1166,7 +1172,7 @@ def rotation_vector(R: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
     """
 
 def run_teleop(
-    rollout: MujocoRollout,
+    rollout: _MujocoRollout,
     controller: ImpedanceController,
     teleop: TeleopTick,
     slave: SwivelGeometry,

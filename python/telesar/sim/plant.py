@@ -5,9 +5,18 @@ quantised, velocity from encoder differences through a low-pass filter), the
 wrist force/torque sensor (optionally noisy) and all of it optionally some
 ticks late. Torques are held over a control period (zero-order hold) while
 MuJoCo integrates at the profile's finer timestep.
+
+Threads: the plant's methods may be called from several threads (they take turns), but not
+while the C++ loop (:mod:`telesar.sim.rollout`) runs on it: they, and ``data`` and
+``sensors``, then raise RuntimeError; :meth:`MujocoArm.snapshot` reads the state meanwhile.
 """
 
 from __future__ import annotations
+
+import math
+import numbers
+import threading
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -21,6 +30,54 @@ from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
 BRAKE_SOLREF = (0.004, 1.0)  # [s], damping ratio: a gripping brake's constraint
 BRAKE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+# MuJoCo's checks in mj_step, whose failure resets the mjData (time to 0): here an error.
+_DIVERGED = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+
+
+def diverged_message(t: float, warning: str) -> str:
+    """The error of a diverged simulation at time t [s] with MuJoCo's warning text (the C++
+    loop words it the same)."""
+    return f"the simulation diverged at t = {t:.6f} s: MuJoCo warning: {warning}"
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The plant's true state at one instant, copied (safe to keep and to read from any thread).
+
+    ``t`` [s], ``ticks``: control ticks the C++ loop had run at this state (0 without one),
+    ``q`` (nv,) [rad], ``qd`` (nv,) [rad/s], ``X_WT`` (4, 4) the tool's pose in the world."""
+
+    t: float
+    ticks: int
+    q: np.ndarray
+    qd: np.ndarray
+    X_WT: np.ndarray
+
+
+class _Turn:
+    """``with _Turn(plant, "read"):`` the plant to this thread (others wait), or RuntimeError if
+    the C++ loop runs on it, or (``read``, ``step``) since the simulation diverged."""
+
+    __slots__ = ("plant", "what")
+
+    def __init__(self, plant: MujocoArm, what: str) -> None:
+        self.plant, self.what = plant, what
+
+    def __enter__(self) -> None:
+        plant = self.plant
+        plant._lock.acquire()
+        if plant._loop is not None:
+            plant._lock.release()
+            raise RuntimeError(
+                f"MujocoArm.{self.what}: the plant is in use by the C++ loop "
+                f"(rollout {plant._loop.running}); read plant.snapshot() while it runs"
+            )
+        if plant._diverged is not None and self.what in ("read", "step"):
+            plant._lock.release()
+            raise RuntimeError(f"MujocoArm.{self.what}: {plant._diverged}; reset() the plant")
+
+    def __exit__(self, *exc: object) -> None:
+        self.plant._lock.release()
 
 
 class MujocoArm:
@@ -47,13 +104,21 @@ class MujocoArm:
         tool_site: str = "tool",
         sensor_site: str = "ft_sensor",
     ) -> None:
+        if isinstance(control_rate, bool) or not isinstance(control_rate, numbers.Real):
+            kind = type(control_rate).__name__
+            raise TypeError(f"control_rate must be a number [Hz], got {kind}")
+        if not (math.isfinite(control_rate) and control_rate > 0):
+            raise ValueError(f"control_rate must be a finite number > 0 [Hz], got {control_rate}")
+        self._lock = threading.RLock()  # one thread at a time in the plant's methods
+        self._loop = None  # the C++ loop (rollout.Rollout) running on the plant, if any
+        self._diverged: str | None = None  # the error since the simulation diverged
         self.profile = get_profile(profile)
         nominal = mujoco.MjModel.from_xml_path(xml)
         self.arm = ArmModel.from_mujoco(nominal, tool_site)
         self.wrist_sensor = wrist_sensor_from_mujoco(nominal, sensor_site, tool_site)
         self.model = mujoco.MjModel.from_xml_path(xml)
         apply_profile(self.model, self.profile)
-        self.data = mujoco.MjData(self.model)
+        self._data = mujoco.MjData(self.model)
         substeps = round(1.0 / (control_rate * self.model.opt.timestep))
         if not (
             control_rate > 0
@@ -71,6 +136,7 @@ class MujocoArm:
         self._hand = int(self.model.site_bodyid[self._tool])
         self._dofs = [int(self.model.jnt_dofadr[j]) for j in range(self.model.njnt)]
         self._rng = np.random.default_rng(self.profile.seed + 1000)
+        self._warnings = [getattr(mujoco.mjtWarning, w) for w in _DIVERGED]
         p = self.profile
         self.noise_std = np.array([p.ft_force_noise] * 3 + [p.ft_torque_noise] * 3)  # [N, N m]
         alpha = (
@@ -78,7 +144,7 @@ class MujocoArm:
             if p.velocity_filter_hz == 0
             else 1.0 - np.exp(-2 * np.pi * p.velocity_filter_hz * self.dt)
         )
-        self.sensors = _core.SensorModel(
+        self._sensors = _core.SensorModel(
             self.arm.dof,
             p.encoder_counts_per_rev,
             p.velocity_from_encoders,
@@ -92,17 +158,47 @@ class MujocoArm:
         self.enabled = True
         self.reset(np.zeros(self.arm.dof))
 
+    @property
+    def data(self) -> mujoco.MjData:
+        """The plant's mjData; RuntimeError while the C++ loop runs on it."""
+        with _Turn(self, "data"):
+            return self._data
+
+    @property
+    def sensors(self) -> _core.SensorModel:
+        """The plant's sensor model; RuntimeError while the C++ loop runs on it."""
+        with _Turn(self, "sensors"):
+            return self._sensors
+
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Puts the arm at q (dof,) [rad] with velocity qd (default 0), time 0, no force."""
-        mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = q
-        self.data.qvel[:] = 0.0 if qd is None else qd
-        mujoco.mj_forward(self.model, self.data)
-        self.sensors.reset(self.data.qpos, self.data.qvel)
+        with _Turn(self, "reset"):
+            d = self._data
+            mujoco.mj_resetData(self.model, d)
+            d.qpos[:] = q
+            d.qvel[:] = 0.0 if qd is None else qd
+            mujoco.mj_forward(self.model, d)
+            self._sensors.reset(d.qpos, d.qvel)
+            self._diverged = None
 
     @property
     def time(self) -> float:
-        return float(self.data.time)
+        """[s] simulated time."""
+        with _Turn(self, "time"):
+            return float(self._data.time)
+
+    def snapshot(self) -> Snapshot:
+        """A copy of the true state, also while the C++ loop runs (then the state it
+        published at its last tick's read): for a viewer in another thread."""
+        with self._lock:
+            if self._loop is not None:
+                return self._loop.snapshot()
+            d = self._data
+            mujoco.mj_kinematics(self.model, d)  # the tool pose of qpos (as mj_forward gives)
+            X_WT = np.eye(4)
+            X_WT[:3, :3] = d.site_xmat[self._tool].reshape(3, 3)
+            X_WT[:3, 3] = d.site_xpos[self._tool]
+            return Snapshot(float(d.time), 0, d.qpos.copy(), d.qvel.copy(), X_WT)
 
     def read(self) -> ArmReading:
         """The reading of this tick, ``delay_ticks`` old (the oldest available at start).
@@ -111,28 +207,26 @@ class MujocoArm:
         the profile's :class:`telesar.sim.SensorModel`; the F/T noise comes from the plant's seeded
         generator, one (6,) sample per reading.
         """
-        mujoco.mj_forward(self.model, self.data)
-        wrench = np.concatenate(
-            [self.data.sensordata[self._force], self.data.sensordata[self._torque]]
-        )
-        t, q, qd, wrench_S, tau = self.sensors.sense(
-            self.time,
-            self.data.qpos,
-            self.data.qvel,
-            wrench,
-            self.draw_noise(1)[0],
-            self.data.actuator_force,
-        )
-        return ArmReading(t, q, qd, wrench_S, tau)
+        with _Turn(self, "read"):
+            d = self._data
+            mujoco.mj_forward(self.model, d)
+            wrench = np.concatenate([d.sensordata[self._force], d.sensordata[self._torque]])
+            t, q, qd, wrench_S, tau = self._sensors.sense(
+                float(d.time), d.qpos, d.qvel, wrench, self.draw_noise(1)[0], d.actuator_force
+            )
+            return ArmReading(t, q, qd, wrench_S, tau)
 
     def draw_noise(self, ticks: int) -> np.ndarray:
         """(ticks, 6) [N; N m] F/T noise samples, one row per reading, from the seeded generator."""
-        return self._rng.normal(0.0, self.noise_std, size=(ticks, 6))
+        with _Turn(self, "draw_noise"):
+            return self._rng.normal(0.0, self.noise_std, size=(ticks, 6))
 
     def step(self, tau: np.ndarray) -> None:
         """Applies joint torques tau (dof,) [N m] for one control period.
 
-        Raises ValueError, sending nothing, if tau is not finite or exceeds the torque limits.
+        Raises ValueError, sending nothing, if tau is not finite or exceeds the torque limits;
+        RuntimeError if the simulation diverges (where MuJoCo warns and resets its mjData,
+        which it is left in: time goes back to 0), and from then on until :meth:`reset`.
         """
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.arm.dof,):
@@ -141,9 +235,18 @@ class MujocoArm:
             raise ValueError("tau must be finite")
         if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
             raise ValueError("tau exceeds the torque limits")
-        self.data.ctrl[:] = tau if self.enabled else 0.0
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
+        with _Turn(self, "step"):
+            d = self._data
+            d.ctrl[:] = tau if self.enabled else 0.0
+            counts = [d.warning[self._warnings[k]].number for k in range(3)]
+            for _ in range(self.substeps):
+                t = float(d.time)
+                mujoco.mj_step(self.model, d)
+                for k, w in enumerate(self._warnings):
+                    if d.warning[w].number != counts[k]:
+                        text = mujoco.mju_warningText(w, d.warning[w].lastinfo)
+                        self._diverged = diverged_message(t, text)
+                        raise RuntimeError(self._diverged)
 
     def write(self, tau: np.ndarray) -> None:
         """The arm interface's name for :meth:`step`: torques for one control period."""
@@ -151,14 +254,16 @@ class MujocoArm:
 
     def enable(self) -> None:
         """Drives on, brakes released: written torques are applied."""
-        self.enabled = True
-        self.set_brakes(np.zeros(self.arm.dof, dtype=bool))
+        with _Turn(self, "enable"):
+            self.enabled = True
+            self.set_brakes(np.zeros(self.arm.dof, dtype=bool))
 
     def brake(self) -> None:
         """Drives off, every brake grips, until :meth:`enable`; the period still passes."""
-        self.enabled = False
-        self.set_brakes(np.ones(self.arm.dof, dtype=bool))
-        self.step(np.zeros(self.arm.dof))
+        with _Turn(self, "brake"):
+            self.enabled = False
+            self.set_brakes(np.ones(self.arm.dof, dtype=bool))
+            self.step(np.zeros(self.arm.dof))
 
     def set_brakes(self, engaged: np.ndarray) -> None:
         """Joint brakes (dof,) bool: an engaged one holds its joint with ``brake_torque``."""
@@ -167,39 +272,47 @@ class MujocoArm:
             raise ValueError(f"engaged must have shape ({self.arm.dof},)")
         dofs = np.array(self._dofs[: self.arm.dof])
         m = self.model
-        m.dof_frictionloss[dofs] = np.where(
-            engaged, np.maximum(self.brake_torque, self._friction[dofs]), self._friction[dofs]
-        )
-        # A gripping brake is a stiff constraint (creep < 0.1 mm in 3 s at the tool).
-        m.dof_solref[dofs] = np.where(engaged[:, None], BRAKE_SOLREF, self._solref[dofs])
-        m.dof_solimp[dofs] = np.where(engaged[:, None], BRAKE_SOLIMP, self._solimp[dofs])
+        with _Turn(self, "set_brakes"):
+            m.dof_frictionloss[dofs] = np.where(
+                engaged, np.maximum(self.brake_torque, self._friction[dofs]), self._friction[dofs]
+            )
+            # A gripping brake is a stiff constraint (creep < 0.1 mm in 3 s at the tool).
+            m.dof_solref[dofs] = np.where(engaged[:, None], BRAKE_SOLREF, self._solref[dofs])
+            m.dof_solimp[dofs] = np.where(engaged[:, None], BRAKE_SOLIMP, self._solimp[dofs])
 
     @property
     def brakes(self) -> np.ndarray:
         """(dof,) bool: which brakes grip."""
         dofs = self._dofs[: self.arm.dof]
-        return self.model.dof_frictionloss[dofs] > self._friction[dofs]
+        with _Turn(self, "brakes"):
+            return self.model.dof_frictionloss[dofs] > self._friction[dofs]
 
     def push(self, force_W: np.ndarray) -> None:
         """Applies a force (3,) [N] (world frame) at the tool point until changed."""
-        r = self.data.site_xpos[self._tool] - self.data.xipos[self._hand]
-        self.data.xfrc_applied[self._hand, :3] = force_W
-        self.data.xfrc_applied[self._hand, 3:] = np.cross(r, force_W)
+        with _Turn(self, "push"):
+            d = self._data
+            r = d.site_xpos[self._tool] - d.xipos[self._hand]
+            d.xfrc_applied[self._hand, :3] = force_W
+            d.xfrc_applied[self._hand, 3:] = np.cross(r, force_W)
 
     def applied_wrench(self) -> np.ndarray:
         """(6,) the wrench applied by ``push`` [N; N m about the tool point], world frame."""
-        return np.concatenate([self.data.xfrc_applied[self._hand, :3], np.zeros(3)])
+        with _Turn(self, "applied_wrench"):
+            return np.concatenate([self._data.xfrc_applied[self._hand, :3], np.zeros(3)])
 
     def tool_position(self) -> np.ndarray:
         """(3,) [m] true tool position (the plant's, not the controller's estimate)."""
-        return self.data.site_xpos[self._tool].copy()
+        with _Turn(self, "tool_position"):
+            return self._data.site_xpos[self._tool].copy()
 
     def tool_rotation(self) -> np.ndarray:
         """(3, 3) true tool orientation in the world."""
-        return self.data.site_xmat[self._tool].reshape(3, 3).copy()
+        with _Turn(self, "tool_rotation"):
+            return self._data.site_xmat[self._tool].reshape(3, 3).copy()
 
     def tool_velocity(self) -> np.ndarray:
         """(3,) [m/s] true tool velocity."""
         jacp = np.zeros((3, self.model.nv))
-        mujoco.mj_jacSite(self.model, self.data, jacp, None, self._tool)
-        return jacp @ self.data.qvel
+        with _Turn(self, "tool_velocity"):
+            mujoco.mj_jacSite(self.model, self._data, jacp, None, self._tool)
+            return jacp @ self._data.qvel

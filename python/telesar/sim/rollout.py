@@ -1,4 +1,4 @@
-"""The Fig. 5 closed loop run in C++ (``telesar._core.MujocoRollout``), the GIL released.
+"""The Fig. 5 closed loop run in C++ (:class:`Rollout`), the GIL released.
 
 MuJoCo is reached by its C functions, whose addresses come from the mujoco wheel's own
 library through ctypes, and by views into the plant's ``mjData``: the extension needs no
@@ -6,6 +6,10 @@ MuJoCo headers and works with whatever mujoco version is installed. The C++ loop
 :class:`telesar.sim.ClosedLoop` does with a :class:`telesar.sim.MujocoArm`, through the
 plant's own sensor model (encoders, velocity filter, delay) and with the F/T noise drawn
 beforehand from the plant's generator, one row per tick, in the order the Python loop draws it.
+
+While a run goes on the plant is the loop's: the plant's methods (and a second run) raise
+RuntimeError naming the run, and :meth:`Rollout.snapshot` (or ``plant.snapshot()``) gives the
+state the loop publishes at every tick, from any thread (e.g. a live viewer).
 """
 
 from __future__ import annotations
@@ -14,13 +18,17 @@ import contextlib
 import ctypes
 import functools
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import mujoco
 import numpy as np
 
 from telesar import _core
-from telesar.sim.plant import MujocoArm
+from telesar.sim.plant import MujocoArm, Snapshot
+
+T = TypeVar("T")
 
 
 @functools.cache
@@ -59,25 +67,25 @@ def mujoco_functions() -> dict[str, int]:
     return {
         name: ctypes.cast(getattr(lib, symbol), ctypes.c_void_p).value
         for name, symbol in (
-            ("step", "mj_step"),
             ("forward", "mj_forward"),
             ("jac_site", "mj_jacSite"),
             ("forward_skip", "mj_forwardSkip"),
             ("euler", "mj_Euler"),
             ("implicit", "mj_implicit"),
+            ("runge_kutta", "mj_RungeKutta"),
         )
     }
 
 
 def _functions_for(m: mujoco.MjModel) -> dict:
-    """The function table for ``m``: a split step where its integrator allows one."""
+    """The function table of the C++ loop on ``m`` (which reads it itself): ``integrate`` the
+    model's one-call integrator, or None for RK4 (then ``runge_kutta``)."""
     table = dict(mujoco_functions())
-    integrator = {
+    table["integrate"] = {
         int(mujoco.mjtIntegrator.mjINT_EULER): table["euler"],
         int(mujoco.mjtIntegrator.mjINT_IMPLICIT): table["implicit"],
         int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST): table["implicit"],
-    }.get(int(m.opt.integrator))  # RK4: whole mj_step calls
-    table["integrate"] = integrator
+    }.get(int(m.opt.integrator))
     table["stage_vel"] = int(mujoco.mjtStage.mjSTAGE_VEL)
     return table
 
@@ -87,41 +95,93 @@ def supports(plant: MujocoArm) -> bool:
     return plant.model.nu == plant.model.nv == plant.arm.dof and plant.enabled
 
 
-def rollout(plant: MujocoArm, max_ticks: int) -> _core.MujocoRollout:
-    """The C++ loop on ``plant``'s model and data (which it advances in place) for at most
-    ``max_ticks`` control ticks: the plant's generator draws their F/T noise now."""
-    if not supports(plant):
-        raise ValueError("the C++ loop needs one motor per joint and the drives enabled")
-    if max_ticks < 1:
-        raise ValueError("max_ticks must be >= 1")
-    m, d = plant.model, plant.data
-    noise = np.ascontiguousarray(plant.draw_noise(max_ticks))
-    views = {
-        "qpos": d.qpos,
-        "qvel": d.qvel,
-        "ctrl": d.ctrl,
-        "xfrc_applied": d.xfrc_applied,
-        "xipos": d.xipos,
-        "site_xpos": d.site_xpos,
-        "sensordata": d.sensordata,
-        "actuator_force": d.actuator_force,
-        "noise": noise,
-    }
-    return _core.MujocoRollout(
-        _functions_for(m),
-        m._address,
-        d._address,
-        views,
-        m.nv,
-        m.opt.timestep,
-        plant.substeps,
-        plant._tool,
-        plant._hand,
-        plant._force.start,
-        plant._torque.start,
-        plant.sensors,
-        float(d.time),
-    )
+class Rollout:
+    """The C++ loop on ``plant``'s model and data, which it advances in place, for at most
+    ``max_ticks`` control ticks (their F/T noise drawn now from the plant's generator).
+
+    One run at a time on a plant; while it runs, the plant's methods raise RuntimeError and
+    :meth:`snapshot` reads the state from any thread. A diverged simulation raises
+    RuntimeError, as :meth:`MujocoArm.step` does, and the plant refuses to go on until reset.
+    """
+
+    def __init__(self, plant: MujocoArm, max_ticks: int) -> None:
+        if not supports(plant):
+            raise ValueError("the C++ loop needs one motor per joint and the drives enabled")
+        if max_ticks < 1:
+            raise ValueError(f"max_ticks must be >= 1, got {max_ticks}")
+        self.plant = plant
+        self.running: str | None = None  # the run under way: "run_until", "push" or "teleop"
+        noise = np.ascontiguousarray(plant.draw_noise(max_ticks))
+        self._loop = _core._MujocoRollout(
+            plant.model,
+            plant.data,
+            noise,
+            plant.substeps,
+            plant._tool,
+            plant._hand,
+            plant._force.start,
+            plant._torque.start,
+            plant.sensors,
+        )
+
+    @property
+    def time(self) -> float:
+        """[s] the plant's time (RuntimeError while a run goes on: see :meth:`snapshot`)."""
+        return self._loop.time
+
+    @property
+    def noise_used(self) -> int:
+        """Ticks run, one row of the noise table each (RuntimeError while a run goes on)."""
+        return self._loop.noise_used
+
+    def snapshot(self) -> Snapshot:
+        """The true state at the last tick's read (before it: at construction), copied."""
+        return Snapshot(**self._loop.snapshot())
+
+    def run_until(self, controller: _core.ImpedanceController, x0: np.ndarray, t_end: float) -> int:
+        """Ticks towards the pose x0 (4, 4) until the time reaches t_end [s] (within half a
+        period). Returns the ticks run."""
+        return self._run("run_until", self._loop.run_until, controller, x0, t_end)
+
+    def push(
+        self,
+        controller: _core.ImpedanceController,
+        x0: np.ndarray,
+        hand: _core.PushingHand,
+        record: float,
+        timeout: float,
+    ) -> dict:
+        """The push of ``hand`` towards x0 (4, 4) until ``record`` [s] after its release (or
+        time > ``timeout`` [s]): {t, p_tool, v0, ticks, saturated_ticks, timed_out}."""
+        return self._run("push", self._loop.push, controller, x0, hand, record, timeout)
+
+    def _run(self, what: str, run: Callable[..., T], *args: object) -> T:
+        """run(*args) with the plant claimed for it (RuntimeError if it is in use)."""
+        plant = self.plant
+        with plant._lock:  # waits for a plant method of another thread to return
+            if plant._loop is not None:
+                raise RuntimeError(
+                    f"Rollout.{what}: the plant is in use by the C++ loop (rollout "
+                    f"{plant._loop.running}); one run at a time"
+                )
+            if plant._diverged is not None:
+                raise RuntimeError(f"Rollout.{what}: {plant._diverged}; reset() the plant")
+            plant._loop, self.running = self, what
+            self._loop.time = float(plant._data.time)  # if Python or another run advanced it
+        try:
+            return run(*args)
+        except RuntimeError as error:
+            if str(error).startswith("the simulation diverged"):
+                plant._diverged = str(error)
+            raise
+        finally:
+            with plant._lock:
+                plant._loop, self.running = None, None
+
+
+def rollout(plant: MujocoArm, max_ticks: int) -> Rollout:
+    """The C++ loop on ``plant`` for at most ``max_ticks`` ticks (see :class:`Rollout`)."""
+    return Rollout(plant, max_ticks)
 
 
 def teleop(
@@ -143,7 +203,8 @@ def teleop(
     q; one per tick run) and {"ticks", "samples_used", "saturated_ticks", "wall_time"}, the
     wall time [s] being that of the ticks alone (the set-up excluded, as for the push)."""
     n, dof = len(X_M), plant.arm.dof
-    loop = rollout(plant, max(n, 1))
+    loop = Rollout(plant, max(n, 1))
+    site_xmat = plant.data.site_xmat
     shapes = {
         "t": (n,),
         "target": (n, 3),
@@ -163,8 +224,17 @@ def teleop(
     )
     with without_profiling_timer():
         start = time.perf_counter()
-        result = _core.run_teleop(
-            loop, controller, tick, slave, plant.data.site_xmat, end, *args, out
+        result = loop._run(
+            "teleop",
+            _core.run_teleop,
+            loop._loop,
+            controller,
+            tick,
+            slave,
+            site_xmat,
+            end,
+            *args,
+            out,
         )
         result["wall_time"] = time.perf_counter() - start
     return {k: v[: result["ticks"]] for k, v in out.items()}, result
