@@ -125,11 +125,13 @@ def test_no_adapter_names_what_was_tried_and_what_to_do(capsys):
         assert "Traceback" not in err and len(err.splitlines()) == 2
 
 
-def test_an_unknown_interface_is_reported_the_same_way(capsys):
-    assert main(["hw", "gravity", "--interface", "no_such_interface", "--host", "python"]) == 2
+def test_an_unknown_interface_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["hw", "gravity", "--interface", "no_such_interface", "--host", "python"])
+    assert exit_.value.code == 2
     err = capsys.readouterr().err
-    assert "bus can0: cannot open CAN interface 'no_such_interface', channel 'can0'" in err
-    assert "--sim" in err
+    assert "argument --interface: expected a python-can interface (canalystii, " in err
+    assert "socketcan, " in err and "got 'no_such_interface'" in err
 
 
 def test_a_bus_that_fails_to_open_closes_those_opened(monkeypatch):

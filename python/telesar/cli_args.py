@@ -82,6 +82,16 @@ priority = int_range(0, 99, "SCHED_FIFO priority, 0: none")
 cpu = int_range(-1, (os.cpu_count() or 1) - 1, f"-1: not pinned, else one of {os.cpu_count()} CPUs")
 
 
+def can_interface(text: str) -> str:
+    """The name of a python-can interface ("socketcan", "pcan", "virtual", ...)."""
+    from can.interfaces import VALID_INTERFACES
+
+    if text not in VALID_INTERFACES:
+        names = ", ".join(sorted(VALID_INTERFACES))
+        raise argparse.ArgumentTypeError(f"expected a python-can interface ({names}), got {text!r}")
+    return text
+
+
 def existing_file(text: str) -> Path:
     """The path of a file that exists."""
     path = Path(text)

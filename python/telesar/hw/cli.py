@@ -20,7 +20,7 @@ import os
 
 import numpy as np
 
-from telesar.cli_args import cpu, existing_file, new_file, port, positive_float, priority
+from telesar import cli_args as arg
 from telesar.control import GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML
@@ -56,10 +56,12 @@ def add_parser(commands) -> None:
             _control_options(p)
         if name == "impedance":
             for gain, unit in (("Md", "kg"), ("Bd", "N s/m"), ("Kd", "N/m")):
-                p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
+                p.add_argument(f"--{gain}", type=arg.positive_float, default=DEFAULT_GAINS[gain],
                                help=f"[{unit}] target {gain}")  # fmt: skip
         if name == "teleop":
-            p.add_argument("--port", type=port, default=47000, help="UDP port of the master stream")
+            p.add_argument(
+                "--port", type=arg.port, default=47000, help="UDP port of the master stream"
+            )
             p.add_argument("--bind", default="127.0.0.1", help="address to receive it on")
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
@@ -69,10 +71,10 @@ def add_parser(commands) -> None:
 
 def _arm_options(p: argparse.ArgumentParser) -> None:
     """The options of every hw command: which arm, over which buses, by which host."""
-    p.add_argument("--config", type=existing_file, default=str(DEFAULT_CONFIG), metavar="TOML",
+    p.add_argument("--config", type=arg.existing_file, default=str(DEFAULT_CONFIG), metavar="TOML",
                    help="robot configuration")  # fmt: skip
-    p.add_argument("--interface", help="python-can interface for every bus [default: the "
-                   "configuration's, socketcan]")  # fmt: skip
+    p.add_argument("--interface", type=arg.can_interface, help="python-can interface for every bus "
+                   "[default: the configuration's, socketcan]")  # fmt: skip
     p.add_argument("--channel", help="python-can channel for every bus [default: the "
                    "configuration's, can0..can3]")  # fmt: skip
     p.add_argument(
@@ -94,13 +96,13 @@ def _arm_options(p: argparse.ArgumentParser) -> None:
 
 def _control_options(p: argparse.ArgumentParser) -> None:
     """The options of the commands that control the arm: how long, real time, the run log."""
-    p.add_argument("--duration", type=positive_float, default=2.0, metavar="S",
+    p.add_argument("--duration", type=arg.positive_float, default=2.0, metavar="S",
                    help="[s] of control (ticks at the configuration's rate)")  # fmt: skip
-    p.add_argument("--priority", type=priority, default=0,
+    p.add_argument("--priority", type=arg.priority, default=0,
                    help="SCHED_FIFO priority of the C++ loop, 0: none")  # fmt: skip
-    p.add_argument("--cpu", type=cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
+    p.add_argument("--cpu", type=arg.cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
     p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
-    p.add_argument("--log", type=new_file, metavar="CSV", help="run log to write")
+    p.add_argument("--log", type=arg.new_file, metavar="CSV", help="run log to write")
     p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
 
 
