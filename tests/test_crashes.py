@@ -91,6 +91,7 @@ def test_two_rollouts_on_one_plant_take_turns():
         print(error(b.run_until, ctrl, X0, 20.0))
         hand = _core.PushingHand(np.array([1.0, 0, 0]), X0[:3, 3])
         print(error(b.push, ctrl, X0, hand, 0.1, 1.0))
+        print(error(a._loop.run_until, ctrl, X0, 30.0))  # the private object guards itself
         thread.join()
         print(b.run_until(ctrl, X0, 20.5), round(plant.time, 9))
     """)
@@ -99,7 +100,26 @@ def test_two_rollouts_on_one_plant_take_turns():
         "one run at a time"
     )
     assert lines[1].startswith("RuntimeError: Rollout.push: the plant is in use")
-    assert lines[2] == "500 20.5"
+    assert lines[2] == "RuntimeError: the C++ loop is already running run_until on this rollout"
+    assert lines[3] == "500 20.5"
+
+
+def test_python_threads_take_turns_on_the_plant():
+    lines = run_child("""
+        def stepper():
+            for _ in range(2000):
+                plant.step(np.zeros(7))
+
+        thread = threading.Thread(target=stepper)
+        thread.start()
+        readings = 0
+        while thread.is_alive():
+            plant.read(), plant.tool_velocity(), plant.snapshot()
+            readings += 1
+        thread.join()
+        print(round(plant.time, 9), readings > 0)
+    """)
+    assert lines == ["2.0 True"]
 
 
 def test_the_raw_rollout_is_private_and_checks_every_argument():

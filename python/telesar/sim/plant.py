@@ -9,6 +9,8 @@ MuJoCo integrates at the profile's finer timestep.
 Threads: the plant's methods may be called from several threads (they take turns), but not
 while the C++ loop (:mod:`telesar.sim.rollout`) runs on it: they, and ``data`` and
 ``sensors``, then raise RuntimeError; :meth:`MujocoArm.snapshot` reads the state meanwhile.
+(A reference to ``data`` kept from before the run is not guarded: MuJoCo functions on it
+while the loop runs crash the interpreter.)
 """
 
 from __future__ import annotations
