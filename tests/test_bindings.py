@@ -145,6 +145,12 @@ def test_wrist_sensor_setters_check_shapes():
         sensor.hand_I_com_S = np.zeros(3)
     with pytest.raises(ValueError, match=r"^hand_com_S must be finite"):
         sensor.hand_com_S = [0.0, np.nan, 0.0]
+    with pytest.raises(ValueError, match=r"^hand_mass must be a number, got shape \(2,\)$"):
+        sensor.hand_mass = np.zeros(2)
+    with pytest.raises(TypeError, match="^hand_mass must be a number, got str$"):
+        sensor.hand_mass = "heavy"
+    sensor.hand_mass = np.float64(0.25)
+    assert sensor.hand_mass == 0.25
     sensor.hand_com_S = [0.1, 0.2, 0.3]
     sensor.hand_I_com_S = np.eye(3) * 0.01
     np.testing.assert_array_equal(sensor.hand_com_S, [0.1, 0.2, 0.3])

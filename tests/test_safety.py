@@ -178,6 +178,17 @@ def test_bad_configuration_and_inputs(arm):
     with pytest.raises(ValueError, match=r"^feedback_age must be >= 0 .*, got -5$"):
         supervisor.check(FIG4_Q, np.zeros(7), np.zeros(7), feedback_age=-5)
     assert supervisor.ticks == 0  # refused calls are not ticks
+    limits = telesar.SafetyLimits(arm)
+    with pytest.raises(ValueError, match=r"^stale_time must be a number, got shape \(3,\)$"):
+        limits.stale_time = np.zeros(3)
+    with pytest.raises(TypeError, match="^torque_rate_max must be a number, got NoneType$"):
+        limits.torque_rate_max = None
+    with pytest.raises(ValueError, match=r"^q_min must have shape \(7,\), got \(3,\)$"):
+        limits.q_min = np.zeros(3)
+    with pytest.raises(ValueError, match="^stale_time is too large for a float$"):
+        limits.stale_time = 10**400
+    limits.stale_time = np.float64(0.02)
+    assert limits.stale_time == 0.02
     assert set(telesar.FAULTS) >= {"heartbeat_lost", "position_limit", "torque_rate_limited"}
 
 

@@ -65,7 +65,10 @@ void bind_sensor(py::module_& m) {
           "X_BS", [](const WristSensor& s) { return cv::homogeneous(s.X_BS); },
           [](WristSensor& s, const py::handle& T) { s.X_BS = cv::pose(T, "X_BS"); },
           "(4, 4) sensor frame in the tool link's body frame")
-      .def_readwrite("hand_mass", &WristSensor::hand_mass, "[kg] mass beyond the sensor")
+      .def_property(
+          "hand_mass", [](const WristSensor& s) { return s.hand_mass; },
+          [](WristSensor& s, const py::handle& v) { s.hand_mass = cv::scalar(v, "hand_mass"); },
+          "[kg] mass beyond the sensor")
       .def_property(
           "hand_com_S", [](const WristSensor& s) { return cv::to_numpy(s.hand_com_S); },
           [](WristSensor& s, const py::handle& v) { s.hand_com_S = cv::vector<telesar::Vector3d>(v, 3, "hand_com_S"); },

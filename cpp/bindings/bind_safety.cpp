@@ -133,7 +133,7 @@ void bind_safety(py::module_& m) {
   for (const auto& [field, member] : kScalarFields)
     limits.def_property(
         field, [member = member](const Limits& l) { return l.limits.*member; },
-        [member = member](Limits& l, double v) { l.limits.*member = v; });
+        [field = field, member = member](Limits& l, const py::handle& v) { l.limits.*member = cv::scalar(v, field); });
   limits.def_readonly("dof", &Limits::dof, "Number of joints the limits are for.")
       .def("__repr__", [](const Limits& l) {
         std::string s = "SafetyLimits(dof=" + std::to_string(l.dof);

@@ -95,6 +95,26 @@ Mat matrix(const py::handle& obj, int rows, int cols, const char* name) {
   return m;
 }
 
+// A real number from a Python int/float or a shape () array (non-finite allowed: the
+// caller validates values): ValueError "name must be a number, got shape (...)" for
+// arrays of other shapes, TypeError for a str, bytes or other non-number.
+inline double scalar(const py::handle& obj, const char* name) {
+  if (PyFloat_Check(obj.ptr()) || PyLong_Check(obj.ptr())) {
+    const double v = PyFloat_AsDouble(obj.ptr());
+    if (v == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      throw py::value_error(std::string(name) + " is too large for a float");
+    }
+    return v;
+  }
+  if (obj.is_none() || PyUnicode_Check(obj.ptr()) || PyBytes_Check(obj.ptr()))
+    throw py::type_error(std::string(name) + " must be a number, got " +
+                         py::str(py::type::handle_of(obj).attr("__name__")).cast<std::string>());
+  const Array a = as_array(obj, name);
+  if (a.ndim() != 0) throw py::value_error(std::string(name) + " must be a number, got shape " + shape_str(a));
+  return a.data()[0];
+}
+
 // Copies an Eigen vector into a new (n,) array.
 template <typename Vec>
 py::array_t<double> to_numpy(const Vec& v) {
