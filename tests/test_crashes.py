@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import tempfile
 import textwrap
 
 import pytest
@@ -33,13 +34,16 @@ def error(f, *args, **kwargs):
 
 
 def run_child(code: str) -> list[str]:
-    """The lines the child printed; asserts it exited normally (no signal, no abort)."""
-    child = subprocess.run(
-        [sys.executable, "-c", SETUP + textwrap.dedent(code)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    """The lines the child printed; asserts it exited normally (no signal, no abort). It runs
+    in a folder of its own (MuJoCo writes its warnings to MUJOCO_LOG.TXT there)."""
+    with tempfile.TemporaryDirectory() as folder:
+        child = subprocess.run(
+            [sys.executable, "-c", SETUP + textwrap.dedent(code)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=folder,
+        )
     assert child.returncode == 0, child.stderr
     return child.stdout.splitlines()
 
