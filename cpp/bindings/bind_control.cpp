@@ -202,4 +202,11 @@ void bind_impedance(py::module_& m) {
 void bind_control(py::module_& m) {
   bind_sensor(m);
   bind_impedance(m);
+  // The target impedance's defaults, from ImpedanceGains (written nowhere else): the
+  // diagonal of each block, [kg, N s/m, N/m, kg m^2, N m s/rad, N m/rad].
+  const ImpedanceGains g;
+  py::dict defaults;
+  defaults["Md"] = g.Md(0, 0), defaults["Bd"] = g.Bd(0, 0), defaults["Kd"] = g.Kd(0, 0);
+  defaults["Md_rot"] = g.Md_rot(0, 0), defaults["Bd_rot"] = g.Bd_rot(0, 0), defaults["Kd_rot"] = g.Kd_rot(0, 0);
+  m.attr("IMPEDANCE_DEFAULTS") = defaults;
 }

@@ -1222,6 +1222,14 @@ FAULTS: dict = {
     "torque_clamped": 65536,
     "torque_rate_limited": 131072,
 }
+IMPEDANCE_DEFAULTS: dict = {
+    "Md": 1.5,
+    "Bd": 30.0,
+    "Kd": 300.0,
+    "Md_rot": 0.02,
+    "Bd_rot": 1.0,
+    "Kd_rot": 10.0,
+}
 MASTER_PACKET_SIZE: int = 104
 MASTER_REJECTS: tuple = (
     "malformed",

@@ -15,7 +15,9 @@ import numpy as np
 
 from telesar import _core
 from telesar.model import ArmModel
+from telesar.models import REDUNDANT_JOINT
 
+DEFAULT_GAINS = dict(_core.IMPEDANCE_DEFAULTS)  # the C++ ImpedanceGains' defaults (units there)
 OBSERVER_GAIN = 50.0  # [1/s] default bandwidth of the friction/model-error momentum observer
 
 # name -> core strategy
@@ -39,9 +41,9 @@ class ImpedanceController(_core.ImpedanceController):
             is damped (Nakamura-Hanafusa); ``max_damping`` is lambda at sigma = 0.
         wrist_sensor: a :class:`telesar.WristSensor` for :meth:`step_from_sensor`.
 
-    Gains default to Md = 1.5 kg, Bd = 30 N s/m, Kd = 300 N/m (translation) and
-    0.02 kg m^2, 1 N m s/rad, 10 N m/rad (rotation); PD joint kp = 400 1/s^2,
-    kd = 40 1/s (acceleration gains: 20 rad/s, critically damped).
+    Gains default to :data:`DEFAULT_GAINS` (the C++ core's: Md = 1.5 kg, Bd = 30 N s/m,
+    Kd = 300 N/m in translation; 0.02 kg m^2, 1 N m s/rad, 10 N m/rad in rotation); PD
+    joint kp = 400 1/s^2, kd = 40 1/s (acceleration gains: 20 rad/s, critically damped).
 
     ``set_disturbance_observer(OBSERVER_GAIN, dt, delay)`` adds a momentum observer
     that compensates joint friction and model errors (bounded per joint), keeping
@@ -52,7 +54,7 @@ class ImpedanceController(_core.ImpedanceController):
         self,
         arm: ArmModel,
         strategy: str = "shoulder_yaw_pd",
-        pd_joint: str = "shoulder_yaw",
+        pd_joint: str = REDUNDANT_JOINT,
         singular_threshold: float = 0.02,
         max_damping: float = 0.05,
         wrist_sensor: _core.WristSensor | None = None,

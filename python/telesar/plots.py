@@ -115,8 +115,10 @@ def plot_fig7(runs: Sequence, path: Path | str) -> Path:
         bottom.legend(fontsize=8, loc="upper right")
         for ax in (top, bottom):
             ax.grid(alpha=0.3)
+    m = runs[0].metrics
     fig.suptitle(
-        "Unilateral master-slave: hand tracking along x (Md 1.5 kg, Bd 30 N s/m, Kd 300 N/m)"
+        "Unilateral master-slave: hand tracking along x "
+        f"(Md {m['Md']:g} kg, Bd {m['Bd']:g} N s/m, Kd {m['Kd']:g} N/m)"
     )
     return _save(fig, path)
 

@@ -22,14 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from telesar import analysis
-from telesar.control import ImpedanceController
+from telesar.control import DEFAULT_GAINS, ImpedanceController
 from telesar.hw.rig import hil_backend
 from telesar.models import keyframe
 from telesar.sim import ClosedLoop, MujocoArm, PushingHand, rollout
 
 # The paper's cases [SI units].
-MD = 1.5  # [kg]
-KD = 300.0  # [N/m]
+MD = DEFAULT_GAINS["Md"]  # [kg] the paper's (the core's default)
+KD = DEFAULT_GAINS["Kd"]  # [N/m]
 BD_VALUES = (7.5, 30.0)  # [N s/m]
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 PUSH_DISTANCE = 0.03  # [m]

@@ -9,7 +9,7 @@ import numpy as np
 
 from telesar.analysis import SETTLING_BAND
 from telesar.control import OBSERVER_GAIN
-from telesar.experiments.fig5 import RECORD, run_fig5
+from telesar.experiments.fig5 import KD, MD, RECORD, run_fig5
 from telesar.experiments.teleop import STEADY_WINDOW, VARIANTS, run_experiment
 from telesar.render import render_strip
 from telesar.teleop.operator import scripted
@@ -104,7 +104,7 @@ def summary(fig5, fig7, elbow, strips) -> str:
         "`ideal` and `realistic` (friction, damping, 10 % mass / 5 mm com errors, sensor "
         "noise, one-tick delay).",
         "",
-        "## Fig. 5: push about 3 cm, let go (Md 1.5 kg, Kd 300 N/m)",
+        f"## Fig. 5: push about 3 cm, let go (Md {MD:g} kg, Kd {KD:g} N/m)",
         "",
         "The paper: at Bd = 7.5 N s/m the tip overshoots as the theory says; at Bd = 30 the "
         "overshoot disappears; measured and theoretical curves differ by modelling errors.",

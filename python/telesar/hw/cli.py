@@ -21,7 +21,7 @@ import os
 import numpy as np
 
 from telesar import cli_args as arg
-from telesar.control import GravityCompensation, ImpedanceController
+from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.report import open_run_log, print_check
@@ -37,7 +37,7 @@ NO_ADAPTER = (
     "no CAN adapter? --sim runs simulated drives; --interface and --channel choose another "
     "(e.g. --interface pcan --channel PCAN_USBBUS1 --host python)"
 )
-DEFAULT_GAINS = {"Md": 1.5, "Bd": 30.0, "Kd": 300.0}  # [kg], [N s/m], [N/m] of `hw impedance`
+DEFAULTS = {k: DEFAULT_GAINS[k] for k in ("Md", "Bd", "Kd")}  # [kg], [N s/m], [N/m] hw impedance
 
 
 def add_parser(commands) -> None:
@@ -56,7 +56,7 @@ def add_parser(commands) -> None:
             _control_options(p)
         if name == "impedance":
             for gain, unit in (("Md", "kg"), ("Bd", "N s/m"), ("Kd", "N/m")):
-                p.add_argument(f"--{gain}", type=arg.positive_float, default=DEFAULT_GAINS[gain],
+                p.add_argument(f"--{gain}", type=arg.positive_float, default=DEFAULTS[gain],
                                help=f"[{unit}] target {gain}")  # fmt: skip
         if name == "teleop":
             p.add_argument(
@@ -184,7 +184,7 @@ def _controller(args, arm):
     if args.hw_command == "gravity":
         return GravityCompensation(model, HAND_GUIDING_DAMPING, arm.wrist_sensor), ""
     controller = ImpedanceController(model, wrist_sensor=arm.wrist_sensor)
-    gains = {k: getattr(args, k, d) for k, d in DEFAULT_GAINS.items()}
+    gains = {k: getattr(args, k, d) for k, d in DEFAULTS.items()}
     controller.set_impedance(**gains)
     return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
 

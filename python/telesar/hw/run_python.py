@@ -21,6 +21,7 @@ from telesar._core import FAULTS
 from telesar.hw.cpp_host import STATES
 from telesar.hw.rate import RateLoop
 from telesar.hw.report import print_fault, print_master
+from telesar.models import REDUNDANT_JOINT
 from telesar.sim.loop import ClosedLoop
 
 
@@ -34,7 +35,7 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
     supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
     loop = ClosedLoop(arm, controller, supervisor)
     X0 = model.tool_pose(reading.q)
-    yaw = float(reading.q[model.joint_names.index("shoulder_yaw")])
+    yaw = float(reading.q[model.joint_names.index(REDUNDANT_JOINT)])
     xd0 = xdd0 = np.zeros(6)
     yaw_rate = 0.0
     tick = _teleop_tick(arm, X0, yaw, teleop) if teleop is not None else None

@@ -1,5 +1,6 @@
 """The bundled MJCF models (see README.md in this folder for every number)."""
 
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -18,3 +19,15 @@ def keyframe(name: str, path: Path | str = ARM_XML) -> np.ndarray:
         names = [model.key(k).name for k in range(model.nkey)]
         raise ValueError(f"unknown keyframe '{name}'; the model has {names}")
     return model.key_qpos[key].copy()
+
+
+def redundant_joint(path: Path | str = ARM_XML) -> str:
+    """The arm's redundant joint (the paper's PD joint, driven by the elbow sensor): the MJCF's
+    ``<custom><text name="telesar_redundant_joint" data="JOINT"/>``."""
+    for text in ET.parse(path).getroot().iter("text"):
+        if text.get("name") == "telesar_redundant_joint":
+            return str(text.get("data"))
+    raise ValueError(f'{path} names no redundant joint (<text name="telesar_redundant_joint">)')
+
+
+REDUNDANT_JOINT = redundant_joint()  # the bundled arm's: "shoulder_yaw"

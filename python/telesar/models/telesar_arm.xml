@@ -76,6 +76,11 @@
   </worldbody>
 
   <!-- Torque-controlled motors [N m] at the joint (gear 1). -->
+  <!-- The redundant joint: PD-controlled by the paper's method, driven by the elbow sensor. -->
+  <custom>
+    <text name="telesar_redundant_joint" data="shoulder_yaw"/>
+  </custom>
+
   <actuator>
     <motor name="shoulder_pitch" joint="shoulder_pitch" ctrlrange="-40 40"/>
     <motor name="shoulder_roll" joint="shoulder_roll" ctrlrange="-40 40"/>

@@ -21,6 +21,7 @@ from telesar.control import ImpedanceController
 from telesar.hw.cpp_host import CppHost, LockstepLoop, fault_names, record_dtype
 from telesar.hw.master_stream import MasterReceiver, MasterSender
 from telesar.hw.rig import simulated_sockets
+from telesar.models import REDUNDANT_JOINT
 from telesar.sim import MujocoArm
 from telesar.teleop.master import MasterArm
 from telesar.teleop.master_side import master_side
@@ -59,7 +60,7 @@ def run_cpp_host(
     X_packet = np.linalg.inv(X_world_master) @ side.X_M  # (ticks, 4, 4)
     accel = side.f_S[np.maximum(np.cumsum(side.sensed) - 1, 0)]  # (ticks, 3) [m/s^2] latest
     X_start = plant.arm.tool_pose(q0)
-    yaw_start = float(q0[plant.arm.joint_names.index("shoulder_yaw")])
+    yaw_start = float(q0[plant.arm.joint_names.index(REDUNDANT_JOINT)])
     if not controller.has_wrist_sensor:
         controller.set_wrist_sensor(plant.wrist_sensor)
     n, dof = len(side.t), plant.arm.dof

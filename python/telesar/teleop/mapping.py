@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from telesar import _core
-from telesar.models import ARM_XML
+from telesar.models import ARM_XML, REDUNDANT_JOINT
 from telesar.teleop.swivel import ArmGeometry
 
-YAW = "shoulder_yaw"
+YAW = REDUNDANT_JOINT  # the joint the mappings drive (the MJCF's)
 
 
 def slave_geometry() -> ArmGeometry:

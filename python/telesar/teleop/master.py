@@ -14,9 +14,9 @@ import numpy as np
 
 from telesar._core import rotation_vector
 from telesar.model import ArmModel
-from telesar.models import ARM_XML, keyframe
+from telesar.models import ARM_XML, REDUNDANT_JOINT, keyframe
 
-LOCKED_JOINT = "shoulder_yaw"
+LOCKED_JOINT = REDUNDANT_JOINT  # the 6-DOF master has no upper-arm rotation
 
 
 class MasterArm:

@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from telesar import _core
-from telesar.control import ImpedanceController
+from telesar.control import DEFAULT_GAINS, ImpedanceController
 from telesar.hw.rig import hil_backend
-from telesar.models import keyframe
+from telesar.models import REDUNDANT_JOINT, keyframe
 from telesar.sim import ClosedLoop, MujocoArm, rollout
 from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
 from telesar.teleop.mapping import PaperMapping, SwivelMapping, slave_geometry
@@ -43,8 +43,8 @@ if TYPE_CHECKING:
 ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
 FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
 YAW_FILTER_HZ = 10.0  # [Hz] bandwidth of the shoulder-yaw target filter
-MD, KD = 1.5, 300.0  # [kg], [N/m] the slave's target impedance
-BD = 30.0  # [N s/m] chosen: damping ratio 0.71, no visible overshoot (Fig. 5)
+MD, KD = DEFAULT_GAINS["Md"], DEFAULT_GAINS["Kd"]  # [kg], [N/m] the slave's (the paper's)
+BD = DEFAULT_GAINS["Bd"]  # [N s/m] damping ratio 0.71, no visible overshoot (Fig. 5)
 
 
 def _slerp_blend(X_a: np.ndarray, X_b: np.ndarray, s: float) -> np.ndarray:
@@ -175,7 +175,7 @@ def run(
 def _teleop_tick(plant, master, sensor, estimator, mapper, q0) -> _core.TeleopTick:
     """The C++ slave side of a tick for this run's plant, master and sensor."""
     X_start = plant.arm.tool_pose(q0)
-    yaw_start = float(q0[plant.arm.joint_names.index("shoulder_yaw")])
+    yaw_start = float(q0[plant.arm.joint_names.index(REDUNDANT_JOINT)])
     return _core.TeleopTick(
         plant.dt,
         ENGAGE_TIME,
