@@ -75,6 +75,19 @@ def name(m: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
     return mujoco.mj_id2name(m, obj, i) or f"#{i}"
 
 
+# A hinge's torque enters through either (identical for hinges).
+JOINT_TRANSMISSIONS = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+
+
+def is_motor(m: mujoco.MjModel, k: int) -> bool:
+    """Actuator k is a motor: fixed gain, no bias, no activation dynamics."""
+    return bool(
+        m.actuator_gaintype[k] == mujoco.mjtGain.mjGAIN_FIXED
+        and m.actuator_biastype[k] == mujoco.mjtBias.mjBIAS_NONE
+        and m.actuator_dyntype[k] == mujoco.mjtDyn.mjDYN_NONE
+    )
+
+
 def jointed_ancestor(m: mujoco.MjModel, body: int) -> int:
     """Nearest ancestor-or-self of ``body`` that has joints, or 0 (the world)."""
     while body != 0 and m.body_jntnum[body] == 0:

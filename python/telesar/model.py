@@ -16,8 +16,10 @@ import numpy as np
 
 from telesar import _core
 from telesar.mjcf import (
+    JOINT_TRANSMISSIONS,
     Inertia,
     body_inertia,
+    is_motor,
     jointed_ancestor,
     name,
     pose_between,
@@ -25,9 +27,6 @@ from telesar.mjcf import (
     site_pose,
 )
 from telesar.models import ARM_XML
-
-# A hinge's torque enters through either (identical for hinges).
-_JOINT_TRANSMISSIONS = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
 
 
 def _check_supported(m: mujoco.MjModel) -> None:
@@ -48,7 +47,7 @@ def _check_supported(m: mujoco.MjModel) -> None:
     if m.neq:
         raise ValueError(f"model has {m.neq} equality constraint(s); they are not supported")
     for k in range(m.nu):
-        if int(m.actuator_trntype[k]) not in _JOINT_TRANSMISSIONS:
+        if int(m.actuator_trntype[k]) not in JOINT_TRANSMISSIONS:
             kind = mujoco.mjtTrn(m.actuator_trntype[k]).name.removeprefix("mjTRN_").lower()
             raise ValueError(
                 f"actuator '{name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, k)}' has a {kind} "
@@ -100,12 +99,7 @@ def _actuator_limit(m: mujoco.MjModel, k: int) -> float:
     limit = np.inf
     if m.actuator_forcelimited[k]:
         limit = float(min(abs(m.actuator_forcerange[k])))
-    is_motor = (
-        m.actuator_gaintype[k] == mujoco.mjtGain.mjGAIN_FIXED
-        and m.actuator_biastype[k] == mujoco.mjtBias.mjBIAS_NONE
-        and m.actuator_dyntype[k] == mujoco.mjtDyn.mjDYN_NONE
-    )
-    if is_motor and m.actuator_ctrllimited[k]:
+    if is_motor(m, k) and m.actuator_ctrllimited[k]:
         gain = abs(m.actuator_gainprm[k, 0])
         limit = min(limit, gain * float(min(abs(m.actuator_ctrlrange[k]))))
     return abs(float(m.actuator_gear[k, 0])) * limit
@@ -121,7 +115,7 @@ def _torque_limit(m: mujoco.MjModel, j: int) -> float:
     joint = name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
     total, any_actuator = 0.0, False
     for k in range(m.nu):
-        if int(m.actuator_trntype[k]) not in _JOINT_TRANSMISSIONS or m.actuator_trnid[k, 0] != j:
+        if int(m.actuator_trntype[k]) not in JOINT_TRANSMISSIONS or m.actuator_trnid[k, 0] != j:
             continue
         any_actuator = True
         limit = _actuator_limit(m, k)

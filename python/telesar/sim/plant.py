@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import numbers
 import threading
+import warnings
 from dataclasses import dataclass
 
 import mujoco
@@ -27,6 +28,7 @@ from telesar import _core
 from telesar.arm import ArmReading
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML
+from telesar.sim.actuators import as_torque_motors
 from telesar.sim.profiles import Profile, apply_profile, get_profile
 from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
@@ -119,6 +121,10 @@ class MujocoArm:
         self.arm = ArmModel.from_mujoco(nominal, tool_site)
         self.wrist_sensor = wrist_sensor_from_mujoco(nominal, sensor_site, tool_site)
         self.model = mujoco.MjModel.from_xml_path(xml)
+        # The controllers command torques: servos become motors (said so), never fed a torque.
+        self.actuation = as_torque_motors(self.model, self.arm.torque_limits)
+        for line in self.actuation:
+            warnings.warn(f"{xml}: {line}", UserWarning, stacklevel=2)
         apply_profile(self.model, self.profile)
         self._data = mujoco.MjData(self.model)
         substeps = round(1.0 / (control_rate * self.model.opt.timestep))
