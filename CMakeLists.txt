@@ -38,6 +38,11 @@ add_library(telesar_core STATIC
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
 telesar_warnings(telesar_core)
+# The free functions' argument checks (telesar/assert.hpp) in a Release core too; on in Debug anyway.
+option(TELESAR_CHECKS "Arm the core's argument checks in every build type" OFF)
+if(TELESAR_CHECKS)
+  target_compile_definitions(telesar_core PUBLIC TELESAR_CHECKS)
+endif()
 # The teleoperation tick (telesar/teleop.hpp): swivel geometry, IK, estimator, mappings.
 target_sources(telesar_core PRIVATE cpp/src/swivel.cpp cpp/src/swivel_ik.cpp cpp/src/swivel_estimator.cpp
   cpp/src/swivel_mapping.cpp cpp/src/teleop.cpp)

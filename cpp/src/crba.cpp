@@ -2,6 +2,7 @@
 
 #include <array>
 
+#include "telesar/assert.hpp"
 #include "telesar/kinematics.hpp"
 
 namespace telesar {
@@ -35,11 +36,14 @@ Vector6d joint_twist(const ArmData& data, int i, const Vector3d& p_WO) {
 }  // namespace
 
 void crba(const ArmModel& model, ArmData& data, const VectorXq& q) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(q, model.dof(), "q");
   forward_kinematics(model, data, q);
   crba_from_kinematics(model, data);
 }
 
 void crba_from_kinematics(const ArmModel& model, ArmData& data) {
+  TELESAR_ASSERT_DATA(model, data);
   const int n = model.dof();
   // Spatial quantities about O = the first anchor (not the world origin, far
   // from the arm, which would cost digits). Composite inertias about one

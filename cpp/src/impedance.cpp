@@ -144,6 +144,9 @@ const ImpedanceStep& ImpedanceController::fail_safe() {
 
 bool ImpedanceController::begin(const VectorXq& q, const VectorXq& qd, const ImpedanceTarget& target) {
   out_.finite = true;
+  // Always on (telesar/assert.hpp): a wrong size or a non-finite input takes the fail-safe.
+  const int n = model_.dof();
+  if (q.size() != n || qd.size() != n) return false;
   const bool ok = q.allFinite() && qd.allFinite() && target.X_WT0.R.allFinite() && target.X_WT0.p.allFinite() &&
                   target.V_WT0.allFinite() && target.A_WT0.allFinite() && std::isfinite(target.q_joint0) &&
                   std::isfinite(target.qd_joint0);

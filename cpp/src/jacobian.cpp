@@ -1,9 +1,11 @@
 #include "telesar/jacobian.hpp"
 
+#include "telesar/assert.hpp"
 
 namespace telesar {
 
 void tool_jacobian(const ArmModel& model, ArmData& data) {
+  TELESAR_ASSERT_DATA(model, data);
   const Vector3d& p_WT = data.X_WT.p;
   for (int i = 0; i < model.dof(); ++i) {
     if (i > model.tool_link()) {
@@ -16,6 +18,8 @@ void tool_jacobian(const ArmModel& model, ArmData& data) {
 }
 
 void tool_jacobian_dot_qdot(const ArmModel& model, ArmData& data, const VectorXq& qd) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
   // d/dt of column i: axis_i turns at omega_i, the anchor moves at v_anchor_i, the tool at
   // v_T = J qd; so Jdot_i = [(omega_i x a_i) x (p_T - anchor_i) + a_i x (v_T - v_anchor_i); omega_i x a_i].
   const int k = model.tool_link();

@@ -2,9 +2,13 @@
 
 #include <cmath>
 
+#include "telesar/assert.hpp"
+
 namespace telesar {
 
 void forward_kinematics(const ArmModel& model, ArmData& data, const VectorXq& q) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(q, model.dof(), "q");
   Matrix3d R_WP = Matrix3d::Identity();
   Vector3d p_WP = Vector3d::Zero();
   for (int i = 0; i < model.dof(); ++i) {
@@ -40,6 +44,9 @@ void forward_kinematics(const ArmModel& model, ArmData& data, const VectorXq& q)
 
 void forward_motion(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& qdd,
                     const Vector3d& a_base_W) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
+  TELESAR_ASSERT_SIZE(qdd, model.dof(), "qdd");
   // State of the parent at its reference point (world origin for link 0).
   Vector3d omega = Vector3d::Zero();
   Vector3d alpha = Vector3d::Zero();

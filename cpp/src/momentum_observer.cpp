@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "telesar/assert.hpp"
 #include "telesar/crba.hpp"
 #include "telesar/rnea.hpp"
 
@@ -25,6 +26,11 @@ void MomentumObserver::reset() {
 
 const VectorXq& MomentumObserver::update(const ArmModel& model, ArmData& data, const VectorXq& qd,
                                          const VectorXq& tau_applied, const Vector6d& F_ext_WT, double dt) {
+  TELESAR_ASSERT(r_.size() == model.dof(), "the observer was built for a model of " + std::to_string(r_.size()) +
+                                             " joints, this model has " + std::to_string(model.dof()));
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
+  TELESAR_ASSERT_SIZE(tau_applied, model.dof(), "tau_applied");
   // Joint-space wrench of the measured contact, before data.J_WT is used elsewhere.
   const VectorXq tau_ext = data.J_WT.transpose() * F_ext_WT;
   // n = C qd + G (Newton-Euler at qdd = 0, no wrench), then M.

@@ -1,17 +1,25 @@
 #include "telesar/rnea.hpp"
 
+#include "telesar/assert.hpp"
 #include "telesar/kinematics.hpp"
 
 namespace telesar {
 
 void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd,
           const VectorXq& qdd, const Vector6d& F_ext_WT) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(q, model.dof(), "q");
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
+  TELESAR_ASSERT_SIZE(qdd, model.dof(), "qdd");
   forward_kinematics(model, data, q);
   rnea_from_kinematics(model, data, qd, qdd, F_ext_WT);
 }
 
 void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& qdd,
                           const Vector6d& F_ext_WT) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
+  TELESAR_ASSERT_SIZE(qdd, model.dof(), "qdd");
   // Forward pass: gravity enters as an upward acceleration of the world.
   forward_motion(model, data, qd, qdd, -model.gravity_W());
 
@@ -43,6 +51,8 @@ void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& 
 }
 
 void gravity_torques(const ArmModel& model, ArmData& data, const VectorXq& q) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(q, model.dof(), "q");
   const VectorXq zero = VectorXq::Zero(model.dof());
   rnea(model, data, q, zero, zero, Vector6d::Zero());
 }

@@ -131,6 +131,12 @@ std::uint32_t SafetySupervisor::detect(const VectorXq& q, const VectorXq& qd, co
     f |= kSensorStale;
     note(kSensorStale, -1, sensor_age, ft_stale_ticks_);
   }
+  // A q or qd of the wrong size (always checked): value its size, limit the dof.
+  if (q.size() != n || qd.size() != n) {
+    const bool q_wrong = q.size() != n;
+    note(kNonFiniteInput, -1, static_cast<double>(q_wrong ? q.size() : qd.size()), n);
+    return f | kNonFiniteInput;
+  }
   // Non-finite inputs: the first joint of q, then of qd, or -1 for the wrench.
   if (!q.allFinite() || !qd.allFinite() || !F_ext_WT.allFinite()) {
     int joint = -1;
@@ -199,7 +205,11 @@ const VectorXq& SafetySupervisor::check(const VectorXq& q, const VectorXq& qd, c
                                         const Vector6d& F_ext_WT, std::uint32_t external, int feedback_age,
                                         int sensor_age) {
   active_ = detect(q, qd, F_ext_WT, external, feedback_age, sensor_age);
-  if (state_ == SafetyState::kRunning && !tau_command.allFinite()) {
+  // A command of the wrong size (value its size, limit the dof) or not finite (the first such joint).
+  if (state_ == SafetyState::kRunning && tau_command.size() != model_.dof()) {
+    active_ |= kNonFiniteTorque;
+    note(kNonFiniteTorque, -1, static_cast<double>(tau_command.size()), model_.dof());
+  } else if (state_ == SafetyState::kRunning && !tau_command.allFinite()) {
     active_ |= kNonFiniteTorque;
     int joint = 0;
     while (std::isfinite(tau_command[joint])) ++joint;
@@ -244,6 +254,9 @@ bool SafetySupervisor::reset() {
 }
 
 void SafetySupervisor::set_reference(const VectorXq& tau) {
+  if (tau.size() != model_.dof())
+    throw std::invalid_argument("set_reference: tau must have size " + std::to_string(model_.dof()) +
+                                " (the model's dof), got " + std::to_string(tau.size()));
   for (int i = 0; i < model_.dof(); ++i) {
     const double limit = model_.link(i).tau_max;
     tau_[i] = std::isfinite(tau[i]) ? std::clamp(tau[i], -limit, limit) : 0.0;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "telesar/assert.hpp"
 #include "telesar/checks.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/so3.hpp"
@@ -20,6 +21,9 @@ void check_wrist_sensor(const WristSensor& s) {
 
 Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sensor, ArmData& data,
                                   const VectorXq& qd, const VectorXq& qdd, const Vector6d& wrench_S) {
+  TELESAR_ASSERT_DATA(model, data);
+  TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
+  TELESAR_ASSERT_SIZE(qdd, model.dof(), "qdd");
   // Hand motion; the world accelerates at -g so a_c below is a_c - g.
   forward_motion(model, data, qd, qdd, -model.gravity_W());
   const int k = model.tool_link();

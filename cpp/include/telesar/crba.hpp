@@ -1,4 +1,5 @@
 // Joint-space mass matrix by the composite-rigid-body algorithm.
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"

@@ -1,4 +1,5 @@
 // Damped least-squares solve of J x = b for a 6 x n Jacobian (n >= 6).
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include <Eigen/Eigenvalues>

@@ -60,7 +60,7 @@ struct ImpedanceStep {
   std::uint32_t saturated = 0;  // bit i set: joint i hit its torque limit
   double sigma_min = 0.0;  // smallest singular value of the J that was inverted
   double damping = 0.0;    // damped-inverse lambda used (0 away from singularities)
-  bool finite = true;      // false: a non-finite value appeared; tau was set to 0
+  bool finite = true;      // false: an input of the wrong size or a non-finite value; tau was set to 0
 };
 
 class ImpedanceController {
@@ -95,7 +95,8 @@ class ImpedanceController {
 
   // One control tick; q, qd: size dof [rad, rad/s]; F_ext_WT: measured wrench
   // on the tool [N; N m about the tool], world frame. Inputs must be finite
-  // (checked: a non-finite input yields tau = 0 and finite = false).
+  // and of size dof (checked always, never throws: otherwise tau = 0 and
+  // finite = false; see telesar/assert.hpp).
   const ImpedanceStep& step(const VectorXq& q, const VectorXq& qd, const Vector6d& F_ext_WT,
                             const ImpedanceTarget& target);
 

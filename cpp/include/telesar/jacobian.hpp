@@ -1,4 +1,5 @@
 // Geometric Jacobian of the tool and its time derivative times qd.
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"

@@ -1,5 +1,6 @@
 // Forward kinematics of every link and of the tool, and the propagation of
 // link velocities and classical accelerations along the chain.
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"

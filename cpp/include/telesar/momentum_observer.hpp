@@ -7,6 +7,7 @@
 // Mattone 2003) without joint accelerations; the measured tool wrench is
 // accounted for, so r does not contain the hand's contact. C^T qd = Mdot qd -
 // C qd, with Mdot qd by differences of M between ticks.
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"

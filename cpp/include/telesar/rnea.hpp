@@ -1,4 +1,5 @@
 // Recursive Newton-Euler inverse dynamics (Craig ch. 6, in the world frame).
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"

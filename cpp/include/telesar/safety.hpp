@@ -30,8 +30,8 @@ namespace telesar {
 
 // Named faults (bits). Warnings (kTorqueClamped, kTorqueRateLimited) do not stop the arm.
 enum Fault : std::uint32_t {
-  kNonFiniteInput = 1u << 0,     // q, qd or the wrench not finite
-  kNonFiniteTorque = 1u << 1,    // the controller's torque not finite
+  kNonFiniteInput = 1u << 0,     // q, qd or the wrench not finite, or q, qd not of size dof
+  kNonFiniteTorque = 1u << 1,    // the controller's torque not finite or not of size dof
   kPositionLimit = 1u << 2,      // a joint outside the limits' [q_min, q_max]
   kVelocityLimit = 1u << 3,      // |qd_i| > qd_max_i
   kForceTransient = 1u << 4,     // |f_ext| > force_transient
@@ -107,7 +107,10 @@ class SafetySupervisor {
   // reported by the bus layer (kExternalFaults bits), the age of the drive
   // feedback and of the newest F/T frames in ticks (0: fresh this tick;
   // sensor_age < 0: no F/T sensor, never stale). Returns the torque to send
-  // (finite, within limits; zero in kDisabled). Does not allocate.
+  // (finite, within limits; zero in kDisabled). Does not allocate, never
+  // throws: q, qd or tau_command of the wrong size is kNonFiniteInput (to
+  // kDisabled: gravity needs a valid q) or kNonFiniteTorque, with the size
+  // received as the event's value and the dof as its limit.
   const VectorXq& check(const VectorXq& q, const VectorXq& qd, const VectorXq& tau_command,
                         const Vector6d& F_ext_WT, std::uint32_t external, int feedback_age,
                         int sensor_age);
@@ -118,6 +121,7 @@ class SafetySupervisor {
 
   // Sets the torque the rate limit starts from (e.g. the gravity torque held by
   // the brakes before they open); clamped to the limits, non-finite entries 0.
+  // Throws std::invalid_argument unless tau has size dof.
   void set_reference(const VectorXq& tau);
 
   SafetyState state() const { return state_; }

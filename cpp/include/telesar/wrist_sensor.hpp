@@ -8,6 +8,7 @@
 //   f_ext = m_h (a_c - g) - f_S
 //   t_ext(T) = I_c alpha + w x I_c w - t_S - (p_S - p_c) x f_S - (p_T - p_c) x f_ext
 // with a_c, alpha, w the hand's motion from (q, qd, qdd).
+// Argument sizes and data are checked in debug builds (telesar/assert.hpp).
 #pragma once
 
 #include "telesar/model.hpp"
