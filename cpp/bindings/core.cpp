@@ -27,26 +27,44 @@ using telesar::py_convert::Arm;
 
 namespace {
 
+// Link fields whose assignment checks the value: shape (ValueError "name must have shape
+// (3,), got ..."), type (TypeError); the model validates the values when it is built.
+void vector_field(py::class_<Link>& c, const char* name, telesar::Vector3d Link::*f, const char* doc) {
+  c.def_property(
+      name, [f](const Link& l) { return cv::to_numpy(l.*f); },
+      [f, name](Link& l, const py::handle& v) { l.*f = cv::vector<telesar::Vector3d>(v, 3, name, true); }, doc);
+}
+void matrix_field(py::class_<Link>& c, const char* name, telesar::Matrix3d Link::*f, const char* doc) {
+  c.def_property(
+      name, [f](const Link& l) { return cv::to_numpy_2d(l.*f); },
+      [f, name](Link& l, const py::handle& v) { l.*f = cv::matrix<telesar::Matrix3d>(v, 3, 3, name); }, doc);
+}
+void scalar_field(py::class_<Link>& c, const char* name, double Link::*f, const char* doc) {
+  c.def_property(
+      name, [f](const Link& l) { return l.*f; },
+      [f, name](Link& l, const py::handle& v) { l.*f = cv::scalar(v, name); }, doc);
+}
+
 void bind_link(py::module_& m) {
-  py::class_<Link>(m, "Link", "One link of a serial arm and the hinge joint that moves it (SI units).")
-      .def(py::init<>())
+  py::class_<Link> link(m, "Link", "One link of a serial arm and the hinge joint that moves it (SI units).");
+  vector_field(link, "axis_B", &Link::axis_B, "(3,) joint axis in the body frame");
+  vector_field(link, "anchor_B", &Link::anchor_B, "(3,) [m] joint position in the body frame");
+  scalar_field(link, "q_ref", &Link::q_ref, "[rad] joint angle at which the body is at X_PB");
+  scalar_field(link, "mass", &Link::mass, "[kg]");
+  vector_field(link, "com_B", &Link::com_B, "(3,) [m] centre of mass in the body frame");
+  matrix_field(link, "I_com_B", &Link::I_com_B, "(3, 3) [kg m^2] inertia about the com, body axes");
+  scalar_field(link, "armature", &Link::armature, "[kg m^2] reflected rotor inertia");
+  scalar_field(link, "damping", &Link::damping, "[N m s/rad] viscous friction");
+  scalar_field(link, "friction_loss", &Link::friction_loss, "[N m] Coulomb friction");
+  scalar_field(link, "q_min", &Link::q_min, "[rad]");
+  scalar_field(link, "q_max", &Link::q_max, "[rad]");
+  scalar_field(link, "tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max");
+  link.def(py::init<>())
       .def_readwrite("joint_name", &Link::joint_name)
       .def_property(
           "X_PB", [](const Link& l) { return cv::homogeneous(l.X_PB); },
           [](Link& l, const py::handle& T) { l.X_PB = cv::pose(T, "X_PB"); },
           "(4, 4) pose of the body frame in its parent's frame at q = q_ref")
-      .def_readwrite("axis_B", &Link::axis_B, "(3,) joint axis in the body frame")
-      .def_readwrite("anchor_B", &Link::anchor_B, "(3,) [m] joint position in the body frame")
-      .def_readwrite("q_ref", &Link::q_ref, "[rad] joint angle at which the body is at X_PB")
-      .def_readwrite("mass", &Link::mass, "[kg]")
-      .def_readwrite("com_B", &Link::com_B, "(3,) [m] centre of mass in the body frame")
-      .def_readwrite("I_com_B", &Link::I_com_B, "(3, 3) [kg m^2] inertia about the com, body axes")
-      .def_readwrite("armature", &Link::armature, "[kg m^2] reflected rotor inertia")
-      .def_readwrite("damping", &Link::damping, "[N m s/rad] viscous friction")
-      .def_readwrite("friction_loss", &Link::friction_loss, "[N m] Coulomb friction")
-      .def_readwrite("q_min", &Link::q_min, "[rad]")
-      .def_readwrite("q_max", &Link::q_max, "[rad]")
-      .def_readwrite("tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max")
       .def(py::pickle(
           [](const Link& l) {
             return py::make_tuple(l.joint_name, cv::homogeneous(l.X_PB), l.axis_B, l.anchor_B, l.q_ref, l.mass,
@@ -142,6 +160,9 @@ void bind_arm(py::module_& m) {
              telesar::forward_kinematics(a.model, a.data, qv);
              telesar::tool_jacobian(a.model, a.data);
              telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
+             if (!a.data.Jdot_qd_WT.allFinite())
+               throw py::value_error("jacobian_dot_qdot: the result overflowed (not finite) although every input "
+                                     "is finite; qd too large");
              return cv::to_numpy(a.data.Jdot_qd_WT);
            },
            py::arg("q"), py::arg("qd"),
@@ -152,7 +173,21 @@ void bind_arm(py::module_& m) {
              const telesar::Vector6d F =
                  f_ext.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(f_ext, 6, "f_ext");
              telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
-             return cv::to_numpy(a.data.tau);
+             if (a.data.tau.allFinite()) return cv::to_numpy(a.data.tau);
+             // Finite inputs, a non-finite tau: which input overflowed (each alone; q enters bounded).
+             const VectorXq zero = VectorXq::Zero(a.model.dof());
+             const telesar::Vector6d none = telesar::Vector6d::Zero();
+             std::string culprits;
+             auto alone = [&](const char* name, const VectorXq& qd_, const VectorXq& qdd_, const telesar::Vector6d& F_) {
+               telesar::rnea(a.model, a.data, qv, qd_, qdd_, F_);
+               if (!a.data.tau.allFinite()) culprits += (culprits.empty() ? "" : " and ") + std::string(name);
+             };
+             alone("qd", qdv, zero, none);
+             alone("qdd", zero, qddv, none);
+             alone("f_ext", zero, zero, F);
+             throw py::value_error("inverse_dynamics: the result overflowed (not finite) although every input is "
+                                   "finite; " + (culprits.empty() ? "qd, qdd and f_ext together" : culprits) +
+                                   " too large");
            },
            py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
            "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.")

@@ -186,13 +186,6 @@ def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
     return links, last_link[owner], X_BT, gravity
 
 
-def _overflow(function: str, inputs: list[str]) -> str:
-    return (
-        f"{function}: the result overflowed (not finite) although every input is finite; "
-        f"{' and '.join(inputs)} too large"
-    )
-
-
 class ArmModel(_core.ArmModel):
     """A serial arm of hinge joints (C++ core) with MJCF/MuJoCo constructors.
 
@@ -216,41 +209,6 @@ class ArmModel(_core.ArmModel):
         if not os.path.isfile(path):
             raise ValueError(f"no MJCF file at '{path}'")
         return cls.from_mujoco(mujoco.MjModel.from_xml_path(os.fspath(path)), tool_site)
-
-    def inverse_dynamics(
-        self,
-        q: np.ndarray,
-        qd: np.ndarray,
-        qdd: np.ndarray,
-        f_ext: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1)
-        for q, qd, qdd (dof,) [rad, rad/s, rad/s^2] and f_ext (6,) [N; N m] on the tool.
-
-        Raises ValueError naming the input if finite inputs overflow (a non-finite tau).
-        """
-        tau = super().inverse_dynamics(q, qd, qdd, f_ext)
-        if np.isfinite(tau).all():
-            return tau
-        # Which input overflowed: each alone, the others zero (q enters only bounded).
-        zero = np.zeros(self.dof)
-        alone = {
-            "qd": lambda: super(ArmModel, self).inverse_dynamics(q, qd, zero),
-            "qdd": lambda: super(ArmModel, self).inverse_dynamics(q, zero, qdd),
-            "f_ext": lambda: super(ArmModel, self).inverse_dynamics(q, zero, zero, f_ext),
-        }
-        culprits = [n for n, run in alone.items() if not np.isfinite(run()).all()]
-        raise ValueError(_overflow("inverse_dynamics", culprits or ["qd, qdd and f_ext together"]))
-
-    def jacobian_dot_qdot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2] for q, qd (dof,) [rad, rad/s].
-
-        Raises ValueError naming qd if it overflows (a non-finite result).
-        """
-        out = super().jacobian_dot_qdot(q, qd)
-        if not np.isfinite(out).all():
-            raise ValueError(_overflow("jacobian_dot_qdot", ["qd"]))
-        return out
 
     def save(self, path: str | os.PathLike) -> None:
         """Writes the arm as a text file that C++ programs load (``telesar/model_io.hpp``)."""
