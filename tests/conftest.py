@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import telesar
 
-import telesar  # noqa: E402
-
-from arm_factory import random_arm_xml  # noqa: E402
+from arm_factory import random_arm_xml  # tests/ is on pythonpath (pyproject.toml)
 
 RANDOM_SEEDS = range(24)
 MODEL_CASES = ["telesar_arm"] + [f"random_{seed}" for seed in RANDOM_SEEDS]

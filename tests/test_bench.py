@@ -72,6 +72,7 @@ def test_cpp_program_refuses_bad_arguments(arm_file, tmp_path):
         assert run.returncode == 2 and "telesar_bench:" in run.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not HAS_PIN or shutil.which("g++") is None, reason="needs pin and g++")
 def test_pinocchio_cpp_reference_gives_our_torques(arm_file):
     report = native.run_program(native.pinocchio_program(), arm_file, repeat=10000)
@@ -89,6 +90,7 @@ def test_verdicts_compare_with_the_targets():
     assert rows["sim_real_time_factor_fig7"] == rows["sim_real_time_factor_elbow"] == "n/a"
 
 
+@pytest.mark.slow
 def test_bench_command_writes_the_documented_json(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--no-pinocchio", "--json", str(out)]) == 0
@@ -125,6 +127,7 @@ def test_bench_command_writes_the_documented_json(tmp_path, capsys):
     assert "tick_cpp_ns_median" in table and "machine:" in table
 
 
+@pytest.mark.slow
 def test_bench_without_the_cpp_program_reports_why(monkeypatch, tmp_path):
     monkeypatch.setattr(native, "PROGRAM", tmp_path / "missing" / "telesar_bench")
     result = suite.run(quick=True, pinocchio=False, log=lambda _: None)

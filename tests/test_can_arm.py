@@ -405,6 +405,7 @@ def test_blackouts(rig, blackout, stops):
         assert "feedback_stale" in supervisor.latched
 
 
+@pytest.mark.slow
 def test_fig5_push_through_can_matches_the_direct_run_and_repeats_bit_for_bit():
     from telesar.experiments.fig5 import run_case
 
@@ -420,6 +421,7 @@ def test_fig5_push_through_can_matches_the_direct_run_and_repeats_bit_for_bit():
     assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01
 
 
+@pytest.mark.slow
 def test_fig7_master_slave_through_can_matches_the_direct_run():
     from telesar.teleop.operator import scripted
     from telesar.teleop.session import run

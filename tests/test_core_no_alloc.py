@@ -20,6 +20,7 @@ def _eigen_include() -> Path:
     return Path(prefix) / "include" / "eigen3"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
 def test_tick_does_not_allocate_and_fails_safe(tmp_path):
     exe = tmp_path / "no_alloc"

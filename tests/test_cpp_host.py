@@ -252,6 +252,7 @@ def test_tick_does_not_allocate():
     assert "allocations=0" in run.stdout
 
 
+@pytest.mark.slow
 def test_fig5_push_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
     from telesar.experiments.fig5 import run_case
 
@@ -267,6 +268,7 @@ def test_fig5_push_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again
     assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01
 
 
+@pytest.mark.slow
 def test_fig7_teleop_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
     from telesar.experiments.teleop import VARIANTS
     from telesar.teleop.operator import scripted

@@ -165,6 +165,7 @@ def _run(tmp_path, mode: str, fault: str, host: str):
     return np.array(path), states, seen["rig"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", list(FAULTS))
 @pytest.mark.parametrize("mode", ["gravity", "impedance", "teleop"])
 @pytest.mark.parametrize("host", ["cpp", "python"])

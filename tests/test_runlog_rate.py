@@ -25,8 +25,9 @@ def test_log_round_trip(tmp_path):
     np.testing.assert_allclose(data.tau0, -np.arange(250))
     with pytest.raises(ValueError, match="start with 't'"):
         RunLog(tmp_path / "x.csv", ["q", "t"])
-    with pytest.raises(ValueError, match="needs 3 values"):
-        RunLog(tmp_path / "y.csv", ["t", "a", "b"]).append(0.0)
+    with RunLog(tmp_path / "y.csv", ["t", "a", "b"]) as short:
+        with pytest.raises(ValueError, match="needs 3 values"):
+            short.append(0.0)
 
 
 def test_log_survives_the_process_being_killed(tmp_path):

@@ -29,6 +29,7 @@ def _run(runs, profile, variant):
     return next(r for r in runs if r["profile"] == profile and r["variant"] == variant)
 
 
+@pytest.mark.slow
 def test_everything_is_written(reproduced):
     out, fig7, elbow = reproduced
     for name in ("fig5.png", "fig7.png", "elbow.png", "summary.md", "fig5_metrics.json"):
@@ -57,6 +58,7 @@ def test_everything_is_written(reproduced):
     assert "strip_elbow.png" in summary or "rendering unavailable" in summary
 
 
+@pytest.mark.slow
 def test_fig7_tracking_beats_half_the_papers_error(reproduced):
     _, fig7, _ = reproduced
     ours = _run(fig7, "realistic", "ours")
@@ -69,6 +71,7 @@ def test_fig7_tracking_beats_half_the_papers_error(reproduced):
     assert paper["max_error_m"] > 2 * ours["max_error_m"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("profile", ["ideal", "realistic"])
 def test_slave_follows_the_operators_elbow(reproduced, profile):
     _, _, elbow = reproduced
@@ -208,6 +211,7 @@ int main(int, char** argv) {
 """
 
 
+@pytest.mark.slow
 def test_teleop_tick_does_not_allocate(tmp_path):
     import shutil
     import subprocess

@@ -113,11 +113,9 @@ def run(args: argparse.Namespace, drill=None) -> int:
     # Everything slow happens before the drives are enabled: once they are, their watchdogs
     # quick-stop them if the host's RPDOs or heartbeat stop for more than a few cycles.
     teleop = args.hw_command == "teleop"
-    receiver, sender = _master_stream(args) if teleop else (None, None)
     pieces = _teleop_pieces() if teleop else None
     with contextlib.ExitStack() as stack:
-        if receiver is not None:
-            stack.callback(receiver.close)
+        receiver, sender = _master_stream(args, stack) if teleop else (None, None)
         try:
             arm, _plant, rig, fds = stack.enter_context(
                 open_arm(
@@ -196,17 +194,20 @@ def _other_cpu(args) -> int:
     return 0 if args.cpu != 0 else 1
 
 
-def _master_stream(args):
-    """The UDP receiver; with --sim, a sender playing the scripted operator (Fig. 7) too."""
+def _master_stream(args, stack: contextlib.ExitStack):
+    """The UDP receiver; with --sim, a sender playing the scripted operator (Fig. 7) too.
+    Both sockets are closed by ``stack``."""
     from telesar.hw.master_stream import MasterReceiver, MasterSender
 
     receiver = MasterReceiver((args.bind, args.port), stale_after=0.1)
+    stack.callback(receiver.close)
     if not args.sim:
         return receiver, None
     from telesar.teleop.operator import operator_geometry, scripted
 
     motion, geometry = scripted("fig7"), operator_geometry()
     out = MasterSender(receiver.address)
+    stack.callback(out.close)
     # Stamped with the run's time t [s] (simulated in lockstep): the speed check's clock.
     return receiver, lambda t: out.send(
         geometry.hand.tool_pose(motion.at(t)), np.array([0, 0, 9.81]), timestamp=t
