@@ -68,6 +68,7 @@ def checks_run(tmp_path_factory) -> subprocess.CompletedProcess:
     return subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
 
 
+@pytest.mark.slow
 @needs_compiler
 def test_free_functions_refuse_wrong_sizes_with_a_clear_message(checks_run):
     assert checks_run.returncode == 0, checks_run.stdout + checks_run.stderr
@@ -96,6 +97,7 @@ def test_free_functions_refuse_wrong_sizes_with_a_clear_message(checks_run):
         assert message in caught
 
 
+@pytest.mark.slow
 @needs_compiler
 def test_step_and_check_fail_safe_on_wrong_sizes_and_nan_without_allocating(checks_run):
     out = checks_run.stdout
