@@ -82,7 +82,9 @@ inline double clock_overhead_ns() {
 class Suite {
  public:
   Suite(long warmup, long repeat, double overhead_ns)
-      : warmup_(warmup), per_round_(repeat / kRounds), overhead_ns_(overhead_ns),
+      : warmup_(warmup),
+        per_round_(repeat / kRounds),
+        overhead_ns_(overhead_ns),
         samples_(static_cast<size_t>(per_round_)) {}
 
   // f(k) is one call; k counts the calls of this case.

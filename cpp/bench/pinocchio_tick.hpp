@@ -26,9 +26,7 @@
 namespace telesar_bench {
 
 inline pinocchio::SE3 se3(const telesar::Pose& X) { return pinocchio::SE3(X.R, X.p); }
-inline pinocchio::SE3 shift(const telesar::Vector3d& p) {
-  return pinocchio::SE3(telesar::Matrix3d::Identity(), p);
-}
+inline pinocchio::SE3 shift(const telesar::Vector3d& p) { return pinocchio::SE3(telesar::Matrix3d::Identity(), p); }
 
 // The arm as a Pinocchio model with a frame "tool".
 inline pinocchio::Model to_pinocchio(const telesar::ArmModel& arm) {
@@ -58,18 +56,25 @@ inline pinocchio::Model to_pinocchio(const telesar::ArmModel& arm) {
 class PinocchioTick {
  public:
   PinocchioTick(const telesar::ArmModel& arm, int pd_joint)
-      : arm_(arm), model_(to_pinocchio(arm)), data_(model_), pd_joint_(pd_joint),
-        tool_(model_.getFrameId("tool")), tool_joint_(model_.frames[tool_].parentJoint),
+      : arm_(arm),
+        model_(to_pinocchio(arm)),
+        data_(model_),
+        pd_joint_(pd_joint),
+        tool_(model_.getFrameId("tool")),
+        tool_joint_(model_.frames[tool_].parentJoint),
         fext_(model_.joints.size(), pinocchio::Force::Zero()),
-        q_(arm.dof()), qdd_(arm.dof()), zero_(Eigen::VectorXd::Zero(arm.dof())), J_(6, arm.dof()), J6_(6, 6) {
+        q_(arm.dof()),
+        qdd_(arm.dof()),
+        zero_(Eigen::VectorXd::Zero(arm.dof())),
+        J_(6, arm.dof()),
+        J6_(6, 6) {
     for (int i = 0; i < arm.dof(); ++i) q_ref_.push_back(arm.link(i).q_ref);
     J_.setZero();
   }
 
   // tau [N m] before the torque limits, for the controller's gains and PD.
-  const Eigen::VectorXd& tau(const telesar::VectorXq& q, const telesar::VectorXq& qd,
-                             const telesar::Vector6d& F_ext_WT, const telesar::ImpedanceTarget& target,
-                             const telesar::ImpedanceController& gains) {
+  const Eigen::VectorXd& tau(const telesar::VectorXq& q, const telesar::VectorXq& qd, const telesar::Vector6d& F_ext_WT,
+                             const telesar::ImpedanceTarget& target, const telesar::ImpedanceController& gains) {
     using telesar::Vector3d;
     const int n = arm_.dof();
     for (int i = 0; i < n; ++i) q_[i] = q[i] - q_ref_[static_cast<size_t>(i)];
@@ -78,8 +83,8 @@ class PinocchioTick {
     pinocchio::computeJointJacobians(model_, data_);
     pinocchio::updateFramePlacement(model_, data_, tool_);
     pinocchio::getFrameJacobian(model_, data_, tool_, pinocchio::LOCAL_WORLD_ALIGNED, J_);
-    const pinocchio::Motion a = pinocchio::getFrameClassicalAcceleration(model_, data_, tool_,
-                                                                         pinocchio::LOCAL_WORLD_ALIGNED);
+    const pinocchio::Motion a =
+        pinocchio::getFrameClassicalAcceleration(model_, data_, tool_, pinocchio::LOCAL_WORLD_ALIGNED);
     const pinocchio::SE3& X = data_.oMf[tool_];
     // The impedance law (eq. 2) for xdd*.
     const telesar::ImpedanceGains& g = gains.gains();
@@ -87,8 +92,8 @@ class PinocchioTick {
     const Vector3d e_p = X.translation() - target.X_WT0.p;
     const Vector3d e_r = pinocchio::log3(X.rotation() * target.X_WT0.R.transpose());
     telesar::Vector6d b;
-    b.head<3>() = target.A_WT0.head<3>() +
-                  g.Md.inverse() * (F_ext_WT.head<3>() - g.Bd * V.head<3>() - g.Kd * e_p) - a.linear();
+    b.head<3>() =
+        target.A_WT0.head<3>() + g.Md.inverse() * (F_ext_WT.head<3>() - g.Bd * V.head<3>() - g.Kd * e_p) - a.linear();
     b.tail<3>() = target.A_WT0.tail<3>() +
                   g.Md_rot.inverse() * (F_ext_WT.tail<3>() - g.Bd_rot * V.tail<3>() - g.Kd_rot * e_r) - a.angular();
     // The PD joint leaves J; solve the 6 x 6 system for the others.

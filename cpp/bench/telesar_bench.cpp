@@ -110,18 +110,17 @@ void print_json(const Options& o, const ArmModel& model, double overhead, const 
         "    \"%s\": {\"median_ns\": %.2f, \"p999_ns\": %.2f, \"p999_worst_round_ns\": %.2f, "
         "\"mean_ns\": %.2f, \"min_ns\": %.2f, \"calls\": %ld, \"allocations_per_call\": %.6g}%s\n",
         s.name.c_str(), s.median_ns, s.p999_ns, s.p999_worst_round_ns, s.mean_ns, s.min_ns, s.calls,
-        s.allocations_per_call,
-        i + 1 < all.size() ? "," : "");
+        s.allocations_per_call, i + 1 < all.size() ? "," : "");
   }
   std::printf("  }\n}\n");
 }
 
 void print_table(const Options& o, const ArmModel& model, double overhead, const std::vector<Stats>& all) {
-  std::printf("%s: %d dof, %ld calls per case in %d rounds, the round with the lowest p99.9 shown\n"
-              "(clock overhead %.1f ns subtracted)\n",
-              o.model.c_str(), model.dof(), o.repeat, telesar_bench::kRounds, overhead);
-  std::printf("%-26s %10s %10s %12s %10s %7s\n", "case", "median ns", "p99.9 ns", "worst p99.9", "mean ns",
-              "allocs");
+  std::printf(
+      "%s: %d dof, %ld calls per case in %d rounds, the round with the lowest p99.9 shown\n"
+      "(clock overhead %.1f ns subtracted)\n",
+      o.model.c_str(), model.dof(), o.repeat, telesar_bench::kRounds, overhead);
+  std::printf("%-26s %10s %10s %12s %10s %7s\n", "case", "median ns", "p99.9 ns", "worst p99.9", "mean ns", "allocs");
   for (const Stats& s : all)
     std::printf("%-26s %10.1f %10.1f %12.1f %10.1f %7.3g\n", s.name.c_str(), s.median_ns, s.p999_ns,
                 s.p999_worst_round_ns, s.mean_ns, s.allocations_per_call);
@@ -197,9 +196,7 @@ int main(int argc, char** argv) {
       rnea(model, data, s.q, s.qd, s.qdd, s.F_ext_WT);
       sink = data.tau[0];
     });
-    run("damped_solve_6x6", [&](long k) {
-      sink = inverse.solve(at(k).J6, at(k).F_ext_WT)[0];
-    });
+    run("damped_solve_6x6", [&](long k) { sink = inverse.solve(at(k).J6, at(k).F_ext_WT)[0]; });
     run("mass_matrix", [&](long k) {
       crba(model, data, at(k).q);
       sink = data.M(0, 0);

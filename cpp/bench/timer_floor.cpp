@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   std::printf(
       "{\"wakeup_us_p50\": %.3f, \"wakeup_us_p99\": %.3f, \"wakeup_us_p999\": %.3f, \"wakeup_us_max\": %.3f, "
       "\"late_ticks\": %ld, \"ticks\": %ld, \"sched_fifo\": \"%s\", \"affinity\": \"%s\", \"mlockall\": \"%s\"}\n",
-      percentile(wakeup_us, 0.5), percentile(wakeup_us, 0.99), percentile(wakeup_us, 0.999), max_us, late, ticks,
-      fifo, pinned, locked);
+      percentile(wakeup_us, 0.5), percentile(wakeup_us, 0.99), percentile(wakeup_us, 0.999), max_us, late, ticks, fifo,
+      pinned, locked);
   return 0;
 }

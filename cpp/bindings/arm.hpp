@@ -16,9 +16,7 @@ struct Arm {
   ArmModel model;
   ArmData data;
   Arm(std::vector<Link> links, int tool_link, const py::handle& X_BT, const py::handle& gravity)
-      : model(std::move(links), tool_link, pose(X_BT, "X_BT"),
-              vector<Vector3d>(gravity, 3, "gravity")),
-        data(model) {}
+      : model(std::move(links), tool_link, pose(X_BT, "X_BT"), vector<Vector3d>(gravity, 3, "gravity")), data(model) {}
 
   VectorXq q(const py::handle& obj, const char* name = "q") const { return vector<VectorXq>(obj, model.dof(), name); }
 

@@ -99,7 +99,8 @@ void bind_impedance(py::module_& m) {
       .value("JOINT_PD", Redundancy::kJointPd)
       .value("PSEUDO_INVERSE", Redundancy::kPseudoInverse)
       .def(py::init([](int value) {
-             if (value != static_cast<int>(Redundancy::kJointPd) && value != static_cast<int>(Redundancy::kPseudoInverse))
+             if (value != static_cast<int>(Redundancy::kJointPd) &&
+                 value != static_cast<int>(Redundancy::kPseudoInverse))
                throw py::value_error("Redundancy value must be 0 (JOINT_PD) or 1 (PSEUDO_INVERSE), got " +
                                      std::to_string(value));
              return static_cast<Redundancy>(value);
@@ -115,7 +116,8 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("twist", [](const ImpedanceStep& s) { return cv::to_numpy(s.V_WT); })
       .def_property_readonly("f_ext", [](const ImpedanceStep& s) { return cv::to_numpy(s.F_ext_WT); })
       .def_property_readonly("tau_disturbance", [](const ImpedanceStep& s) { return cv::to_numpy(s.tau_disturbance); })
-      .def_property_readonly("saturated", [](const ImpedanceStep& s) { return saturated(s, static_cast<int>(s.tau.size())); })
+      .def_property_readonly("saturated",
+                             [](const ImpedanceStep& s) { return saturated(s, static_cast<int>(s.tau.size())); })
       .def_readonly("sigma_min", &ImpedanceStep::sigma_min)
       .def_readonly("damping", &ImpedanceStep::damping)
       .def_readonly("finite", &ImpedanceStep::finite);
@@ -155,8 +157,8 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("joint", &ImpedanceController::joint)
       .def_property_readonly("singular_threshold", [](const ImpedanceController& c) { return c.inverse().threshold(); })
       .def_property_readonly("max_damping", [](const ImpedanceController& c) { return c.inverse().max_damping(); })
-      .def("set_disturbance_observer", &ImpedanceController::set_disturbance_observer, py::arg("gain"),
-           py::arg("dt"), py::arg("torque_delay") = 0,
+      .def("set_disturbance_observer", &ImpedanceController::set_disturbance_observer, py::arg("gain"), py::arg("dt"),
+           py::arg("torque_delay") = 0,
            "Compensate friction and model errors with a momentum observer of bandwidth gain [1/s];\n"
            "dt [s]: control period; torque_delay: ticks by which readings lag the torque sent.")
       .def(
@@ -187,7 +189,8 @@ void bind_impedance(py::module_& m) {
           "step_from_sensor",
           [](ImpedanceController& c, const py::handle& q, const py::handle& qd, const py::handle& wrench_S,
              const py::handle& x0, const py::handle& xd0, const py::handle& xdd0, double q_joint0, double qd_joint0) {
-            if (!c.has_wrist_sensor()) throw py::value_error("the controller has no wrist sensor: call set_wrist_sensor");
+            if (!c.has_wrist_sensor())
+              throw py::value_error("the controller has no wrist sensor: call set_wrist_sensor");
             const int n = c.model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q"), qdv = cv::vector<VectorXq>(qd, n, "qd");
             const Vector6d w = cv::vector<Vector6d>(wrench_S, 6, "wrench_S");

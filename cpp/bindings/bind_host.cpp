@@ -44,8 +44,9 @@ HostConfig host_config(const std::vector<std::pair<int, bool>>& ports, const std
   for (const auto& [port, node, rad, rad_s, nm, zero] : drives) c.drives.push_back({port, node, rad, rad_s, nm, zero});
   if (ft) {
     const auto& [port, force_id, torque_id, force_scale, torque_scale, big] = *ft;
-    c.ft = {port, static_cast<std::uint32_t>(force_id), static_cast<std::uint32_t>(torque_id), force_scale,
-            torque_scale, big};
+    c.ft = {
+        port, static_cast<std::uint32_t>(force_id), static_cast<std::uint32_t>(torque_id), force_scale, torque_scale,
+        big};
   }
   c.host_node_id = host_node_id;
   c.heartbeat_every = heartbeat_every;
@@ -143,14 +144,18 @@ void bind_host(py::module_& m) {
            "zero_offset [rad])] in joint order; ft: (port, force_id, torque_id, N per count, N m per count,\n"
            "big_endian) or None; supervisor: its limits are used; controller: an ImpedanceController (copied,\n"
            "with a wrist sensor) or None for gravity compensation with sensor and damping [N m s/rad].")
-      .def("tick", [](PyHost& h) { h.host->tick(); }, py::call_guard<py::gil_scoped_release>(),
-           "One cycle now (lockstep; the GIL is released). RuntimeError while the thread runs.")
-      .def("start", [](PyHost& h, double rate_hz, int priority, int cpu, bool lock_memory) {
-             h.host->start(rate_hz, priority, cpu, lock_memory);
-           },
-           py::arg("rate_hz"), py::arg("priority") = 0, py::arg("cpu") = -1, py::arg("lock_memory") = false,
-           py::call_guard<py::gil_scoped_release>())
-      .def("stop", [](PyHost& h) { h.host->stop(); }, py::call_guard<py::gil_scoped_release>())
+      .def(
+          "tick", [](PyHost& h) { h.host->tick(); }, py::call_guard<py::gil_scoped_release>(),
+          "One cycle now (lockstep; the GIL is released). RuntimeError while the thread runs.")
+      .def(
+          "start",
+          [](PyHost& h, double rate_hz, int priority, int cpu, bool lock_memory) {
+            h.host->start(rate_hz, priority, cpu, lock_memory);
+          },
+          py::arg("rate_hz"), py::arg("priority") = 0, py::arg("cpu") = -1, py::arg("lock_memory") = false,
+          py::call_guard<py::gil_scoped_release>())
+      .def(
+          "stop", [](PyHost& h) { h.host->stop(); }, py::call_guard<py::gil_scoped_release>())
       .def(
           "enable_teleop",
           [](PyHost& h, int udp_fd, double stale_after, double grace, const py::handle& X_world_master,
@@ -183,16 +188,17 @@ void bind_host(py::module_& m) {
           py::arg("limits") = py::dict(),
           "Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking socket)\n"
           "and sets the target through the C++ teleop tick (impedance control only).")
-      .def_property_readonly("master", [](const PyHost& h) -> py::object {
-        const telesar::host::HostTeleop* t = h.host->teleop();
-        if (!t) return py::none();
-        not_running(h, "master");
-        py::dict d;
-        d["accepted"] = t->master().accepted();
-        d["resyncs"] = t->master().resyncs();
-        d["rejected"] = master_rejected(t->master());
-        return std::move(d);
-      })
+      .def_property_readonly("master",
+                             [](const PyHost& h) -> py::object {
+                               const telesar::host::HostTeleop* t = h.host->teleop();
+                               if (!t) return py::none();
+                               not_running(h, "master");
+                               py::dict d;
+                               d["accepted"] = t->master().accepted();
+                               d["resyncs"] = t->master().resyncs();
+                               d["rejected"] = master_rejected(t->master());
+                               return std::move(d);
+                             })
       .def(
           "set_reference",
           [](PyHost& h, const py::handle& tau) {
@@ -221,9 +227,8 @@ void bind_host(py::module_& m) {
             }
             if (!xd0.is_none()) c.target.V_WT0 = cv::vector<Vector6d>(xd0, 6, "xd0");
             if (!xdd0.is_none()) c.target.A_WT0 = cv::vector<Vector6d>(xdd0, 6, "xdd0");
-            for (const auto& [value, field, name] :
-                 {std::make_tuple(&q_joint0, &c.target.q_joint0, "q_joint0"),
-                  std::make_tuple(&qd_joint0, &c.target.qd_joint0, "qd_joint0")}) {
+            for (const auto& [value, field, name] : {std::make_tuple(&q_joint0, &c.target.q_joint0, "q_joint0"),
+                                                     std::make_tuple(&qd_joint0, &c.target.qd_joint0, "qd_joint0")}) {
               if (value->is_none()) continue;
               const double v = value->cast<double>();
               if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite");
@@ -257,8 +262,9 @@ void bind_host(py::module_& m) {
           "Posts to the loop (applied at the next tick): target pose x0 (4, 4), twist xd0 (6,) [m/s; rad/s],\n"
           "acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},\n"
           "stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.")
-      .def("pop_records", [](PyHost& h) { return pop_records(*h.host); },
-           "Every record since the last call, as columns {name: array}.")
+      .def(
+          "pop_records", [](PyHost& h) { return pop_records(*h.host); },
+          "Every record since the last call, as columns {name: array}.")
       .def("stats",
            [](const PyHost& h) {
              const telesar::host::HostStats s = h.host->stats();
@@ -270,25 +276,24 @@ void bind_host(py::module_& m) {
              d["max_work"] = s.max_work, d["max_lateness"] = s.max_lateness;
              return d;
            })
-      .def_property_readonly("realtime",
-                             [](const PyHost& h) {
-                               const telesar::host::RealtimeReport& r = h.host->realtime();
-                               auto item = [](bool asked, bool granted, const std::string& error, py::object value) {
-                                 py::dict d;
-                                 d["asked"] = asked, d["granted"] = granted, d["value"] = value;
-                                 d["error"] = error.empty() ? py::object(py::none()) : py::object(py::str(error));
-                                 return d;
-                               };
-                               py::dict d;
-                               d["priority"] = item(r.priority > 0, r.priority_granted, r.priority_error,
-                                                    py::int_(r.priority));
-                               d["cpu"] = item(r.cpu >= 0, r.cpu_granted, r.cpu_error, py::int_(r.cpu));
-                               d["lock_memory"] = item(r.lock_memory, r.lock_granted, r.lock_error,
-                                                       py::bool_(r.lock_memory));
-                               return d;
-                             },
-                             "What the last start() asked and got: {priority|cpu|lock_memory: {asked, granted,\n"
-                             "value, error}}.")
+      .def_property_readonly(
+          "realtime",
+          [](const PyHost& h) {
+            const telesar::host::RealtimeReport& r = h.host->realtime();
+            auto item = [](bool asked, bool granted, const std::string& error, py::object value) {
+              py::dict d;
+              d["asked"] = asked, d["granted"] = granted, d["value"] = value;
+              d["error"] = error.empty() ? py::object(py::none()) : py::object(py::str(error));
+              return d;
+            };
+            py::dict d;
+            d["priority"] = item(r.priority > 0, r.priority_granted, r.priority_error, py::int_(r.priority));
+            d["cpu"] = item(r.cpu >= 0, r.cpu_granted, r.cpu_error, py::int_(r.cpu));
+            d["lock_memory"] = item(r.lock_memory, r.lock_granted, r.lock_error, py::bool_(r.lock_memory));
+            return d;
+          },
+          "What the last start() asked and got: {priority|cpu|lock_memory: {asked, granted,\n"
+          "value, error}}.")
       .def_property_readonly("state",
                              [](const PyHost& h) {
                                not_running(h, "state");
@@ -304,24 +309,26 @@ void bind_host(py::module_& m) {
                                return h.host->supervisor().latched();
                              })
       .def_property_readonly("braked", [](const PyHost& h) { return h.host->braked(); })
-      .def("monitor_only", [](PyHost& h) { h.host->monitor_only(); },
-           "Every cycle keeps the drives switched on (controlword 0x0007, zero torque, brakes\n"
-           "closed) while the host reads them (telesar hw check). Not while running; no way back.")
+      .def(
+          "monitor_only", [](PyHost& h) { h.host->monitor_only(); },
+          "Every cycle keeps the drives switched on (controlword 0x0007, zero torque, brakes\n"
+          "closed) while the host reads them (telesar hw check). Not while running; no way back.")
       .def_property_readonly("monitoring", [](const PyHost& h) { return h.host->monitoring(); })
       .def_property_readonly("cycle", [](const PyHost& h) { return h.host->cycle(); })
-      .def("drives",
-           [](const PyHost& h) {
-             not_running(h, "drives");
-             py::list out;
-             for (int i = 0; i < h.host->dof(); ++i) {
-               py::dict d;
-               d["statusword"] = h.host->statusword(i), d["nmt"] = h.host->nmt_state(i);
-               d["emergency"] = h.host->emergency(i), d["emergency_code"] = h.host->emergency_code(i);
-               out.append(d);
-             }
-             return out;
-           },
-           "Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.");
+      .def(
+          "drives",
+          [](const PyHost& h) {
+            not_running(h, "drives");
+            py::list out;
+            for (int i = 0; i < h.host->dof(); ++i) {
+              py::dict d;
+              d["statusword"] = h.host->statusword(i), d["nmt"] = h.host->nmt_state(i);
+              d["emergency"] = h.host->emergency(i), d["emergency_code"] = h.host->emergency_code(i);
+              out.append(d);
+            }
+            return out;
+          },
+          "Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.");
 
   m.def("open_socketcan", &telesar::host::open_socketcan, py::arg("ifname"), py::arg("fd_frames") = false,
         "A raw SocketCAN socket bound to ifname (non-blocking, error frames on); returns the fd.\n"

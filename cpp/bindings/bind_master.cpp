@@ -43,8 +43,7 @@ void bind_master(py::module_& m) {
       "One 104-byte packet: position (3,) [m], quaternion (4,) (w, x, y, z), elbow_accel (3,) [m/s^2].");
 
   py::class_<MasterReceiver>(m, "MasterReceiver", "Decodes and checks the master's UDP packets (no socket).")
-      .def(py::init([](double workspace_radius, double max_jump, double max_speed, int resync_after,
-                       int max_per_poll) {
+      .def(py::init([](double workspace_radius, double max_jump, double max_speed, int resync_after, int max_per_poll) {
              MasterLimits l;
              l.workspace_radius = workspace_radius;
              l.max_jump = max_jump;

@@ -23,14 +23,22 @@ using telesar::VectorXq;
 namespace {
 
 const std::vector<std::pair<const char*, std::uint32_t>> kFaultNames = {
-    {"non_finite_input", telesar::kNonFiniteInput},   {"non_finite_torque", telesar::kNonFiniteTorque},
-    {"position_limit", telesar::kPositionLimit},      {"velocity_limit", telesar::kVelocityLimit},
-    {"force_transient", telesar::kForceTransient},    {"force_quasi_static", telesar::kForceQuasiStatic},
-    {"heartbeat_lost", telesar::kHeartbeatLost},      {"emergency", telesar::kEmergency},
-    {"drive_fault", telesar::kDriveFault},            {"feedback_stale", telesar::kFeedbackStale},
-    {"master_stale", telesar::kMasterStale},          {"overrun", telesar::kOverrun},
-    {"ft_stale", telesar::kSensorStale},              {"node_state", telesar::kNodeState},
-    {"stop_requested", telesar::kStopRequested},      {"torque_clamped", telesar::kTorqueClamped},
+    {"non_finite_input", telesar::kNonFiniteInput},
+    {"non_finite_torque", telesar::kNonFiniteTorque},
+    {"position_limit", telesar::kPositionLimit},
+    {"velocity_limit", telesar::kVelocityLimit},
+    {"force_transient", telesar::kForceTransient},
+    {"force_quasi_static", telesar::kForceQuasiStatic},
+    {"heartbeat_lost", telesar::kHeartbeatLost},
+    {"emergency", telesar::kEmergency},
+    {"drive_fault", telesar::kDriveFault},
+    {"feedback_stale", telesar::kFeedbackStale},
+    {"master_stale", telesar::kMasterStale},
+    {"overrun", telesar::kOverrun},
+    {"ft_stale", telesar::kSensorStale},
+    {"node_state", telesar::kNodeState},
+    {"stop_requested", telesar::kStopRequested},
+    {"torque_clamped", telesar::kTorqueClamped},
     {"torque_rate_limited", telesar::kTorqueRateLimited},
 };
 
@@ -105,14 +113,15 @@ std::string limits_doc() {
   auto g = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
   return "The safety supervisor's limits; SafetyLimits(arm): the defaults for that arm.\n"
          "Per joint (dof,) arrays: q_min, q_max [rad] (default: the model's joint limits; may only\n"
-         "narrow them), qd_max [rad/s] (" + g(telesar::kDefaultQdMax) + "), stop_damping [N m s/rad] (" +
-         g(telesar::kDefaultStopDamping) + ").\n"
-         "torque_rate_max [N m/s] (" + g(d.torque_rate_max) + "), force_transient [N] (" + g(d.force_transient) +
-         "),\nforce_quasi_static [N] (" + g(d.force_quasi_static) + ") for quasi_static_time [s] (" +
-         g(d.quasi_static_time) + "),\nstale_time [s] (" + g(d.stale_time) + ": drive feedback), ft_stale_time [s] (" +
-         g(d.ft_stale_time) + ": wrist F/T frames),\nstop_time [s] (" + g(d.stop_time) +
-         ": the controlled stop), overrun_time [s] (" + g(d.overrun_time) +
-         ": the loops' overrun\nthreshold). Validated when a SafetySupervisor is built from them.";
+         "narrow them), qd_max [rad/s] (" +
+         g(telesar::kDefaultQdMax) + "), stop_damping [N m s/rad] (" + g(telesar::kDefaultStopDamping) +
+         ").\n"
+         "torque_rate_max [N m/s] (" +
+         g(d.torque_rate_max) + "), force_transient [N] (" + g(d.force_transient) + "),\nforce_quasi_static [N] (" +
+         g(d.force_quasi_static) + ") for quasi_static_time [s] (" + g(d.quasi_static_time) + "),\nstale_time [s] (" +
+         g(d.stale_time) + ": drive feedback), ft_stale_time [s] (" + g(d.ft_stale_time) +
+         ": wrist F/T frames),\nstop_time [s] (" + g(d.stop_time) + ": the controlled stop), overrun_time [s] (" +
+         g(d.overrun_time) + ": the loops' overrun\nthreshold). Validated when a SafetySupervisor is built from them.";
 }
 
 }  // namespace
@@ -124,8 +133,9 @@ void bind_safety(py::module_& m) {
 
   static const std::string doc = limits_doc();
   py::class_<Limits> limits(m, "SafetyLimits", doc.c_str());
-  limits.def(py::init([](const Arm& arm) { return Limits{telesar::default_safety_limits(arm.model), arm.model.dof()}; }),
-             py::arg("arm"));
+  limits.def(
+      py::init([](const Arm& arm) { return Limits{telesar::default_safety_limits(arm.model), arm.model.dof()}; }),
+      py::arg("arm"));
   for (const auto& [field, member] : kVectorFields)
     limits.def_property(
         field, [member = member](const Limits& l) { return cv::to_numpy(l.limits.*member); },
@@ -134,13 +144,12 @@ void bind_safety(py::module_& m) {
     limits.def_property(
         field, [member = member](const Limits& l) { return l.limits.*member; },
         [field = field, member = member](Limits& l, const py::handle& v) { l.limits.*member = cv::scalar(v, field); });
-  limits.def_readonly("dof", &Limits::dof, "Number of joints the limits are for.")
-      .def("__repr__", [](const Limits& l) {
-        std::string s = "SafetyLimits(dof=" + std::to_string(l.dof);
-        for (const auto& [field, member] : kScalarFields)
-          s += std::string(", ") + field + "=" + py::repr(py::float_(l.limits.*member)).cast<std::string>();
-        return s + ")";
-      });
+  limits.def_readonly("dof", &Limits::dof, "Number of joints the limits are for.").def("__repr__", [](const Limits& l) {
+    std::string s = "SafetyLimits(dof=" + std::to_string(l.dof);
+    for (const auto& [field, member] : kScalarFields)
+      s += std::string(", ") + field + "=" + py::repr(py::float_(l.limits.*member)).cast<std::string>();
+    return s + ")";
+  });
 
   py::class_<SafetySupervisor>(m, "SafetySupervisor",
                                "Last stage of the tick: faults latch a controlled stop, then disable.\n"
@@ -176,13 +185,12 @@ void bind_safety(py::module_& m) {
                if (value) set_scalar(l, name, *value);
              return SafetySupervisor(arm.model, l.limits, dt);
            }),
-           py::arg("arm"), py::arg("dt"), py::arg("limits") = py::none(), py::kw_only(),
-           py::arg("qd_max") = py::none(), py::arg("q_min") = py::none(), py::arg("q_max") = py::none(),
-           py::arg("torque_rate_max") = py::none(), py::arg("force_transient") = py::none(),
-           py::arg("force_quasi_static") = py::none(), py::arg("quasi_static_time") = py::none(),
-           py::arg("stale_time") = py::none(), py::arg("ft_stale_time") = py::none(),
-           py::arg("stop_damping") = py::none(), py::arg("stop_time") = py::none(),
-           py::arg("overrun_time") = py::none(),
+           py::arg("arm"), py::arg("dt"), py::arg("limits") = py::none(), py::kw_only(), py::arg("qd_max") = py::none(),
+           py::arg("q_min") = py::none(), py::arg("q_max") = py::none(), py::arg("torque_rate_max") = py::none(),
+           py::arg("force_transient") = py::none(), py::arg("force_quasi_static") = py::none(),
+           py::arg("quasi_static_time") = py::none(), py::arg("stale_time") = py::none(),
+           py::arg("ft_stale_time") = py::none(), py::arg("stop_damping") = py::none(),
+           py::arg("stop_time") = py::none(), py::arg("overrun_time") = py::none(),
            "dt [s]: the control period. limits: a SafetyLimits (default: SafetyLimits(arm)); the\n"
            "keywords override its fields (units as in SafetyLimits). Invalid limits raise ValueError.")
       .def(

@@ -35,8 +35,7 @@ std::string type_name(const py::handle& obj) { return py::str(py::type::of(obj).
 // The buffer of obj, a float64 C-contiguous numpy array of exactly `size` entries (the caller keeps
 // obj alive): TypeError if obj is not one, ValueError if its size differs or it is read-only.
 double* buffer(const py::handle& obj, py::ssize_t size, const std::string& name, bool writeable = true) {
-  if (!py::isinstance<py::array>(obj))
-    throw py::type_error(name + " must be a numpy.ndarray, got " + type_name(obj));
+  if (!py::isinstance<py::array>(obj)) throw py::type_error(name + " must be a numpy.ndarray, got " + type_name(obj));
   py::array a = py::reinterpret_borrow<py::array>(obj);
   if (!a.dtype().is(py::dtype::of<double>()) || !(a.flags() & py::array::c_style))
     throw py::type_error(name + " must be a float64 C-contiguous array, got dtype " +
@@ -70,8 +69,8 @@ F function(const py::dict& table, const char* name) {
 // The rollout on mjData `data` of mjModel `model`, every argument checked: the function table and
 // the views come from the mujoco package itself (telesar.sim.rollout), never from the caller.
 std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::object& data, const py::handle& noise,
-                                            int substeps, int tool_site, int hand_body, int force_adr,
-                                            int torque_adr, SensorModel& sensors) {
+                                            int substeps, int tool_site, int hand_body, int force_adr, int torque_adr,
+                                            SensorModel& sensors) {
   check_mujoco(model, "MjModel", "model");
   check_mujoco(data, "MjData", "data");
   if (!data.attr("model").attr("_address").equal(model.attr("_address")))
@@ -82,9 +81,8 @@ std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::o
     throw py::value_error("model must have one hinge joint and one motor per dof (nq = nv = nu)");
   if (substeps < 1) throw py::value_error("substeps must be >= 1, got " + std::to_string(substeps));
   if (force_adr < 0 || torque_adr < 0 || force_adr + 3 > nsensor || torque_adr + 3 > nsensor)
-    throw py::value_error("force_adr and torque_adr must address 3 entries of sensordata (" +
-                          std::to_string(nsensor) + "), got " + std::to_string(force_adr) + " and " +
-                          std::to_string(torque_adr));
+    throw py::value_error("force_adr and torque_adr must address 3 entries of sensordata (" + std::to_string(nsensor) +
+                          "), got " + std::to_string(force_adr) + " and " + std::to_string(torque_adr));
   if (!py::isinstance<py::array>(noise) || py::reinterpret_borrow<py::array>(noise).ndim() != 2 ||
       py::reinterpret_borrow<py::array>(noise).shape(1) != 6 || py::reinterpret_borrow<py::array>(noise).shape(0) < 1)
     throw py::value_error("noise must be a numpy array of shape (ticks >= 1, 6)");
@@ -135,8 +133,7 @@ void bind_sim(py::module_& m) {
              return PushingHand(cv::vector<Vector3d>(axis, 3, "axis", true), cv::vector<Vector3d>(x0, 3, "x0", true),
                                 distance, speed, hold);
            }),
-           py::arg("axis"), py::arg("x0"), py::arg("distance") = 0.03, py::arg("speed") = 0.05,
-           py::arg("hold") = 1.0)
+           py::arg("axis"), py::arg("x0"), py::arg("distance") = 0.03, py::arg("speed") = 0.05, py::arg("hold") = 1.0)
       .def(
           "force",
           [](PushingHand& h, double t, const py::handle& p, const py::handle& v) {
@@ -193,9 +190,8 @@ void bind_sim(py::module_& m) {
   py::class_<MujocoRollout>(m, "_MujocoRollout",
                             "Private: the closed loop in C++ on one mjData (use telesar.sim.rollout).")
       .def(py::init(&make_rollout), py::arg("model"), py::arg("data"), py::arg("noise"), py::arg("substeps"),
-           py::arg("tool_site"), py::arg("hand_body"), py::arg("force_adr"), py::arg("torque_adr"),
-           py::arg("sensors"), py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(),
-           py::keep_alive<1, 10>())
+           py::arg("tool_site"), py::arg("hand_body"), py::arg("force_adr"), py::arg("torque_adr"), py::arg("sensors"),
+           py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(), py::keep_alive<1, 10>())
       .def_property_readonly("noise_used", [](const MujocoRollout& r) { return idle(r, "noise_used").noise_used(); })
       .def_property(
           "time", [](const MujocoRollout& r) { return idle(r, "time").time(); },
@@ -232,8 +228,8 @@ void bind_sim(py::module_& m) {
           py::arg("controller"), py::arg("x0"), py::arg("t_end"))
       .def(
           "push",
-          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& x0, PushingHand& hand,
-             double record, double timeout) {
+          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& x0, PushingHand& hand, double record,
+             double timeout) {
             telesar::ImpedanceTarget target;
             target.X_WT0 = cv::pose(x0, "x0");
             telesar::sim::PushRecord out;

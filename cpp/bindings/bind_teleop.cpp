@@ -92,7 +92,10 @@ void bind_geometry(py::module_& m) {
       .def_property_readonly("forearm_length", [](const Geometry& g) { return g.g.forearm_length(); })
       .def_property_readonly("wrist_in_hand", [](const Geometry& g) { return cv::to_numpy(g.g.wrist_in_hand()); })
       .def(
-          "wrist_from_hand", [](const Geometry& g, const py::handle& X) { return cv::to_numpy(g.g.wrist_from_hand(raw_pose(X, "X_hand"))); },
+          "wrist_from_hand",
+          [](const Geometry& g, const py::handle& X) {
+            return cv::to_numpy(g.g.wrist_from_hand(raw_pose(X, "X_hand")));
+          },
           py::arg("X_hand"), "(3,) [m] the wrist centre of a hand pose (4, 4).")
       .def(
           "points",
@@ -101,8 +104,9 @@ void bind_geometry(py::module_& m) {
             return py::make_tuple(cv::to_numpy(g.g.shoulder()), cv::to_numpy(g.d.E), cv::to_numpy(g.d.W));
           },
           py::arg("q"), "Shoulder, elbow and wrist centres (3,) [m] at q (dof,) [rad].")
-      .def("swivel", [](Geometry& g, const py::handle& q) { return swivel(g.g, g.d, g.q(q)); }, py::arg("q"),
-           "psi [rad] at q (dof,) [rad].")
+      .def(
+          "swivel", [](Geometry& g, const py::handle& q) { return swivel(g.g, g.d, g.q(q)); }, py::arg("q"),
+          "psi [rad] at q (dof,) [rad].")
       .def(
           "swivel_gradient",
           [](Geometry& g, const py::handle& q, double h) { return cv::to_numpy(swivel_gradient(g.g, g.d, g.q(q), h)); },
@@ -112,12 +116,12 @@ void bind_geometry(py::module_& m) {
           [](Geometry& g, const py::handle& X, double psi, const py::handle& q0, double tolerance, int iterations) {
             if (iterations < 0 || iterations > 100000) throw py::value_error("iterations must be in [0, 100000]");
             VectorXq q;
-            const bool ok = solve_swivel_ik(g.g, g.d, raw_pose(X, "X_target"), psi, g.q(q0, "q0"), q,
-                                            {tolerance, iterations});
+            const bool ok =
+                solve_swivel_ik(g.g, g.d, raw_pose(X, "X_target"), psi, g.q(q0, "q0"), q, {tolerance, iterations});
             return py::make_tuple(cv::to_numpy(q), ok);
           },
-          py::arg("X_target"), py::arg("psi"), py::arg("q0"), py::arg("tolerance") = 1e-10,
-          py::arg("iterations") = 30, "(q (dof,) [rad], converged): the hand at X_target (4, 4), swivel psi [rad].");
+          py::arg("X_target"), py::arg("psi"), py::arg("q0"), py::arg("tolerance") = 1e-10, py::arg("iterations") = 30,
+          "(q (dof,) [rad], converged): the hand at X_target (4, 4), swivel psi [rad].");
 }
 
 void bind_estimation(py::module_& m) {
@@ -163,7 +167,8 @@ void bind_estimation(py::module_& m) {
   py::class_<SwivelMapping, YawMapping>(m, "SwivelMapping", "The slave's swivel set to the operator's (IK, limits).")
       .def(py::init([](const Geometry& g, int joint, double margin, int bisections, int iterations, double tolerance) {
              SwivelMappingSettings s;
-             s.limit_margin = margin, s.bisections = bisections, s.ik.iterations = iterations, s.ik.tolerance = tolerance;
+             s.limit_margin = margin, s.bisections = bisections, s.ik.iterations = iterations,
+             s.ik.tolerance = tolerance;
              return SwivelMapping(g.g, joint, s);
            }),
            py::arg("geometry"), py::arg("joint"), py::arg("limit_margin") = 0.05, py::arg("bisections") = 8,
@@ -188,23 +193,27 @@ void bind_tick(py::module_& m) {
       py::arg("X_a"), py::arg("X_b"), py::arg("s"),
       "Pose (4, 4) s of the way from X_a to X_b (position linear, rotation geodesic).");
   py::class_<TrackingFilter>(m, "TrackingFilter", "Critically damped second-order tracking filter (1 to 6 channels).")
-      .def(py::init([](const py::handle& value, double hz, double dt) { return TrackingFilter(channels(value, "value"), hz, dt); }),
+      .def(py::init([](const py::handle& value, double hz, double dt) {
+             return TrackingFilter(channels(value, "value"), hz, dt);
+           }),
            py::arg("value"), py::arg("hz"), py::arg("dt"))
-      .def("update", [](TrackingFilter& f, const py::handle& target) {
-             const TrackingFilter::Vector v = channels(target, "target");
-             if (v.size() != f.size()) throw py::value_error("target has another size than the filter");
-             f.update(v);
-           }, py::arg("target"))
+      .def(
+          "update",
+          [](TrackingFilter& f, const py::handle& target) {
+            const TrackingFilter::Vector v = channels(target, "target");
+            if (v.size() != f.size()) throw py::value_error("target has another size than the filter");
+            f.update(v);
+          },
+          py::arg("target"))
       .def_property_readonly("value", [](const TrackingFilter& f) { return cv::to_numpy(f.value()); })
       .def_property_readonly("rate", [](const TrackingFilter& f) { return cv::to_numpy(f.rate()); })
       .def_property_readonly("acceleration", [](const TrackingFilter& f) { return cv::to_numpy(f.acceleration()); })
       .def_property_readonly("w", &TrackingFilter::w)
       .def_property_readonly("dt", &TrackingFilter::dt);
   py::class_<TeleopTick>(m, "TeleopTick", "The slave side of one teleoperation tick (telesar/teleop.hpp).")
-      .def(py::init([](double dt, double engage_time, double feedforward_hz, double yaw_filter_hz,
-                       double sensor_period, const py::handle& X_start, double yaw_start,
-                       const py::handle& X_operator_master, double master_scale, SwivelEstimator& estimator,
-                       YawMapping* mapping) {
+      .def(py::init([](double dt, double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
+                       const py::handle& X_start, double yaw_start, const py::handle& X_operator_master,
+                       double master_scale, SwivelEstimator& estimator, YawMapping* mapping) {
              TeleopSettings s;
              s.dt = dt, s.engage_time = engage_time, s.feedforward_hz = feedforward_hz;
              s.yaw_filter_hz = yaw_filter_hz, s.sensor_period = sensor_period;
@@ -214,8 +223,8 @@ void bind_tick(py::module_& m) {
            }),
            py::arg("dt"), py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"),
            py::arg("sensor_period"), py::arg("X_start"), py::arg("yaw_start"), py::arg("X_operator_master"),
-           py::arg("master_scale"), py::arg("estimator"), py::arg("mapping").none(true),
-           py::keep_alive<1, 11>(), py::keep_alive<1, 12>())
+           py::arg("master_scale"), py::arg("estimator"), py::arg("mapping").none(true), py::keep_alive<1, 11>(),
+           py::keep_alive<1, 12>())
       .def("sensor_due", &TeleopTick::sensor_due, py::arg("t"), "True if the tick at t [s] reads the sensor.")
       .def(
           "tick",
@@ -234,8 +243,8 @@ void bind_run(py::module_& m) {
   m.def(
       "run_teleop",
       [](sim::MujocoRollout& loop, ImpedanceController& controller, TeleopTick& teleop, const Geometry& slave,
-         const py::handle& site_xmat, double end, const py::handle& q0, const py::handle& X_M,
-         const py::handle& f_S, const py::dict& out) {
+         const py::handle& site_xmat, double end, const py::handle& q0, const py::handle& X_M, const py::handle& f_S,
+         const py::dict& out) {
         const int n = slave.g.dof();
         const cv::Array xm = cv::as_array(X_M, "X_M"), fs = cv::as_array(f_S, "f_S");
         const cv::Array xmat = cv::as_array(site_xmat, "site_xmat");

@@ -63,8 +63,8 @@ inline void check_finite(const Array& a, const char* name) {
   const double* d = a.data();
   for (py::ssize_t k = 0; k < a.size(); ++k)
     if (!std::isfinite(d[k]))
-      throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(d[k]) +
-                            " at flat index " + std::to_string(k));
+      throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(d[k]) + " at flat index " +
+                            std::to_string(k));
 }
 
 // A vector of exactly n entries, shape (n,); finite unless allow_nonfinite.

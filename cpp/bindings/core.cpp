@@ -29,17 +29,17 @@ namespace {
 
 // Link fields whose assignment checks the value: shape (ValueError "name must have shape
 // (3,), got ..."), type (TypeError); the model validates the values when it is built.
-void vector_field(py::class_<Link>& c, const char* name, telesar::Vector3d Link::*f, const char* doc) {
+void vector_field(py::class_<Link>& c, const char* name, telesar::Vector3d Link::* f, const char* doc) {
   c.def_property(
       name, [f](const Link& l) { return cv::to_numpy(l.*f); },
       [f, name](Link& l, const py::handle& v) { l.*f = cv::vector<telesar::Vector3d>(v, 3, name, true); }, doc);
 }
-void matrix_field(py::class_<Link>& c, const char* name, telesar::Matrix3d Link::*f, const char* doc) {
+void matrix_field(py::class_<Link>& c, const char* name, telesar::Matrix3d Link::* f, const char* doc) {
   c.def_property(
       name, [f](const Link& l) { return cv::to_numpy_2d(l.*f); },
       [f, name](Link& l, const py::handle& v) { l.*f = cv::matrix<telesar::Matrix3d>(v, 3, 3, name); }, doc);
 }
-void scalar_field(py::class_<Link>& c, const char* name, double Link::*f, const char* doc) {
+void scalar_field(py::class_<Link>& c, const char* name, double Link::* f, const char* doc) {
   c.def_property(
       name, [f](const Link& l) { return l.*f; },
       [f, name](Link& l, const py::handle& v) { l.*f = cv::scalar(v, name); }, doc);
@@ -67,9 +67,8 @@ void bind_link(py::module_& m) {
           "(4, 4) pose of the body frame in its parent's frame at q = q_ref")
       .def(py::pickle(
           [](const Link& l) {
-            return py::make_tuple(l.joint_name, cv::homogeneous(l.X_PB), l.axis_B, l.anchor_B, l.q_ref, l.mass,
-                                  l.com_B, l.I_com_B, l.armature, l.damping, l.friction_loss, l.q_min, l.q_max,
-                                  l.tau_max);
+            return py::make_tuple(l.joint_name, cv::homogeneous(l.X_PB), l.axis_B, l.anchor_B, l.q_ref, l.mass, l.com_B,
+                                  l.I_com_B, l.armature, l.damping, l.friction_loss, l.q_min, l.q_max, l.tau_max);
           },
           [](const py::tuple& t) {
             if (t.size() != 14) throw py::value_error("bad Link state");
@@ -119,92 +118,103 @@ void bind_arm(py::module_& m) {
                                for (const Link& l : a.model.links()) names.push_back(l.joint_name);
                                return names;
                              })
-      .def_property_readonly("lower_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_min; }); })
-      .def_property_readonly("upper_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_max; }); })
-      .def_property_readonly("torque_limits", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.tau_max; }); })
-      .def_property_readonly("armature", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.armature; }); })
-      .def_property_readonly("damping", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.damping; }); })
-      .def_property_readonly("friction_loss", [](const Arm& a) { return a.per_joint([](const Link& l) { return l.friction_loss; }); })
-      .def("tool_pose",
-           [](Arm& a, const py::handle& q) {
-             telesar::forward_kinematics(a.model, a.data, a.q(q));
-             return cv::to_numpy_2d(cv::homogeneous(a.data.X_WT));
-           },
-           py::arg("q"),
-           "X_WT (4, 4): homogeneous pose of the tool in the world for q (dof,) [rad].")
-      .def("link_poses",
-           [](Arm& a, const py::handle& q) {
-             telesar::forward_kinematics(a.model, a.data, a.q(q));
-             const int n = a.model.dof();
-             py::array_t<double> out({n, 4, 4});
-             for (int i = 0; i < n; ++i) {
-               const Eigen::Matrix4d T = cv::homogeneous(a.data.X_WB[i]);
-               for (int r = 0; r < 4; ++r)
-                 for (int c = 0; c < 4; ++c) out.mutable_at(i, r, c) = T(r, c);
-             }
-             return out;
-           },
-           py::arg("q"),
-           "X_WB (dof, 4, 4): pose of every link's body frame in the world for q (dof,) [rad].")
-      .def("jacobian",
-           [](Arm& a, const py::handle& q) {
-             telesar::forward_kinematics(a.model, a.data, a.q(q));
-             telesar::tool_jacobian(a.model, a.data);
-             return cv::to_numpy_2d(a.data.J_WT);
-           },
-           py::arg("q"),
-           "J_WT (6, dof): maps qd to [tool-point velocity [m/s]; angular velocity [rad/s]] in W.")
-      .def("jacobian_dot_qdot",
-           [](Arm& a, const py::handle& q, const py::handle& qd) {
-             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");
-             telesar::forward_kinematics(a.model, a.data, qv);
-             telesar::tool_jacobian(a.model, a.data);
-             telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
-             if (!a.data.Jdot_qd_WT.allFinite())
-               throw py::value_error("jacobian_dot_qdot: the result overflowed (not finite) although every input "
-                                     "is finite; qd too large");
-             return cv::to_numpy(a.data.Jdot_qd_WT);
-           },
-           py::arg("q"), py::arg("qd"),
-           "(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2]: tool acceleration = J qdd + Jdot qd (classical).")
-      .def("inverse_dynamics",
-           [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& f_ext) {
-             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd"), qddv = a.q(qdd, "qdd");
-             const telesar::Vector6d F =
-                 f_ext.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(f_ext, 6, "f_ext");
-             telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
-             if (a.data.tau.allFinite()) return cv::to_numpy(a.data.tau);
-             // Finite inputs, a non-finite tau: which input overflowed (each alone; q enters bounded).
-             const VectorXq zero = VectorXq::Zero(a.model.dof());
-             const telesar::Vector6d none = telesar::Vector6d::Zero();
-             std::string culprits;
-             auto alone = [&](const char* name, const VectorXq& qd_, const VectorXq& qdd_, const telesar::Vector6d& F_) {
-               telesar::rnea(a.model, a.data, qv, qd_, qdd_, F_);
-               if (!a.data.tau.allFinite()) culprits += (culprits.empty() ? "" : " and ") + std::string(name);
-             };
-             alone("qd", qdv, zero, none);
-             alone("qdd", zero, qddv, none);
-             alone("f_ext", zero, zero, F);
-             throw py::value_error("inverse_dynamics: the result overflowed (not finite) although every input is "
-                                   "finite; " + (culprits.empty() ? "qd, qdd and f_ext together" : culprits) +
-                                   " too large");
-           },
-           py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
-           "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.")
-      .def("gravity_torques",
-           [](Arm& a, const py::handle& q) {
-             telesar::gravity_torques(a.model, a.data, a.q(q));
-             return cv::to_numpy(a.data.tau);
-           },
-           py::arg("q"),
-           "G(q) (dof,) [N m]: torques that hold the arm still against gravity.")
-      .def("mass_matrix",
-           [](Arm& a, const py::handle& q) {
-             telesar::crba(a.model, a.data, a.q(q));
-             return cv::to_numpy_2d(a.data.M);
-           },
-           py::arg("q"),
-           "M(q) + diag(armature) (dof, dof) [kg m^2], as MuJoCo's mj_fullM.");
+      .def_property_readonly("lower_limits",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_min; }); })
+      .def_property_readonly("upper_limits",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.q_max; }); })
+      .def_property_readonly("torque_limits",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.tau_max; }); })
+      .def_property_readonly("armature",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.armature; }); })
+      .def_property_readonly("damping",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.damping; }); })
+      .def_property_readonly("friction_loss",
+                             [](const Arm& a) { return a.per_joint([](const Link& l) { return l.friction_loss; }); })
+      .def(
+          "tool_pose",
+          [](Arm& a, const py::handle& q) {
+            telesar::forward_kinematics(a.model, a.data, a.q(q));
+            return cv::to_numpy_2d(cv::homogeneous(a.data.X_WT));
+          },
+          py::arg("q"), "X_WT (4, 4): homogeneous pose of the tool in the world for q (dof,) [rad].")
+      .def(
+          "link_poses",
+          [](Arm& a, const py::handle& q) {
+            telesar::forward_kinematics(a.model, a.data, a.q(q));
+            const int n = a.model.dof();
+            py::array_t<double> out({n, 4, 4});
+            for (int i = 0; i < n; ++i) {
+              const Eigen::Matrix4d T = cv::homogeneous(a.data.X_WB[i]);
+              for (int r = 0; r < 4; ++r)
+                for (int c = 0; c < 4; ++c) out.mutable_at(i, r, c) = T(r, c);
+            }
+            return out;
+          },
+          py::arg("q"), "X_WB (dof, 4, 4): pose of every link's body frame in the world for q (dof,) [rad].")
+      .def(
+          "jacobian",
+          [](Arm& a, const py::handle& q) {
+            telesar::forward_kinematics(a.model, a.data, a.q(q));
+            telesar::tool_jacobian(a.model, a.data);
+            return cv::to_numpy_2d(a.data.J_WT);
+          },
+          py::arg("q"), "J_WT (6, dof): maps qd to [tool-point velocity [m/s]; angular velocity [rad/s]] in W.")
+      .def(
+          "jacobian_dot_qdot",
+          [](Arm& a, const py::handle& q, const py::handle& qd) {
+            const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");
+            telesar::forward_kinematics(a.model, a.data, qv);
+            telesar::tool_jacobian(a.model, a.data);
+            telesar::tool_jacobian_dot_qdot(a.model, a.data, qdv);
+            if (!a.data.Jdot_qd_WT.allFinite())
+              throw py::value_error(
+                  "jacobian_dot_qdot: the result overflowed (not finite) although every input "
+                  "is finite; qd too large");
+            return cv::to_numpy(a.data.Jdot_qd_WT);
+          },
+          py::arg("q"), py::arg("qd"),
+          "(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2]: tool acceleration = J qdd + Jdot qd (classical).")
+      .def(
+          "inverse_dynamics",
+          [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& f_ext) {
+            const VectorXq qv = a.q(q), qdv = a.q(qd, "qd"), qddv = a.q(qdd, "qdd");
+            const telesar::Vector6d F =
+                f_ext.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(f_ext, 6, "f_ext");
+            telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
+            if (a.data.tau.allFinite()) return cv::to_numpy(a.data.tau);
+            // Finite inputs, a non-finite tau: which input overflowed (each alone; q enters bounded).
+            const VectorXq zero = VectorXq::Zero(a.model.dof());
+            const telesar::Vector6d none = telesar::Vector6d::Zero();
+            std::string culprits;
+            auto alone = [&](const char* name, const VectorXq& qd_, const VectorXq& qdd_, const telesar::Vector6d& F_) {
+              telesar::rnea(a.model, a.data, qv, qd_, qdd_, F_);
+              if (!a.data.tau.allFinite()) culprits += (culprits.empty() ? "" : " and ") + std::string(name);
+            };
+            alone("qd", qdv, zero, none);
+            alone("qdd", zero, qddv, none);
+            alone("f_ext", zero, zero, F);
+            throw py::value_error(
+                "inverse_dynamics: the result overflowed (not finite) although every input is "
+                "finite; " +
+                (culprits.empty() ? "qd, qdd and f_ext together" : culprits) + " too large");
+          },
+          py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
+          "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force "
+          "[N]; torque [N m] about the tool origin] in W, on the tool.")
+      .def(
+          "gravity_torques",
+          [](Arm& a, const py::handle& q) {
+            telesar::gravity_torques(a.model, a.data, a.q(q));
+            return cv::to_numpy(a.data.tau);
+          },
+          py::arg("q"), "G(q) (dof,) [N m]: torques that hold the arm still against gravity.")
+      .def(
+          "mass_matrix",
+          [](Arm& a, const py::handle& q) {
+            telesar::crba(a.model, a.data, a.q(q));
+            return cv::to_numpy_2d(a.data.M);
+          },
+          py::arg("q"), "M(q) + diag(armature) (dof, dof) [kg m^2], as MuJoCo's mj_fullM.");
 }
 
 // An instance made by __new__ alone (no __init__) holds no C++ object; pybind11 then allocates

@@ -34,9 +34,14 @@ MujocoRollout::Running::Running(MujocoRollout& rollout, const char* what) : roll
     throw std::runtime_error(std::string("the C++ loop is already running ") + idle + " on this rollout");
 }
 
-MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors,
-                             double time)
-    : mj_(mj), plant_(plant), sensors_(sensors), time_(time), q_(plant.nv), qd_(plant.nv), tau_(plant.nv),
+MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors, double time)
+    : mj_(mj),
+      plant_(plant),
+      sensors_(sensors),
+      time_(time),
+      q_(plant.nv),
+      qd_(plant.nv),
+      tau_(plant.nv),
       jacp_(static_cast<size_t>(3 * plant.nv)) {
   if (!mj.forward || !mj.jac_site || !mj.forward_skip || !(mj.integrate || mj.runge_kutta))
     throw std::invalid_argument("MuJoCo functions missing");
@@ -72,10 +77,8 @@ void MujocoRollout::physics_step(bool first) {
   check_state(plant_.qvel, plant_.nv, "QVEL", time_);
   mj_.forward_skip(plant_.model, plant_.data, first ? mj_.stage_vel : 0, 1);
   check_state(plant_.qacc, plant_.nv, "QACC", time_);
-  if (mj_.integrate)
-    mj_.integrate(plant_.model, plant_.data);
-  else
-    mj_.runge_kutta(plant_.model, plant_.data, 4);
+  if (mj_.integrate) mj_.integrate(plant_.model, plant_.data);
+  else mj_.runge_kutta(plant_.model, plant_.data, 4);
   time_ += plant_.timestep;
 }
 

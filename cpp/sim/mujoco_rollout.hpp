@@ -106,8 +106,8 @@ class MujocoRollout {
 
   // The push: the hand's force from the true tool state, then a tick, until `record` [s]
   // after the release (or until time > timeout [s]).
-  PushRecord push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
-                  double record, double timeout);
+  PushRecord push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand, double record,
+                  double timeout);
 
   // One control tick towards target: read, step_from_sensor, hold the torque over the period.
   const ImpedanceStep& tick(ImpedanceController& controller, const ImpedanceTarget& target);

@@ -7,7 +7,10 @@
 namespace telesar::sim {
 
 PushingHand::PushingHand(const Vector3d& axis, const Vector3d& x0, double distance, double speed, double hold)
-    : x0_(x0), distance_(distance), speed_(speed), hold_(hold),
+    : x0_(x0),
+      distance_(distance),
+      speed_(speed),
+      hold_(hold),
       release_time_(std::numeric_limits<double>::quiet_NaN()) {
   const double norm = axis.norm();
   if (!axis.allFinite() || !(norm > 0.0)) throw std::invalid_argument("axis must be a finite non-zero (3,) vector");

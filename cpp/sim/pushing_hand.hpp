@@ -15,8 +15,7 @@ class PushingHand {
   enum class Phase { kPushing, kHolding, kReleased };
 
   // axis (3,) in W (normalised here), x0 [m]; throws std::invalid_argument on bad values.
-  PushingHand(const Vector3d& axis, const Vector3d& x0, double distance = 0.03, double speed = 0.05,
-              double hold = 1.0);
+  PushingHand(const Vector3d& axis, const Vector3d& x0, double distance = 0.03, double speed = 0.05, double hold = 1.0);
 
   // Force [N] on the tool at time t [s], tool position p [m] and velocity v [m/s] (W).
   Vector3d force(double t, const Vector3d& p, const Vector3d& v);

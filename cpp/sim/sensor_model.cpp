@@ -8,7 +8,8 @@ namespace telesar::sim {
 SensorModel::SensorModel(const SensorSettings& s) : settings_(s) {
   if (s.dof < 1 || s.dof > kMaxDof) throw std::invalid_argument("sensor model: dof out of range");
   if (s.encoder_counts_per_rev < 0) throw std::invalid_argument("encoder_counts_per_rev must be >= 0");
-  if (!(s.velocity_alpha > 0.0 && s.velocity_alpha <= 1.0)) throw std::invalid_argument("velocity_alpha must be in (0, 1]");
+  if (!(s.velocity_alpha > 0.0 && s.velocity_alpha <= 1.0))
+    throw std::invalid_argument("velocity_alpha must be in (0, 1]");
   if (s.delay_ticks < 0 || s.delay_ticks > kMaxDelay)
     throw std::invalid_argument("delay_ticks must be in [0, " + std::to_string(kMaxDelay) + "]");
   if (!(std::isfinite(s.dt) && s.dt > 0.0)) throw std::invalid_argument("dt must be finite and > 0");

@@ -72,8 +72,8 @@ DampedInverse::DampedInverse(double threshold, double max_damping)
 }
 
 const VectorXq& DampedInverse::solve(const Matrix6Xq& J, const Vector6d& b) {
-  TELESAR_ASSERT(J.cols() >= 6, "J must have 6 to " + std::to_string(kMaxDof) + " columns, got " +
-                                   std::to_string(J.cols()));
+  TELESAR_ASSERT(J.cols() >= 6,
+                 "J must have 6 to " + std::to_string(kMaxDof) + " columns, got " + std::to_string(J.cols()));
   // J J^T from its first six columns as a fixed-size product, plus the others' outer products
   // (Eigen would take its GEMM path for a run-time depth).
   const Matrix6d J6 = J.leftCols<6>();

@@ -45,8 +45,9 @@ void require_invertible_mass(const Matrix3d& M, const char* name) {
   const double smallest = lambda[0], largest = lambda[2];
   const bool small = !(smallest >= kMinMassEigenvalue), ill = !(largest <= kMaxMassCondition * smallest);
   if (!small && !ill) return;  // the message is built only on failure: a tick may set gains
-  const std::string rule = std::string(name) + " must be symmetric positive definite with eigenvalues >= " +
-                           num(kMinMassEigenvalue) + " and condition number <= " + num(kMaxMassCondition);
+  const std::string rule = std::string(name) +
+                           " must be symmetric positive definite with eigenvalues >= " + num(kMinMassEigenvalue) +
+                           " and condition number <= " + num(kMaxMassCondition);
   throw std::invalid_argument(small ? rule + " (smallest eigenvalue " + num(smallest) + ")"
                                     : rule + " (condition number " + num(largest / smallest) + ")");
 }
@@ -79,8 +80,7 @@ ImpedanceController::ImpedanceController(const ArmModel& model, Redundancy redun
   out_.F_ext_WT.setZero();
   out_.tau_disturbance = VectorXq::Zero(model.dof());
   disturbance_limit_ = VectorXq(model.dof());
-  for (int i = 0; i < model.dof(); ++i)
-    disturbance_limit_[i] = std::max(3.0 * model.link(i).friction_loss, 0.5);
+  for (int i = 0; i < model.dof(); ++i) disturbance_limit_[i] = std::max(3.0 * model.link(i).friction_loss, 0.5);
   for (VectorXq& tau : tau_history_) tau = VectorXq::Zero(model.dof());
 }
 
@@ -106,9 +106,8 @@ void ImpedanceController::set_gains(const ImpedanceGains& g) {
   require(is_pd(g.Md_rot), "Md_rot", "finite, symmetric and positive definite");
   require(is_pd(g.Bd_rot), "Bd_rot", "finite, symmetric and positive definite");
   require(is_psd(g.Kd_rot), "Kd_rot", "finite, symmetric and positive semi-definite");
-  const std::pair<const Matrix3d*, const char*> all[] = {{&g.Md, "Md"},         {&g.Bd, "Bd"},
-                                                         {&g.Kd, "Kd"},         {&g.Md_rot, "Md_rot"},
-                                                         {&g.Bd_rot, "Bd_rot"}, {&g.Kd_rot, "Kd_rot"}};
+  const std::pair<const Matrix3d*, const char*> all[] = {
+      {&g.Md, "Md"}, {&g.Bd, "Bd"}, {&g.Kd, "Kd"}, {&g.Md_rot, "Md_rot"}, {&g.Bd_rot, "Bd_rot"}, {&g.Kd_rot, "Kd_rot"}};
   for (const auto& [G, name] : all) require_bounded(*G, name);
   require_invertible_mass(g.Md, "Md");
   require_invertible_mass(g.Md_rot, "Md_rot");
@@ -168,8 +167,7 @@ const ImpedanceStep& ImpedanceController::step_from_sensor(const VectorXq& q, co
   return finish(q, qd, target);
 }
 
-const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const VectorXq& qd,
-                                                 const ImpedanceTarget& target) {
+const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const VectorXq& qd, const ImpedanceTarget& target) {
   const int n = model_.dof();
   const Vector6d& F_ext_WT = out_.F_ext_WT;
 
@@ -190,11 +188,10 @@ const ImpedanceStep& ImpedanceController::finish(const VectorXq& q, const Vector
 
   // Eq. (2) solved for the acceleration: xdd* = xdd0 + Md^-1 (F_ext - Bd (xd - xd0) - Kd e).
   const Vector6d dV = out_.V_WT - target.V_WT0;
-  out_.xdd_star.head<3>() = target.A_WT0.head<3>() +
-                            Md_inv_ * (F_ext_WT.head<3>() - gains_.Bd * dV.head<3>() - gains_.Kd * out_.error_WT.head<3>());
-  out_.xdd_star.tail<3>() = target.A_WT0.tail<3>() +
-                            Md_rot_inv_ * (F_ext_WT.tail<3>() - gains_.Bd_rot * dV.tail<3>() -
-                                           gains_.Kd_rot * out_.error_WT.tail<3>());
+  out_.xdd_star.head<3>() = target.A_WT0.head<3>() + Md_inv_ * (F_ext_WT.head<3>() - gains_.Bd * dV.head<3>() -
+                                                                gains_.Kd * out_.error_WT.head<3>());
+  out_.xdd_star.tail<3>() = target.A_WT0.tail<3>() + Md_rot_inv_ * (F_ext_WT.tail<3>() - gains_.Bd_rot * dV.tail<3>() -
+                                                                    gains_.Kd_rot * out_.error_WT.tail<3>());
 
   // qdd* = J^-1 (xdd* - Jdot qd), with the PD joint's own acceleration moved to the right side.
   tool_jacobian_dot_qdot(model_, data_, qd);

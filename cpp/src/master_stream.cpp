@@ -43,8 +43,7 @@ std::uint32_t crc32(const std::uint8_t* data, int n) {
 }
 
 void encode_master_packet(std::uint32_t seq, double timestamp, const Eigen::Vector3d& position,
-                          const Eigen::Vector4d& quaternion, const Eigen::Vector3d& elbow_accel,
-                          std::uint8_t* out) {
+                          const Eigen::Vector4d& quaternion, const Eigen::Vector3d& elbow_accel, std::uint8_t* out) {
   std::memcpy(out, "TSMS", 4);
   store<std::uint16_t>(out + 4, 1);
   store<std::uint16_t>(out + 6, 0);

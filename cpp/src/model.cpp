@@ -45,8 +45,8 @@ void check_link(Link& link, int i) {
 ArmModel::ArmModel(std::vector<Link> links, int tool_link, const Pose& X_BT, const Vector3d& gravity_W)
     : links_(std::move(links)), tool_link_(tool_link), X_BT_(X_BT), gravity_W_(gravity_W) {
   if (links_.empty() || links_.size() > static_cast<size_t>(kMaxDof))
-    fail("ArmModel", "number of joints must be in [1, " + std::to_string(kMaxDof) + "], got " +
-                         std::to_string(links_.size()));
+    fail("ArmModel",
+         "number of joints must be in [1, " + std::to_string(kMaxDof) + "], got " + std::to_string(links_.size()));
   for (size_t i = 0; i < links_.size(); ++i) {
     check_link(links_[i], static_cast<int>(i));
     rotates_.push_back(links_[i].X_PB.R != Matrix3d::Identity());

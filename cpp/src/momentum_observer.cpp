@@ -27,7 +27,7 @@ void MomentumObserver::reset() {
 const VectorXq& MomentumObserver::update(const ArmModel& model, ArmData& data, const VectorXq& qd,
                                          const VectorXq& tau_applied, const Vector6d& F_ext_WT, double dt) {
   TELESAR_ASSERT(r_.size() == model.dof(), "the observer was built for a model of " + std::to_string(r_.size()) +
-                                             " joints, this model has " + std::to_string(model.dof()));
+                                               " joints, this model has " + std::to_string(model.dof()));
   TELESAR_ASSERT_DATA(model, data);
   TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
   TELESAR_ASSERT_SIZE(tau_applied, model.dof(), "tau_applied");

@@ -5,8 +5,8 @@
 
 namespace telesar {
 
-void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd,
-          const VectorXq& qdd, const Vector6d& F_ext_WT) {
+void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd, const VectorXq& qdd,
+          const Vector6d& F_ext_WT) {
   TELESAR_ASSERT_DATA(model, data);
   TELESAR_ASSERT_SIZE(q, model.dof(), "q");
   TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");

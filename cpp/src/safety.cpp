@@ -78,11 +78,13 @@ void validate_safety_limits(const SafetyLimits& limits, const ArmModel& model) {
   }
   require(limits.qd_max.size() == n && limits.qd_max.allFinite() && (limits.qd_max.array() > 0.0).all(),
           "qd_max must hold " + per_joint + ", each finite and > 0");
-  require(limits.stop_damping.size() == n && limits.stop_damping.allFinite() &&
-              (limits.stop_damping.array() >= 0.0).all(),
-          "stop_damping must hold " + per_joint + ", each finite and >= 0");
-  require(positive(limits.torque_rate_max), "torque_rate_max must be finite and > 0, got " + num(limits.torque_rate_max));
-  require(positive(limits.force_transient), "force_transient must be finite and > 0, got " + num(limits.force_transient));
+  require(
+      limits.stop_damping.size() == n && limits.stop_damping.allFinite() && (limits.stop_damping.array() >= 0.0).all(),
+      "stop_damping must hold " + per_joint + ", each finite and >= 0");
+  require(positive(limits.torque_rate_max),
+          "torque_rate_max must be finite and > 0, got " + num(limits.torque_rate_max));
+  require(positive(limits.force_transient),
+          "force_transient must be finite and > 0, got " + num(limits.force_transient));
   require(positive(limits.force_quasi_static) && limits.force_quasi_static <= limits.force_transient,
           "force_quasi_static must be finite with 0 < force_quasi_static <= force_transient, got " +
               num(limits.force_quasi_static) + " and " + num(limits.force_transient));
@@ -92,7 +94,8 @@ void validate_safety_limits(const SafetyLimits& limits, const ArmModel& model) {
                                                   {"ft_stale_time", limits.ft_stale_time},
                                                   {"stop_time", limits.stop_time},
                                                   {"overrun_time", limits.overrun_time}};
-  for (const auto& [name, t] : times) require(positive(t), std::string(name) + " must be finite and > 0, got " + num(t));
+  for (const auto& [name, t] : times)
+    require(positive(t), std::string(name) + " must be finite and > 0, got " + num(t));
 }
 
 SafetySupervisor::SafetySupervisor(const ArmModel& model, const SafetyLimits& limits, double dt)

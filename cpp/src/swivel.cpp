@@ -108,8 +108,8 @@ const VectorXq& swivel_gradient(const SwivelGeometry& g, SwivelData& d, const Ve
     step[k] = h;
     grad_W[k] = (swivel_angle(S, E, W + step) - swivel_angle(S, E, W - step)) / (2 * h);
   }
-  d.gradient = (grad_E.transpose() * d.elbow.J_WT.topRows<3>() + grad_W.transpose() * d.wrist.J_WT.topRows<3>())
-                   .transpose();
+  d.gradient =
+      (grad_E.transpose() * d.elbow.J_WT.topRows<3>() + grad_W.transpose() * d.wrist.J_WT.topRows<3>()).transpose();
   return d.gradient;
 }
 

@@ -11,7 +11,8 @@
 namespace telesar {
 
 void check_wrist_sensor(const WristSensor& s) {
-  if (!is_rotation(s.X_BS.R) || !s.X_BS.p.allFinite()) throw std::invalid_argument("WristSensor: X_BS is not a rigid transform");
+  if (!is_rotation(s.X_BS.R) || !s.X_BS.p.allFinite())
+    throw std::invalid_argument("WristSensor: X_BS is not a rigid transform");
   if (!(std::isfinite(s.hand_mass) && s.hand_mass >= 0.0))
     throw std::invalid_argument("WristSensor: hand_mass must be finite and >= 0");
   if (!s.hand_com_S.allFinite()) throw std::invalid_argument("WristSensor: hand_com_S is not finite");
@@ -19,8 +20,8 @@ void check_wrist_sensor(const WristSensor& s) {
     throw std::invalid_argument("WristSensor: hand_I_com_S must be symmetric positive semi-definite");
 }
 
-Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sensor, ArmData& data,
-                                  const VectorXq& qd, const VectorXq& qdd, const Vector6d& wrench_S) {
+Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sensor, ArmData& data, const VectorXq& qd,
+                                  const VectorXq& qdd, const Vector6d& wrench_S) {
   TELESAR_ASSERT_DATA(model, data);
   TELESAR_ASSERT_SIZE(qd, model.dof(), "qd");
   TELESAR_ASSERT_SIZE(qdd, model.dof(), "qdd");
@@ -41,8 +42,7 @@ Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sens
   Vector6d F;
   F.head<3>() = sensor.hand_mass * a_c_minus_g - f_S;
   const Vector3d& p_T = data.X_WT.p;
-  F.tail<3>() = I_W * alpha + w.cross(I_W * w) - t_S - (X_WS.p - p_c).cross(f_S) -
-                (p_T - p_c).cross(F.head<3>());
+  F.tail<3>() = I_W * alpha + w.cross(I_W * w) - t_S - (X_WS.p - p_c).cross(f_S) - (p_T - p_c).cross(F.head<3>());
   return F;
 }
 

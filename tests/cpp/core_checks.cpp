@@ -90,12 +90,10 @@ int main() {
   DampedInverse inverse(0.02, 0.05);
   expect_refused("DampedInverse::solve J", [&] { inverse.solve(Matrix6Xq::Identity(6, 5), F); });
   MomentumObserver observer(arm, 50.0);
-  expect_refused("MomentumObserver::update tau_applied",
-                 [&] { observer.update(arm, data, qd, short3, F, 1e-3); });
+  expect_refused("MomentumObserver::update tau_applied", [&] { observer.update(arm, data, qd, short3, F, 1e-3); });
   expect_refused("MomentumObserver::update model", [&] { observer.update(small, small_data, qd, qd, F, 1e-3); });
   const WristSensor sensor;
-  expect_refused("estimate_external_wrench qd",
-                 [&] { estimate_external_wrench(arm, sensor, data, short3, qd, F); });
+  expect_refused("estimate_external_wrench qd", [&] { estimate_external_wrench(arm, sensor, data, short3, qd, F); });
 
   // Valid calls pass the checks.
   forward_kinematics(arm, data, q);
@@ -120,15 +118,15 @@ int main() {
     const ImpedanceStep& c = ctrl.step(q_nan, qd, F, target);
     const bool c_safe = !c.finite && c.tau.isZero(0.0);
     const bool recovers = ctrl.step(q, qd, F, target).finite && ctrl.last().tau.allFinite();
-    std::printf("step: valid=%d wrong_q=%d wrong_qd_sensor=%d nan_q=%d recovers=%d\n", step_ok, a_safe, b_safe,
-                c_safe, recovers);
+    std::printf("step: valid=%d wrong_q=%d wrong_qd_sensor=%d nan_q=%d recovers=%d\n", step_ok, a_safe, b_safe, c_safe,
+                recovers);
     expect(step_ok && a_safe && b_safe && c_safe && recovers, "ImpedanceController fail-safe");
 
     // A command of the wrong size: kNonFiniteTorque, a controlled stop holding the arm.
     const VectorXq& t1 = supervisor.check(q, qd, short3, F, 0u, 0, -1);
     const FaultEvent& e1 = supervisor.event(0);
-    std::printf("check tau(3): state=%d latched=%u value=%g limit=%g finite=%d\n",
-                static_cast<int>(supervisor.state()), supervisor.latched(), e1.value, e1.limit, t1.allFinite());
+    std::printf("check tau(3): state=%d latched=%u value=%g limit=%g finite=%d\n", static_cast<int>(supervisor.state()),
+                supervisor.latched(), e1.value, e1.limit, t1.allFinite());
     expect(supervisor.state() == SafetyState::kControlledStop && supervisor.latched() == kNonFiniteTorque &&
                e1.value == 3.0 && e1.limit == 7.0 && t1.size() == 7 && t1.allFinite(),
            "SafetySupervisor wrong-size command");

@@ -86,8 +86,8 @@ int main() {
     total += used;
     const HostStats s = host.stats();
     std::printf("kind=%d allocations=%ld ticks=%lld drops=%lld unexpected=%lld state=%d\n", kind, used,
-                static_cast<long long>(s.ticks), static_cast<long long>(s.drops),
-                static_cast<long long>(s.unexpected), static_cast<int>(host.supervisor().state()));
+                static_cast<long long>(s.ticks), static_cast<long long>(s.drops), static_cast<long long>(s.unexpected),
+                static_cast<int>(host.supervisor().state()));
     failures += s.ticks != 1000 || s.drops != 1000 - 256 || s.unexpected < 999;
     ::close(sv[0]);
     ::close(sv[1]);

@@ -8,10 +8,10 @@
 #include "../../cpp/bench/count_allocations.hpp"
 #include "telesar/crba.hpp"
 #include "telesar/impedance.hpp"
-#include "telesar/safety.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
+#include "telesar/safety.hpp"
 
 int main() {
   using namespace telesar;
@@ -95,8 +95,7 @@ int main() {
   const bool recovers = pd.step(q, qd, F, target).finite && pd.last().tau.allFinite();
   ImpedanceController no_sensor(model, Redundancy::kJointPd, 2);
   const bool needs_sensor = !no_sensor.step_from_sensor(q, qd, F, target).finite;
-  std::printf("failsafe=%d failsafe_f=%d recovers=%d needs_sensor=%d\n", failsafe, failsafe_f, recovers,
-              needs_sensor);
+  std::printf("failsafe=%d failsafe_f=%d recovers=%d needs_sensor=%d\n", failsafe, failsafe_f, recovers, needs_sensor);
   const bool recorded = events > 0 && supervisor.event_count() > 0;
   return allocations == 0 && recorded && failsafe && failsafe_f && recovers && needs_sensor ? 0 : 1;
 }

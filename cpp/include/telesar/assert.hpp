@@ -50,8 +50,8 @@ inline std::string function_name(const char* pretty) {
 
 #if !defined(NDEBUG) || defined(TELESAR_CHECKS)
 // Throws std::invalid_argument "<function>: <message>" unless condition holds.
-#define TELESAR_ASSERT(condition, message)                                            \
-  do {                                                                                \
+#define TELESAR_ASSERT(condition, message)                                           \
+  do {                                                                               \
     if (!(condition)) ::telesar::detail::check_failed(__PRETTY_FUNCTION__, message); \
   } while (false)
 #else
@@ -63,15 +63,13 @@ inline std::string function_name(const char* pretty) {
 #endif
 
 // vec.size() == n: "<function>: <name> must have size <n> (the model's dof), got <size>".
-#define TELESAR_ASSERT_SIZE(vec, n, name)                                                  \
-  TELESAR_ASSERT((vec).size() == (n), std::string(name) + " must have size " +            \
-                                          std::to_string(n) + " (the model's dof), got " + \
-                                          std::to_string((vec).size()))
+#define TELESAR_ASSERT_SIZE(vec, n, name)                                                          \
+  TELESAR_ASSERT((vec).size() == (n), std::string(name) + " must have size " + std::to_string(n) + \
+                                          " (the model's dof), got " + std::to_string((vec).size()))
 
 // data was built for model (ArmData(model) sizes tau, J_WT and M for its dof).
-#define TELESAR_ASSERT_DATA(model, data)                                                      \
-  TELESAR_ASSERT((data).tau.size() == (model).dof() && (data).J_WT.cols() == (model).dof() && \
-                     (data).M.rows() == (model).dof() && (data).M.cols() == (model).dof(),    \
-                 "data was built for a model of " + std::to_string((data).tau.size()) +      \
-                     " joints, this model has " + std::to_string((model).dof()) +             \
-                     " (use ArmData(model))")
+#define TELESAR_ASSERT_DATA(model, data)                                                                             \
+  TELESAR_ASSERT((data).tau.size() == (model).dof() && (data).J_WT.cols() == (model).dof() &&                        \
+                     (data).M.rows() == (model).dof() && (data).M.cols() == (model).dof(),                           \
+                 "data was built for a model of " + std::to_string((data).tau.size()) + " joints, this model has " + \
+                     std::to_string((model).dof()) + " (use ArmData(model))")

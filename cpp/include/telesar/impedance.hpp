@@ -67,8 +67,8 @@ class ImpedanceController {
  public:
   // The model is copied. joint: index of the PD joint for kJointPd (ignored
   // otherwise). Singularity handling: see DampedInverse.
-  ImpedanceController(const ArmModel& model, Redundancy redundancy, int joint,
-                      double singular_threshold = 0.02, double max_damping = 0.05);
+  ImpedanceController(const ArmModel& model, Redundancy redundancy, int joint, double singular_threshold = 0.02,
+                      double max_damping = 0.05);
 
   // Validated: throws std::invalid_argument naming the block; unchanged on error.
   // Beyond the definiteness above: every entry |x| <= 1e9, and Md, Md_rot (inverted

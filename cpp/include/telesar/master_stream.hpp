@@ -56,8 +56,7 @@ std::uint32_t crc32(const std::uint8_t* data, int n);
 
 // Encodes one packet into out (kMasterPacketSize bytes).
 void encode_master_packet(std::uint32_t seq, double timestamp, const Eigen::Vector3d& position,
-                          const Eigen::Vector4d& quaternion, const Eigen::Vector3d& elbow_accel,
-                          std::uint8_t* out);
+                          const Eigen::Vector4d& quaternion, const Eigen::Vector3d& elbow_accel, std::uint8_t* out);
 
 class MasterReceiver {
  public:

@@ -26,8 +26,8 @@ class MomentumObserver {
   // the last dt [s] and the measured tool wrench F_ext_WT. Requires
   // forward_kinematics(q) and tool_jacobian on data; overwrites data.M,
   // data.tau and the motion fields. Returns r (size dof) [N m].
-  const VectorXq& update(const ArmModel& model, ArmData& data, const VectorXq& qd,
-                         const VectorXq& tau_applied, const Vector6d& F_ext_WT, double dt);
+  const VectorXq& update(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& tau_applied,
+                         const Vector6d& F_ext_WT, double dt);
 
   const VectorXq& residual() const { return r_; }
   double gain() const { return gain_; }

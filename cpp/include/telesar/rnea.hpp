@@ -11,8 +11,8 @@ namespace telesar {
 // rad/s^2]; F_ext_WT: [force [N]; torque about the tool origin [N m]] in W,
 // exerted by the environment on the tool. Runs forward_kinematics(q).
 // Writes data.tau (and the kinematic/motion/force fields).
-void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd,
-          const VectorXq& qdd, const Vector6d& F_ext_WT);
+void rnea(const ArmModel& model, ArmData& data, const VectorXq& q, const VectorXq& qd, const VectorXq& qdd,
+          const Vector6d& F_ext_WT);
 
 // The same when forward_kinematics(q) has already run on data.
 void rnea_from_kinematics(const ArmModel& model, ArmData& data, const VectorXq& qd, const VectorXq& qdd,

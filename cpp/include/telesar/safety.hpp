@@ -111,9 +111,8 @@ class SafetySupervisor {
   // throws: q, qd or tau_command of the wrong size is kNonFiniteInput (to
   // kDisabled: gravity needs a valid q) or kNonFiniteTorque, with the size
   // received as the event's value and the dof as its limit.
-  const VectorXq& check(const VectorXq& q, const VectorXq& qd, const VectorXq& tau_command,
-                        const Vector6d& F_ext_WT, std::uint32_t external, int feedback_age,
-                        int sensor_age);
+  const VectorXq& check(const VectorXq& q, const VectorXq& qd, const VectorXq& tau_command, const Vector6d& F_ext_WT,
+                        std::uint32_t external, int feedback_age, int sensor_age);
 
   // Back to kRunning from a stop, clearing the latched faults and the events;
   // refused (false) while a stopping fault is active.
@@ -140,8 +139,8 @@ class SafetySupervisor {
   const FaultEvent& event(int k) const { return events_[static_cast<size_t>(k)]; }
 
  private:
-  std::uint32_t detect(const VectorXq& q, const VectorXq& qd, const Vector6d& F_ext_WT,
-                       std::uint32_t external, int feedback_age, int sensor_age);
+  std::uint32_t detect(const VectorXq& q, const VectorXq& qd, const Vector6d& F_ext_WT, std::uint32_t external,
+                       int feedback_age, int sensor_age);
   void note(std::uint32_t bit, int joint, double value, double limit);
   void record(std::uint32_t newly_latched);
   void limit_and_rate(const VectorXq& target);

@@ -51,7 +51,8 @@ struct SwivelData {
   ArmData hand, elbow, wrist;
   Vector3d E = Vector3d::Zero(), W = Vector3d::Zero();  // [m] written by swivel_points
   VectorXq gradient;                                   // d psi / dq, written by swivel_gradient
-  explicit SwivelData(const SwivelGeometry& g) : hand(g.hand()), elbow(g.elbow()), wrist(g.wrist()), gradient(g.dof()) {}
+  explicit SwivelData(const SwivelGeometry& g)
+      : hand(g.hand()), elbow(g.elbow()), wrist(g.wrist()), gradient(g.dof()) {}
 };
 
 // Elbow and wrist centres at q: writes d.E, d.W (and d.hand's link poses if the chain

@@ -18,10 +18,12 @@ class TrackingFilter {
 
   // value: the start (1 to 6 channels); hz [Hz] > 0 the bandwidth; dt [s] > 0 the period.
   TrackingFilter(const Vector& value, double hz, double dt)
-      : value_(value), rate_(Vector::Zero(value.size())), acceleration_(Vector::Zero(value.size())),
-        w_(2 * M_PI * hz), dt_(dt) {
-    if (value.size() < 1 || !value.allFinite() || !(hz > 0) || !std::isfinite(hz) || !(dt > 0) ||
-        !std::isfinite(dt))
+      : value_(value),
+        rate_(Vector::Zero(value.size())),
+        acceleration_(Vector::Zero(value.size())),
+        w_(2 * M_PI * hz),
+        dt_(dt) {
+    if (value.size() < 1 || !value.allFinite() || !(hz > 0) || !std::isfinite(hz) || !(dt > 0) || !std::isfinite(dt))
       throw std::invalid_argument("TrackingFilter: needs a finite value of 1 to 6 channels, hz > 0 and dt > 0");
   }
 

@@ -21,8 +21,7 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 // Joint-space vector, size dof (q [rad], qd [rad/s], tau [N m], ...).
 using VectorXq = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxDof, 1>;
 // Joint-space square matrix, dof x dof (mass matrix [kg m^2]).
-using MatrixXq =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxDof, kMaxDof>;
+using MatrixXq = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxDof, kMaxDof>;
 // Geometric Jacobian, 6 x dof, rows [linear; angular].
 using Matrix6Xq = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, kMaxDof>;
 

@@ -30,7 +30,7 @@ void check_wrist_sensor(const WristSensor& sensor);
 // by the environment on the tool, from the reading wrench_S (6,) [f_S; t_S].
 // qd, qdd: size dof (qdd: the joint accelerations to assume, e.g. the last
 // command). Requires forward_kinematics(q); overwrites the motion fields.
-Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sensor, ArmData& data,
-                                  const VectorXq& qd, const VectorXq& qdd, const Vector6d& wrench_S);
+Vector6d estimate_external_wrench(const ArmModel& model, const WristSensor& sensor, ArmData& data, const VectorXq& qd,
+                                  const VectorXq& qdd, const Vector6d& wrench_S);
 
 }  // namespace telesar

@@ -175,8 +175,7 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     teleop_faults = teleop_->step(t, static_cast<double>(teleop_ticks_++) * config_.dt, q_, target_, has_target_);
     io_ns += teleop_->poll_ns();
   }
-  const std::uint32_t external =
-      bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
+  const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
   const VectorXq& tau = supervisor_.check(q_, qd_, command_, f_ext_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
@@ -264,8 +263,7 @@ void CanHost::handle(int port, const Frame& f) {
       const double scale = kind == kFtForce ? ft.force_scale : ft.torque_scale;
       for (int k = 0; k < 3; ++k) {
         const std::uint8_t* c = d + 2 * k;
-        const std::int16_t counts =
-            ft.big_endian ? static_cast<std::int16_t>(c[0] << 8 | c[1]) : i16(c);
+        const std::int16_t counts = ft.big_endian ? static_cast<std::int16_t>(c[0] << 8 | c[1]) : i16(c);
         wrench_S_[o + k] = static_cast<double>(counts) * scale;
       }
       ft_fresh_[kind == kFtForce ? 0 : 1] = true;

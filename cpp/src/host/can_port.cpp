@@ -108,8 +108,8 @@ int CanPort::flush() {
   }
   int sent = 0;
   while (sent < queued_) {
-    const int n = ::sendmmsg(fd_, msgs.data() + sent, static_cast<unsigned>(queued_ - sent),
-                             MSG_DONTWAIT | MSG_NOSIGNAL);
+    const int n =
+        ::sendmmsg(fd_, msgs.data() + sent, static_cast<unsigned>(queued_ - sent), MSG_DONTWAIT | MSG_NOSIGNAL);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;  // the descriptor refused the rest (full, closed): counted below
     sent += n;

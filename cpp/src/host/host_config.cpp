@@ -26,9 +26,9 @@ void validate_host_config(const HostConfig& c, int dof) {
   require(nports > 0, "ports", "at least one port is needed");
   for (int p = 0; p < nports; ++p)
     require(c.ports[p].fd >= 0, "ports[" + std::to_string(p) + "].fd", "must be an open file descriptor");
-  require(static_cast<int>(c.drives.size()) == dof, "drives",
-          "one drive per joint: the arm has " + std::to_string(dof) + " joints, got " +
-              std::to_string(c.drives.size()));
+  require(
+      static_cast<int>(c.drives.size()) == dof, "drives",
+      "one drive per joint: the arm has " + std::to_string(dof) + " joints, got " + std::to_string(c.drives.size()));
   std::set<std::pair<int, int>> nodes;
   for (int i = 0; i < dof; ++i) {
     const DriveConfig& d = c.drives[i];

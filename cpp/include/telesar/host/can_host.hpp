@@ -172,7 +172,8 @@ class CanHost {
   bool ft_fresh_[2] = {false, false};
   int ft_age_ = 0, feedback_age_ = 0, sensor_age_ = -1, rx_this_tick_ = 0;
   std::int64_t flush_ns_ = 0;  // [ns] the last send_cycle's system calls
-  std::int64_t cycle_ = 0, enabled_at_ = 0, ticks_ = 0, unexpected_ = 0, malformed_ = 0, overruns_ = 0, gains_refused_ = 0;
+  std::int64_t cycle_ = 0, enabled_at_ = 0, ticks_ = 0, unexpected_ = 0, malformed_ = 0, overruns_ = 0,
+               gains_refused_ = 0;
   bool enabled_ = true, braked_ = false, stop_requested_ = false, monitor_ = false;
   std::array<Frame, 64> rx_buf_{};
 
