@@ -8,12 +8,12 @@ import pytest
 from telesar import analysis
 
 
-def _integrate(Md, Bd, Kd, x0, v0, t):
+def _integrate(Md, Bd, Kd, x_start, v_start, t):
     """Md xdd + Bd xd + Kd x = 0 by the matrix exponential of the state matrix."""
     A = np.array([[0.0, 1.0], [-Kd / Md, -Bd / Md]])
     w, V = np.linalg.eig(A)
     if abs(w[0] - w[1]) < 1e-9:  # repeated root: fall back to fine RK4
-        state, out, dt = np.array([x0, v0]), [], t[1] - t[0]
+        state, out, dt = np.array([x_start, v_start]), [], t[1] - t[0]
         for _ in t:
             out.append(state[0])
             for _ in range(20):
@@ -24,7 +24,7 @@ def _integrate(Md, Bd, Kd, x0, v0, t):
                 k4 = A @ (state + h * k3)
                 state = state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         return np.array(out)
-    c = np.linalg.solve(V, [x0, v0])
+    c = np.linalg.solve(V, [x_start, v_start])
     return np.real((V[0] * c) @ np.exp(np.outer(w, t)))
 
 
@@ -40,10 +40,10 @@ def _integrate(Md, Bd, Kd, x0, v0, t):
 )
 def test_free_response_matches_integration(Md, Bd, Kd):
     t = np.linspace(0.0, 2.0, 2001)
-    for x0, v0 in [(0.03, 0.0), (-0.02, 0.1), (0.0, -0.2)]:
+    for x_start, v_start in [(0.03, 0.0), (-0.02, 0.1), (0.0, -0.2)]:
         np.testing.assert_allclose(
-            analysis.free_response(Md, Bd, Kd, x0, v0, t),
-            _integrate(Md, Bd, Kd, x0, v0, t),
+            analysis.free_response(Md, Bd, Kd, x_start, v_start, t),
+            _integrate(Md, Bd, Kd, x_start, v_start, t),
             atol=1e-9,
         )
 
@@ -123,7 +123,7 @@ def test_unrenderable_gains_of_the_issue():
 
 def test_free_response_stays_within_its_energy_bound():
     t = np.linspace(0.0, 3.0, 30001)
-    for Md, Bd, Kd, x0, v0 in [(1.5, 7.5, 300.0, 0.03, 0.2), (1.5, 30.0, 0.0, 0.01, 0.3)]:
-        peak = np.abs(analysis.free_response(Md, Bd, Kd, x0, v0, t)).max()
-        bound = analysis.free_response_bound(Md, Bd, Kd, x0, v0)
+    for Md, Bd, Kd, x_start, v_start in [(1.5, 7.5, 300.0, 0.03, 0.2), (1.5, 30.0, 0.0, 0.01, 0.3)]:
+        peak = np.abs(analysis.free_response(Md, Bd, Kd, x_start, v_start, t)).max()
+        bound = analysis.free_response_bound(Md, Bd, Kd, x_start, v_start)
         assert peak <= bound + 1e-12 and peak > 0.5 * bound

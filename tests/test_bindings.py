@@ -17,7 +17,7 @@ GOOD = np.zeros(DOF)
 
 @pytest.fixture
 def calls(arm):
-    """(name, callable(q, qd, qdd, f_ext)) for every method that takes joint vectors."""
+    """(name, callable(q, qd, qdd, F_ext_WT)) for every method that takes joint vectors."""
     return {
         "tool_pose": lambda q, qd, qdd, f: arm.tool_pose(q),
         "link_poses": lambda q, qd, qdd, f: arm.link_poses(q),
@@ -101,7 +101,7 @@ def test_arrays_of_non_real_numbers_raise_type_error(calls, bad, dtype):
         assert str(info.value) == expected, name
     with pytest.raises(TypeError, match="^qd must be .* got dtype complex128"):
         calls["inverse_dynamics"](GOOD, GOOD + 1j, GOOD, None)
-    with pytest.raises(TypeError, match="^f_ext must be .* got dtype complex128"):
+    with pytest.raises(TypeError, match="^F_ext_WT must be .* got dtype complex128"):
         calls["inverse_dynamics"](GOOD, GOOD, GOOD, np.zeros(6) + 1j)
 
 
@@ -160,8 +160,8 @@ def test_wrist_sensor_setters_check_shapes():
 @pytest.mark.parametrize(
     ("bad", "message"),
     [
-        (np.zeros(3), r"f_ext must have shape \(6,\)"),
-        ([0, 0, np.nan, 0, 0, 0], "f_ext must be finite"),
+        (np.zeros(3), r"F_ext_WT must have shape \(6,\)"),
+        ([0, 0, np.nan, 0, 0, 0], "F_ext_WT must be finite"),
     ],
 )
 def test_bad_wrench_raises_value_error(arm, bad, message):

@@ -26,10 +26,10 @@ def _spd(rng: np.random.Generator, scale: float) -> np.ndarray:
     return scale * (A @ A.T / 3 + np.eye(3))
 
 
-def _forward_dynamics(arm, q, qd, tau, f_ext):
-    """qdd of the arm (its own model as the plant) under tau and the wrench f_ext."""
+def _forward_dynamics(arm, q, qd, tau, F_ext_WT):
+    """qdd of the arm (its own model as the plant) under tau and the wrench F_ext_WT."""
     bias = arm.inverse_dynamics(q, qd, np.zeros(arm.dof))
-    return np.linalg.solve(arm.mass_matrix(q), tau - bias + arm.jacobian(q).T @ f_ext)
+    return np.linalg.solve(arm.mass_matrix(q), tau - bias + arm.jacobian(q).T @ F_ext_WT)
 
 
 @pytest.mark.parametrize("strategy", list(telesar.STRATEGIES))
@@ -52,30 +52,33 @@ def test_cartesian_acceleration_is_the_target_law(strategy):
         ctrl.set_impedance(**gains)
         q = FIG4_Q + rng.normal(0, 0.3, 7)
         qd = rng.normal(0, 0.5, 7)
-        f_ext = rng.normal(0, [10, 10, 10, 1, 1, 1])
-        x0 = arm.tool_pose(q + rng.normal(0, 0.05, 7))
-        xd0, xdd0 = rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)
-        tau = ctrl.step(q, qd, f_ext, x0, xd0, xdd0, q_joint0=0.2, qd_joint0=0.1)
+        F_ext_WT = rng.normal(0, [10, 10, 10, 1, 1, 1])
+        X_WT0 = arm.tool_pose(q + rng.normal(0, 0.05, 7))
+        V_WT0, A_WT0 = rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)
+        tau = ctrl.step(q, qd, F_ext_WT, X_WT0, V_WT0, A_WT0, q_joint0=0.2, qd_joint0=0.1)
 
-        # The law, written out here: xdd* = xdd0 + Md^-1 (F - Bd (xd - xd0) - Kd e).
+        # The law, written out here: xdd* = A_WT0 + Md^-1 (F - Bd (xd - V_WT0) - Kd e).
         T = arm.tool_pose(q)
-        e = np.concatenate([T[:3, 3] - x0[:3, 3], rotation_vector(T[:3, :3] @ x0[:3, :3].T)])
-        dv = arm.jacobian(q) @ qd - xd0
-        expected = xdd0 + np.concatenate(
+        e = np.concatenate([T[:3, 3] - X_WT0[:3, 3], rotation_vector(T[:3, :3] @ X_WT0[:3, :3].T)])
+        dv = arm.jacobian(q) @ qd - V_WT0
+        expected = A_WT0 + np.concatenate(
             [
                 np.linalg.solve(
-                    gains["Md"], f_ext[:3] - gains["Bd"] @ dv[:3] - gains["Kd"] @ e[:3]
+                    gains["Md"], F_ext_WT[:3] - gains["Bd"] @ dv[:3] - gains["Kd"] @ e[:3]
                 ),
                 np.linalg.solve(
-                    gains["Md_rot"], f_ext[3:] - gains["Bd_rot"] @ dv[3:] - gains["Kd_rot"] @ e[3:]
+                    gains["Md_rot"],
+                    F_ext_WT[3:] - gains["Bd_rot"] @ dv[3:] - gains["Kd_rot"] @ e[3:],
                 ),
             ]
         )
         np.testing.assert_allclose(ctrl.last.xdd_star, expected, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(ctrl.last.error, e, atol=1e-12)
+        np.testing.assert_allclose(ctrl.last.error_WT, e, atol=1e-12)
+        np.testing.assert_allclose(ctrl.last.V_WT, arm.jacobian(q) @ qd, atol=1e-12)
+        np.testing.assert_array_equal(ctrl.last.F_ext_WT, F_ext_WT)
 
         # On the arm itself the commanded torque produces exactly that acceleration.
-        qdd = _forward_dynamics(arm, q, qd, tau, f_ext)
+        qdd = _forward_dynamics(arm, q, qd, tau, F_ext_WT)
         xdd = arm.jacobian(q) @ qdd + arm.jacobian_dot_qdot(q, qd)
         assert np.max(np.abs(xdd - expected)) <= 1e-9 * max(1.0, np.abs(expected).max())
         np.testing.assert_allclose(qdd, ctrl.last.qdd_star, atol=1e-9)
@@ -116,9 +119,9 @@ def test_singular_postures_give_bounded_finite_torques():
     for strategy, singular in postures.items():
         ctrl = telesar.ImpedanceController(arm, strategy)
         for q in singular:
-            x0 = arm.tool_pose(q)
-            x0[:3, 3] += [0.05, -0.03, 0.02]  # a target the singular arm cannot reach directly
-            tau = ctrl.step(q, np.full(7, 0.1), [20, -5, 3, 0.5, 0, 0], x0)
+            X_WT0 = arm.tool_pose(q)
+            X_WT0[:3, 3] += [0.05, -0.03, 0.02]  # a target the singular arm cannot reach directly
+            tau = ctrl.step(q, np.full(7, 0.1), [20, -5, 3, 0.5, 0, 0], X_WT0)
             step = ctrl.last
             assert step.sigma_min < ctrl.singular_threshold
             assert 0 < step.damping <= ctrl.max_damping
@@ -135,9 +138,9 @@ def test_damping_is_zero_away_from_singularities():
 def test_saturation_is_reported():
     arm = telesar.load_arm()
     ctrl = telesar.ImpedanceController(arm)
-    x0 = arm.tool_pose(FIG4_Q)
-    x0[:3, 3] += [0.0, 0.0, 0.5]  # 0.5 m away: 150 N of spring force
-    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)
+    X_WT0 = arm.tool_pose(FIG4_Q)
+    X_WT0[:3, 3] += [0.0, 0.0, 0.5]  # 0.5 m away: 150 N of spring force
+    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), X_WT0)
     step = ctrl.last
     assert step.saturated.any()
     np.testing.assert_array_equal(np.abs(tau[step.saturated]), arm.torque_limits[step.saturated])
@@ -188,31 +191,31 @@ def test_gains_at_the_bounds_accepted_and_finite():
     # Smallest eigenvalue 1e-6, condition number 1e8, entries up to 1e9: all allowed.
     ctrl.set_impedance(Md=[100.0, 1.0, 1e-6], Kd=1e9, Md_rot=1e-6)
     np.testing.assert_array_equal(np.diag(ctrl.Md), [100.0, 1.0, 1e-6])
-    x0 = arm.tool_pose(FIG4_Q)
-    x0[:3, 3] += 1e-3
-    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)
+    X_WT0 = arm.tool_pose(FIG4_Q)
+    X_WT0[:3, 3] += 1e-3
+    tau = ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), X_WT0)
     assert np.all(np.isfinite(tau)) and ctrl.last.finite
 
 
 def test_bad_inputs_rejected():
     arm = telesar.load_arm()
     ctrl = telesar.ImpedanceController(arm)
-    x0, z = arm.tool_pose(FIG4_Q), np.zeros(7)
+    X_WT0, z = arm.tool_pose(FIG4_Q), np.zeros(7)
     bad = [
         ({"q": [np.nan] * 7}, "q must be finite"),
         ({"qd": np.zeros(6)}, r"qd must have shape \(7,\)"),
-        ({"f_ext": [0, 0, np.inf, 0, 0, 0]}, "f_ext must be finite"),
-        ({"x0": np.eye(3)}, r"x0 must have shape \(4, 4\)"),
-        ({"x0": np.diag([2.0, 1, 1, 1])}, "x0 must hold a rotation"),
-        ({"xd0": [np.nan] * 6}, "xd0 must be finite"),
+        ({"F_ext_WT": [0, 0, np.inf, 0, 0, 0]}, "F_ext_WT must be finite"),
+        ({"X_WT0": np.eye(3)}, r"X_WT0 must have shape \(4, 4\)"),
+        ({"X_WT0": np.diag([2.0, 1, 1, 1])}, "X_WT0 must hold a rotation"),
+        ({"V_WT0": [np.nan] * 6}, "V_WT0 must be finite"),
         ({"q_joint0": np.nan}, "q_joint0 and qd_joint0 must be finite"),
     ]
     for override, message in bad:
-        args = {"q": FIG4_Q, "qd": z, "f_ext": np.zeros(6), "x0": x0} | override
+        args = {"q": FIG4_Q, "qd": z, "F_ext_WT": np.zeros(6), "X_WT0": X_WT0} | override
         with pytest.raises(ValueError, match=message):
             ctrl.step(**args)
     with pytest.raises(ValueError, match="no wrist sensor"):
-        ctrl.step_from_sensor(FIG4_Q, z, np.zeros(6), x0)
+        ctrl.step_from_sensor(FIG4_Q, z, np.zeros(6), X_WT0)
     with pytest.raises(ValueError, match="kp must be finite and > 0"):
         ctrl.set_joint_pd(-1.0, 10.0)
     with pytest.raises(ValueError, match="unknown strategy 'jacobian_transpose'"):
@@ -232,17 +235,17 @@ def test_momentum_observer_finds_an_unmodelled_torque():
     ctrl.set_disturbance_observer(gain, dt)
     ctrl.set_disturbance_limits(np.full(7, 10.0))
     disturbance = np.array([0.8, -0.5, 0.3, 0.4, -0.1, 0.05, 0.1])  # [N m]
-    f_ext = np.array([2.0, -1.0, 3.0, 0.0, 0.1, 0.0])
+    F_ext_WT = np.array([2.0, -1.0, 3.0, 0.0, 0.1, 0.0])
     q, qd = FIG4_Q.copy(), np.zeros(7)
-    x0 = arm.tool_pose(FIG4_Q)
+    X_WT0 = arm.tool_pose(FIG4_Q)
     for _ in range(int(0.2 / dt)):  # 10 time constants
-        tau = ctrl.step(q, qd, f_ext, x0)
-        qdd = _forward_dynamics(arm, q, qd, tau + disturbance, f_ext)
+        tau = ctrl.step(q, qd, F_ext_WT, X_WT0)
+        qdd = _forward_dynamics(arm, q, qd, tau + disturbance, F_ext_WT)
         qd = qd + qdd * dt
         q = q + qd * dt
     # The residual is the disturbance; compensated, the hand stays on target.
     np.testing.assert_allclose(ctrl.last.tau_disturbance, disturbance, atol=0.02)
-    assert np.linalg.norm(arm.tool_pose(q)[:3, 3] - x0[:3, 3] - f_ext[:3] / 300.0) < 1e-3
+    assert np.linalg.norm(arm.tool_pose(q)[:3, 3] - X_WT0[:3, 3] - F_ext_WT[:3] / 300.0) < 1e-3
 
 
 def test_momentum_observer_compensation_is_bounded():
@@ -257,7 +260,7 @@ def test_momentum_observer_compensation_is_bounded():
     with pytest.raises(ValueError, match="torque_delay"):
         ctrl.set_disturbance_observer(50.0, 1e-3, torque_delay=-1)
     # A collision force away from the hand (not on the F/T sensor) is not pushed through:
-    x0 = arm.tool_pose(FIG4_Q)
+    X_WT0 = arm.tool_pose(FIG4_Q)
     for _ in range(200):
-        ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), x0)  # the arm does not move as commanded
+        ctrl.step(FIG4_Q, np.zeros(7), np.zeros(6), X_WT0)  # the arm does not move as commanded
     assert np.all(np.abs(ctrl.last.tau_disturbance) <= ctrl.disturbance_limits + 1e-12)

@@ -59,7 +59,7 @@ def _pd_joint(plant) -> float:
 def _host(plant, arm, fds, kind="gravity", **kw) -> CppHost:
     host = CppHost(arm, fds, kind, damping=DAMPING, **kw)
     host.set_reference(plant.arm.gravity_torques(FIG4_Q))
-    host.post(x0=plant.arm.tool_pose(FIG4_Q), q_joint0=_pd_joint(plant))
+    host.post(X_WT0=plant.arm.tool_pose(FIG4_Q), q_joint0=_pd_joint(plant))
     return host
 
 
@@ -109,7 +109,7 @@ def test_holds_the_arm_as_the_python_host_does(kind):
     assert np.abs(records["q"] - q_python).max() <= 5e-5
     # Two C++ runs: bit-identical.
     again, _ = _cpp_run(kind, 300)
-    for name in ("q", "qd", "tau_command", "tau_measured", "wrench_S", "f_ext"):
+    for name in ("q", "qd", "tau_command", "tau_measured", "wrench_S", "F_ext_WT"):
         assert np.array_equal(records[name][:300], again[name]), name
     print(f"{kind}: tick work median {np.median(records['work']) * 1e6:.1f} us, "
           f"max {records['work'].max() * 1e6:.1f} us")  # fmt: skip
@@ -191,8 +191,8 @@ def test_gains_posted_every_tick_and_validated():
         assert host.stats()["gains_refused"] == 0 and host.state == "running"
         with pytest.raises(ValueError, match="Md"):
             host.post(Md=-np.eye(3))
-        with pytest.raises(ValueError, match="x0"):
-            host.post(x0=np.full((4, 4), np.nan))
+        with pytest.raises(ValueError, match="X_WT0 must be finite"):
+            host.post(X_WT0=np.full((4, 4), np.nan))
         with pytest.raises(ValueError, match="unknown gain"):
             host.post(Kp=1.0)
         gravity = CppHost(arm, fds, "gravity")

@@ -48,7 +48,7 @@ def _holding(arm: CanArm, fds: dict[str, int]) -> CppHost:
     """The C++ host (impedance, not started) on an enabled CanArm, holding its pose."""
     host = CppHost(arm, fds, "impedance")
     host.set_reference(arm.arm.gravity_torques(arm.q))
-    host.post(x0=arm.arm.tool_pose(arm.q), q_joint0=float(arm.q[2]))
+    host.post(X_WT0=arm.arm.tool_pose(arm.q), q_joint0=float(arm.q[2]))
     return host
 
 

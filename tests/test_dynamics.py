@@ -39,10 +39,10 @@ def test_rnea_is_mass_matrix_plus_bias(case):
     arm = telesar.ArmModel.from_mujoco(mj_model_of(case))
     rng = np.random.default_rng(2)
     for _ in range(100):
-        q, qd, qdd, f_ext = random_state(arm, rng)
+        q, qd, qdd, F_ext_WT = random_state(arm, rng)
         bias = arm.inverse_dynamics(q, qd, np.zeros(arm.dof))
-        tau = arm.inverse_dynamics(q, qd, qdd, f_ext)
-        expected = arm.mass_matrix(q) @ qdd + bias - arm.jacobian(q).T @ f_ext
+        tau = arm.inverse_dynamics(q, qd, qdd, F_ext_WT)
+        expected = arm.mass_matrix(q) @ qdd + bias - arm.jacobian(q).T @ F_ext_WT
         np.testing.assert_allclose(tau, expected, atol=1e-10 * max(1.0, np.abs(tau).max()))
         np.testing.assert_allclose(
             arm.inverse_dynamics(q, np.zeros(arm.dof), np.zeros(arm.dof)),
@@ -80,16 +80,16 @@ def test_kinetic_energy_rate_is_power():
 
 @pytest.mark.parametrize(
     ("arg", "value", "culprit"),
-    [("qd", 1e200, "qd"), ("qdd", 1e308, "qdd"), ("f_ext", 1e308, "f_ext")],
+    [("qd", 1e200, "qd"), ("qdd", 1e308, "qdd"), ("F_ext_WT", 1e308, "F_ext_WT")],
 )
 def test_overflow_raises_naming_the_input(arg, value, culprit):
     # Finite inputs so large that tau is not finite: a clear error, never a NaN torque.
     arm = telesar.ArmModel.from_mujoco(mj_model_of("telesar_arm"))
-    args = {"q": np.full(7, 0.3), "qd": np.zeros(7), "qdd": np.zeros(7), "f_ext": np.zeros(6)}
+    args = {"q": np.full(7, 0.3), "qd": np.zeros(7), "qdd": np.zeros(7), "F_ext_WT": np.zeros(6)}
     args[arg] = np.full(args[arg].shape, value)
-    if arg == "f_ext":
-        args["f_ext"][3:] = -value  # force and torque that do not cancel
-        args["f_ext"][:3] = value
+    if arg == "F_ext_WT":
+        args["F_ext_WT"][3:] = -value  # force and torque that do not cancel
+        args["F_ext_WT"][:3] = value
     message = f"^inverse_dynamics: the result overflowed .* every input is finite; {culprit} too"
     with pytest.raises(ValueError, match=message):
         arm.inverse_dynamics(**args)

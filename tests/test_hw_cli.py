@@ -72,7 +72,7 @@ def test_a_stop_is_printed_and_the_held_arm_logged(tmp_path, capsys, host):
     data = load_log(log)
     assert len(data) == 1000  # logged to the end, braked
     assert data["state"][99] == 0 and data["state"][100] == 1 and data["state"][-1] == 2
-    tool = np.column_stack([data["x"], data["y"], data["z"]])
+    tool = np.column_stack([data["p_WT_x"], data["p_WT_y"], data["p_WT_z"]])
     assert np.abs(tool[-300:] - tool[-1]).max() < 5e-3
 
 

@@ -43,8 +43,8 @@ def _ticks_to_detect(supervisor, make_inputs, limit=2000):
     [
         ("position_limit", {"q": FIG4_Q + [0, 0, 0, 1.5, 0, 0, 0]}, 1),  # elbow past 145 deg
         ("velocity_limit", {"qd": np.array([0, 0, 0, 2.5, 0, 0, 0])}, 1),
-        ("force_transient", {"f_ext": [300.0, 0, 0, 0, 0, 0]}, 1),
-        ("force_quasi_static", {"f_ext": [150.0, 0, 0, 0, 0, 0]}, 500),  # 0.5 s above 140 N
+        ("force_transient", {"F_ext_WT": [300.0, 0, 0, 0, 0, 0]}, 1),
+        ("force_quasi_static", {"F_ext_WT": [150.0, 0, 0, 0, 0, 0]}, 500),  # 0.5 s above 140 N
         ("feedback_stale", {"feedback_age": 4}, 1),  # older than 3 ms at 1 kHz
         ("ft_stale", {"sensor_age": 4}, 1),
         ("non_finite_torque", {"tau": np.full(7, np.nan)}, 1),
@@ -59,7 +59,7 @@ def _ticks_to_detect(supervisor, make_inputs, limit=2000):
 )
 def test_each_fault_stops_within_its_cycles(supervisor, arm, fault, inputs, cycles):
     g = _settle(supervisor, arm)
-    base = {"q": FIG4_Q, "qd": np.zeros(7), "tau": g, "f_ext": np.zeros(6)}
+    base = {"q": FIG4_Q, "qd": np.zeros(7), "tau": g, "F_ext_WT": np.zeros(6)}
     detected = _ticks_to_detect(supervisor, lambda k: base | inputs)
     assert detected == cycles
     assert fault in supervisor.latched and supervisor.state == "controlled_stop"
@@ -261,7 +261,7 @@ def test_no_ft_sensor_is_never_stale(supervisor, arm):
     assert supervisor.latched == ["ft_stale"]
 
 
-BASE_EVENT_INPUTS = {"qd": np.zeros(7), "f_ext": np.zeros(6)}
+BASE_EVENT_INPUTS = {"qd": np.zeros(7), "F_ext_WT": np.zeros(6)}
 
 
 @pytest.mark.parametrize(
@@ -270,13 +270,13 @@ BASE_EVENT_INPUTS = {"qd": np.zeros(7), "f_ext": np.zeros(6)}
         ({"q": FIG4_Q + [0, 0, 0, 0, 0, -2.0, 0]}, "position_limit", 5, FIG4_Q[5] - 2.0, -1.2217),
         ({"qd": [0, 0, 0, 0, 0, 0, -2.5]}, "velocity_limit", 6, -2.5, 2.0),
         ({"qd": [0, 3.0, 0, 0, 0, 0, 2.5]}, "velocity_limit", 1, 3.0, 2.0),
-        ({"f_ext": [0, 300.0, 400.0, 9, 9, 9]}, "force_transient", None, 500.0, 280.0),
+        ({"F_ext_WT": [0, 300.0, 400.0, 9, 9, 9]}, "force_transient", None, 500.0, 280.0),
         ({"feedback_age": 12}, "feedback_stale", None, 12.0, 3.0),
         ({"sensor_age": 7}, "ft_stale", None, 7.0, 3.0),
         ({"tau": [0, 0, 0, np.inf, np.nan, 0, 0]}, "non_finite_torque", 3, np.inf, 0.0),
         ({"tau": [0, 0, 0, 0, 0, 0, np.nan]}, "non_finite_torque", 6, np.nan, 0.0),
         ({"qd": [0, 0, np.nan, 0, 0, 0, 0]}, "non_finite_input", 2, np.nan, 0.0),
-        ({"f_ext": [0, 0, -np.inf, 0, 0, 0]}, "non_finite_input", None, -np.inf, 0.0),
+        ({"F_ext_WT": [0, 0, -np.inf, 0, 0, 0]}, "non_finite_input", None, -np.inf, 0.0),
         ({"external": ["node_state"]}, "node_state", None, 0.0, 0.0),
         ({"external": ["drive_fault"]}, "drive_fault", None, 0.0, 0.0),
     ],

@@ -116,10 +116,11 @@ def test_unsafe_torques_are_never_applied():
 
 
 def test_pushing_hand_phases():
-    x0 = np.zeros(3)
-    hand = PushingHand([2.0, 0, 0], x0, distance=0.03, speed=0.05, hold=0.5)
-    assert hand.force(0.0, x0, np.zeros(3))[0] == 0.0  # the spring starts slack
-    f = hand.force(0.1, x0, np.zeros(3))
+    p_rest = np.zeros(3)
+    hand = PushingHand([2.0, 0, 0], p_rest, distance=0.03, speed=0.05, hold=0.5)
+    np.testing.assert_array_equal(hand.p_rest, p_rest)
+    assert hand.force(0.0, p_rest, np.zeros(3))[0] == 0.0  # the spring starts slack
+    f = hand.force(0.1, p_rest, np.zeros(3))
     np.testing.assert_allclose(f, [PushingHand.STIFFNESS * 0.005, 0, 0])
     assert np.all(
         hand.force(0.2, np.array([0.02, 0, 0]), np.array([1.0, 0, 0])) == 0
@@ -130,7 +131,9 @@ def test_pushing_hand_phases():
     assert hand.phase == "released" and hand.release_time == 0.81
     assert not hand.force(0.9, np.zeros(3), np.zeros(3)).any()
     with pytest.raises(ValueError, match="axis"):
-        PushingHand([0, 0, 0], x0)
+        PushingHand([0, 0, 0], p_rest)
+    with pytest.raises(ValueError, match="p_rest must be finite"):
+        PushingHand([1.0, 0, 0], [np.nan, 0, 0])
 
 
 @pytest.mark.parametrize("profile", ["ideal", "realistic"])
@@ -147,7 +150,7 @@ def test_estimated_force_tracks_the_push(profile):
         plant.push(hand.force(plant.time, plant.tool_position(), plant.tool_velocity()))
         step = loop.tick(X0)
         if hand.phase == "holding":
-            errors.append(np.abs(step.f_ext - plant.applied_wrench()).max())
+            errors.append(np.abs(step.F_ext_WT - plant.applied_wrench()).max())
     bound = {"ideal": 0.1, "realistic": 1.0}[profile]  # [N]: hand mass error 10 % of 4.4 N
     assert np.max(errors) < bound
     assert loop.real_time_factor > 1.0 and loop.ticks == round(plant.time / plant.dt)
@@ -165,7 +168,7 @@ def test_plant_alone_matches_the_nominal_model_when_ideal():
 
 
 def test_hand_holds_while_shoulder_yaw_moves():
-    # Closed loop, ideal plant: yaw target swept 0 -> 0.4 rad; the hand must stay at x0.
+    # Closed loop, ideal plant: yaw target swept 0 -> 0.4 rad; the hand must stay at its target.
     plant = MujocoArm("ideal")
     controller = telesar.ImpedanceController(plant.arm, "shoulder_yaw_pd")
     loop = ClosedLoop(plant, controller)
@@ -236,11 +239,11 @@ def test_arm_interface_of_the_simulated_arm():
     np.testing.assert_allclose(reading.tau, g)  # measured joint torque
     assert reading.faults == frozenset() and reading.t == pytest.approx(plant.dt)
     plant.brake()  # drives off, brakes grip: the arm is held, not dropped
-    x0 = plant.tool_position()
+    p_held = plant.tool_position()
     for _ in range(500):
         plant.write(g)  # ignored while braked
     assert not plant.data.ctrl.any() and plant.read().tau is not None
-    assert plant.brakes.all() and np.linalg.norm(plant.tool_position() - x0) < 1e-4
+    assert plant.brakes.all() and np.linalg.norm(plant.tool_position() - p_held) < 1e-4
     plant.enable()
     assert not plant.brakes.any()
     plant.write(np.zeros(7))  # released with zero torque: it starts to fall

@@ -167,11 +167,13 @@ def test_teleop_tick_holds_the_start_and_reads_the_sensor_at_its_period():
     sensed = []
     for k in range(25):
         t = k * 1e-3
-        X0, xd0, xdd0, yaw, yaw_rate, psi, read = tick.tick(t, X_start, [0, 0, 9.81], q0)
+        X_WT0, V_WT0, A_WT0, yaw, yaw_rate, psi, read = tick.tick(t, X_start, [0, 0, 9.81], q0)
         sensed.append(read)
     assert sensed == [k % 10 == 0 for k in range(25)]  # 100 Hz at 1 kHz ticks
-    np.testing.assert_allclose(X0, X_start, atol=1e-15)
-    assert yaw == pytest.approx(q0[2], abs=1e-12) and np.all(np.isfinite(xd0)) and np.isfinite(psi)
+    np.testing.assert_allclose(X_WT0, X_start, atol=1e-15)
+    assert (
+        yaw == pytest.approx(q0[2], abs=1e-12) and np.all(np.isfinite(V_WT0)) and np.isfinite(psi)
+    )
     assert mapper._q is not None  # the mapping ran (and keeps its warm start)
 
 

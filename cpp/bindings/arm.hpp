@@ -11,7 +11,8 @@
 
 namespace telesar::py_convert {
 
-// A model with its own workspace: what one Python ArmModel object owns.
+// A model with its own workspace: what one Python ArmModel object owns (the C++
+// ArmModel holds the constants only; Python never sees an ArmData alone).
 struct Arm {
   ArmModel model;
   ArmData data;

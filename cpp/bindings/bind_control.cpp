@@ -38,13 +38,13 @@ Matrix3d gain(const py::handle& obj, const char* name) {
 }
 
 // The target of one tick from Python arguments.
-ImpedanceTarget target(const py::handle& x0, const py::handle& xd0, const py::handle& xdd0, double q_joint0,
+ImpedanceTarget target(const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
                        double qd_joint0) {
   ImpedanceTarget t;
-  t.X_WT0 = cv::pose(x0, "x0");
-  if (!telesar::is_rotation(t.X_WT0.R)) throw py::value_error("x0 must hold a rotation matrix");
-  if (!xd0.is_none()) t.V_WT0 = cv::vector<Vector6d>(xd0, 6, "xd0");
-  if (!xdd0.is_none()) t.A_WT0 = cv::vector<Vector6d>(xdd0, 6, "xdd0");
+  t.X_WT0 = cv::pose(X_WT0, "X_WT0");
+  if (!telesar::is_rotation(t.X_WT0.R)) throw py::value_error("X_WT0 must hold a rotation matrix");
+  if (!V_WT0.is_none()) t.V_WT0 = cv::vector<Vector6d>(V_WT0, 6, "V_WT0");
+  if (!A_WT0.is_none()) t.A_WT0 = cv::vector<Vector6d>(A_WT0, 6, "A_WT0");
   if (!std::isfinite(q_joint0) || !std::isfinite(qd_joint0))
     throw py::value_error("q_joint0 and qd_joint0 must be finite");
   t.q_joint0 = q_joint0;
@@ -88,7 +88,7 @@ void bind_sensor(py::module_& m) {
             return cv::to_numpy(telesar::estimate_external_wrench(a.model, s, a.data, qdv, qddv, w));
           },
           py::arg("arm"), py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("wrench_S"),
-          "F_ext (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S\n"
+          "F_ext_WT (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S\n"
           "with the hand's weight and inertia (at joint accelerations qdd) removed.");
 }
 
@@ -112,9 +112,15 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("tau_request", [](const ImpedanceStep& s) { return cv::to_numpy(s.tau_request); })
       .def_property_readonly("qdd_star", [](const ImpedanceStep& s) { return cv::to_numpy(s.qdd_star); })
       .def_property_readonly("xdd_star", [](const ImpedanceStep& s) { return cv::to_numpy(s.xdd_star); })
-      .def_property_readonly("error", [](const ImpedanceStep& s) { return cv::to_numpy(s.error_WT); })
-      .def_property_readonly("twist", [](const ImpedanceStep& s) { return cv::to_numpy(s.V_WT); })
-      .def_property_readonly("f_ext", [](const ImpedanceStep& s) { return cv::to_numpy(s.F_ext_WT); })
+      .def_property_readonly(
+          "error_WT", [](const ImpedanceStep& s) { return cv::to_numpy(s.error_WT); },
+          "e = [p_WT - p_WT0; rotation vector of R_WT R_WT0^T] (6,) [m; rad]")
+      .def_property_readonly(
+          "V_WT", [](const ImpedanceStep& s) { return cv::to_numpy(s.V_WT); },
+          "measured tool twist J qd (6,) [m/s; rad/s] in W")
+      .def_property_readonly(
+          "F_ext_WT", [](const ImpedanceStep& s) { return cv::to_numpy(s.F_ext_WT); },
+          "external wrench used (6,) [N; N m about the tool] in W, on the tool")
       .def_property_readonly("tau_disturbance", [](const ImpedanceStep& s) { return cv::to_numpy(s.tau_disturbance); })
       .def_property_readonly("saturated",
                              [](const ImpedanceStep& s) { return saturated(s, static_cast<int>(s.tau.size())); })
@@ -176,28 +182,36 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("last", [](const ImpedanceController& c) { return c.last(); })
       .def(
           "step",
-          [](ImpedanceController& c, const py::handle& q, const py::handle& qd, const py::handle& f_ext,
-             const py::handle& x0, const py::handle& xd0, const py::handle& xdd0, double q_joint0, double qd_joint0) {
+          [](ImpedanceController& c, const py::handle& q, const py::handle& qd, const py::handle& F_ext_WT,
+             const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
+             double qd_joint0) {
             const int n = c.model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q"), qdv = cv::vector<VectorXq>(qd, n, "qd");
-            const Vector6d F = f_ext.is_none() ? Vector6d::Zero() : cv::vector<Vector6d>(f_ext, 6, "f_ext");
-            return cv::to_numpy(c.step(qv, qdv, F, target(x0, xd0, xdd0, q_joint0, qd_joint0)).tau);
+            const Vector6d F = F_ext_WT.is_none() ? Vector6d::Zero() : cv::vector<Vector6d>(F_ext_WT, 6, "F_ext_WT");
+            return cv::to_numpy(c.step(qv, qdv, F, target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0)).tau);
           },
-          py::arg("q"), py::arg("qd"), py::arg("f_ext"), py::arg("x0"), py::arg("xd0") = py::none(),
-          py::arg("xdd0") = py::none(), py::arg("q_joint0") = 0.0, py::arg("qd_joint0") = 0.0)
+          py::arg("q"), py::arg("qd"), py::arg("F_ext_WT"), py::arg("X_WT0"), py::arg("V_WT0") = py::none(),
+          py::arg("A_WT0") = py::none(), py::arg("q_joint0") = 0.0, py::arg("qd_joint0") = 0.0,
+          "One tick: tau (dof,) [N m] from q, qd (dof,) [rad, rad/s], the measured wrench\n"
+          "F_ext_WT (6,) [N; N m about the tool] in W (None: zero) and the target: pose X_WT0 (4, 4),\n"
+          "twist V_WT0 (6,) [m/s; rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2] (None: zero),\n"
+          "PD-joint q_joint0 [rad], qd_joint0 [rad/s].")
       .def(
           "step_from_sensor",
           [](ImpedanceController& c, const py::handle& q, const py::handle& qd, const py::handle& wrench_S,
-             const py::handle& x0, const py::handle& xd0, const py::handle& xdd0, double q_joint0, double qd_joint0) {
+             const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
+             double qd_joint0) {
             if (!c.has_wrist_sensor())
               throw py::value_error("the controller has no wrist sensor: call set_wrist_sensor");
             const int n = c.model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q"), qdv = cv::vector<VectorXq>(qd, n, "qd");
             const Vector6d w = cv::vector<Vector6d>(wrench_S, 6, "wrench_S");
-            return cv::to_numpy(c.step_from_sensor(qv, qdv, w, target(x0, xd0, xdd0, q_joint0, qd_joint0)).tau);
+            return cv::to_numpy(c.step_from_sensor(qv, qdv, w, target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0)).tau);
           },
-          py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("x0"), py::arg("xd0") = py::none(),
-          py::arg("xdd0") = py::none(), py::arg("q_joint0") = 0.0, py::arg("qd_joint0") = 0.0);
+          py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("X_WT0"), py::arg("V_WT0") = py::none(),
+          py::arg("A_WT0") = py::none(), py::arg("q_joint0") = 0.0, py::arg("qd_joint0") = 0.0,
+          "The tick of step with F_ext_WT estimated from the raw wrist reading wrench_S (6,)\n"
+          "[N; N m] in the sensor's axes (the hand's weight and inertia removed).");
 }
 
 }  // namespace

@@ -94,8 +94,8 @@ py::dict pop_records(CanHost& host) {
   joints("tau_command", [](const Record& r) { return r.tau_command; }, n);
   joints("tau_measured", [](const Record& r) { return r.tau_measured; }, n);
   joints("wrench_S", [](const Record& r) { return r.wrench_S; }, 6);
-  joints("f_ext", [](const Record& r) { return r.f_ext; }, 6);
-  joints("x0", [](const Record& r) { return r.x0; }, 3);
+  joints("F_ext_WT", [](const Record& r) { return r.F_ext_WT; }, 6);
+  joints("p_WT0", [](const Record& r) { return r.p_WT0; }, 3);
   column("yaw_target", [](const Record& r) { return r.yaw_target; });
   column("swivel_estimate", [](const Record& r) { return r.swivel_estimate; });
   column("state", [](const Record& r) { return r.state; });
@@ -216,17 +216,17 @@ void bind_host(py::module_& m) {
       .def_property_readonly("impedance", [](const PyHost& h) { return h.host->impedance(); })
       .def(
           "post",
-          [](PyHost& h, const py::object& x0, const py::object& xd0, const py::object& xdd0, const py::object& q_joint0,
-             const py::object& qd_joint0, const py::dict& gains, bool stop) {
+          [](PyHost& h, const py::object& X_WT0, const py::object& V_WT0, const py::object& A_WT0,
+             const py::object& q_joint0, const py::object& qd_joint0, const py::dict& gains, bool stop) {
             // Everything validated before anything is posted.
             telesar::host::HostCommand c = h.host->staged();
-            if (!x0.is_none()) {
-              c.target.X_WT0 = cv::pose(x0, "x0");
-              if (!telesar::is_rotation(c.target.X_WT0.R)) throw py::value_error("x0 must hold a rotation matrix");
+            if (!X_WT0.is_none()) {
+              c.target.X_WT0 = cv::pose(X_WT0, "X_WT0");
+              if (!telesar::is_rotation(c.target.X_WT0.R)) throw py::value_error("X_WT0 must hold a rotation matrix");
               c.has_target = true;
             }
-            if (!xd0.is_none()) c.target.V_WT0 = cv::vector<Vector6d>(xd0, 6, "xd0");
-            if (!xdd0.is_none()) c.target.A_WT0 = cv::vector<Vector6d>(xdd0, 6, "xdd0");
+            if (!V_WT0.is_none()) c.target.V_WT0 = cv::vector<Vector6d>(V_WT0, 6, "V_WT0");
+            if (!A_WT0.is_none()) c.target.A_WT0 = cv::vector<Vector6d>(A_WT0, 6, "A_WT0");
             for (const auto& [value, field, name] : {std::make_tuple(&q_joint0, &c.target.q_joint0, "q_joint0"),
                                                      std::make_tuple(&qd_joint0, &c.target.qd_joint0, "qd_joint0")}) {
               if (value->is_none()) continue;
@@ -256,12 +256,13 @@ void bind_host(py::module_& m) {
             h.host->staged() = c;
             h.host->post();
           },
-          py::arg("x0") = py::none(), py::arg("xd0") = py::none(), py::arg("xdd0") = py::none(),
+          py::arg("X_WT0") = py::none(), py::arg("V_WT0") = py::none(), py::arg("A_WT0") = py::none(),
           py::arg("q_joint0") = py::none(), py::arg("qd_joint0") = py::none(), py::arg("gains") = py::dict(),
           py::arg("stop") = false,
-          "Posts to the loop (applied at the next tick): target pose x0 (4, 4), twist xd0 (6,) [m/s; rad/s],\n"
-          "acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},\n"
-          "stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.")
+          "Posts to the loop (applied at the next tick): target pose X_WT0 (4, 4), twist V_WT0 (6,)\n"
+          "[m/s; rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2], q_joint0 [rad], qd_joint0 [rad/s],\n"
+          "gains {name: (3, 3) or scalar}, stop (sticky). What is not given keeps its last posted\n"
+          "value. ValueError: nothing posted.")
       .def(
           "pop_records", [](PyHost& h) { return pop_records(*h.host); },
           "Every record since the last call, as columns {name: array}.")

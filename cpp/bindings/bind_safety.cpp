@@ -196,7 +196,7 @@ void bind_safety(py::module_& m) {
       .def(
           "check",
           [](SafetySupervisor& s, const py::handle& q, const py::handle& qd, const py::handle& tau,
-             const py::handle& f_ext, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
+             const py::handle& F_ext_WT, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
             // Non-finite values are the supervisor's business here: only shapes and ages are enforced.
             if (feedback_age < 0)
               throw py::value_error("feedback_age must be >= 0 (ticks since the drive feedback arrived), got " +
@@ -204,16 +204,18 @@ void bind_safety(py::module_& m) {
             const int n = static_cast<int>(s.torque().size());
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q", true), qdv = cv::vector<VectorXq>(qd, n, "qd", true),
                            tv = cv::vector<VectorXq>(tau, n, "tau", true);
-            const Vector6d F = f_ext.is_none() ? Vector6d::Zero() : cv::vector<Vector6d>(f_ext, 6, "f_ext", true);
+            const Vector6d F =
+                F_ext_WT.is_none() ? Vector6d::Zero() : cv::vector<Vector6d>(F_ext_WT, 6, "F_ext_WT", true);
             return cv::to_numpy(s.check(qv, qdv, tv, F, bits_of(external), feedback_age, sensor_age));
           },
-          py::arg("q"), py::arg("qd"), py::arg("tau"), py::arg("f_ext") = py::none(),
+          py::arg("q"), py::arg("qd"), py::arg("tau"), py::arg("F_ext_WT") = py::none(),
           py::arg("external") = std::vector<std::string>{}, py::arg("feedback_age") = 0, py::arg("sensor_age") = 0,
-          "One tick: the torque (dof,) [N m] that may be sent. external: names of faults the bus or\n"
-          "loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun',\n"
-          "'node_state', 'stop_requested'). feedback_age, sensor_age: ticks since the drive\n"
-          "feedback and the newest wrist F/T frames arrived (0: this tick; sensor_age < 0: no F/T\n"
-          "sensor, never stale).")
+          "One tick: the torque (dof,) [N m] that may be sent, from q, qd, tau (dof,) and the\n"
+          "measured wrench F_ext_WT (6,) [N; N m] in W (None: zero). external: names of faults the\n"
+          "bus or loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale',\n"
+          "'overrun', 'node_state', 'stop_requested'). feedback_age, sensor_age: ticks since the\n"
+          "drive feedback and the newest wrist F/T frames arrived (0: this tick; sensor_age < 0:\n"
+          "no F/T sensor, never stale).")
       .def("reset", &SafetySupervisor::reset,
            "Re-enable after a stop, clearing the latched faults and the events; False while a\n"
            "stopping fault is active.")

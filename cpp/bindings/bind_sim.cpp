@@ -129,11 +129,15 @@ const MujocoRollout& idle(const MujocoRollout& r, const char* what) {
 
 void bind_sim(py::module_& m) {
   py::class_<PushingHand>(m, "PushingHand", "A simulated hand: pushes the tool, holds it, lets go (Fig. 4).")
-      .def(py::init([](const py::handle& axis, const py::handle& x0, double distance, double speed, double hold) {
-             return PushingHand(cv::vector<Vector3d>(axis, 3, "axis", true), cv::vector<Vector3d>(x0, 3, "x0", true),
-                                distance, speed, hold);
+      .def(py::init([](const py::handle& axis, const py::handle& p_rest, double distance, double speed, double hold) {
+             return PushingHand(cv::vector<Vector3d>(axis, 3, "axis", true),
+                                cv::vector<Vector3d>(p_rest, 3, "p_rest", true), distance, speed, hold);
            }),
-           py::arg("axis"), py::arg("x0"), py::arg("distance") = 0.03, py::arg("speed") = 0.05, py::arg("hold") = 1.0)
+           py::arg("axis"), py::arg("p_rest"), py::arg("distance") = 0.03, py::arg("speed") = 0.05,
+           py::arg("hold") = 1.0,
+           "axis (3,) in W: the push direction (normalised); p_rest (3,) [m]: the tool's rest\n"
+           "position the distance [m] is measured from; speed [m/s]; hold [s]. ValueError on bad\n"
+           "values.")
       .def(
           "force",
           [](PushingHand& h, double t, const py::handle& p, const py::handle& v) {
@@ -142,7 +146,7 @@ void bind_sim(py::module_& m) {
           py::arg("t"), py::arg("p_tool"), py::arg("v_tool"),
           "(3,) [N] force on the tool at time t [s], tool position (3,) [m], velocity (3,) [m/s].")
       .def_property_readonly("axis", [](const PushingHand& h) { return cv::to_numpy(h.axis()); })
-      .def_property_readonly("x0", [](const PushingHand& h) { return cv::to_numpy(h.x0()); })
+      .def_property_readonly("p_rest", [](const PushingHand& h) { return cv::to_numpy(h.p_rest()); })
       .def_property_readonly("distance", &PushingHand::distance)
       .def_property_readonly("speed", &PushingHand::speed)
       .def_property_readonly("hold", &PushingHand::hold)
@@ -219,19 +223,19 @@ void bind_sim(py::module_& m) {
           "{t [s], ticks, q (nv,) [rad], qd (nv,) [rad/s], X_WT (4, 4)}: the state at the last tick's read.")
       .def(
           "run_until",
-          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& x0, double t_end) {
+          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, double t_end) {
             telesar::ImpedanceTarget target;
-            target.X_WT0 = cv::pose(x0, "x0");
+            target.X_WT0 = cv::pose(X_WT0, "X_WT0");
             py::gil_scoped_release release;
             return r.run_until(c, target, t_end);
           },
-          py::arg("controller"), py::arg("x0"), py::arg("t_end"))
+          py::arg("controller"), py::arg("X_WT0"), py::arg("t_end"))
       .def(
           "push",
-          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& x0, PushingHand& hand, double record,
-             double timeout) {
+          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, PushingHand& hand,
+             double record, double timeout) {
             telesar::ImpedanceTarget target;
-            target.X_WT0 = cv::pose(x0, "x0");
+            target.X_WT0 = cv::pose(X_WT0, "X_WT0");
             telesar::sim::PushRecord out;
             {
               py::gil_scoped_release release;
@@ -248,5 +252,5 @@ void bind_sim(py::module_& m) {
             d["saturated_ticks"] = out.saturated_ticks, d["timed_out"] = out.timed_out;
             return d;
           },
-          py::arg("controller"), py::arg("x0"), py::arg("hand"), py::arg("record"), py::arg("timeout"));
+          py::arg("controller"), py::arg("X_WT0"), py::arg("hand"), py::arg("record"), py::arg("timeout"));
 }

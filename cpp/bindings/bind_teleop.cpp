@@ -236,7 +236,7 @@ void bind_tick(py::module_& m) {
                                   c.target.q_joint0, c.target.qd_joint0, c.estimate.psi, c.sensed);
           },
           py::arg("t"), py::arg("X_M"), py::arg("f_S"), py::arg("q_measured"),
-          "(x0 (4, 4), xd0 (6,), xdd0 (6,), yaw [rad], yaw rate [rad/s], estimated psi [rad], sensed).");
+          "(X_WT0 (4, 4), V_WT0 (6,), A_WT0 (6,), yaw [rad], yaw rate [rad/s], estimated psi [rad], sensed).");
 }
 
 void bind_run(py::module_& m) {

@@ -92,7 +92,9 @@ void bind_link(py::module_& m) {
 }
 
 void bind_arm(py::module_& m) {
-  py::class_<Arm>(m, "ArmModel", "A serial arm of hinge joints with its own workspace.")
+  py::class_<Arm>(m, "ArmModel",
+                  "A serial arm of hinge joints: the C++ ArmModel (its constants) together with its own\n"
+                  "ArmData (the workspace its methods write).")
       .def(py::init<std::vector<Link>, int, const py::handle&, const py::handle&>(), py::arg("links"),
            py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
       .def(py::pickle(
@@ -176,10 +178,10 @@ void bind_arm(py::module_& m) {
           "(dJ_WT/dt) qd (6,) [m/s^2; rad/s^2]: tool acceleration = J qdd + Jdot qd (classical).")
       .def(
           "inverse_dynamics",
-          [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& f_ext) {
+          [](Arm& a, const py::handle& q, const py::handle& qd, const py::handle& qdd, const py::handle& F_ext_WT) {
             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd"), qddv = a.q(qdd, "qdd");
             const telesar::Vector6d F =
-                f_ext.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(f_ext, 6, "f_ext");
+                F_ext_WT.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(F_ext_WT, 6, "F_ext_WT");
             telesar::rnea(a.model, a.data, qv, qdv, qddv, F);
             if (a.data.tau.allFinite()) return cv::to_numpy(a.data.tau);
             // Finite inputs, a non-finite tau: which input overflowed (each alone; q enters bounded).
@@ -192,14 +194,15 @@ void bind_arm(py::module_& m) {
             };
             alone("qd", qdv, zero, none);
             alone("qdd", zero, qddv, none);
-            alone("f_ext", zero, zero, F);
+            alone("F_ext_WT", zero, zero, F);
             throw py::value_error(
                 "inverse_dynamics: the result overflowed (not finite) although every input is "
                 "finite; " +
-                (culprits.empty() ? "qd, qdd and f_ext together" : culprits) + " too large");
+                (culprits.empty() ? "qd, qdd and F_ext_WT together" : culprits) + " too large");
           },
-          py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("f_ext") = py::none(),
-          "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);\nf_ext (6,): [force "
+          py::arg("q"), py::arg("qd"), py::arg("qdd"), py::arg("F_ext_WT") = py::none(),
+          "tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T F_ext_WT (eq. 1);\nF_ext_WT (6,): "
+          "[force "
           "[N]; torque [N m] about the tool origin] in W, on the tool.")
       .def(
           "gravity_torques",

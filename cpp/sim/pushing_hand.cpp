@@ -6,22 +6,22 @@
 
 namespace telesar::sim {
 
-PushingHand::PushingHand(const Vector3d& axis, const Vector3d& x0, double distance, double speed, double hold)
-    : x0_(x0),
+PushingHand::PushingHand(const Vector3d& axis, const Vector3d& p_rest, double distance, double speed, double hold)
+    : p_rest_(p_rest),
       distance_(distance),
       speed_(speed),
       hold_(hold),
       release_time_(std::numeric_limits<double>::quiet_NaN()) {
   const double norm = axis.norm();
   if (!axis.allFinite() || !(norm > 0.0)) throw std::invalid_argument("axis must be a finite non-zero (3,) vector");
-  if (!x0.allFinite()) throw std::invalid_argument("x0 must be finite");
+  if (!p_rest.allFinite()) throw std::invalid_argument("p_rest must be finite");
   if (!(distance > 0.0 && speed > 0.0 && hold >= 0.0) || !std::isfinite(distance + speed + hold))
     throw std::invalid_argument("distance and speed must be > 0, hold >= 0");
   axis_ = axis / norm;
 }
 
 Vector3d PushingHand::force(double t, const Vector3d& p, const Vector3d& v) {
-  const double s = axis_.dot(p - x0_);
+  const double s = axis_.dot(p - p_rest_);
   const double s_dot = axis_.dot(v);
   if (!started_) {
     started_ = true;

@@ -5,8 +5,8 @@
 
 namespace telesar::sim {
 
-// Pushes along `axis` until the tool is `distance` from x0, holds for `hold`,
-// then lets go. The hand is a stiff spring-damper whose end moves at `speed`
+// Pushes along `axis` until the tool is `distance` from `p_rest` (its rest
+// position), holds for `hold`, then lets go. The hand is a stiff spring-damper whose end moves at `speed`
 // while the tool is short of `distance`; it only pushes, only along the axis.
 class PushingHand {
  public:
@@ -14,14 +14,15 @@ class PushingHand {
   static constexpr double kDamping = 40.0;      // [N s/m]
   enum class Phase { kPushing, kHolding, kReleased };
 
-  // axis (3,) in W (normalised here), x0 [m]; throws std::invalid_argument on bad values.
-  PushingHand(const Vector3d& axis, const Vector3d& x0, double distance = 0.03, double speed = 0.05, double hold = 1.0);
+  // axis (3,) in W (normalised here), p_rest (3,) [m] in W; throws std::invalid_argument on bad values.
+  PushingHand(const Vector3d& axis, const Vector3d& p_rest, double distance = 0.03, double speed = 0.05,
+              double hold = 1.0);
 
   // Force [N] on the tool at time t [s], tool position p [m] and velocity v [m/s] (W).
   Vector3d force(double t, const Vector3d& p, const Vector3d& v);
 
   const Vector3d& axis() const { return axis_; }
-  const Vector3d& x0() const { return x0_; }
+  const Vector3d& p_rest() const { return p_rest_; }
   double distance() const { return distance_; }
   double speed() const { return speed_; }
   double hold() const { return hold_; }
@@ -30,7 +31,7 @@ class PushingHand {
   double release_time() const { return release_time_; }  // [s]; NaN before the release
 
  private:
-  Vector3d axis_, x0_;
+  Vector3d axis_, p_rest_;
   double distance_, speed_, hold_;
   Phase phase_ = Phase::kPushing;
   bool started_ = false;

@@ -24,7 +24,7 @@ struct TeleopInputs {
 // Row-major buffers of at least `ticks` rows each (the caller's).
 struct TeleopOutputs {
   double* t = nullptr;                 // (ticks,) [s]
-  double* target = nullptr;            // (ticks, 3) [m] x0 given to the controller
+  double* target = nullptr;            // (ticks, 3) [m] p_WT0 given to the controller
   double* slave = nullptr;             // (ticks, 3) [m] the true tool position after the tick
   double* slave_R = nullptr;           // (ticks, 9) the true tool orientation (row-major 3 x 3)
   double* estimated_swivel = nullptr;  // (ticks,) [rad]

@@ -2,8 +2,8 @@
 
 Conventions: world frame W; 6-vectors [linear; angular]; the Jacobian maps qd
 to [tool-point velocity; angular velocity]; a wrench is [force [N]; torque
-[N m] about the tool-site origin] exerted by the environment on the tool.
-Inputs are array-likes of float; wrong shapes or non-finite values raise
+[N m] about the tool-site origin] exerted by the environment on the tool (the
+external one: F_ext_WT). Inputs are array-likes of float; wrong shapes or non-finite values raise
 ValueError naming the argument.
 """
 
@@ -178,7 +178,8 @@ class Link:
 
 class ArmModel:
     """
-    A serial arm of hinge joints with its own workspace.
+    A serial arm of hinge joints: the C++ ArmModel (its constants) together with its own
+    ArmData (the workspace its methods write).
     """
     def __getstate__(
         self,
@@ -201,11 +202,11 @@ class ArmModel:
         G(q) (dof,) [N m]: torques that hold the arm still against gravity.
         """
     def inverse_dynamics(
-        self, q: typing.Any, qd: typing.Any, qdd: typing.Any, f_ext: typing.Any = None
+        self, q: typing.Any, qd: typing.Any, qdd: typing.Any, F_ext_WT: typing.Any = None
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
-        tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T f_ext (eq. 1);
-        f_ext (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.
+        tau (dof,) [N m] = M(q) qdd + V(q, qd) + G(q) + armature qdd - J_WT^T F_ext_WT (eq. 1);
+        F_ext_WT (6,): [force [N]; torque [N m] about the tool origin] in W, on the tool.
         """
     def jacobian(self, q: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
@@ -267,7 +268,7 @@ class WristSensor:
         self, arm: ArmModel, q: typing.Any, qd: typing.Any, qdd: typing.Any, wrench_S: typing.Any
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
-        F_ext (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S
+        F_ext_WT (6,) [N; N m about the tool] in W on the tool, from wrench_S (6,) [f; t] in S
         with the hand's weight and inertia (at joint accelerations qdd) removed.
         """
     @property
@@ -337,11 +338,22 @@ class ImpedanceStep:
     What one control tick computed (a copy).
     """
     @property
+    def F_ext_WT(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        external wrench used (6,) [N; N m about the tool] in W, on the tool
+        """
+    @property
+    def V_WT(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        measured tool twist J qd (6,) [m/s; rad/s] in W
+        """
+    @property
     def damping(self) -> float: ...
     @property
-    def error(self) -> numpy.typing.NDArray[numpy.float64]: ...
-    @property
-    def f_ext(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    def error_WT(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        e = [p_WT - p_WT0; rotation vector of R_WT R_WT0^T] (6,) [m; rad]
+        """
     @property
     def finite(self) -> bool: ...
     @property
@@ -356,8 +368,6 @@ class ImpedanceStep:
     def tau_disturbance(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def tau_request(self) -> numpy.typing.NDArray[numpy.float64]: ...
-    @property
-    def twist(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def xdd_star(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
@@ -404,24 +414,34 @@ class ImpedanceController:
         self,
         q: typing.Any,
         qd: typing.Any,
-        f_ext: typing.Any,
-        x0: typing.Any,
-        xd0: typing.Any = None,
-        xdd0: typing.Any = None,
+        F_ext_WT: typing.Any,
+        X_WT0: typing.Any,
+        V_WT0: typing.Any = None,
+        A_WT0: typing.Any = None,
         q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
-    ) -> numpy.typing.NDArray[numpy.float64]: ...
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        One tick: tau (dof,) [N m] from q, qd (dof,) [rad, rad/s], the measured wrench
+        F_ext_WT (6,) [N; N m about the tool] in W (None: zero) and the target: pose X_WT0 (4, 4),
+        twist V_WT0 (6,) [m/s; rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2] (None: zero),
+        PD-joint q_joint0 [rad], qd_joint0 [rad/s].
+        """
     def step_from_sensor(
         self,
         q: typing.Any,
         qd: typing.Any,
         wrench_S: typing.Any,
-        x0: typing.Any,
-        xd0: typing.Any = None,
-        xdd0: typing.Any = None,
+        X_WT0: typing.Any,
+        V_WT0: typing.Any = None,
+        A_WT0: typing.Any = None,
         q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
-    ) -> numpy.typing.NDArray[numpy.float64]: ...
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The tick of step with F_ext_WT estimated from the raw wrist reading wrench_S (6,)
+        [N; N m] in the sensor's axes (the hand's weight and inertia removed).
+        """
     @property
     def Bd(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]: ...
     @property
@@ -554,17 +574,18 @@ class SafetySupervisor:
         q: typing.Any,
         qd: typing.Any,
         tau: typing.Any,
-        f_ext: typing.Any = None,
+        F_ext_WT: typing.Any = None,
         external: collections.abc.Sequence[str] = [],
         feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
         sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
-        One tick: the torque (dof,) [N m] that may be sent. external: names of faults the bus or
-        loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale', 'overrun',
-        'node_state', 'stop_requested'). feedback_age, sensor_age: ticks since the drive
-        feedback and the newest wrist F/T frames arrived (0: this tick; sensor_age < 0: no F/T
-        sensor, never stale).
+        One tick: the torque (dof,) [N m] that may be sent, from q, qd, tau (dof,) and the
+        measured wrench F_ext_WT (6,) [N; N m] in W (None: zero). external: names of faults the
+        bus or loop reports ('heartbeat_lost', 'emergency', 'drive_fault', 'master_stale',
+        'overrun', 'node_state', 'stop_requested'). feedback_age, sensor_age: ticks since the
+        drive feedback and the newest wrist F/T frames arrived (0: this tick; sensor_age < 0:
+        no F/T sensor, never stale).
         """
     def reset(self) -> bool:
         """
@@ -703,19 +724,19 @@ class CanHost:
         """
     def post(
         self,
-        x0: typing.Any = None,
-        xd0: typing.Any = None,
-        xdd0: typing.Any = None,
+        X_WT0: typing.Any = None,
+        V_WT0: typing.Any = None,
+        A_WT0: typing.Any = None,
         q_joint0: typing.Any = None,
         qd_joint0: typing.Any = None,
         gains: dict = {},
         stop: bool = False,
     ) -> None:
         """
-        Posts to the loop (applied at the next tick): target pose x0 (4, 4), twist xd0 (6,) [m/s;
-        rad/s],
-        acceleration xdd0 (6,), q_joint0 [rad], qd_joint0 [rad/s], gains {name: (3, 3) or scalar},
-        stop (sticky). What is not given keeps its last posted value. ValueError: nothing posted.
+        Posts to the loop (applied at the next tick): target pose X_WT0 (4, 4), twist V_WT0 (6,)
+        [m/s; rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2], q_joint0 [rad], qd_joint0 [rad/s],
+        gains {name: (3, 3) or scalar}, stop (sticky). What is not given keeps its last posted
+        value. ValueError: nothing posted.
         """
     def seed(self, q: typing.Any, qd: typing.Any) -> None:
         """
@@ -776,11 +797,16 @@ class PushingHand:
     def __init__(
         self,
         axis: typing.Any,
-        x0: typing.Any,
+        p_rest: typing.Any,
         distance: typing.SupportsFloat | typing.SupportsIndex = 0.03,
         speed: typing.SupportsFloat | typing.SupportsIndex = 0.05,
         hold: typing.SupportsFloat | typing.SupportsIndex = 1.0,
-    ) -> None: ...
+    ) -> None:
+        """
+        axis (3,) in W: the push direction (normalised); p_rest (3,) [m]: the tool's rest
+        position the distance [m] is measured from; speed [m/s]; hold [s]. ValueError on bad
+        values.
+        """
     def force(
         self, t: typing.SupportsFloat | typing.SupportsIndex, p_tool: typing.Any, v_tool: typing.Any
     ) -> numpy.typing.NDArray[numpy.float64]:
@@ -794,13 +820,13 @@ class PushingHand:
     @property
     def hold(self) -> float: ...
     @property
+    def p_rest(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
     def phase(self) -> str: ...
     @property
     def release_time(self) -> typing.Any: ...
     @property
     def speed(self) -> float: ...
-    @property
-    def x0(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
 class SensorModel:
     """
@@ -857,7 +883,7 @@ class _MujocoRollout:
     def push(
         self,
         controller: ImpedanceController,
-        x0: typing.Any,
+        X_WT0: typing.Any,
         hand: PushingHand,
         record: typing.SupportsFloat | typing.SupportsIndex,
         timeout: typing.SupportsFloat | typing.SupportsIndex,
@@ -865,7 +891,7 @@ class _MujocoRollout:
     def run_until(
         self,
         controller: ImpedanceController,
-        x0: typing.Any,
+        X_WT0: typing.Any,
         t_end: typing.SupportsFloat | typing.SupportsIndex,
     ) -> int: ...
     def snapshot(self) -> dict:
@@ -1118,7 +1144,7 @@ class TeleopTick:
         bool,
     ]:
         """
-        (x0 (4, 4), xd0 (6,), xdd0 (6,), yaw [rad], yaw rate [rad/s], estimated psi [rad], sensed).
+        (X_WT0 (4, 4), V_WT0 (6,), A_WT0 (6,), yaw [rad], yaw rate [rad/s], estimated psi [rad], sensed).
         """
 
 def elbow_on_circle(

@@ -102,9 +102,10 @@ def damping_ratio(Md: float, Bd: float, Kd: float) -> float:
 
 
 def free_response(
-    Md: float, Bd: float, Kd: float, x0: float, v0: float, t: np.ndarray
+    Md: float, Bd: float, Kd: float, x_start: float, v_start: float, t: np.ndarray
 ) -> np.ndarray:
-    """x(t) [m] of Md xdd + Bd xd + Kd x = 0 from x(0) = x0 [m], xd(0) = v0 [m/s] (closed form).
+    """x(t) [m] of Md xdd + Bd xd + Kd x = 0 from x(0) = x_start [m], xd(0) = v_start [m/s]
+    (closed form).
 
     Md [kg] > 0, Bd [N s/m] >= 0, Kd [N/m] >= 0, not both Bd and Kd zero.
     """
@@ -114,24 +115,26 @@ def free_response(
     disc = Bd * Bd - 4.0 * Md * Kd
     sigma = Bd / (2.0 * Md)
     if abs(disc) <= 1e-12 * Bd * Bd:  # critically damped
-        return (x0 + (v0 + sigma * x0) * t) * np.exp(-sigma * t)
+        return (x_start + (v_start + sigma * x_start) * t) * np.exp(-sigma * t)
     if disc < 0:  # underdamped
         wd = np.sqrt(-disc) / (2.0 * Md)
-        return np.exp(-sigma * t) * (x0 * np.cos(wd * t) + (v0 + sigma * x0) / wd * np.sin(wd * t))
+        return np.exp(-sigma * t) * (
+            x_start * np.cos(wd * t) + (v_start + sigma * x_start) / wd * np.sin(wd * t)
+        )
     r1, r2 = -sigma + np.sqrt(disc) / (2 * Md), -sigma - np.sqrt(disc) / (2 * Md)
-    a = (v0 - r2 * x0) / (r1 - r2)
-    return a * np.exp(r1 * t) + (x0 - a) * np.exp(r2 * t)
+    a = (v_start - r2 * x_start) / (r1 - r2)
+    return a * np.exp(r1 * t) + (x_start - a) * np.exp(r2 * t)
 
 
-def free_response_bound(Md: float, Bd: float, Kd: float, x0: float, v0: float) -> float:
-    """Largest |x| [m] the free response from x0 [m], v0 [m/s] can reach (closed form).
+def free_response_bound(Md: float, Bd: float, Kd: float, x_start: float, v_start: float) -> float:
+    """Largest |x| [m] the free response from x_start [m], v_start [m/s] can reach (closed form).
 
-    The target is passive: Md v^2 / 2 + Kd x^2 / 2 never grows, so |x| <= sqrt(x0^2 +
-    Md v0^2 / Kd); for Kd = 0 the damper stops it within |x0| + Md |v0| / Bd.
+    The target is passive: Md v^2 / 2 + Kd x^2 / 2 never grows, so |x| <= sqrt(x_start^2 +
+    Md v_start^2 / Kd); for Kd = 0 the damper stops it within |x_start| + Md |v_start| / Bd.
     """
     if Kd > 0:
-        return float(np.sqrt(x0 * x0 + Md * v0 * v0 / Kd))
-    return float(abs(x0) + Md * abs(v0) / Bd) if Bd > 0 else np.inf
+        return float(np.sqrt(x_start * x_start + Md * v_start * v_start / Kd))
+    return float(abs(x_start) + Md * abs(v_start) / Bd) if Bd > 0 else np.inf
 
 
 def overshoot(x: np.ndarray) -> float:

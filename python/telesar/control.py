@@ -80,7 +80,7 @@ class GravityStep:
     """What one :class:`GravityCompensation` tick did (the fields ClosedLoop reads)."""
 
     tau: np.ndarray  # (dof,) [N m]
-    f_ext: np.ndarray  # (6,) [N; N m] measured external wrench on the tool, world frame
+    F_ext_WT: np.ndarray  # (6,) [N; N m] measured external wrench on the tool, world frame
     finite: bool
     saturated: np.ndarray  # (dof,) bool: clamped to the torque limit
 
@@ -110,13 +110,13 @@ class GravityCompensation:
         """tau (dof,) [N m] from q, qd (dof,) and the raw wrist reading wrench_S (6,); the
         target arguments of the impedance controller are accepted and ignored."""
         tau = self.arm.gravity_torques(q) - self.damping * np.asarray(qd, dtype=float)
-        f_ext = (
+        F_ext_WT = (
             self.wrist_sensor.external_wrench(self.arm, q, qd, np.zeros(self.arm.dof), wrench_S)
             if self.wrist_sensor is not None
             else np.zeros(6)
         )
         limits = self.arm.torque_limits
         saturated = np.abs(tau) > limits
-        finite = bool(np.all(np.isfinite(tau)) and np.all(np.isfinite(f_ext)))
-        self.last = GravityStep(np.clip(tau, -limits, limits), f_ext, finite, saturated)
+        finite = bool(np.all(np.isfinite(tau)) and np.all(np.isfinite(F_ext_WT)))
+        self.last = GravityStep(np.clip(tau, -limits, limits), F_ext_WT, finite, saturated)
         return self.last.tau

@@ -187,12 +187,19 @@ def links_from_mujoco(m: mujoco.MjModel, tool_site: str = "tool"):
 
 
 class ArmModel(_core.ArmModel):
-    """A serial arm of hinge joints (C++ core) with MJCF/MuJoCo constructors.
+    """A serial arm of hinge joints (C++ core): the model, its workspace, MJCF constructors.
+
+    One Python object holds what the C++ core keeps apart: the constant model (C++
+    ``telesar::ArmModel``: links, tool frame X_BT, gravity) and the workspace its
+    algorithms write (C++ ``telesar::ArmData``). Each method runs a C++ algorithm on the
+    object's own ArmData (``tool_pose``: forward_kinematics, ``jacobian``: tool_jacobian,
+    ``inverse_dynamics``: rnea, ``mass_matrix``: crba) and returns new arrays. The
+    controller and the supervisor copy the model and keep workspaces of their own.
 
     All quantities are in the world frame W. 6-vectors are [linear; angular];
     the Jacobian maps qd to [tool-point velocity; angular velocity]; a wrench
-    ``f_ext`` is [force [N]; torque [N m] about the tool-site origin] exerted by
-    the environment on the tool.
+    ``F_ext_WT`` is [force [N]; torque [N m] about the tool-site origin] in W, exerted
+    by the environment on the tool.
     """
 
     @classmethod

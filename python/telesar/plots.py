@@ -16,7 +16,7 @@ MEASURED_COLOR = "tab:red"
 
 
 def plot_fig5(cases: Sequence, path: Path | str) -> Path:
-    """Fig. 5: displacement from x0 [mm] against time [s], theory blue, measured red.
+    """Fig. 5: displacement from the rest position [mm] against time [s], theory blue, measured red.
 
     One row per (profile, Bd), one column per pushed axis; ``cases`` are
     :class:`telesar.experiments.fig5.Fig5Case`.

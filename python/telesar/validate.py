@@ -56,14 +56,14 @@ def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 def random_state(arm: ArmModel, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
     """A random state: q (dof,) within the joint limits, else in [-pi, pi] [rad],
-    qd (dof,) [rad/s], qdd (dof,) [rad/s^2] and a wrench (6,) [N; N m]."""
+    qd (dof,) [rad/s], qdd (dof,) [rad/s^2] and a wrench F_ext_WT (6,) [N; N m]."""
     lo = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     hi = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)
     q = rng.uniform(lo, hi)
     qd = rng.normal(0.0, 2.0, arm.dof)
     qdd = rng.normal(0.0, 10.0, arm.dof)
-    f_ext = np.concatenate([rng.normal(0.0, 20.0, 3), rng.normal(0.0, 2.0, 3)])
-    return q, qd, qdd, f_ext
+    F_ext_WT = np.concatenate([rng.normal(0.0, 20.0, 3), rng.normal(0.0, 2.0, 3)])
+    return q, qd, qdd, F_ext_WT
 
 
 def compare_with_mujoco(
@@ -95,7 +95,7 @@ def compare_with_mujoco(
         worst[name] = max(worst[name], _relative_error(ours, reference))
 
     for _ in range(n_states):
-        q, qd, qdd, f_ext = random_state(arm, rng)
+        q, qd, qdd, F_ext_WT = random_state(arm, rng)
         data.qpos[:], data.qvel[:] = q, qd
         mujoco.mj_forward(model, data)
         data.qacc[:] = qdd
@@ -112,10 +112,10 @@ def compare_with_mujoco(
 
         # Dynamics: the wrench enters through MuJoCo's own J^T F (mj_applyFT).
         qfrc_ext[:] = 0.0
-        mujoco.mj_applyFT(model, data, f_ext[:3], f_ext[3:], p_tool, body, qfrc_ext)
+        mujoco.mj_applyFT(model, data, F_ext_WT[:3], F_ext_WT[3:], p_tool, body, qfrc_ext)
         # Springs and gravcomp (functions of q, from mj_forward) enter the reference.
         position_passive = data.qfrc_spring + data.qfrc_gravcomp
-        tau = arm.inverse_dynamics(q, qd, qdd, f_ext)
+        tau = arm.inverse_dynamics(q, qd, qdd, F_ext_WT)
         mujoco.mj_rne(model, data, 1, rne)
         rne_reference = rne + model.dof_armature * qdd - position_passive - qfrc_ext
         record("inverse_dynamics_rne", tau, rne_reference)

@@ -40,9 +40,9 @@ enum class Redundancy {
 
 // Target of one tick.
 struct ImpedanceTarget {
-  Pose X_WT0;                          // target tool pose x0
-  Vector6d V_WT0 = Vector6d::Zero();   // target twist xd0 [m/s; rad/s]
-  Vector6d A_WT0 = Vector6d::Zero();   // target acceleration xdd0 [m/s^2; rad/s^2]
+  Pose X_WT0;                          // target tool pose (the paper's x0)
+  Vector6d V_WT0 = Vector6d::Zero();   // target twist (xd0) [m/s; rad/s]
+  Vector6d A_WT0 = Vector6d::Zero();   // target acceleration (xdd0) [m/s^2; rad/s^2]
   double q_joint0 = 0.0;               // [rad] target of the PD joint (kJointPd)
   double qd_joint0 = 0.0;              // [rad/s]
 };
@@ -53,7 +53,7 @@ struct ImpedanceStep {
   VectorXq tau_request;    // [N m] before the torque limits
   VectorXq qdd_star;       // [rad/s^2]
   Vector6d xdd_star;       // [m/s^2; rad/s^2]
-  Vector6d error_WT;       // e = x - x0 [m; rad]
+  Vector6d error_WT;       // e = x - x0: [p_WT - p_WT0; rotation_vector(R_WT R_WT0^T)] [m; rad]
   Vector6d V_WT;           // measured tool twist J qd [m/s; rad/s]
   Vector6d F_ext_WT;       // external wrench used [N; N m about the tool], world
   VectorXq tau_disturbance;  // [N m] observer's estimate subtracted from tau (0 when off)

@@ -7,8 +7,11 @@
 // link tool_link. Conventions (world frame W throughout):
 //   - 6-vectors are [linear; angular];
 //   - a wrench is [force [N]; torque [N m] about the tool origin], exerted BY
-//     the environment ON the tool;
+//     the environment ON the tool; the external one is F_ext_WT (in W, about
+//     T's origin: what Drake would write F_To_W);
 //   - quaternions, where used at the boundary, are (w, x, y, z).
+// Python's telesar.ArmModel (the binding's _core.ArmModel) is one ArmModel
+// together with its own ArmData: its methods run these algorithms on it.
 #pragma once
 
 #include <array>

@@ -34,8 +34,8 @@ enum Fault : std::uint32_t {
   kNonFiniteTorque = 1u << 1,    // the controller's torque not finite or not of size dof
   kPositionLimit = 1u << 2,      // a joint outside the limits' [q_min, q_max]
   kVelocityLimit = 1u << 3,      // |qd_i| > qd_max_i
-  kForceTransient = 1u << 4,     // |f_ext| > force_transient
-  kForceQuasiStatic = 1u << 5,   // |f_ext| > force_quasi_static for quasi_static_time
+  kForceTransient = 1u << 4,     // |force of F_ext_WT| > force_transient
+  kForceQuasiStatic = 1u << 5,   // |force of F_ext_WT| > force_quasi_static for quasi_static_time
   kHeartbeatLost = 1u << 6,      // reported by the bus layer
   kEmergency = 1u << 7,          // a drive's EMCY message
   kDriveFault = 1u << 8,         // a drive's statusword fault bit

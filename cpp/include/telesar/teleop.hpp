@@ -1,7 +1,7 @@
 // The slave side of one teleoperation tick, between the master's sample and the
 // impedance controller (what telesar.teleop.session runs each control period):
-//   s = minimum_jerk(t / engage_time), x0 = slerp_blend(X_start, X_M, s);
-//   a TrackingFilter of x0's position gives the feed-forward xd0, xdd0;
+//   s = minimum_jerk(t / engage_time), X_WT0 = slerp_blend(X_start, X_M, s);
+//   a TrackingFilter of X_WT0's position gives the feed-forward V_WT0, A_WT0;
 //   at the sensor's period: the master's pose back in the operator's frame,
 //   the SwivelEstimator's update from the accelerometer, the YawMapping to the
 //   shoulder-yaw wish, blended from the start yaw by s;
@@ -31,7 +31,7 @@ struct TeleopSettings {
 
 // What one tick gives the controller, and what it estimated.
 struct TeleopCommand {
-  ImpedanceTarget target;   // x0, xd0, xdd0 (rotation parts zero), q_joint0 = yaw, qd_joint0 = yaw rate
+  ImpedanceTarget target;   // X_WT0, V_WT0, A_WT0 (rotation parts zero), q_joint0 = yaw, qd_joint0 = yaw rate
   double blend = 0.0;       // s in [0, 1]
   SwivelEstimate estimate;  // the latest (held between sensor samples)
   double yaw_wish = 0.0;    // [rad] before the yaw filter

@@ -177,7 +177,7 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   }
   const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
-  const VectorXq& tau = supervisor_.check(q_, qd_, command_, f_ext_, external, feedback_age_, sensor_age_);
+  const VectorXq& tau = supervisor_.check(q_, qd_, command_, F_ext_WT_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
   if (monitor_) {
     send_cycle(kDisableOperation, zeros_);
@@ -212,8 +212,8 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     for (int i = 0; i < dof_; ++i) {
       r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
     }
-    for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->f_ext[k] = f_ext_[k];
-    for (int k = 0; k < 3; ++k) r->x0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;
+    for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->F_ext_WT[k] = F_ext_WT_[k];
+    for (int k = 0; k < 3; ++k) r->p_WT0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;
     r->yaw_target = impedance_ ? target_.q_joint0 : nan;
     r->swivel_estimate = teleop_ ? teleop_->teleop().last().estimate.psi : nan;
     r->state = static_cast<std::int32_t>(supervisor_.state());
@@ -320,12 +320,12 @@ std::uint32_t CanHost::bus_faults() const {
   return bits;
 }
 
-// The controller: command_ (NaN if not finite) and f_ext_ (NaN if the reading is not).
+// The controller: command_ (NaN if not finite) and F_ext_WT_ (NaN if the reading is not).
 void CanHost::control() {
   const bool finite = q_.allFinite() && qd_.allFinite() && wrench_S_.allFinite();
   command_ = nan_;
   if (!finite) {
-    f_ext_.setConstant(std::numeric_limits<double>::quiet_NaN());
+    F_ext_WT_.setConstant(std::numeric_limits<double>::quiet_NaN());
     return;
   }
   if (!has_target_) {  // nothing posted yet: hold the tool where it is
@@ -336,15 +336,15 @@ void CanHost::control() {
   if (controller_) {
     const ImpedanceStep& s = controller_->step_from_sensor(q_, qd_, wrench_S_, target_);
     if (s.finite) command_ = s.tau;
-    f_ext_ = s.F_ext_WT;
+    F_ext_WT_ = s.F_ext_WT;
     return;
   }
   // Gravity compensation with joint damping (telesar.control.GravityCompensation).
   gravity_torques(model_, data_, q_);
   VectorXq tau = data_.tau - damping_ * qd_;
   forward_kinematics(model_, data_, q_);
-  f_ext_ = estimate_external_wrench(model_, sensor_, data_, qd_, zeros_, wrench_S_);
-  if (tau.allFinite() && f_ext_.allFinite()) {
+  F_ext_WT_ = estimate_external_wrench(model_, sensor_, data_, qd_, zeros_, wrench_S_);
+  if (tau.allFinite() && F_ext_WT_.allFinite()) {
     for (int i = 0; i < dof_; ++i) {
       const double limit = model_.link(i).tau_max;
       command_[i] = std::min(std::max(tau[i], -limit), limit);

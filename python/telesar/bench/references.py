@@ -3,7 +3,7 @@ write instead of telesar, and the benchmark's references (tested to give our tor
 
 Each reference computes the tick of ``ImpedanceController("shoulder_yaw_pd")`` away from
 singularities: x = FK(q), J, Jdot qd; xdd* from eq. (2); the PD joint out of J and a 6 x 6
-solve for qdd*; inverse dynamics with the wrench F_ext on the tool.
+solve for qdd*; inverse dynamics with the wrench F_ext_WT on the tool.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def _gains(controller: ImpedanceController) -> tuple:
 
 
 def _law(gains: tuple, e: np.ndarray, V: np.ndarray, F: np.ndarray, a_bias: np.ndarray):
-    """b = xdd* - Jdot qd from eq. (2) with xd0 = xdd0 = 0 (shapes (6,))."""
+    """b = xdd* - Jdot qd from eq. (2) with V_WT0 = A_WT0 = 0 (shapes (6,))."""
     Md_inv, Bd, Kd, Mr_inv, Br, Kr = gains[:6]
     xdd = np.concatenate(
         [Md_inv @ (F[:3] - Bd @ V[:3] - Kd @ e[:3]), Mr_inv @ (F[3:] - Br @ V[3:] - Kr @ e[3:])]
@@ -67,8 +67,8 @@ class MujocoTick:
         self.quat, self.quat0, self.rotvec = np.zeros(4), np.zeros(4), np.zeros(3)
         self.gains = _gains(controller)
 
-    def tau(self, q, qd, F_ext, X0, q_joint0: float = 0.0) -> np.ndarray:
-        """tau (n,) [N m] for q, qd (n,), F_ext (6,) [N; N m about the tool], X0 (4, 4)."""
+    def tau(self, q, qd, F_ext_WT, X_WT0, q_joint0: float = 0.0) -> np.ndarray:
+        """tau (n,) [N m] for q, qd (n,), F_ext_WT (6,) [N; N m about the tool], X_WT0 (4, 4)."""
         m, d = self.m, self.d
         d.qpos[:], d.qvel[:] = q, qd
         mujoco.mj_kinematics(m, d)
@@ -80,14 +80,14 @@ class MujocoTick:
         J = np.vstack([self.jacp, self.jacr])
         # Pose error: rotation vector of R R0^T in world axes (mju_subQuat gives it in R0's).
         mujoco.mju_mat2Quat(self.quat, d.site_xmat[self.site])
-        mujoco.mju_mat2Quat(self.quat0, np.ascontiguousarray(X0[:3, :3]).ravel())
+        mujoco.mju_mat2Quat(self.quat0, np.ascontiguousarray(X_WT0[:3, :3]).ravel())
         mujoco.mju_subQuat(self.rotvec, self.quat, self.quat0)
-        e = np.concatenate([p - X0[:3, 3], X0[:3, :3] @ self.rotvec])
+        e = np.concatenate([p - X_WT0[:3, 3], X_WT0[:3, :3] @ self.rotvec])
         a_bias = np.concatenate([self.jdp @ qd, self.jdr @ qd])
-        qdd = _solve(self.gains, J, _law(self.gains, e, J @ qd, F_ext, a_bias), q, qd, q_joint0)
+        qdd = _solve(self.gains, J, _law(self.gains, e, J @ qd, F_ext_WT, a_bias), q, qd, q_joint0)
         d.qacc[:] = qdd
         mujoco.mj_rne(m, d, 1, self.rne)
-        return self.rne + m.dof_armature * qdd - J.T @ F_ext
+        return self.rne + m.dof_armature * qdd - J.T @ F_ext_WT
 
 
 class PinocchioTick:
@@ -117,7 +117,7 @@ class PinocchioTick:
         self.fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
         self.gains = _gains(controller)
 
-    def tau(self, q, qd, F_ext, X0, q_joint0: float = 0.0) -> np.ndarray:
+    def tau(self, q, qd, F_ext_WT, X_WT0, q_joint0: float = 0.0) -> np.ndarray:
         """tau (n,) [N m], arguments as :meth:`MujocoTick.tau`."""
         pin, model, data = self.pin, self.model, self.data
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -126,9 +126,11 @@ class PinocchioTick:
         X = pin.updateFramePlacement(model, data, self.frame)
         J = pin.getFrameJacobian(model, data, self.frame, world)
         a = pin.getFrameClassicalAcceleration(model, data, self.frame, world)
-        e = np.concatenate([X.translation - X0[:3, 3], pin.log3(X.rotation @ X0[:3, :3].T)])
-        qdd = _solve(self.gains, J, _law(self.gains, e, J @ qd, F_ext, a.vector), q, qd, q_joint0)
-        f = F_ext[:3]
-        F_W = pin.Force(f, F_ext[3:] + np.cross(X.translation, f))
+        e = np.concatenate([X.translation - X_WT0[:3, 3], pin.log3(X.rotation @ X_WT0[:3, :3].T)])
+        qdd = _solve(
+            self.gains, J, _law(self.gains, e, J @ qd, F_ext_WT, a.vector), q, qd, q_joint0
+        )
+        f = F_ext_WT[:3]
+        F_W = pin.Force(f, F_ext_WT[3:] + np.cross(X.translation, f))
         self.fext[self.joint] = data.oMi[self.joint].actInv(F_W)
         return pin.rnea(model, data, q, qd, qdd, self.fext)

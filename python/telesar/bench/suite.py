@@ -68,15 +68,15 @@ def machine() -> dict:
 
 
 def states(arm, seed: int = 0) -> list[tuple]:
-    """(q, qd, F_ext, X0) near the Fig. 4 posture: seeded, away from singularities."""
+    """(q, qd, F_ext_WT, X_WT0) near the Fig. 4 posture: seeded, away from singularities."""
     rng = np.random.default_rng(seed)
     q0 = keyframe("fig4")
-    X0 = arm.tool_pose(q0)
+    X_WT0 = arm.tool_pose(q0)
     out = []
     for _ in range(STATES):
         q = np.clip(q0 + rng.uniform(-SPREAD, SPREAD, arm.dof), arm.lower_limits, arm.upper_limits)
         force = np.concatenate([rng.uniform(-20, 20, 3), rng.uniform(-2, 2, 3)])
-        out.append((q, rng.uniform(-1, 1, arm.dof), force, X0))
+        out.append((q, rng.uniform(-1, 1, arm.dof), force, X_WT0))
     return out
 
 

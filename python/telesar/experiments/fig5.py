@@ -1,12 +1,12 @@
 """Experiment 3.1 / Fig. 5: the hand pushed about 3 cm, let go, compared with the target impedance.
 
-From the Fig. 4 posture (arm hanging, elbow bent 90 deg; target x0 = that tool
+From the Fig. 4 posture (arm hanging, elbow bent 90 deg; target X_WT0 = that tool
 pose; shoulder yaw held at 0 by PD) the arm settles, then a simulated hand pushes
 the tool along x, y or z, holds it and lets go at t = 0. The tool's true motion
-along the pushed axis, measured from where it rested before the push (= x0 in the
-ideal profile; off it by the model's gravity error over Kd in the realistic one),
-is compared with the free response of Md xdd + Bd xd + Kd x = 0 from the measured
-state at t = 0.
+along the pushed axis, measured from where it rested before the push, p_rest (= the
+target's position in the ideal profile; off it by the model's gravity error over Kd
+in the realistic one), is compared with the free response of Md xdd + Bd xd + Kd x = 0
+from the measured state at t = 0.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ class Fig5Case:
     x_measured: np.ndarray  # (n,) [m] displacement from the rest position along the axis
     x_theory: np.ndarray  # (n,) [m]
     off_axis: np.ndarray  # (n,) [m] distance from the axis line through the rest position
-    rest_offset: float  # [m] distance of the rest position from the target x0
+    rest_offset: float  # [m] distance of the rest position from the target's position
     real_time_factor: float
     saturated_ticks: int
     metrics: dict
@@ -113,7 +113,7 @@ def _push_cpp_host(axis, Bd, Md, Kd, plant, controller, q0, robot_config) -> Fig
 
 def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     """Settle, push, hold, let go and record; the metrics against theory."""
-    X0 = plant.arm.tool_pose(q0)
+    X_WT0 = plant.arm.tool_pose(q0)
     u = np.asarray(AXES[axis])
     direct = loop.plant is plant and getattr(loop, "supervisor", None) is None
     direct = direct and rollout.supports(plant)
@@ -130,7 +130,7 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
             stacklevel=3,
         )
     simulate = _simulate_cpp if direct else _simulate_python
-    t, d, v0, x0, real_time_factor, saturated = simulate(plant, loop, X0, u, axis)
+    t, d, v0, p_rest, real_time_factor, saturated = simulate(plant, loop, X_WT0, u, axis)
     if not (np.all(np.isfinite(d)) and np.isfinite(v0)):
         raise RuntimeError(f"the push along {axis} diverged: non-finite tool position")
     x = d @ u
@@ -149,7 +149,7 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     # Theory from the measured state at release.
     x_theory = analysis.free_response(Md, Bd, Kd, x[0], v0, t)
     off_axis = np.linalg.norm(d - np.outer(x, u), axis=1)
-    rest_offset = float(np.linalg.norm(x0 - X0[:3, 3]))
+    rest_offset = float(np.linalg.norm(p_rest - X_WT0[:3, 3]))
     metrics = {
         "axis": axis,
         "Md": Md,
@@ -188,17 +188,17 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     )
 
 
-def _simulate_python(plant, loop, X0, u, axis):
+def _simulate_python(plant, loop, X_WT0, u, axis):
     """The push through ``loop`` (any arm interface), one Python tick at a time."""
     times, positions = [], []
     for _ in range(int(2 * SETTLE / plant.dt)):
         if plant.time >= SETTLE - 0.5 * plant.dt:
             break
-        loop.tick(X0)
+        loop.tick(X_WT0)
     else:  # e.g. CAN drives that faulted: the plant no longer advances
         raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
-    x0 = plant.tool_position()  # rest position
-    hand = PushingHand(u, x0, PUSH_DISTANCE)
+    p_rest = plant.tool_position()
+    hand = PushingHand(u, p_rest, PUSH_DISTANCE)
     while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
         if plant.time > TIMEOUT or loop.ticks > 2 * TIMEOUT / plant.dt:
             raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
@@ -208,21 +208,21 @@ def _simulate_python(plant, loop, X0, u, axis):
             if not times:
                 v0 = float(u @ v_tool)  # [m/s] at release
             times.append(plant.time - hand.release_time)
-            positions.append(p_tool - x0)
-        loop.tick(X0)
+            positions.append(p_tool - p_rest)
+        loop.tick(X_WT0)
     t, d = np.array(times), np.array(positions)
-    return t, d, v0, x0, loop.real_time_factor, loop.saturated_ticks
+    return t, d, v0, p_rest, loop.real_time_factor, loop.saturated_ticks
 
 
-def _simulate_cpp(plant, loop, X0, u, axis):
+def _simulate_cpp(plant, loop, X_WT0, u, axis):
     """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
     loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2)
     with rollout.without_profiling_timer():  # MuJoCo's profiling clock: no number depends on it
         start = time.perf_counter()
-        ticks = loop_cpp.run_until(loop.controller, X0, SETTLE)
-        x0 = plant.tool_position()  # rest position
-        hand = PushingHand(u, x0, PUSH_DISTANCE)
-        record = loop_cpp.push(loop.controller, X0, hand, RECORD, TIMEOUT)
+        ticks = loop_cpp.run_until(loop.controller, X_WT0, SETTLE)
+        p_rest = plant.tool_position()
+        hand = PushingHand(u, p_rest, PUSH_DISTANCE)
+        record = loop_cpp.push(loop.controller, X_WT0, hand, RECORD, TIMEOUT)
         wall = time.perf_counter() - start
     if record["timed_out"]:
         raise RuntimeError(f"the push along {axis} never reached {PUSH_DISTANCE} m")
@@ -230,9 +230,9 @@ def _simulate_cpp(plant, loop, X0, u, axis):
     real_time_factor = ticks * plant.dt / wall if wall > 0 else float("nan")
     return (
         record["t"],
-        record["p_tool"] - x0,
+        record["p_tool"] - p_rest,
         record["v0"],
-        x0,
+        p_rest,
         real_time_factor,
         record["saturated_ticks"],
     )

@@ -59,9 +59,10 @@ COLUMNS = {
 }
 # What the columns mean, printed under each table.
 NOTES = {
-    "fig5": "x(0): the hand's displacement from the target x0 at release. overshoot: the largest "
-    "excursion past x0, as a fraction of x(0) (theory: the target impedance's). rms error: RMS "
-    "of measured minus theory, as a fraction of x(0). settling: time after release until |x| "
+    "fig5": "x(0): the hand's displacement from its rest position at release. overshoot: the "
+    "largest excursion past the rest position, as a fraction of x(0) (theory: the target "
+    "impedance's). rms error: RMS of measured minus theory, as a fraction of x(0). settling: "
+    "time after release until |x| "
     f"stays within {SETTLING_BAND:.0%} of x(0); '-': not within the {RECORD:g} s recorded. "
     "off-axis: the largest displacement across the pushed axis.",
     "fig7": "Error: slave hand x minus master hand x, after engagement and the first dwell; "

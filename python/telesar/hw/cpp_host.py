@@ -29,8 +29,8 @@ def record_dtype(dof: int) -> np.dtype:
     return np.dtype([
         ("tick", "i8"), ("t", "f8"), ("lateness", "f8"), ("work", "f8"), ("io", "f8"),
         ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
-        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("f_ext", "f8", (6,)),
-        ("x0", "f8", (3,)), ("yaw_target", "f8"), ("swivel_estimate", "f8"),
+        ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("F_ext_WT", "f8", (6,)),
+        ("p_WT0", "f8", (3,)), ("yaw_target", "f8"), ("swivel_estimate", "f8"),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
     ])  # fmt: skip
@@ -142,21 +142,21 @@ class CppHost:
     # Python -> loop.
     def post(
         self,
-        x0: np.ndarray | None = None,
-        xd0: np.ndarray | None = None,
-        xdd0: np.ndarray | None = None,
+        X_WT0: np.ndarray | None = None,
+        V_WT0: np.ndarray | None = None,
+        A_WT0: np.ndarray | None = None,
         q_joint0: float | None = None,
         qd_joint0: float | None = None,
         stop: bool = False,
         **gains: np.ndarray | float,
     ) -> None:
-        """Posts to the loop, applied at the next tick: target pose x0 (4, 4), twist xd0 (6,)
-        [m/s; rad/s], acceleration xdd0 (6,) [m/s^2; rad/s^2], PD-joint target q_joint0 [rad],
-        qd_joint0 [rad/s], impedance gains Md, Bd, Kd, Md_rot, Bd_rot, Kd_rot ((3, 3) or a
-        scalar times I; kg, N s/m, N/m, kg m^2, N m s/rad, N m/rad), and a stop request
+        """Posts to the loop, applied at the next tick: target pose X_WT0 (4, 4), twist
+        V_WT0 (6,) [m/s; rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2], PD-joint target
+        q_joint0 [rad], qd_joint0 [rad/s], impedance gains Md, Bd, Kd, Md_rot, Bd_rot, Kd_rot
+        ((3, 3) or a scalar times I; kg, N s/m, N/m, kg m^2, N m s/rad, N m/rad), and a stop request
         (sticky: kStopRequested). Everything is validated first (ValueError: nothing posted);
         what is not given keeps its last posted value."""
-        self._host.post(x0, xd0, xdd0, q_joint0, qd_joint0, gains, stop)
+        self._host.post(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0, gains, stop)
 
     def enable_teleop(
         self,
@@ -234,7 +234,7 @@ class CppHost:
 
 class LockstepLoop:
     """The C++ host ticked from Python against lockstep simulated drives (``SocketDrives``):
-    the tick interface of :class:`telesar.sim.ClosedLoop` (``tick(x0)``, ``ticks``,
+    the tick interface of :class:`telesar.sim.ClosedLoop` (``tick(X_WT0)``, ``ticks``,
     ``controller``, ``plant``, ``saturated_ticks``: ticks that sent a torque at its limit)
     for experiments run through the C++ host."""
 
@@ -243,15 +243,15 @@ class LockstepLoop:
         self.plant = host.arm  # the CanArm: what the experiment talks to is the CAN path
         self.ticks, self.saturated_ticks = 0, 0
         self.real_time_factor = float("nan")
-        self._x0 = None
+        self._X_WT0 = None
 
-    def tick(self, x0: np.ndarray | None = None) -> np.ndarray:
-        """One host tick, then the drives served (the plant steps); x0 (4, 4) posted if it
-        changed (None: the loop's own target, e.g. the master's stream in teleoperation).
-        Returns the tick's records (:func:`record_dtype`)."""
-        if x0 is not None and (self._x0 is None or not np.array_equal(x0, self._x0)):
-            self.host.post(x0=x0)
-            self._x0 = np.array(x0)
+    def tick(self, X_WT0: np.ndarray | None = None) -> np.ndarray:
+        """One host tick, then the drives served (the plant steps); the target pose X_WT0
+        (4, 4) posted if it changed (None: the loop's own target, e.g. the master's stream in
+        teleoperation). Returns the tick's records (:func:`record_dtype`)."""
+        if X_WT0 is not None and (self._X_WT0 is None or not np.array_equal(X_WT0, self._X_WT0)):
+            self.host.post(X_WT0=X_WT0)
+            self._X_WT0 = np.array(X_WT0)
         self.host.tick()
         self.drives.serve()
         self.ticks += 1

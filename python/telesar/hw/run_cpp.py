@@ -49,8 +49,9 @@ class _Watch:
                 q = r["q"]
                 self.log.append(
                     r["t"], r["t"], r["lateness"], r["work"], r["io"], *model.tool_pose(q)[:3, 3],
-                    *r["x0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"], *r["f_ext"],
-                    r["state"], r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
+                    *r["p_WT0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"],
+                    *r["F_ext_WT"], r["state"], r["active"], r["latched"], r["feedback_age"],
+                    r["sensor_age"],
                 )  # fmt: skip
         if len(records):
             self.last = records[-1]
@@ -131,7 +132,7 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
     host.set_reference(model.gravity_torques(q0))
     yaw = float(q0[model.joint_names.index(REDUNDANT_JOINT)])
     if kind == "impedance":
-        host.post(x0=model.tool_pose(q0), q_joint0=yaw)
+        host.post(X_WT0=model.tool_pose(q0), q_joint0=yaw)
     if teleop is not None:
         host.enable_teleop(receiver, X_start=model.tool_pose(q0), yaw_start=yaw, **teleop)
     lockstep = hasattr(rig, "serve")

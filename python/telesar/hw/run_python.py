@@ -34,11 +34,11 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
     reading = arm.read()
     supervisor.set_reference(model.gravity_torques(reading.q))  # what the brakes hold now
     loop = ClosedLoop(arm, controller, supervisor)
-    X0 = model.tool_pose(reading.q)
+    X_WT0 = model.tool_pose(reading.q)
     yaw = float(reading.q[model.joint_names.index(REDUNDANT_JOINT)])
-    xd0 = xdd0 = np.zeros(6)
+    V_WT0 = A_WT0 = np.zeros(6)
     yaw_rate = 0.0
-    tick = _teleop_tick(arm, X0, yaw, teleop) if teleop is not None else None
+    tick = _teleop_tick(arm, X_WT0, yaw, teleop) if teleop is not None else None
     lockstep = rig is not None and rig.mode == "lockstep"
     rate = RateLoop(config.control_rate, clock=lambda: rig.time, sleep=lambda s: None) if (
         lockstep) else RateLoop(config.control_rate)  # fmt: skip
@@ -62,15 +62,15 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
                 last = loop.last_reading or reading
                 if sample is not None and np.all(np.isfinite(last.q)):
                     X_M = teleop["X_world_master"] @ _pose(sample)
-                    X0, xd0, xdd0, yaw, yaw_rate, _, _ = tick.tick(
+                    X_WT0, V_WT0, A_WT0, yaw, yaw_rate, _, _ = tick.tick(
                         k * arm.dt, X_M, sample.elbow_accel, last.q
                     )
             start = time.perf_counter()
-            loop.tick(X0, xd0, xdd0, yaw, yaw_rate, external=tuple(sorted(external)))
+            loop.tick(X_WT0, V_WT0, A_WT0, yaw, yaw_rate, external=tuple(sorted(external)))
             work = time.perf_counter() - start
             reported = _report(supervisor, arm, reported)
             if log is not None:
-                _log_row(log, loop, model, X0, rate, supervisor, work)
+                _log_row(log, loop, model, X_WT0, rate, supervisor, work)
             if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
                 break
     finally:
@@ -113,15 +113,15 @@ def _report(supervisor, arm, reported: int) -> int:
     return len(events)
 
 
-def _log_row(log, loop, model, X0, rate, supervisor, work: float) -> None:
+def _log_row(log, loop, model, X_WT0, rate, supervisor, work: float) -> None:
     r = loop.last_reading
     sent = np.zeros(model.dof) if loop.last_command is None else loop.last_command
     bits = lambda names: sum(FAULTS[f] for f in names)  # noqa: E731
     log.append(
         r.t, rate.starts[-1] - rate.starts[0], rate.lateness, work, np.nan,
-        *model.tool_pose(r.q)[:3, 3], *X0[:3, 3], *r.q, *r.qd, *sent,
+        *model.tool_pose(r.q)[:3, 3], *X_WT0[:3, 3], *r.q, *r.qd, *sent,
         *(r.tau if r.tau is not None else np.zeros(model.dof)),
-        *loop.controller.last.f_ext, STATES.index(supervisor.state), bits(supervisor.active),
+        *loop.controller.last.F_ext_WT, STATES.index(supervisor.state), bits(supervisor.active),
         bits(supervisor.latched), r.feedback_age, r.sensor_age,
     )  # fmt: skip
 

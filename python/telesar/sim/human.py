@@ -6,7 +6,7 @@ from telesar import _core
 
 
 class PushingHand(_core.PushingHand):
-    """Pushes the tool along ``axis`` until it is ``distance`` [m] from x0, holds, then lets go.
+    """Pushes the tool along ``axis`` until it is ``distance`` [m] from p_rest, holds, then lets go.
 
     The hand is a stiff spring-damper (``STIFFNESS`` [N/m], ``DAMPING`` [N s/m]) whose end
     moves at ``speed`` [m/s] while the tool is short of ``distance``, then stops; after
@@ -15,13 +15,13 @@ class PushingHand(_core.PushingHand):
 
     Args:
         axis: (3,) push direction, world frame (normalised here).
-        x0: (3,) [m] the tool's rest position the displacement is measured from.
+        p_rest: (3,) [m] the tool's rest position the displacement is measured from, world frame.
 
     ``force(t, p_tool, v_tool)`` -> (3,) [N]; ``phase`` is "pushing", "holding" or
     "released"; ``release_time`` [s] is None until the release.
     """
 
     def __init__(
-        self, axis, x0, distance: float = 0.03, speed: float = 0.05, hold: float = 1.0
+        self, axis, p_rest, distance: float = 0.03, speed: float = 0.05, hold: float = 1.0
     ) -> None:
-        super().__init__(axis, x0, distance, speed, hold)
+        super().__init__(axis, p_rest, distance, speed, hold)

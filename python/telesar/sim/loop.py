@@ -42,16 +42,17 @@ class ClosedLoop:
 
     def tick(
         self,
-        x0: np.ndarray,
-        xd0: np.ndarray | None = None,
-        xdd0: np.ndarray | None = None,
+        X_WT0: np.ndarray,
+        V_WT0: np.ndarray | None = None,
+        A_WT0: np.ndarray | None = None,
         q_joint0: float = 0.0,
         qd_joint0: float = 0.0,
         external: tuple[str, ...] = (),
     ) -> ImpedanceStep:
-        """One control period towards the target pose x0 (4, 4), twist xd0 (6,), acceleration
-        xdd0 (6,) and PD-joint target q_joint0 [rad], qd_joint0 [rad/s]; ``external``: fault
-        names for the supervisor from outside the loop. Returns the controller's step."""
+        """One control period towards the target pose X_WT0 (4, 4), twist V_WT0 (6,) [m/s;
+        rad/s], acceleration A_WT0 (6,) [m/s^2; rad/s^2] and PD-joint target q_joint0 [rad],
+        qd_joint0 [rad/s]; ``external``: fault names for the supervisor from outside the loop.
+        Returns the controller's step."""
         start = time.perf_counter()
         reading = self.last_reading = self.plant.read()
         finite = all(np.all(np.isfinite(v)) for v in (reading.q, reading.qd, reading.wrench_S))
@@ -59,17 +60,17 @@ class ClosedLoop:
         command = nan
         if finite or self.supervisor is None:
             tau = self.controller.step_from_sensor(
-                reading.q, reading.qd, reading.wrench_S, x0, xd0, xdd0, q_joint0, qd_joint0
+                reading.q, reading.qd, reading.wrench_S, X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0
             )
             command = tau if self.controller.last.finite else nan
         if self.supervisor is not None:
-            f_ext = self.controller.last.f_ext if finite else np.full(6, np.nan)
+            F_ext_WT = self.controller.last.F_ext_WT if finite else np.full(6, np.nan)
             faults = sorted(set(external) | set(reading.faults))
             command = self.supervisor.check(
                 reading.q,
                 reading.qd,
                 command,
-                f_ext,
+                F_ext_WT,
                 faults,
                 reading.feedback_age,
                 reading.sensor_age,
@@ -97,7 +98,7 @@ class ClosedLoop:
         self.controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, np.eye(4))
         faults = sorted(reading.faults)
         self.supervisor.check(
-            reading.q, reading.qd, self._nan, self.controller.last.f_ext, faults,
+            reading.q, reading.qd, self._nan, self.controller.last.F_ext_WT, faults,
             reading.feedback_age, reading.sensor_age,
         )  # fmt: skip
         if not self.supervisor.reset():

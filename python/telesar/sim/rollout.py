@@ -138,22 +138,25 @@ class Rollout:
         """The true state at the last tick's read (before it: at construction), copied."""
         return Snapshot(**self._loop.snapshot())
 
-    def run_until(self, controller: _core.ImpedanceController, x0: np.ndarray, t_end: float) -> int:
-        """Ticks towards the pose x0 (4, 4) until the time reaches t_end [s] (within half a
-        period). Returns the ticks run."""
-        return self._run("run_until", self._loop.run_until, controller, x0, t_end)
+    def run_until(
+        self, controller: _core.ImpedanceController, X_WT0: np.ndarray, t_end: float
+    ) -> int:
+        """Ticks towards the target pose X_WT0 (4, 4) until the time reaches t_end [s] (within
+        half a period). Returns the ticks run."""
+        return self._run("run_until", self._loop.run_until, controller, X_WT0, t_end)
 
     def push(
         self,
         controller: _core.ImpedanceController,
-        x0: np.ndarray,
+        X_WT0: np.ndarray,
         hand: _core.PushingHand,
         record: float,
         timeout: float,
     ) -> dict:
-        """The push of ``hand`` towards x0 (4, 4) until ``record`` [s] after its release (or
-        time > ``timeout`` [s]): {t, p_tool, v0, ticks, saturated_ticks, timed_out}."""
-        return self._run("push", self._loop.push, controller, x0, hand, record, timeout)
+        """The push of ``hand`` against the target pose X_WT0 (4, 4) until ``record`` [s] after
+        its release (or time > ``timeout`` [s]): {t, p_tool, v0, ticks, saturated_ticks,
+        timed_out}."""
+        return self._run("push", self._loop.push, controller, X_WT0, hand, record, timeout)
 
     def _run(self, what: str, run: Callable[..., T], *args: object) -> T:
         """run(*args) with the plant claimed for it (RuntimeError if it is in use)."""

@@ -76,7 +76,7 @@ def run_cpp_host(
         arm.read()
         host = CppHost(arm, fds, "impedance", impedance=controller)
         host.set_reference(plant.arm.gravity_torques(arm.q))
-        host.post(x0=X_start, q_joint0=yaw_start)
+        host.post(X_WT0=X_start, q_joint0=yaw_start)
         host.enable_teleop(
             receiver, X_world_master, X_start, yaw_start, estimator, mapper, side.sensor_period,
             GRACE,
@@ -99,7 +99,7 @@ def run_cpp_host(
     log = TeleopLog(
         t=t,
         master=side.X_M[:, :3, 3].copy(),
-        target=records["x0"],
+        target=records["p_WT0"],
         slave=slave,
         slave_R=slave_R,
         operator_swivel=np.interp(t, motion.t, motion.swivel),

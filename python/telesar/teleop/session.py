@@ -5,8 +5,8 @@ master's reading of the hand (slave world frame), then the slave side in C++
 (:class:`telesar._core.TeleopTick`, telesar/teleop.hpp): the engagement blend,
 the feed-forward filter, the elbow sensor's swivel estimate and its mapping to
 the shoulder-yaw target at the sensor's rate, the yaw filter; and the impedance
-controller with x0 = the blended master's hand pose. The target's velocity and
-acceleration (xd0, xdd0) come from a critically damped tracking filter on the
+controller with X_WT0 = the blended master's hand pose. The target's velocity and
+acceleration (V_WT0, A_WT0) come from a critically damped tracking filter on the
 master's position (feed-forward; the impedance about the moving target stays Md,
 Bd, Kd). At engagement the target moves from the slave's own pose to the
 master's along a minimum-jerk blend, so the torque does not jump.
@@ -86,7 +86,7 @@ class TeleopLog:
 
     t: list = field(default_factory=list)  # [s]
     master: list = field(default_factory=list)  # (3,) [m] master's hand position, slave frame
-    target: list = field(default_factory=list)  # (3,) [m] x0 given to the controller
+    target: list = field(default_factory=list)  # (3,) [m] p_WT0 given to the controller
     slave: list = field(default_factory=list)  # (3,) [m] slave's true tool position
     slave_R: list = field(default_factory=list)  # (3, 3) slave's true tool orientation
     operator_swivel: list = field(default_factory=list)  # [rad]
@@ -204,13 +204,13 @@ def _run(motion, plant, loop, geometry, master, sensor, tick, end, q0) -> Teleop
         t = plant.time
         X_M = master.sample(t, hand.tool_pose(motion.at(t)))
         f_S = sensor.sample(t) if tick.sensor_due(t) else None
-        X0, xd0, xdd0, yaw, yaw_rate, psi, _ = tick.tick(t, X_M, f_S, q_measured)
-        step = loop.tick(X0, xd0, xdd0, yaw, yaw_rate)
+        X_WT0, V_WT0, A_WT0, yaw, yaw_rate, psi, _ = tick.tick(t, X_M, f_S, q_measured)
+        step = loop.tick(X_WT0, V_WT0, A_WT0, yaw, yaw_rate)
         q_measured = loop.last_reading.q
         q_true = plant.data.qpos
         log.t.append(t)
         log.master.append(X_M[:3, 3].copy())
-        log.target.append(X0[:3, 3].copy())
+        log.target.append(X_WT0[:3, 3].copy())
         log.slave.append(plant.tool_position())
         log.slave_R.append(plant.tool_rotation())
         log.operator_swivel.append(float(np.interp(t, motion.t, motion.swivel)))

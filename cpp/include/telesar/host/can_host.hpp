@@ -165,7 +165,7 @@ class CanHost {
 
   // Bus state (SI after decoding).
   VectorXq q_, qd_, tau_measured_, tau_sent_, command_, zeros_, nan_;
-  Vector6d wrench_S_ = Vector6d::Zero(), f_ext_ = Vector6d::Zero();
+  Vector6d wrench_S_ = Vector6d::Zero(), F_ext_WT_ = Vector6d::Zero();
   std::array<std::uint16_t, kMaxDof> status_{}, emcy_code_{};
   std::array<int, kMaxDof> nmt_{}, age_{}, since_heartbeat_{};
   std::array<bool, kMaxDof> fresh1_{}, fresh2_{}, emcy_{}, by_sdo_{};

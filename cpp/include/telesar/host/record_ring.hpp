@@ -23,8 +23,8 @@ struct Record {
   std::array<double, kMaxDof> tau_command{};   // [N m] sent (0 when braked)
   std::array<double, kMaxDof> tau_measured{};  // [N m] the drives' torque actual
   std::array<double, 6> wrench_S{};  // [N; N m] raw wrist reading, sensor axes
-  std::array<double, 6> f_ext{};     // [N; N m] external wrench on the tool, world
-  std::array<double, 3> x0{};        // [m] the impedance target's position, world (0 for gravity)
+  std::array<double, 6> F_ext_WT{};  // [N; N m] external wrench on the tool, world
+  std::array<double, 3> p_WT0{};     // [m] the impedance target's position, world (0 for gravity)
   double yaw_target = 0.0;           // [rad] the impedance target's q_joint0 (NaN for gravity)
   double swivel_estimate = 0.0;      // [rad] teleop: the elbow sensor's latest estimate (else NaN)
   std::int32_t state = 0;            // supervisor: 0 running, 1 controlled stop, 2 disabled
