@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ from telesar import _core
 from conftest import rotation_vector
 
 DOF = 7
+STUB = Path(telesar.__file__).parent / "_core.pyi"
 GOOD = np.zeros(DOF)
 
 
@@ -244,12 +248,7 @@ def test_rotation_vector_matches_mujoco():
 
 
 def test_type_stub_covers_the_module():
-    import ast
-    from pathlib import Path
-
-    from telesar import _core
-
-    tree = ast.parse((Path(telesar.__file__).parent / "_core.pyi").read_text())
+    tree = ast.parse(STUB.read_text())
     stubbed = {n.name for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
     stubbed |= {n.target.id for n in tree.body if isinstance(n, ast.AnnAssign)}
     assert {name for name in dir(_core) if not name.startswith("_")} - stubbed == set()
@@ -260,3 +259,64 @@ def test_type_stub_covers_the_module():
             stubbed_members |= {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
             actual = {m for m in vars(getattr(_core, node.name)) if not m.startswith("_")}
             assert actual - stubbed_members == set(), node.name
+
+
+def _parameters(line: str) -> tuple[str, ...]:
+    """The parameter names of one pybind11 signature line ``name(a: T, b: T = x) -> R``."""
+    start = line.index("(")
+    parts, depth, quote, begin = [], 0, None, start + 1
+    for k in range(start + 1, len(line)):
+        c = line[k]
+        if quote:
+            quote = None if c == quote else quote
+        elif c in "'\"":
+            quote = c
+        elif c in "([{":
+            depth += 1
+        elif c in ")]}" and depth:
+            depth -= 1
+        elif c in ",)" and not depth:
+            parts.append(line[begin:k])
+            begin = k + 1
+            if c == ")":
+                break
+    return tuple(p.split(":")[0].split("=")[0].strip() for p in parts if p.strip())
+
+
+def _binding_signatures(obj, name: str) -> set[tuple[str, ...]]:
+    """The parameter names of every signature (overloads too) pybind11 wrote for ``obj``."""
+    lines = [ln.lstrip("0123456789. ") for ln in (obj.__doc__ or "").splitlines()]
+    found = {_parameters(ln) for ln in lines if ln.startswith(name + "(")}
+    return found - {("*args", "**kwargs")}
+
+
+def _stubbed_functions(body):
+    """(name, parameter names) of the stub's functions and methods (properties left out)."""
+    for node in body:
+        if not isinstance(node, ast.FunctionDef):
+            continue
+        if node.name.startswith("_") and node.name != "__init__":
+            continue
+        decorators = [getattr(d, "id", getattr(d, "attr", "")) for d in node.decorator_list]
+        if "property" in decorators or "setter" in decorators:
+            continue
+        args = node.args
+        names = [a.arg for a in args.posonlyargs] + ["/"] * bool(args.posonlyargs)
+        names += [a.arg for a in args.args] + ["*"] * bool(args.kwonlyargs)
+        yield node.name, tuple(names + [a.arg for a in args.kwonlyargs])
+
+
+def test_type_stub_parameter_names_are_the_bindings():
+    # The stub is kept by hand: an argument renamed in a binding (f_ext -> F_ext_WT) must be
+    # renamed in it too. Every stubbed signature is one the module has.
+    tree = ast.parse(STUB.read_text())
+    checked = 0
+    for node in tree.body:
+        owner = getattr(_core, node.name) if isinstance(node, ast.ClassDef) else _core
+        body = node.body if isinstance(node, ast.ClassDef) else [node]
+        for name, names in _stubbed_functions(body):
+            signatures = _binding_signatures(getattr(owner, name), name)
+            if signatures:  # an enum's __init__ made by pybind11 has none
+                assert names in signatures, f"{node.name}.{name}{names}: module has {signatures}"
+                checked += 1
+    assert checked > 50
