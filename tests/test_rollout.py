@@ -7,7 +7,7 @@ import pytest
 
 import telesar
 from telesar.experiments.fig5 import run_case
-from telesar.sim import MujocoArm, rollout
+from telesar.sim import MujocoArm, PushingHand, rollout
 
 
 @pytest.mark.parametrize(
@@ -108,6 +108,23 @@ def test_the_loop_advances_mujoco_in_place():
         loop.run_until(ctrl, plant.arm.tool_pose(q0), 0.5)
     # Held at the target: the tool stays where it was.
     np.testing.assert_allclose(plant.tool_position(), plant.arm.tool_pose(q0)[:3, 3], atol=1e-4)
+
+
+def test_a_target_that_is_not_a_pose_is_refused_before_any_tick():
+    # As ImpedanceController.step: a scaled rotation is no pose (it used to run silently).
+    plant = MujocoArm("ideal")
+    q0 = telesar.keyframe("fig4")
+    plant.reset(q0)
+    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
+    loop = rollout.rollout(plant, 100)
+    X_WT0 = plant.arm.tool_pose(q0)
+    X_WT0[:3, :3] *= 2.0
+    hand = PushingHand([1.0, 0, 0], X_WT0[:3, 3])
+    with pytest.raises(ValueError, match="^X_WT0 must hold a rotation matrix$"):
+        loop.run_until(ctrl, X_WT0, 0.05)
+    with pytest.raises(ValueError, match="^X_WT0 must hold a rotation matrix$"):
+        loop.push(ctrl, X_WT0, hand, 0.05, 0.1)
+    assert loop.time == 0.0 and loop.noise_used == 0 and plant.time == 0.0
 
 
 @pytest.mark.parametrize(

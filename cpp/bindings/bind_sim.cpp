@@ -10,6 +10,7 @@
 
 #include "convert.hpp"
 #include "mujoco_rollout.hpp"
+#include "telesar/so3.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
@@ -21,6 +22,14 @@ using telesar::sim::SensorModel;
 using telesar::VectorXq;
 
 namespace {
+
+// The target of a C++ run: the pose X_WT0 (4, 4), checked as ImpedanceController.step does.
+telesar::ImpedanceTarget target_pose(const py::handle& X_WT0) {
+  telesar::ImpedanceTarget target;
+  target.X_WT0 = cv::pose(X_WT0, "X_WT0");
+  if (!telesar::is_rotation(target.X_WT0.R)) throw py::value_error("X_WT0 must hold a rotation matrix");
+  return target;
+}
 
 const char* phase_name(PushingHand::Phase p) {
   switch (p) {
@@ -224,8 +233,7 @@ void bind_sim(py::module_& m) {
       .def(
           "run_until",
           [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, double t_end) {
-            telesar::ImpedanceTarget target;
-            target.X_WT0 = cv::pose(X_WT0, "X_WT0");
+            const telesar::ImpedanceTarget target = target_pose(X_WT0);
             py::gil_scoped_release release;
             return r.run_until(c, target, t_end);
           },
@@ -234,8 +242,7 @@ void bind_sim(py::module_& m) {
           "push",
           [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, PushingHand& hand,
              double record, double timeout) {
-            telesar::ImpedanceTarget target;
-            target.X_WT0 = cv::pose(X_WT0, "X_WT0");
+            const telesar::ImpedanceTarget target = target_pose(X_WT0);
             telesar::sim::PushRecord out;
             {
               py::gil_scoped_release release;
