@@ -21,13 +21,13 @@ def log_columns(dof: int) -> list[str]:
     """The run log's columns: times [s] (io: the part of the work in frame and datagram
     system calls, C++ host; NaN for the Python host), the tool's position p_WT_x/y/z and the
     target's p_WT0_x/y/z [m] (world), joints [rad, rad/s, N m], the external wrench
-    F_ext_WT0..5 [N, N m] (world, about the tool), the supervisor (state, fault bits) and the
+    F_ext_WT_fx..tz [N, N m] (world, about the tool), the supervisor (state, fault bits) and the
     ages [ticks]."""
     columns = ["t", "wall", "lateness", "work", "io"]
     columns += [f"{p}_{axis}" for p in ("p_WT", "p_WT0") for axis in "xyz"]
     for name in ("q", "qd", "tau", "tau_measured"):
         columns += [f"{name}{i}" for i in range(dof)]
-    columns += [f"F_ext_WT{i}" for i in range(6)]
+    columns += [f"F_ext_WT_{c}" for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
     return columns + ["state", "active", "latched", "feedback_age", "sensor_age"]
 
 
