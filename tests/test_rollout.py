@@ -10,6 +10,15 @@ from telesar.experiments.fig5 import run_case
 from telesar.sim import MujocoArm, PushingHand, rollout
 
 
+def _at_fig4(ticks: int):
+    """(plant at the Fig. 4 posture, q0, impedance controller, C++ loop of ``ticks``)."""
+    plant = MujocoArm("ideal")
+    q0 = telesar.keyframe("fig4")
+    plant.reset(q0)
+    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
+    return plant, q0, ctrl, rollout.rollout(plant, ticks)
+
+
 @pytest.mark.parametrize(
     "axis, Bd, profile, observer",
     [("x", 7.5, "ideal", None), ("z", 30.0, "ideal", None), ("y", 7.5, "realistic", 50.0)],
@@ -96,11 +105,7 @@ def test_the_snapshot_is_the_state_at_the_last_read():
 
 
 def test_the_loop_advances_mujoco_in_place():
-    plant = MujocoArm("ideal")
-    q0 = telesar.keyframe("fig4")
-    plant.reset(q0)
-    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
-    loop = rollout.rollout(plant, 300)
+    plant, q0, ctrl, loop = _at_fig4(300)
     ticks = loop.run_until(ctrl, plant.arm.tool_pose(q0), 0.25)
     assert ticks == 250 and loop.time == pytest.approx(0.25) and plant.time == pytest.approx(0.25)
     assert loop.noise_used == 250
@@ -112,11 +117,7 @@ def test_the_loop_advances_mujoco_in_place():
 
 def test_a_target_that_is_not_a_pose_is_refused_before_any_tick():
     # As ImpedanceController.step: a scaled rotation is no pose (it used to run silently).
-    plant = MujocoArm("ideal")
-    q0 = telesar.keyframe("fig4")
-    plant.reset(q0)
-    ctrl = telesar.ImpedanceController(plant.arm, wrist_sensor=plant.wrist_sensor)
-    loop = rollout.rollout(plant, 100)
+    plant, q0, ctrl, loop = _at_fig4(100)
     X_WT0 = plant.arm.tool_pose(q0)
     X_WT0[:3, :3] *= 2.0
     hand = PushingHand([1.0, 0, 0], X_WT0[:3, 3])

@@ -27,38 +27,36 @@ using telesar::py_convert::Arm;
 
 namespace {
 
-// Link fields whose assignment checks the value: shape (ValueError "name must have shape
-// (3,), got ..."), type (TypeError); the model validates the values when it is built.
-void vector_field(py::class_<Link>& c, const char* name, telesar::Vector3d Link::* f, const char* doc) {
+// A Link field whose assignment checks the value (from_py: shape -> ValueError "name must have
+// shape (3,), got ...", type -> TypeError); the model validates the values when it is built.
+template <typename T, typename ToPy, typename FromPy>
+void field(py::class_<Link>& c, const char* name, T Link::* f, ToPy to_py, FromPy from_py, const char* doc) {
   c.def_property(
-      name, [f](const Link& l) { return cv::to_numpy(l.*f); },
-      [f, name](Link& l, const py::handle& v) { l.*f = cv::vector<telesar::Vector3d>(v, 3, name, true); }, doc);
-}
-void matrix_field(py::class_<Link>& c, const char* name, telesar::Matrix3d Link::* f, const char* doc) {
-  c.def_property(
-      name, [f](const Link& l) { return cv::to_numpy_2d(l.*f); },
-      [f, name](Link& l, const py::handle& v) { l.*f = cv::matrix<telesar::Matrix3d>(v, 3, 3, name); }, doc);
-}
-void scalar_field(py::class_<Link>& c, const char* name, double Link::* f, const char* doc) {
-  c.def_property(
-      name, [f](const Link& l) { return l.*f; },
-      [f, name](Link& l, const py::handle& v) { l.*f = cv::scalar(v, name); }, doc);
+      name, [f, to_py](const Link& l) { return to_py(l.*f); },
+      [f, name, from_py](Link& l, const py::handle& v) { l.*f = from_py(v, name); }, doc);
 }
 
 void bind_link(py::module_& m) {
   py::class_<Link> link(m, "Link", "One link of a serial arm and the hinge joint that moves it (SI units).");
-  vector_field(link, "axis_B", &Link::axis_B, "(3,) joint axis in the body frame");
-  vector_field(link, "anchor_B", &Link::anchor_B, "(3,) [m] joint position in the body frame");
-  scalar_field(link, "q_ref", &Link::q_ref, "[rad] joint angle at which the body is at X_PB");
-  scalar_field(link, "mass", &Link::mass, "[kg]");
-  vector_field(link, "com_B", &Link::com_B, "(3,) [m] centre of mass in the body frame");
-  matrix_field(link, "I_com_B", &Link::I_com_B, "(3, 3) [kg m^2] inertia about the com, body axes");
-  scalar_field(link, "armature", &Link::armature, "[kg m^2] reflected rotor inertia");
-  scalar_field(link, "damping", &Link::damping, "[N m s/rad] viscous friction");
-  scalar_field(link, "friction_loss", &Link::friction_loss, "[N m] Coulomb friction");
-  scalar_field(link, "q_min", &Link::q_min, "[rad]");
-  scalar_field(link, "q_max", &Link::q_max, "[rad]");
-  scalar_field(link, "tau_max", &Link::tau_max, "[N m] torque bound |tau| <= tau_max");
+  // The converters of the checked fields: (3,) vectors, (3, 3) matrices, numbers.
+  const auto vec = [](const telesar::Vector3d& x) { return cv::to_numpy(x); };
+  const auto to_vec = [](const py::handle& v, const char* n) { return cv::vector<telesar::Vector3d>(v, 3, n, true); };
+  const auto mat = [](const telesar::Matrix3d& x) { return cv::to_numpy_2d(x); };
+  const auto to_mat = [](const py::handle& v, const char* n) { return cv::matrix<telesar::Matrix3d>(v, 3, 3, n); };
+  const auto num = [](double x) { return x; };
+  const auto to_num = [](const py::handle& v, const char* n) { return cv::scalar(v, n); };
+  field(link, "axis_B", &Link::axis_B, vec, to_vec, "(3,) joint axis in the body frame");
+  field(link, "anchor_B", &Link::anchor_B, vec, to_vec, "(3,) [m] joint position in the body frame");
+  field(link, "q_ref", &Link::q_ref, num, to_num, "[rad] joint angle at which the body is at X_PB");
+  field(link, "mass", &Link::mass, num, to_num, "[kg]");
+  field(link, "com_B", &Link::com_B, vec, to_vec, "(3,) [m] centre of mass in the body frame");
+  field(link, "I_com_B", &Link::I_com_B, mat, to_mat, "(3, 3) [kg m^2] inertia about the com, body axes");
+  field(link, "armature", &Link::armature, num, to_num, "[kg m^2] reflected rotor inertia");
+  field(link, "damping", &Link::damping, num, to_num, "[N m s/rad] viscous friction");
+  field(link, "friction_loss", &Link::friction_loss, num, to_num, "[N m] Coulomb friction");
+  field(link, "q_min", &Link::q_min, num, to_num, "[rad]");
+  field(link, "q_max", &Link::q_max, num, to_num, "[rad]");
+  field(link, "tau_max", &Link::tau_max, num, to_num, "[N m] torque bound |tau| <= tau_max");
   link.def(py::init<>())
       .def_readwrite("joint_name", &Link::joint_name)
       .def_property(
