@@ -3,6 +3,7 @@
 from telesar._core import SensorModel
 from telesar.arm import ArmReading
 from telesar.sim import rollout  # noqa: E402  (needs MujocoArm)
+from telesar.sim.guard import Snapshot
 from telesar.sim.human import PushingHand
 from telesar.sim.loop import ClosedLoop
 from telesar.sim.plant import MujocoArm
@@ -15,6 +16,7 @@ __all__ = [
     "Profile",
     "PushingHand",
     "SensorModel",
+    "Snapshot",
     "apply_profile",
     "get_profile",
     "load_profiles",

@@ -19,7 +19,6 @@ import math
 import numbers
 import threading
 import warnings
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -29,6 +28,7 @@ from telesar.arm import ArmReading
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML
 from telesar.sim.actuators import as_torque_motors
+from telesar.sim.guard import Snapshot, Turn, diverged_message
 from telesar.sim.profiles import Profile, apply_profile, get_profile
 from telesar.wrist_sensor import sensor_slices, wrist_sensor_from_mujoco
 
@@ -36,52 +36,6 @@ BRAKE_SOLREF = (0.004, 1.0)  # [s], damping ratio: a gripping brake's constraint
 BRAKE_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 # MuJoCo's checks in mj_step, whose failure resets the mjData (time to 0): here an error.
 _DIVERGED = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
-
-
-def diverged_message(t: float, warning: str) -> str:
-    """The error of a diverged simulation at time t [s] with MuJoCo's warning text (the C++
-    loop words it the same)."""
-    return f"the simulation diverged at t = {t:.6f} s: MuJoCo warning: {warning}"
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """The plant's true state at one instant, copied (safe to keep and to read from any thread).
-
-    ``t`` [s], ``ticks``: control ticks the C++ loop had run at this state (0 without one),
-    ``q`` (nv,) [rad], ``qd`` (nv,) [rad/s], ``X_WT`` (4, 4) the tool's pose in the world."""
-
-    t: float
-    ticks: int
-    q: np.ndarray
-    qd: np.ndarray
-    X_WT: np.ndarray
-
-
-class _Turn:
-    """``with _Turn(plant, "read"):`` the plant to this thread (others wait), or RuntimeError if
-    the C++ loop runs on it, or (``read``, ``step``) since the simulation diverged."""
-
-    __slots__ = ("plant", "what")
-
-    def __init__(self, plant: MujocoArm, what: str) -> None:
-        self.plant, self.what = plant, what
-
-    def __enter__(self) -> None:
-        plant = self.plant
-        plant._lock.acquire()
-        if plant._loop is not None:
-            plant._lock.release()
-            raise RuntimeError(
-                f"MujocoArm.{self.what}: the plant is in use by the C++ loop "
-                f"(rollout {plant._loop.running}); read plant.snapshot() while it runs"
-            )
-        if plant._diverged is not None and self.what in ("read", "step"):
-            plant._lock.release()
-            raise RuntimeError(f"MujocoArm.{self.what}: {plant._diverged}; reset() the plant")
-
-    def __exit__(self, *exc: object) -> None:
-        self.plant._lock.release()
 
 
 class MujocoArm:
@@ -169,18 +123,18 @@ class MujocoArm:
     @property
     def data(self) -> mujoco.MjData:
         """The plant's mjData; RuntimeError while the C++ loop runs on it."""
-        with _Turn(self, "data"):
+        with Turn(self, "data"):
             return self._data
 
     @property
     def sensors(self) -> _core.SensorModel:
         """The plant's sensor model; RuntimeError while the C++ loop runs on it."""
-        with _Turn(self, "sensors"):
+        with Turn(self, "sensors"):
             return self._sensors
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Puts the arm at q (dof,) [rad] with velocity qd (default 0), time 0, no force."""
-        with _Turn(self, "reset"):
+        with Turn(self, "reset"):
             d = self._data
             mujoco.mj_resetData(self.model, d)
             d.qpos[:] = q
@@ -192,7 +146,7 @@ class MujocoArm:
     @property
     def time(self) -> float:
         """[s] simulated time."""
-        with _Turn(self, "time"):
+        with Turn(self, "time"):
             return float(self._data.time)
 
     def snapshot(self) -> Snapshot:
@@ -215,7 +169,7 @@ class MujocoArm:
         the profile's :class:`telesar.sim.SensorModel`; the F/T noise comes from the plant's seeded
         generator, one (6,) sample per reading.
         """
-        with _Turn(self, "read"):
+        with Turn(self, "read"):
             d = self._data
             mujoco.mj_forward(self.model, d)
             wrench = np.concatenate([d.sensordata[self._force], d.sensordata[self._torque]])
@@ -226,7 +180,7 @@ class MujocoArm:
 
     def draw_noise(self, ticks: int) -> np.ndarray:
         """(ticks, 6) [N; N m] F/T noise samples, one row per reading, from the seeded generator."""
-        with _Turn(self, "draw_noise"):
+        with Turn(self, "draw_noise"):
             return self._rng.normal(0.0, self.noise_std, size=(ticks, 6))
 
     def step(self, tau: np.ndarray) -> None:
@@ -243,7 +197,7 @@ class MujocoArm:
             raise ValueError("tau must be finite")
         if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
             raise ValueError("tau exceeds the torque limits")
-        with _Turn(self, "step"):
+        with Turn(self, "step"):
             d = self._data
             d.ctrl[:] = tau if self.enabled else 0.0
             counts = [d.warning[self._warnings[k]].number for k in range(3)]
@@ -262,13 +216,13 @@ class MujocoArm:
 
     def enable(self) -> None:
         """Drives on, brakes released: written torques are applied."""
-        with _Turn(self, "enable"):
+        with Turn(self, "enable"):
             self.enabled = True
             self.set_brakes(np.zeros(self.arm.dof, dtype=bool))
 
     def brake(self) -> None:
         """Drives off, every brake grips, until :meth:`enable`; the period still passes."""
-        with _Turn(self, "brake"):
+        with Turn(self, "brake"):
             self.enabled = False
             self.set_brakes(np.ones(self.arm.dof, dtype=bool))
             self.step(np.zeros(self.arm.dof))
@@ -280,7 +234,7 @@ class MujocoArm:
             raise ValueError(f"engaged must have shape ({self.arm.dof},)")
         dofs = np.array(self._dofs[: self.arm.dof])
         m = self.model
-        with _Turn(self, "set_brakes"):
+        with Turn(self, "set_brakes"):
             m.dof_frictionloss[dofs] = np.where(
                 engaged, np.maximum(self.brake_torque, self._friction[dofs]), self._friction[dofs]
             )
@@ -292,12 +246,12 @@ class MujocoArm:
     def brakes(self) -> np.ndarray:
         """(dof,) bool: which brakes grip."""
         dofs = self._dofs[: self.arm.dof]
-        with _Turn(self, "brakes"):
+        with Turn(self, "brakes"):
             return self.model.dof_frictionloss[dofs] > self._friction[dofs]
 
     def push(self, force_W: np.ndarray) -> None:
         """Applies a force (3,) [N] (world frame) at the tool point until changed."""
-        with _Turn(self, "push"):
+        with Turn(self, "push"):
             d = self._data
             r = d.site_xpos[self._tool] - d.xipos[self._hand]
             d.xfrc_applied[self._hand, :3] = force_W
@@ -305,22 +259,22 @@ class MujocoArm:
 
     def applied_wrench(self) -> np.ndarray:
         """(6,) the wrench applied by ``push`` [N; N m about the tool point], world frame."""
-        with _Turn(self, "applied_wrench"):
+        with Turn(self, "applied_wrench"):
             return np.concatenate([self._data.xfrc_applied[self._hand, :3], np.zeros(3)])
 
     def tool_position(self) -> np.ndarray:
         """(3,) [m] true tool position (the plant's, not the controller's estimate)."""
-        with _Turn(self, "tool_position"):
+        with Turn(self, "tool_position"):
             return self._data.site_xpos[self._tool].copy()
 
     def tool_rotation(self) -> np.ndarray:
         """(3, 3) true tool orientation in the world."""
-        with _Turn(self, "tool_rotation"):
+        with Turn(self, "tool_rotation"):
             return self._data.site_xmat[self._tool].reshape(3, 3).copy()
 
     def tool_velocity(self) -> np.ndarray:
         """(3,) [m/s] true tool velocity."""
         jacp = np.zeros((3, self.model.nv))
-        with _Turn(self, "tool_velocity"):
+        with Turn(self, "tool_velocity"):
             mujoco.mj_jacSite(self.model, self._data, jacp, None, self._tool)
             return jacp @ self._data.qvel

@@ -26,7 +26,8 @@ import mujoco
 import numpy as np
 
 from telesar import _core
-from telesar.sim.plant import MujocoArm, Snapshot
+from telesar.sim.guard import Snapshot
+from telesar.sim.plant import MujocoArm
 
 T = TypeVar("T")
 
