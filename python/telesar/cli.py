@@ -4,6 +4,7 @@ telesar info | validate | export-arm        the arm model, the core against MuJo
 telesar fig5 | fig7 | elbow | reproduce     the paper's experiments, figures, summary.md
 telesar hw check | gravity | impedance | teleop | bench    the real arm, or --sim drives
 telesar bench [--native]                    the control tick's timing
+telesar log summary | plot | export         a run log or an experiment's CSV (MCAP export)
 """
 
 from __future__ import annotations
@@ -230,9 +231,11 @@ def build_parser() -> argparse.ArgumentParser:
         sub.set_defaults(func=func)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw
+    from telesar.logs.cli import add_parser as add_log
 
     add_hw(commands)
     add_bench(commands)
+    add_log(commands)
     help_text = "every experiment of the paper and summary.md"
     sub = commands.add_parser("reproduce", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")

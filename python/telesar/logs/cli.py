@@ -1,0 +1,64 @@
+"""``telesar log summary | plot | export``: a run log or an experiment CSV, opened anywhere."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from telesar.cli_args import existing_file, new_file
+
+
+def summary(args: argparse.Namespace) -> int:
+    """Prints duration, faults and when, tracking and loop timing of a log."""
+    from telesar.logs import open_log
+    from telesar.logs.summary import print_summary, summarize
+
+    log = open_log(args.run)
+    print_summary(log, summarize(log), as_json=args.json)
+    return 0
+
+
+def plot(args: argparse.Namespace) -> int:
+    """Writes the PNG figures of a log into a folder."""
+    from telesar.logs import open_log
+    from telesar.logs.plot import plot_log
+
+    paths = plot_log(open_log(args.run), args.out)
+    print(f"wrote {', '.join(p.name for p in paths)} in {args.out}")
+    return 0
+
+
+def export(args: argparse.Namespace) -> int:
+    """Writes a run log as an MCAP file (Foxglove, ROS 2 tools)."""
+    from telesar.logs import open_log
+    from telesar.logs.mcap_export import export_mcap
+
+    counts = export_mcap(open_log(args.run), args.mcap)
+    total = sum(counts.values())
+    print(f"wrote {args.mcap}: {len(counts)} channels, {total} messages, metadata telesar.run")
+    return 0
+
+
+def add_parser(commands) -> None:
+    """Adds ``telesar log`` and its subcommands to the ``telesar`` parser's ``commands``."""
+    help_text = "summarise, plot or export a run log (hw --log) or an experiment's CSV"
+    parser = commands.add_parser("log", help=help_text, description=help_text)
+    sub = parser.add_subparsers(dest="log_command", required=True, metavar="COMMAND")
+    run_help = "a run log of `telesar hw ... --log`, or a fig5 / fig7 CSV"
+    for name, func, text in (
+        ("summary", summary, "duration, faults and when, tracking [mm], loop timing [us]"),
+        ("plot", plot, "PNGs: tracking, torques, wrench, supervisor state, timing"),
+        ("export", export, "an MCAP file of a run log, for Foxglove and the ROS 2 tools"),
+    ):
+        p = sub.add_parser(name, help=text, description=text)
+        p.add_argument("run", type=existing_file, metavar="RUN", help=run_help)
+        p.set_defaults(func=func)
+    sub.choices["summary"].add_argument(
+        "--json", action="store_true", help="one JSON object (keys carry units: _s, _mm, _us)"
+    )
+    sub.choices["plot"].add_argument(
+        "--out", required=True, type=Path, metavar="DIR", help="folder of the PNGs (created)"
+    )
+    sub.choices["export"].add_argument(
+        "--mcap", required=True, type=new_file, metavar="FILE", help="MCAP file to write"
+    )

@@ -1,0 +1,139 @@
+"""``telesar log export --mcap``: a run log as an MCAP file for Foxglove and the ROS 2 tools.
+
+One JSON-encoded channel per kind of message, each with its JSON schema (schema encoding
+"jsonschema", message encoding "json", as Foxglove reads them), one message per tick, log
+time = the run's t [ns]. Non-finite values (the Python host's io) are written as null.
+
+=============  ===========  ==========================================================
+topic          schema       fields (units)
+=============  ===========  ==========================================================
+/joint_state   JointState   t [s], q [rad], qd [rad/s], tau, tau_measured [N m] (dof,)
+/tool_pose     ToolPose     t, p_WT (tool), p_WT0 (target) [m] (3,), in W
+/wrench        Wrench       t, force [N], torque [N m] (3,): F_ext_WT, in W about T
+/command       Command      t, tau [N m] (dof,), p_WT0 [m] (3,): what the loop commanded
+/faults        Faults       t, state, active, latched (fault names), feedback/sensor age
+/timing        Timing       t, lateness, work, io [s]
+=============  ===========  ==========================================================
+
+A metadata record ``telesar.run`` holds the comment lines of the log: version, command,
+sim, host, gains, config, control_rate, safety (JSON texts where a value is a dict).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+from mcap.writer import Writer
+
+from telesar.hw.cpp_host import fault_names
+from telesar.logs import STATES, Log
+
+NUMBER = {"type": ["number", "null"]}
+
+
+def _array(n: int | None = None, unit: str = "") -> dict:
+    """The JSON schema of an array of numbers, of length n if given."""
+    schema = {"type": "array", "items": NUMBER, "description": unit}
+    return schema | ({"minItems": n, "maxItems": n} if n else {})
+
+
+def schemas(dof: int) -> dict[str, tuple[str, dict]]:
+    """topic -> (schema name, properties) of the exported channels."""
+    names = {"type": "array", "items": {"type": "string"}}
+    return {
+        "/joint_state": ("telesar.JointState", {
+            "q": _array(dof, "rad"), "qd": _array(dof, "rad/s"), "tau": _array(dof, "N m"),
+            "tau_measured": _array(dof, "N m")}),
+        "/tool_pose": ("telesar.ToolPose", {"p_WT": _array(3, "m"), "p_WT0": _array(3, "m")}),
+        "/wrench": ("telesar.Wrench", {"force": _array(3, "N"), "torque": _array(3, "N m")}),
+        "/command": ("telesar.Command", {"tau": _array(dof, "N m"), "p_WT0": _array(3, "m")}),
+        "/faults": ("telesar.Faults", {
+            "state": {"type": "string", "enum": list(STATES)}, "active": names,
+            "latched": names, "feedback_age": NUMBER, "sensor_age": NUMBER}),
+        "/timing": ("telesar.Timing", {"lateness": NUMBER, "work": NUMBER, "io": NUMBER}),
+    }  # fmt: skip
+
+
+def _columns(dof: int) -> dict[str, list[str]]:
+    """field -> the log's columns it is made of (an array field) or its column (a number)."""
+    fields = {name: [f"{name}{i}" for i in range(dof)] for name in ("q", "qd", "tau")}
+    fields["tau_measured"] = [f"tau_measured{i}" for i in range(dof)]
+    fields |= {p: [f"{p}_{a}" for a in "xyz"] for p in ("p_WT", "p_WT0")}
+    fields["force"] = [f"F_ext_WT_{c}" for c in ("fx", "fy", "fz")]
+    fields["torque"] = [f"F_ext_WT_{c}" for c in ("tx", "ty", "tz")]
+    return fields
+
+
+def _values(log: Log, columns: list[str] | str) -> list:
+    """Per tick, the columns' values (a list per tick, or a number); non-finite as None."""
+    x = np.column_stack([log.data[c] for c in np.atleast_1d(columns)]).tolist()
+    rows = [[v if math.isfinite(v) else None for v in row] for row in x]
+    return rows if isinstance(columns, list) else [row[0] for row in rows]
+
+
+def _messages(log: Log):
+    """Per tick, topic -> its message (a dict)."""
+    fields = {k: _values(log, cols) for k, cols in _columns(log.dof).items()}
+    fields |= {c: _values(log, c) for c in ("t", "lateness", "work", "io")}
+    fields |= {c: _values(log, c) for c in ("feedback_age", "sensor_age")}
+    topics = {
+        "/joint_state": ("q", "qd", "tau", "tau_measured"), "/tool_pose": ("p_WT", "p_WT0"),
+        "/wrench": ("force", "torque"), "/command": ("tau", "p_WT0"),
+        "/faults": ("feedback_age", "sensor_age"), "/timing": ("lateness", "work", "io"),
+    }  # fmt: skip
+    d = log.data
+    for k in range(len(d)):
+        messages = {
+            topic: {"t": fields["t"][k]} | {f: fields[f][k] for f in names}
+            for topic, names in topics.items()
+        }
+        messages["/faults"] |= {
+            "state": STATES[int(d["state"][k])],
+            "active": fault_names(int(d["active"][k])),
+            "latched": fault_names(int(d["latched"][k])),
+        }
+        yield messages
+
+
+def metadata(log: Log) -> dict[str, str]:
+    """The ``telesar.run`` metadata record: the log's comment lines as texts (dicts as JSON),
+    its file name, rows and modification time (UTC, ISO 8601: the end of the run, the log
+    holds no start time)."""
+    record = {k: json.dumps(v) if isinstance(v, dict) else str(v) for k, v in log.meta.items()}
+    modified = datetime.fromtimestamp(log.path.stat().st_mtime, timezone.utc).isoformat()
+    return record | {"log": log.path.name, "ticks": str(len(log.data)), "log_modified": modified}
+
+
+def export_mcap(log: Log, path: Path | str) -> dict[str, int]:
+    """Writes ``log`` (a run log) to the MCAP file ``path``; returns topic -> messages."""
+    if log.kind != "run":
+        raise ValueError(f"export needs a run log of `telesar hw --log`, got a {log.kind} CSV")
+    t = log.data["t"]
+    bad = np.flatnonzero(~(np.isfinite(t) & (t >= 0)))
+    if bad.size:
+        k = int(bad[0])
+        raise ValueError(f"t must be finite and >= 0 s (an MCAP log time), got {t[k]} at row {k}")
+    topics = schemas(log.dof)
+    counts = dict.fromkeys(topics, 0)
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        writer.start(profile="", library=f"telesar {log.meta.get('version', '')}".strip())
+        channels = {}
+        for topic, (name, properties) in topics.items():
+            schema = {"title": name, "type": "object", "properties": {"t": NUMBER} | properties}
+            sid = writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
+            channels[topic] = writer.register_channel(topic, "json", sid)
+        # One message per tick on every channel, stamped with the run's time t.
+        for k, messages in enumerate(_messages(log)):
+            stamp = int(round(float(t[k]) * 1e9))
+            for topic, message in messages.items():
+                data = json.dumps(message, allow_nan=False).encode()
+                writer.add_message(channels[topic], stamp, data, stamp, sequence=k)
+                counts[topic] += 1
+        writer.add_metadata("telesar.run", metadata(log))
+        writer.finish()
+    return counts

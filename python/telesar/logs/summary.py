@@ -1,0 +1,111 @@
+"""``telesar log summary``: what a run log or an experiment CSV says, in numbers.
+
+:func:`summarize` gives a flat dict (keys carry their unit: ``_s``, ``_mm``, ``_us``), which
+``--json`` prints as is and :func:`print_summary` as a table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from telesar._core import FAULTS
+from telesar.logs import STATES, Log
+
+
+def _stats_mm(error_m: np.ndarray) -> dict:
+    """max and rms [mm] of an error [m] (n,) or its norm per row (n, 3), over the rows where it
+    is finite (both sides logged); none if there is no such row."""
+    e = np.linalg.norm(error_m, axis=1) if error_m.ndim == 2 else np.abs(error_m)
+    e = e[np.isfinite(e)]
+    if e.size == 0:
+        return {}
+    return {"max_mm": float(1e3 * e.max()), "rms_mm": float(1e3 * np.sqrt(np.mean(e**2)))}
+
+
+def _percentiles_us(x_s: np.ndarray, name: str, which=(50, 99.9)) -> dict:
+    """Percentiles [us] of a time [s]; none where the column is NaN (the Python host's io)."""
+    x = x_s[np.isfinite(x_s)]
+    if x.size == 0:
+        return {}
+    out = {f"{name}_p{p:g}_us": float(1e6 * np.percentile(x, p)) for p in which}
+    return out | {f"{name}_max_us": float(1e6 * x.max())}
+
+
+def _faults(log: Log) -> list[dict]:
+    """Each fault that latched: its name, the tick and time [s] it first latched."""
+    latched = log.data["latched"].astype(np.int64)
+    faults = []
+    for name, bit in FAULTS.items():
+        hit = np.flatnonzero(latched & bit)
+        if hit.size:
+            k = int(hit[0])
+            faults.append({"fault": name, "tick": k, "t_s": float(log.data["t"][k])})
+    return sorted(faults, key=lambda f: f["tick"])
+
+
+def _run(log: Log) -> dict:
+    d, t = log.data, log.data["t"]
+    # The period [s]: the configured rate's, else the log's median step (NaN for one tick).
+    rate = log.meta.get("control_rate")
+    if rate:
+        period = 1.0 / rate
+    else:
+        period = float(np.median(np.diff(t))) if len(t) > 1 else math.nan
+    tool = log.stack("p_WT_", "xyz") - log.stack("p_WT0_", "xyz")
+    out = {"command": log.meta.get("command", "unknown"), "ticks": len(d)}
+    out |= {"duration_s": float(len(d) * period), "state_final": STATES[int(d["state"][-1])]}
+    out["faults"] = _faults(log)
+    out |= {f"tracking_{k}": v for k, v in _stats_mm(tool).items()}
+    out |= _percentiles_us(d["lateness"], "lateness") | _percentiles_us(d["work"], "work")
+    out |= _percentiles_us(d["io"], "io")
+    out["late_ticks"] = int(np.sum(d["lateness"] > period))  # started a period or more late
+    return out
+
+
+def summarize(log: Log) -> dict:
+    """The summary of a log: duration, ticks or samples, faults and when (run logs), tracking
+    (the tool against its target, the slave against the master, the measured against the
+    theory), loop timing (run logs)."""
+    d, t = log.data, log.data["t"]
+    if log.kind == "run":
+        return {"kind": "run"} | _run(log)
+    out = {"kind": log.kind, "samples": len(d), "duration_s": float(t[-1] - t[0])}
+    error = d["x_measured"] - d["x_theory"] if log.kind == "fig5" else d["error"]
+    return out | {f"tracking_{k}": v for k, v in _stats_mm(error).items()}
+
+
+LABELS = {  # key: (label, unit) of the table
+    "command": ("command", ""), "ticks": ("ticks", ""), "samples": ("samples", ""),
+    "duration_s": ("duration", "s"), "state_final": ("supervisor at the end", ""),
+    "tracking_max_mm": ("tracking error max", "mm"),
+    "tracking_rms_mm": ("tracking error rms", "mm"),
+    "late_ticks": ("late ticks (lateness > 1 period)", ""),
+}  # fmt: skip
+
+
+def print_summary(log: Log, summary: dict, as_json: bool = False) -> None:
+    """The summary as a table of label, value, unit (or as one JSON object)."""
+    if as_json:
+        finite = {k: None if isinstance(v, float) and not np.isfinite(v) else v
+                  for k, v in summary.items()}  # fmt: skip
+        print(json.dumps(finite | {"path": str(log.path)}, indent=2, allow_nan=False))
+        return
+    what = {"run": "run log", "fig5": "Fig. 5 case", "fig7": "Fig. 7 run"}[log.kind]
+    print(f"{log.path}: {what}")
+    rows = []
+    for key, value in summary.items():
+        if key == "kind":
+            continue
+        if key == "faults":
+            text = ", ".join(f"{f['fault']} at tick {f['tick']} ({f['t_s']:.3f} s)" for f in value)
+            rows.append(("faults (first latched)", text or "none", ""))
+            continue
+        label, unit = LABELS.get(key) or (key[:-3].replace("_", " "), "us")
+        text = f"{value:.3f}" if isinstance(value, float) else str(value)
+        rows.append((label, text, unit))
+    width = max(len(r[0]) for r in rows)
+    for label, text, unit in rows:
+        print(f"  {label:<{width}}  {text:>10} {unit}".rstrip())
