@@ -85,19 +85,58 @@ def test_the_plant_refuses_other_use_while_the_cpp_loop_runs():
     assert lines[7] == "[40000] 40.0 0"
 
 
+def test_the_controller_and_the_hand_are_refused_to_python_while_the_loop_holds_them():
+    # Runs of 100 s and ~60 s of simulated time (about a second of wall time each): the checks
+    # in between take microseconds.
+    lines = run_child("""
+        from telesar.sim import PushingHand
+        loop = rollout.rollout(plant, 100_000)
+        thread = threading.Thread(target=loop.run_until, args=(ctrl, X0, 100.0))
+        thread.start()
+        while loop.running is None and thread.is_alive():
+            time.sleep(1e-4)
+        print(error(lambda: ctrl.set_impedance(Bd=5.0)))
+        print(error(lambda: ctrl.last))
+        thread.join()
+        ctrl.set_impedance(Bd=5.0)  # the run returned: the controller is Python's again
+        print(ctrl.Bd[0, 0])
+        plant.reset(q0)  # time 0 again: push's timeout (90 s) is a time, not a duration
+        hand = PushingHand([1.0, 0, 0], plant.tool_position())
+        pushing = rollout.rollout(plant, 100_000)
+        push = threading.Thread(target=pushing.push, args=(ctrl, X0, hand, 60.0, 90.0))
+        push.start()
+        while pushing.running is None and push.is_alive():
+            time.sleep(1e-4)
+        print(error(lambda: hand.phase))
+        push.join()
+        print(hand.phase)
+    """)
+    held = "in use by the C++ loop (rollout {}); wait for the run to return"
+    assert lines[0].startswith(
+        "RuntimeError: ImpedanceController.set_impedance: " + held.format("run_until")
+    )
+    assert lines[1].startswith(
+        "RuntimeError: ImpedanceController.last: " + held.format("run_until")
+    )
+    assert lines[2] == "5.0"
+    assert lines[3].startswith("RuntimeError: PushingHand.phase: " + held.format("push"))
+    assert lines[4] == "released"
+
+
 def test_two_rollouts_on_one_plant_take_turns():
     lines = run_child("""
-        a, b = rollout.rollout(plant, 20_000), rollout.rollout(plant, 20_000)
-        thread = threading.Thread(target=a.run_until, args=(ctrl, X0, 20.0))
+        # A first run of 200 s of simulated time (~2 s of wall time): the checks take microseconds.
+        a, b = rollout.rollout(plant, 200_000), rollout.rollout(plant, 200_000)
+        thread = threading.Thread(target=a.run_until, args=(ctrl, X0, 200.0))
         thread.start()
         while a.running is None:
             time.sleep(1e-4)
-        print(error(b.run_until, ctrl, X0, 20.0))
+        print(error(b.run_until, ctrl, X0, 200.0))
         hand = _core.PushingHand(np.array([1.0, 0, 0]), X0[:3, 3])
         print(error(b.push, ctrl, X0, hand, 0.1, 1.0))
-        print(error(a._loop.run_until, ctrl, X0, 30.0))  # the private object guards itself
+        print(error(a._loop.run_until, ctrl, X0, 300.0))  # the private object guards itself
         thread.join()
-        print(b.run_until(ctrl, X0, 20.5), round(plant.time, 9))
+        print(b.run_until(ctrl, X0, 200.5), round(plant.time, 6))
     """)
     assert lines[0] == (
         "RuntimeError: Rollout.run_until: the plant is in use by the C++ loop (rollout run_until); "
@@ -105,7 +144,7 @@ def test_two_rollouts_on_one_plant_take_turns():
     )
     assert lines[1].startswith("RuntimeError: Rollout.push: the plant is in use")
     assert lines[2] == "RuntimeError: the C++ loop is already running run_until on this rollout"
-    assert lines[3] == "500 20.5"
+    assert lines[3] == "500 200.5"
 
 
 def test_python_threads_take_turns_on_the_plant():

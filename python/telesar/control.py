@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesar import _core
+from telesar.in_use import LoopHeld
 from telesar.model import ArmModel
 from telesar.models import REDUNDANT_JOINT
 
@@ -27,7 +28,7 @@ STRATEGIES = {
 }
 
 
-class ImpedanceController(_core.ImpedanceController):
+class ImpedanceController(LoopHeld, _core.ImpedanceController):
     """Impedance control of the tool of ``arm``.
 
     Args:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from telesar import _core
+from telesar.in_use import LoopHeld
 
 
-class PushingHand(_core.PushingHand):
+class PushingHand(LoopHeld, _core.PushingHand):
     """Pushes the tool along ``axis`` until it is ``distance`` [m] from p_rest, holds, then lets go.
 
     The hand is a stiff spring-damper (``STIFFNESS`` [N/m], ``DAMPING`` [N s/m]) whose end

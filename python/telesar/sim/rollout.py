@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from telesar import _core
+from telesar.in_use import held
 from telesar.sim.guard import Snapshot
 from telesar.sim.plant import MujocoArm
 
@@ -173,7 +174,8 @@ class Rollout:
             plant._loop, self.running = self, what
             self._loop.time = float(plant._data.time)  # if Python or another run advanced it
         try:
-            return run(*args)
+            with held(what, args):  # the controller and the hand: refused to Python meanwhile
+                return run(*args)
         except RuntimeError as error:
             if str(error).startswith("the simulation diverged"):
                 plant._diverged = str(error)
