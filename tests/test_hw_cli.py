@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime
 import os
 import signal
 
@@ -42,9 +43,11 @@ def test_control_commands_hold_the_arm_and_log(tmp_path, capsys, command, host):
     out = capsys.readouterr().out
     assert "supervisor running, faults none" in out and "400 ticks" in out
     assert ("(C++ host)" in out) == (host == "cpp")
-    header = log.read_text().splitlines()[:3]
+    header = log.read_text().splitlines()[:4]
     assert header[0].startswith(f"# telesar 0.1.0 hw {command} sim=lockstep")
     assert "control_rate 1000 Hz" in header[1] and "force_transient=280" in header[2]
+    start = datetime.datetime.fromisoformat(header[3].removeprefix("# start "))
+    assert start.utcoffset() == datetime.timedelta(0)  # when the run began, UTC
     data = load_log(log)
     assert len(data) == 400 and set(data["state"]) == {0}
     # The C++ host's first tick uses the CanArm's reading of the enabling cycle: age 1.

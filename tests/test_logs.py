@@ -115,6 +115,7 @@ def test_export_reads_back_with_the_mcap_reader(run_log, tmp_path, capsys):
     assert json.loads(meta["gains"]) == {"Md": 1.5, "Bd": 30, "Kd": 300}
     assert meta["control_rate"] == "1000.0" and meta["config"].endswith("telesar.toml")
     assert json.loads(meta["safety"])["force_transient"] == 280 and meta["ticks"] == "300"
+    assert meta["start"].endswith("+00:00")  # when the run began (UTC), from the log
 
 
 def test_experiment_csvs_are_summarised_and_plotted(tmp_path, capsys):

@@ -7,6 +7,8 @@ the drives' table of ``telesar hw check`` (:func:`print_check`).
 
 from __future__ import annotations
 
+import datetime
+
 import numpy as np
 
 import telesar
@@ -41,7 +43,8 @@ def open_run_log(args, model, config, gains: str) -> RunLog | None:
         f"telesar {telesar.__version__} hw {args.hw_command} sim={args.sim or 'no'} "
         f"host={args.host} {gains}\n"
         f"config {config.path} control_rate {config.control_rate:g} Hz\n"
-        f"safety {' '.join(f'{k}={getattr(limits, k):g}' for k in LIMIT_NAMES)}"
+        f"safety {' '.join(f'{k}={getattr(limits, k):g}' for k in LIMIT_NAMES)}\n"
+        f"start {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='milliseconds')}"
     )
     return RunLog(args.log, log_columns(model.dof), comment=comment, overwrite=args.overwrite)
 

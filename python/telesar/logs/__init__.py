@@ -46,7 +46,8 @@ class Log:
 
 def parse_comments(lines: list[str]) -> dict:
     """The comment lines of a run log (without their ``# ``) as a dict: version, command,
-    sim, host, gains {name: value}, config (path), control_rate [Hz], safety {limit: value};
+    sim, host, gains {name: value}, config (path), control_rate [Hz], safety {limit: value},
+    start (ISO 8601 UTC);
     an unrecognised line is kept whole under ``comment<n>``."""
     meta: dict = {}
     for n, line in enumerate(lines):
@@ -64,6 +65,9 @@ def parse_comments(lines: list[str]) -> dict:
         # "safety force_transient=280 ..."
         elif words and words[0] == "safety":
             meta["safety"] = {k: float(v) for k, v in (w.split("=", 1) for w in words[1:])}
+        # "start 2026-12-15T05:50:00.123+00:00" (UTC, when the log was opened)
+        elif len(words) == 2 and words[0] == "start":
+            meta["start"] = words[1]
         else:
             meta[f"comment{n}"] = line
     return meta
