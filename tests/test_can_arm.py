@@ -406,13 +406,15 @@ def test_blackouts(rig, blackout, stops):
 
 
 @pytest.mark.slow
-def test_fig5_push_through_can_matches_the_direct_run_and_repeats_bit_for_bit():
+@pytest.mark.parametrize("host", ["python", "cpp"])
+def test_fig5_push_through_can_matches_the_direct_run_and_repeats_bit_for_bit(host):
+    # host: CanArm + ClosedLoop (python) or the C++ host (cpp), both on lockstep drives.
     from telesar.experiments.fig5 import run_case
 
     config = load_config(ROBOT_TOML, telesar.load_arm())
     direct = run_case("x", 7.5, "ideal")
-    hil = run_case("x", 7.5, "ideal", robot_config=config)
-    again = run_case("x", 7.5, "ideal", robot_config=config)
+    hil = run_case("x", 7.5, "ideal", robot_config=config, host=host)
+    again = run_case("x", 7.5, "ideal", robot_config=config, host=host)
     assert hil.metrics["backend"] == "can"
     np.testing.assert_array_equal(hil.x_measured, again.x_measured)  # lockstep: identical
     n = min(len(direct.t), len(hil.t))

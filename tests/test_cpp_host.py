@@ -253,22 +253,6 @@ def test_tick_does_not_allocate():
 
 
 @pytest.mark.slow
-def test_fig5_push_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
-    from telesar.experiments.fig5 import run_case
-
-    config = load_config(ROBOT_TOML, telesar.load_arm())
-    direct = run_case("x", 7.5, "ideal")
-    hil = run_case("x", 7.5, "ideal", robot_config=config, host="cpp")
-    again = run_case("x", 7.5, "ideal", robot_config=config, host="cpp")
-    assert hil.metrics["backend"] == "can"
-    np.testing.assert_array_equal(hil.x_measured, again.x_measured)  # lockstep: identical
-    n = min(len(direct.t), len(hil.t))
-    # The CAN path's quantisation (encoders, rpm, per-mille torque, F/T counts): 0.5 mm.
-    assert np.abs(direct.x_measured[:n] - hil.x_measured[:n]).max() < 5e-4
-    assert abs(direct.metrics["overshoot_measured"] - hil.metrics["overshoot_measured"]) < 0.01
-
-
-@pytest.mark.slow
 def test_fig7_teleop_through_the_cpp_host_matches_the_direct_run_bit_for_bit_again():
     from telesar.experiments.teleop import VARIANTS
     from telesar.teleop.operator import scripted
