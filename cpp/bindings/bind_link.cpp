@@ -28,16 +28,18 @@ void bind_link_packets(py::module_& m) {
   m.attr("LINK_PACKET_SIZE") = telesar::kLinkPacketSize;
   m.def(
       "encode_link_packet",
-      [](int side, std::uint32_t seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F) {
+      [](int side, std::uint32_t seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F,
+         const py::handle& f_elbow) {
         std::uint8_t out[telesar::kLinkPacketSize];
         telesar::encode_link_packet(side_of(side), seq, timestamp, cv::pose(X, "X"),
                                     cv::vector<telesar::Vector6d>(V, 6, "V"), cv::vector<telesar::Vector6d>(F, 6, "F"),
-                                    out);
+                                    cv::vector<telesar::Vector3d>(f_elbow, 3, "f_elbow"), out);
         return py::bytes(reinterpret_cast<const char*>(out), telesar::kLinkPacketSize);
       },
       py::arg("side"), py::arg("seq"), py::arg("timestamp"), py::arg("X"), py::arg("V"), py::arg("F"),
-      "One 176-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
-      "wrench F (6,) [N; N m], finite (checked).");
+      py::arg("f_elbow"),
+      "One 200-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
+      "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], finite (checked).");
   py::class_<LinkReceiver>(m, "LinkReceiver", "Decodes and checks the bilateral link's packets (no socket).")
       .def(py::init([](int side) { return LinkReceiver(side_of(side)); }), py::arg("side"),
            "side: the direction it receives, 0 (master to slave) or 1 (slave to master).")
@@ -61,6 +63,6 @@ void bind_link_packets(py::module_& m) {
         if (!r.has_sample()) return py::none();
         const telesar::LinkSample& s = r.latest();
         return py::make_tuple(s.seq, s.timestamp, cv::to_numpy_2d(cv::homogeneous(s.X)), cv::to_numpy(s.V),
-                              cv::to_numpy(s.F));
+                              cv::to_numpy(s.F), cv::to_numpy(s.f_elbow));
       });
 }

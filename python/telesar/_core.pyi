@@ -1223,10 +1223,11 @@ def encode_link_packet(
     X: typing.Any,
     V: typing.Any,
     F: typing.Any,
+    f_elbow: typing.Any,
 ) -> bytes:
     """
-    One 176-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
-    wrench F (6,) [N; N m], finite (checked).
+    One 200-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
+    wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], finite (checked).
     """
 
 def encode_master_packet(
@@ -1327,7 +1328,7 @@ IMPEDANCE_DEFAULTS: dict = {
     "Bd_rot": 1.0,
     "Kd_rot": 10.0,
 }
-LINK_PACKET_SIZE: int = 176
+LINK_PACKET_SIZE: int = 200
 LINK_REJECTS: tuple = ("malformed", "corrupt", "invalid", "wrong_side", "duplicate", "out_of_order")
 MASTER_PACKET_SIZE: int = 104
 MASTER_REJECTS: tuple = (

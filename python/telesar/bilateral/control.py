@@ -19,7 +19,7 @@ master's rendering modes compensate their model's joint friction (Coulomb, smoot
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,11 +33,14 @@ FRICTION_SPEED = 0.02  # [rad/s] the speed over which the friction compensation 
 @dataclass(frozen=True)
 class Packet:
     """What one side sends the other each period, world frame: the tool's (handle's) pose
-    X (4, 4), twist V (6,) [m/s; rad/s] and measured external wrench F (6,) [N; N m about it]."""
+    X (4, 4), twist V (6,) [m/s; rad/s] and measured external wrench F (6,) [N; N m about it];
+    from the master, the operator's elbow accelerometer f_elbow (3,) [m/s^2, its sensor frame]
+    (zeros from the slave, or from a master without the sensor)."""
 
     X: np.ndarray
     V: np.ndarray
     F: np.ndarray
+    f_elbow: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,11 @@
 """The bilateral link: what master and slave send each other every control period.
 
 Packet (the C++ core's, ``telesar._core.encode_link_packet`` / ``LinkReceiver``,
-cpp/include/telesar/bilateral_link.hpp; little endian, 176 bytes):
+cpp/include/telesar/bilateral_link.hpp; little endian, 200 bytes):
 
   offset size  field
   0      4     magic b"TSBL"
-  4      2     version (1)                 uint16
+  4      2     version (2)                 uint16
   6      2     side: 0 master to slave,    uint16
                1 slave to master
   8      4     sequence number             uint32, +1 per packet
@@ -15,7 +15,10 @@ cpp/include/telesar/bilateral_link.hpp; little endian, 176 bytes):
   76     48    twist [v; w]                6 x float64 [m/s; rad/s]
   124    48    wrench [f; t]               6 x float64 [N; N m], the external wrench the
                                            sender measured on its handle (tool), about it
-  172    4     CRC-32 of bytes 0..171      uint32 (zlib.crc32)
+  172    24    elbow accelerometer         3 x float64 [m/s^2], the operator's, its sensor
+                                           frame (master to slave; zeros from the slave or
+                                           from a master without the sensor)
+  196    4     CRC-32 of bytes 0..195      uint32 (zlib.crc32)
 
 The receiver keeps the newest valid packet and counts each rejection by reason: wrong size,
 magic, version or side field ("malformed"), bad CRC ("corrupt"), a non-finite value or a
@@ -38,7 +41,8 @@ MASTER_TO_SLAVE, SLAVE_TO_MASTER = 0, 1
 
 def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
     """One datagram of ``packet`` from ``side`` (MASTER_TO_SLAVE or SLAVE_TO_MASTER)."""
-    return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F)
+    return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F,
+                                    packet.f_elbow)  # fmt: skip
 
 
 class LinkEnd:
@@ -53,8 +57,8 @@ class LinkEnd:
         """True if the datagram was accepted (then :attr:`latest` is its packet)."""
         if not self._receiver.consider(datagram):
             return False
-        _, _, X, V, F = self._receiver.latest
-        self.latest = Packet(X, V, F)
+        _, _, X, V, F, f_elbow = self._receiver.latest
+        self.latest = Packet(X, V, F, f_elbow)
         return True
 
     @property
@@ -69,7 +73,8 @@ class LinkEnd:
 
 def same(a: Packet, b: Packet) -> bool:
     """The two packets carry the same values (the link's round trip is exact)."""
-    return all(np.array_equal(x, y) for x, y in ((a.X, b.X), (a.V, b.V), (a.F, b.F)))
+    pairs = ((a.X, b.X), (a.V, b.V), (a.F, b.F), (a.f_elbow, b.f_elbow))
+    return all(np.array_equal(x, y) for x, y in pairs)
 
 
 class UdpLink:
