@@ -83,6 +83,42 @@ def test_the_sequence_must_advance_and_may_wrap():
     assert end.accepted == 2 and end.rejected == {"duplicate": 1, "out_of_order": 1}
 
 
+def test_a_restarted_sender_is_followed_again_after_packets_in_order():
+    end = LinkEnd(MASTER_TO_SLAVE, _packet(), {"resync_after": 3})
+    packet = _packet(2)
+    assert end.receive(encode(MASTER_TO_SLAVE, 1000, 0.0, packet))
+    taken = [end.receive(encode(MASTER_TO_SLAVE, seq, 0.0, packet)) for seq in (1, 2, 3, 4)]
+    assert taken == [False, False, True, True]
+    assert end.resyncs == 1 and end.rejected == {"out_of_order": 2}
+
+
+def test_the_pose_limits_reject_by_reason():
+    limits = {"workspace_centre": (0.4, -0.2, 1.1), "workspace_radius": 0.5, "max_jump": 0.1,
+              "max_speed": 2.0}  # fmt: skip
+    X = np.eye(4)
+    X[:3, 3] = (0.4, -0.2, 1.1)
+    end = LinkEnd(MASTER_TO_SLAVE, _packet(), limits)
+    still = Packet(X, np.zeros(6), np.zeros(6))
+
+    def moved(dx: float) -> Packet:
+        Y = X.copy()
+        Y[0, 3] += dx
+        return Packet(Y, np.zeros(6), np.zeros(6))
+
+    assert end.receive(encode(MASTER_TO_SLAVE, 1, 0.0, still))
+    assert not end.receive(encode(MASTER_TO_SLAVE, 2, 0.001, moved(0.6)))  # outside
+    assert not end.receive(encode(MASTER_TO_SLAVE, 3, 1.0, moved(0.15)))  # jump
+    assert not end.receive(encode(MASTER_TO_SLAVE, 4, 0.011, moved(0.03)))  # 3 m/s
+    assert end.receive(encode(MASTER_TO_SLAVE, 5, 0.021, moved(0.03)))  # 1.4 m/s
+    assert end.rejected == {"outside": 1, "jump": 1, "speed": 1}
+    for bad in ({"max_jump": 0.0}, {"max_speed": float("nan")}, {"resync_after": 0},
+                {"workspace_centre": (0, 0, np.inf)}):  # fmt: skip
+        with pytest.raises(ValueError):
+            LinkEnd(MASTER_TO_SLAVE, _packet(), bad)
+    with pytest.raises(ValueError, match="unknown link limit"):
+        LinkEnd(MASTER_TO_SLAVE, _packet(), {"max_jmp": 1.0})
+
+
 def test_bad_arguments_are_refused_at_the_boundary():
     packet = _packet()
     with pytest.raises(ValueError, match="side must be 0"):

@@ -112,6 +112,25 @@ void not_running(const PyHost& h, const char* what) {
 }  // namespace
 
 py::dict master_rejected(const telesar::MasterReceiver& r);  // bind_master.cpp
+py::dict link_rejected(const telesar::LinkReceiver& r);      // bind_link.cpp
+telesar::LinkLimits link_limits(const py::dict& limits);     // bind_link.cpp
+
+namespace {
+
+// The slave side of the teleop tick for a host of period dt.
+telesar::TeleopSettings teleop_settings(double dt, double engage_time, double feedforward_hz, double yaw_filter_hz,
+                                        double sensor_period, const py::handle& X_start, double yaw_start,
+                                        const telesar::Pose& X_world_master) {
+  telesar::TeleopSettings s;
+  s.dt = dt, s.engage_time = engage_time, s.feedforward_hz = feedforward_hz;
+  s.yaw_filter_hz = yaw_filter_hz, s.sensor_period = sensor_period;
+  s.X_start = cv::pose(X_start, "X_start"), s.yaw_start = yaw_start;
+  const telesar::Pose& X = X_world_master;
+  s.X_operator_master = telesar::Pose{X.R.transpose(), -(X.R.transpose() * X.p)};
+  return s;
+}
+
+}  // namespace
 
 void bind_host(py::module_& m) {
   py::class_<PyHost>(m, "CanHost",
@@ -165,12 +184,9 @@ void bind_host(py::module_& m) {
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::dict& limits) {
             not_running(h, "enable_teleop");
-            telesar::TeleopSettings s;
-            s.dt = h.host->config().dt, s.engage_time = engage_time, s.feedforward_hz = feedforward_hz;
-            s.yaw_filter_hz = yaw_filter_hz, s.sensor_period = sensor_period;
-            s.X_start = cv::pose(X_start, "X_start"), s.yaw_start = yaw_start;
             const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
-            s.X_operator_master = telesar::Pose{X_wm.R.transpose(), -(X_wm.R.transpose() * X_wm.p)};
+            const telesar::TeleopSettings s = teleop_settings(h.host->config().dt, engage_time, feedforward_hz,
+                                                              yaw_filter_hz, sensor_period, X_start, yaw_start, X_wm);
             telesar::MasterLimits l;
             for (const auto& [key, value] : limits) {
               const std::string k = py::str(key);
@@ -190,10 +206,49 @@ void bind_host(py::module_& m) {
           py::arg("limits") = py::dict(),
           "Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking socket)\n"
           "and sets the target through the C++ teleop tick (impedance control only).")
+      .def(
+          "enable_bilateral",
+          [](PyHost& h, int link_fd, double stale_after, double grace, const py::handle& X_world_master,
+             double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
+             const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
+             const telesar::YawMapping* mapping, const py::handle& twist_gain, double wrench_gain,
+             const py::dict& limits) {
+            not_running(h, "enable_bilateral");
+            const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
+            const telesar::TeleopSettings s = teleop_settings(h.host->config().dt, engage_time, feedforward_hz,
+                                                              yaw_filter_hz, sensor_period, X_start, yaw_start, X_wm);
+            telesar::host::BilateralCoupling c;
+            c.twist_gain = cv::vector<telesar::Vector6d>(twist_gain, 6, "twist_gain");
+            c.wrench_gain = wrench_gain;
+            h.host->enable_teleop(std::make_unique<telesar::host::HostTeleop>(
+                link_fd, link_limits(limits), c, stale_after, grace, X_wm, s, estimator, mapping));
+          },
+          py::arg("link_fd"), py::arg("stale_after"), py::arg("grace"), py::arg("X_world_master"),
+          py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"), py::arg("sensor_period"),
+          py::arg("X_start"), py::arg("yaw_start"), py::arg("estimator"), py::arg("mapping").none(true),
+          py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(),
+          "Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,\n"
+          "non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick\n"
+          "with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the\n"
+          "slave's packet back (impedance control only).")
+      .def_property_readonly("link",
+                             [](const PyHost& h) -> py::object {
+                               const telesar::host::HostTeleop* t = h.host->teleop();
+                               if (!t || !t->bilateral()) return py::none();
+                               not_running(h, "link");
+                               py::dict d;
+                               d["accepted"] = t->link().accepted();
+                               d["resyncs"] = t->link().resyncs();
+                               d["rejected"] = link_rejected(t->link());
+                               d["sent"] = t->sent();
+                               d["unsent"] = t->unsent();
+                               d["send_failed"] = t->send_failed();
+                               return std::move(d);
+                             })
       .def_property_readonly("master",
                              [](const PyHost& h) -> py::object {
                                const telesar::host::HostTeleop* t = h.host->teleop();
-                               if (!t) return py::none();
+                               if (!t || t->bilateral()) return py::none();
                                not_running(h, "master");
                                py::dict d;
                                d["accepted"] = t->master().accepted();

@@ -21,6 +21,29 @@ LinkSide side_of(int side) {
 
 }  // namespace
 
+telesar::LinkLimits link_limits(const py::dict& limits) {
+  telesar::LinkLimits l;
+  for (const auto& [key, value] : limits) {
+    const std::string k = py::str(key);
+    if (k == "workspace_centre") l.workspace_centre = cv::vector<telesar::Vector3d>(value, 3, "workspace_centre");
+    else if (k == "workspace_radius") l.workspace_radius = value.cast<double>();
+    else if (k == "max_jump") l.max_jump = value.cast<double>();
+    else if (k == "max_speed") l.max_speed = value.cast<double>();
+    else if (k == "resync_after") l.resync_after = value.cast<int>();
+    else if (k == "max_per_poll") l.max_per_poll = value.cast<int>();
+    else throw py::value_error("unknown link limit '" + k + "'");
+  }
+  return l;
+}
+
+py::dict link_rejected(const LinkReceiver& r) {
+  py::dict d;
+  for (int k = 0; k < telesar::kLinkRejectCount; ++k)
+    if (r.rejected()[static_cast<std::size_t>(k)])
+      d[telesar::kLinkRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
+  return d;
+}
+
 void bind_link_packets(py::module_& m) {
   py::list names;
   for (const char* n : telesar::kLinkRejectNames) names.append(n);
@@ -41,24 +64,21 @@ void bind_link_packets(py::module_& m) {
       "One 200-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
       "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], finite (checked).");
   py::class_<LinkReceiver>(m, "LinkReceiver", "Decodes and checks the bilateral link's packets (no socket).")
-      .def(py::init([](int side) { return LinkReceiver(side_of(side)); }), py::arg("side"),
-           "side: the direction it receives, 0 (master to slave) or 1 (slave to master).")
+      .def(py::init([](int side, const py::dict& limits) { return LinkReceiver(side_of(side), link_limits(limits)); }),
+           py::arg("side"), py::arg("limits") = py::dict(),
+           "side: the direction it receives, 0 (master to slave) or 1 (slave to master); limits: any of\n"
+           "workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] (unbounded by\n"
+           "default), resync_after, max_per_poll.")
       .def(
           "consider",
-          [](LinkReceiver& r, const py::bytes& packet) {
+          [](LinkReceiver& r, const py::bytes& packet, double now) {
             const std::string s = packet;
-            return r.consider(reinterpret_cast<const std::uint8_t*>(s.data()), static_cast<int>(s.size()));
+            return r.consider(reinterpret_cast<const std::uint8_t*>(s.data()), static_cast<int>(s.size()), now);
           },
-          py::arg("packet"), "One datagram; True if accepted.")
+          py::arg("packet"), py::arg("now") = 0.0, "One datagram received at now [s]; True if accepted.")
       .def_property_readonly("accepted", &LinkReceiver::accepted)
-      .def_property_readonly("rejected",
-                             [](const LinkReceiver& r) {
-                               py::dict d;
-                               for (int k = 0; k < telesar::kLinkRejectCount; ++k)
-                                 if (r.rejected()[static_cast<std::size_t>(k)])
-                                   d[telesar::kLinkRejectNames[k]] = r.rejected()[static_cast<std::size_t>(k)];
-                               return d;
-                             })
+      .def_property_readonly("resyncs", &LinkReceiver::resyncs)
+      .def_property_readonly("rejected", &link_rejected)
       .def_property_readonly("latest", [](const LinkReceiver& r) -> py::object {
         if (!r.has_sample()) return py::none();
         const telesar::LinkSample& s = r.latest();

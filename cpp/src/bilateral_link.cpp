@@ -1,7 +1,11 @@
 #include "telesar/bilateral_link.hpp"
 
+#include <sys/socket.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include "telesar/master_stream.hpp"  // crc32
 
@@ -48,7 +52,17 @@ void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, cons
   store<std::uint32_t>(out + kCrcAt, crc32(out, kCrcAt));
 }
 
-bool LinkReceiver::consider(const std::uint8_t* p, int size) {
+LinkReceiver::LinkReceiver(LinkSide expected, const LinkLimits& limits)
+    : expected_(expected), limits_(limits), order_(limits.resync_after) {
+  auto positive = [](double x) { return x > 0.0; };  // infinity allowed: unbounded
+  if (!positive(limits.workspace_radius) || !positive(limits.max_jump) || !positive(limits.max_speed) ||
+      !limits.workspace_centre.allFinite())
+    throw std::invalid_argument("workspace_radius, max_jump and max_speed must be > 0, the centre finite");
+  if (limits.resync_after < 1 || limits.max_per_poll < 1)
+    throw std::invalid_argument("resync_after and max_per_poll must be >= 1");
+}
+
+bool LinkReceiver::consider(const std::uint8_t* p, int size, double now) {
   // The frame, its integrity, its values, its direction, then its place in the sequence.
   int reason = -1;
   if (size != kLinkPacketSize || std::memcmp(p, kMagic, 4) != 0 || load<std::uint16_t>(p + 4) != kVersion ||
@@ -72,10 +86,21 @@ bool LinkReceiver::consider(const std::uint8_t* p, int size) {
       reason = kLinkInvalid;
     } else if (load<std::uint16_t>(p + 6) != static_cast<std::uint16_t>(expected_)) {
       reason = kLinkWrongSide;
-    } else if (has_) {
-      const std::int32_t ahead = static_cast<std::int32_t>(s.seq - latest_.seq);  // RFC 1982
-      if (ahead == 0) reason = kLinkDuplicate;
-      else if (ahead < 0) reason = kLinkOutOfOrder;
+    } else if ((s.X.p - limits_.workspace_centre).norm() > limits_.workspace_radius) {
+      reason = kLinkOutside;
+    } else {
+      // Its place in the sequence (a restarted sender followed again), then its motion.
+      const SequenceOrder::Verdict o = order_.check(has_, latest_.seq, s.seq);
+      const bool resync = o == SequenceOrder::kRestart;
+      if (o == SequenceOrder::kRepeat) reason = kLinkDuplicate;
+      else if (o == SequenceOrder::kBehind) reason = kLinkOutOfOrder;
+      if (reason < 0 && has_) {
+        const double step = (s.X.p - latest_.X.p).norm();
+        const double dt = std::max(s.timestamp - latest_.timestamp, 0.0);
+        if (step > limits_.max_jump) reason = kLinkJump;
+        else if (!resync && step > limits_.max_speed * dt + 1e-9) reason = kLinkSpeed;
+      }
+      if (reason < 0 && resync) ++resyncs_;
     }
     if (reason < 0) s.X.R = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
   }
@@ -83,10 +108,22 @@ bool LinkReceiver::consider(const std::uint8_t* p, int size) {
     ++rejected_[static_cast<std::size_t>(reason)];
     return false;
   }
+  s.received = now;
   latest_ = s;
   has_ = true;
   ++accepted_;
   return true;
+}
+
+int LinkReceiver::poll(int fd, double now) {
+  int read = 0;
+  while (read < limits_.max_per_poll) {
+    const ssize_t got = recv(fd, buffer_.data(), buffer_.size(), MSG_DONTWAIT);
+    if (got < 0) break;  // EAGAIN: nothing more (other errors, e.g. a refused send's: nothing to read)
+    consider(buffer_.data(), static_cast<int>(got), now);
+    ++read;
+  }
+  return read;
 }
 
 }  // namespace telesar

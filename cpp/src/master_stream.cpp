@@ -55,7 +55,7 @@ void encode_master_packet(std::uint32_t seq, double timestamp, const Eigen::Vect
   store<std::uint32_t>(out + 100, crc32(out, 100));
 }
 
-MasterReceiver::MasterReceiver(const MasterLimits& limits) : limits_(limits) {
+MasterReceiver::MasterReceiver(const MasterLimits& limits) : limits_(limits), order_(limits.resync_after) {
   auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
   if (!positive(limits.workspace_radius) || !positive(limits.max_jump) || !positive(limits.max_speed))
     throw std::invalid_argument("workspace_radius, max_jump and max_speed must be finite and > 0");
@@ -63,22 +63,31 @@ MasterReceiver::MasterReceiver(const MasterLimits& limits) : limits_(limits) {
     throw std::invalid_argument("resync_after and max_per_poll must be >= 1");
 }
 
-int MasterReceiver::order(std::uint32_t seq) {
-  if (!has_) return -1;
-  const std::uint32_t ahead = seq - latest_.seq;  // serial-number arithmetic (RFC 1982)
+SequenceOrder::Verdict SequenceOrder::check(bool has_last, std::uint32_t last, std::uint32_t seq) {
+  if (!has_last) return kFollows;
+  const std::uint32_t ahead = seq - last;  // serial-number arithmetic (RFC 1982)
   if (ahead != 0 && ahead < (1u << 31)) {
     new_count_ = 0;
-    return -1;
+    return kFollows;
   }
-  if (ahead == 0) return kDuplicate;
-  // Behind: perhaps a restarted master; follow it after resync_after packets in order.
+  if (ahead == 0) return kRepeat;
+  // Behind: perhaps a restarted sender; follow it after resync_after packets in order.
   new_count_ = new_count_ > 0 && seq - new_last_ == 1u ? new_count_ + 1 : 1;
   new_last_ = seq;
-  if (new_count_ >= limits_.resync_after) {
+  if (new_count_ >= resync_after_) {
     new_count_ = 0;
-    return kMasterRejectCount;
+    return kRestart;
   }
-  return kOutOfOrder;
+  return kBehind;
+}
+
+int MasterReceiver::order(std::uint32_t seq) {
+  switch (order_.check(has_, latest_.seq, seq)) {
+    case SequenceOrder::kFollows: return -1;
+    case SequenceOrder::kRepeat: return kDuplicate;
+    case SequenceOrder::kBehind: return kOutOfOrder;
+    default: return kMasterRejectCount;  // a restarted master followed again
+  }
 }
 
 bool MasterReceiver::consider(const std::uint8_t* p, int size, double now) {

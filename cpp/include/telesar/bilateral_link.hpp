@@ -8,13 +8,17 @@
 // about that point), all in the slave's world frame; the operator's elbow accelerometer
 // 3 x f64 [m/s^2] in its sensor frame (master to slave; zeros from the slave, or from a
 // master without the sensor); CRC-32 (zlib's) of bytes 0..195.
-// The receiver keeps the newest valid sample and counts each rejection by reason. No
-// allocation.
+// The receiver keeps the newest valid sample and counts each rejection by reason; it follows
+// a restarted sender after `resync_after` packets in order from it, and may bound the pose
+// (a workspace sphere, a jump, a speed by the sender's timestamps: LinkLimits, unbounded by
+// default). No allocation.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
+#include "telesar/master_stream.hpp"
 #include "telesar/types.hpp"
 
 namespace telesar {
@@ -30,10 +34,24 @@ enum LinkReject : int {
   kLinkWrongSide,      // a packet of the other direction
   kLinkDuplicate,      // the sequence number of the last accepted packet
   kLinkOutOfOrder,     // behind it (serial-number order, RFC 1982)
+  kLinkOutside,        // beyond the workspace sphere
+  kLinkJump,           // farther than max_jump from the last accepted position
+  kLinkSpeed,          // faster than max_speed by the sender's timestamps
   kLinkRejectCount
 };
-inline constexpr const char* kLinkRejectNames[kLinkRejectCount] = {"malformed",  "corrupt",   "invalid",
-                                                                   "wrong_side", "duplicate", "out_of_order"};
+inline constexpr const char* kLinkRejectNames[kLinkRejectCount] = {
+    "malformed", "corrupt", "invalid", "wrong_side", "duplicate", "out_of_order", "outside", "jump", "speed"};
+
+// What a receiver accepts of the sender's tool position (slave world), and how it follows it.
+struct LinkLimits {
+  static constexpr double kUnbounded = std::numeric_limits<double>::infinity();
+  Vector3d workspace_centre = Vector3d::Zero();  // [m]
+  double workspace_radius = kUnbounded;           // [m] about the centre
+  double max_jump = kUnbounded;                   // [m] between two accepted packets
+  double max_speed = kUnbounded;                  // [m/s] by the sender's timestamps
+  int resync_after = 5;                           // packets in order from a restarted sender
+  int max_per_poll = 16;                          // datagrams read per poll
+};
 
 struct LinkSample {
   std::uint32_t seq = 0;
@@ -42,6 +60,7 @@ struct LinkSample {
   Vector6d V = Vector6d::Zero();     // [m/s; rad/s]
   Vector6d F = Vector6d::Zero();     // [N; N m]
   Vector3d f_elbow = Vector3d::Zero();  // [m/s^2] the elbow accelerometer, its sensor frame
+  double received = 0.0;             // [s] the receiver's clock
 };
 
 // Encodes one packet into out (kLinkPacketSize bytes); the rotation is written as a unit
@@ -51,21 +70,32 @@ void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, cons
 
 class LinkReceiver {
  public:
-  explicit LinkReceiver(LinkSide expected) : expected_(expected) {}
-  // Considers one datagram; true if it was accepted (then latest() is its sample).
-  bool consider(const std::uint8_t* packet, int size);
+  // Throws std::invalid_argument on limits not > 0 (NaN included) or counts below 1.
+  explicit LinkReceiver(LinkSide expected, const LinkLimits& limits = LinkLimits{});
+  // Considers one datagram received at `now` [s]; true if it was accepted (then latest()
+  // is its sample).
+  bool consider(const std::uint8_t* packet, int size, double now = 0.0);
+  // Reads at most max_per_poll datagrams from the non-blocking socket fd; returns how many.
+  int poll(int fd, double now);
+  // No valid packet for stale_after [s] at `now` (or none yet).
+  bool stale(double now, double stale_after) const { return !has_ || now - latest_.received > stale_after; }
   bool has_sample() const { return has_; }
   const LinkSample& latest() const { return latest_; }
   long accepted() const { return accepted_; }
+  long resyncs() const { return resyncs_; }
   const std::array<long, kLinkRejectCount>& rejected() const { return rejected_; }
   LinkSide expected() const { return expected_; }
+  const LinkLimits& limits() const { return limits_; }
 
  private:
   LinkSide expected_;
+  LinkLimits limits_;
+  SequenceOrder order_;
   LinkSample latest_;
   bool has_ = false;
-  long accepted_ = 0;
+  long accepted_ = 0, resyncs_ = 0;
   std::array<long, kLinkRejectCount> rejected_{};
+  std::array<std::uint8_t, 2048> buffer_{};  // poll()'s (larger than a packet: an oversized one is seen)
 };
 
 }  // namespace telesar

@@ -51,6 +51,23 @@ struct MasterLimits {
   int max_per_poll = 16;          // datagrams read per poll
 };
 
+// A stream's sequence numbers in serial-number order (RFC 1982, a wrap of the u32 is in
+// order): a packet follows the last accepted one, repeats it or is behind it; a sender that
+// restarted (its numbers behind) is followed again after `resync_after` packets in order
+// from it. Shared by the master stream and the bilateral link.
+class SequenceOrder {
+ public:
+  enum Verdict { kFollows, kRepeat, kBehind, kRestart };
+  explicit SequenceOrder(int resync_after) : resync_after_(resync_after) {}
+  // seq against the last accepted number `last` (has_last false: none yet, it follows).
+  Verdict check(bool has_last, std::uint32_t last, std::uint32_t seq);
+
+ private:
+  int resync_after_;
+  std::uint32_t new_last_ = 0;
+  int new_count_ = 0;  // packets in order from a restarted sender
+};
+
 // CRC-32 (zlib's polynomial 0xEDB88320) of n bytes.
 std::uint32_t crc32(const std::uint8_t* data, int n);
 
@@ -83,12 +100,11 @@ class MasterReceiver {
   int order(std::uint32_t seq);  // -1: follows; else a MasterReject, or kMasterRejectCount: resync
 
   MasterLimits limits_;
+  SequenceOrder order_;
   MasterSample latest_;
   bool has_ = false;
   long accepted_ = 0, resyncs_ = 0;
   std::array<long, kMasterRejectCount> rejected_{};
-  std::uint32_t new_last_ = 0;
-  int new_count_ = 0;  // packets in order from a restarted master
   // poll()'s datagram buffers (larger than a packet: an oversized datagram is seen as such).
   std::array<std::array<std::uint8_t, 2048>, kPollBatch> buffers_{};
   std::array<mmsghdr, kPollBatch> msgs_{};  // no name, no control: zeroed once

@@ -193,6 +193,13 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   }
   const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
+  // Bilateral: this tick's pose, twist and measured wrench back to the master.
+  if (teleop_ && teleop_->bilateral()) {
+    const std::int64_t r0 = now_ns();
+    forward_kinematics(model_, data_, q_);
+    teleop_->reply(t, data_.X_WT, controller_->last().V_WT, F_ext_WT_);
+    io_ns += now_ns() - r0;
+  }
   const VectorXq& tau = supervisor_.check(q_, qd_, command_, F_ext_WT_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
   if (monitor_) {

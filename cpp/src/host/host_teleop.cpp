@@ -1,5 +1,6 @@
 #include "telesar/host/host_teleop.hpp"
 
+#include <sys/socket.h>
 #include <time.h>
 
 #include <Eigen/Geometry>
@@ -36,13 +37,38 @@ HostTeleop::HostTeleop(int udp_fd, const MasterLimits& limits, double stale_afte
   tick_ = std::make_unique<TeleopTick>(settings, estimator_, mapping_.get());
 }
 
+HostTeleop::HostTeleop(int link_fd, const LinkLimits& limits, const BilateralCoupling& coupling, double stale_after,
+                       double grace, const Pose& X_world_master, const TeleopSettings& settings,
+                       const SwivelEstimator& estimator, const YawMapping* mapping)
+    : HostTeleop(link_fd, MasterLimits{}, stale_after, grace, X_world_master, settings, estimator, mapping) {
+  sockaddr_storage peer{};
+  socklen_t size = sizeof peer;
+  if (getpeername(link_fd, reinterpret_cast<sockaddr*>(&peer), &size) != 0)
+    throw std::invalid_argument("HostTeleop: the bilateral link's socket must be connected to the master's address");
+  if (!coupling.twist_gain.allFinite() || !std::isfinite(coupling.wrench_gain))
+    throw std::invalid_argument("HostTeleop: the bilateral coupling's gains must be finite");
+  bilateral_ = true;
+  link_ = LinkReceiver(LinkSide::kMasterToSlave, limits);
+  coupling_ = coupling;
+}
+
+namespace {
+
+std::int64_t since_ns(const timespec& a) {
+  timespec b;
+  clock_gettime(CLOCK_MONOTONIC, &b);
+  return (b.tv_sec - a.tv_sec) * 1000000000LL + (b.tv_nsec - a.tv_nsec);
+}
+
+}  // namespace
+
 std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
                                bool& has_target) {
-  timespec a, b;
+  if (bilateral_) return step_link(t, t_teleop, q, target, has_target);
+  timespec a;
   clock_gettime(CLOCK_MONOTONIC, &a);
   master_.poll(fd_, t);
-  clock_gettime(CLOCK_MONOTONIC, &b);
-  poll_ns_ = (b.tv_sec - a.tv_sec) * 1000000000LL + (b.tv_nsec - a.tv_nsec);
+  poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
   if (t_teleop > grace_ && master_.stale(t, stale_after_)) faults |= kMasterStale;
   // The master's pose in the slave's world, then the slave side of the teleop tick.
@@ -56,6 +82,39 @@ std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, Imp
     has_target = true;
   }
   return faults;
+}
+
+std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
+                                    bool& has_target) {
+  timespec a;
+  clock_gettime(CLOCK_MONOTONIC, &a);
+  link_.poll(fd_, t);
+  poll_ns_ = since_ns(a);
+  std::uint32_t faults = 0;
+  if (t_teleop > grace_ && link_.stale(t, stale_after_)) faults |= kMasterStale;
+  // The teleop tick on the master's pose (already in the slave's world) and elbow reading;
+  // then the packet's twist and wrench, scaled by the coupling and the engagement blend.
+  if (link_.has_sample() && q.allFinite()) {
+    const LinkSample& s = link_.latest();
+    const TeleopCommand& c = tick_->tick(t_teleop, s.X, s.f_elbow, q);
+    target = c.target;
+    target.V_WT0 = c.blend * coupling_.twist_gain.cwiseProduct(s.V);
+    target.A_WT0.setZero();
+    target.F_WT0 = (c.blend * coupling_.wrench_gain) * s.F;
+    has_target = true;
+  }
+  return faults;
+}
+
+void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const Vector6d& F_ext_WT) {
+  if (!bilateral_) return;
+  if (!(std::isfinite(t) && X_WT.p.allFinite() && X_WT.R.allFinite() && V_WT.allFinite() && F_ext_WT.allFinite())) {
+    ++unsent_;
+    return;
+  }
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), out_.data());
+  if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
+  else ++send_failed_;
 }
 
 }  // namespace telesar::host

@@ -22,9 +22,13 @@ cpp/include/telesar/bilateral_link.hpp; little endian, 200 bytes):
 
 The receiver keeps the newest valid packet and counts each rejection by reason: wrong size,
 magic, version or side field ("malformed"), bad CRC ("corrupt"), a non-finite value or a
-non-unit quaternion ("invalid"), a packet of the other direction ("wrong_side"), a sequence
-number equal to or behind the last accepted one in serial-number order ("duplicate",
-"out_of_order"). Over UDP (the hardware path) each packet is one datagram.
+non-unit quaternion ("invalid"), a packet of the other direction ("wrong_side"), a position
+beyond the workspace sphere ("outside"), a sequence number equal to or behind the last
+accepted one in serial-number order ("duplicate", "out_of_order"; a restarted sender is
+followed again after ``resync_after`` packets in order from it), a position farther than
+``max_jump`` from the last accepted one ("jump") or faster than ``max_speed`` by the sender's
+timestamps ("speed"); the pose limits are unbounded unless given. Over UDP (the hardware
+path) each packet is one datagram.
 """
 
 from __future__ import annotations
@@ -47,15 +51,19 @@ def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
 
 class LinkEnd:
     """One side's receiving end: ``receive(datagram)`` checks a datagram from the other side;
-    ``latest`` is the newest accepted :class:`Packet` (``initial`` until one is)."""
+    ``latest`` is the newest accepted :class:`Packet` (``initial`` until one is). ``limits``:
+    any of workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] of the
+    sender's tool position (unbounded by default), resync_after (packets in order from a
+    restarted sender before it is followed again)."""
 
-    def __init__(self, side: int, initial: Packet) -> None:
-        self._receiver = _core.LinkReceiver(side)
+    def __init__(self, side: int, initial: Packet, limits: dict | None = None) -> None:
+        self._receiver = _core.LinkReceiver(side, dict(limits or {}))
         self.latest = initial
 
-    def receive(self, datagram: bytes) -> bool:
-        """True if the datagram was accepted (then :attr:`latest` is its packet)."""
-        if not self._receiver.consider(datagram):
+    def receive(self, datagram: bytes, now: float = 0.0) -> bool:
+        """True if the datagram (received at ``now`` [s]) was accepted (then :attr:`latest` is
+        its packet)."""
+        if not self._receiver.consider(datagram, now):
             return False
         _, _, X, V, F, f_elbow = self._receiver.latest
         self.latest = Packet(X, V, F, f_elbow)
@@ -64,6 +72,11 @@ class LinkEnd:
     @property
     def accepted(self) -> int:
         return self._receiver.accepted
+
+    @property
+    def resyncs(self) -> int:
+        """How often a restarted sender was followed again."""
+        return self._receiver.resyncs
 
     @property
     def rejected(self) -> dict[str, int]:

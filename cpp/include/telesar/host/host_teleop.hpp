@@ -1,17 +1,33 @@
 // The teleoperation part of the host's tick: the master's UDP stream read (at most
 // max_per_poll datagrams, checked by MasterReceiver) and the slave side of the
 // teleop tick (TeleopTick: blend, feed-forward, elbow swivel estimate, yaw mapping
-// with bounded IK) giving the impedance target. No allocation in step().
+// with bounded IK) giving the impedance target. No allocation in step() or reply().
+//
+// Bilateral (telesar hw teleop --bilateral; docs/bilateral.md): the master's packets come
+// over the bilateral link instead (telesar/bilateral_link.hpp, pose, twist, wrench and elbow
+// accelerometer in the slave's world); the target pose and the yaw are the teleop tick's
+// (the engagement blend, the elbow sensor), the target twist and wrench the packet's scaled
+// by BilateralCoupling (and by the blend, so nothing jumps at engagement); reply() sends
+// this side's packet back each tick on the same (connected) socket.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 
+#include "telesar/bilateral_link.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/master_stream.hpp"
 #include "telesar/teleop.hpp"
 
 namespace telesar::host {
+
+// How the slave takes the master's packet: V_WT0 = twist_gain .* V_master, F_WT0 =
+// wrench_gain * F_master. impedance_bilateral: Bc / (Bd + Bc) per part, 1; a slave that follows
+// (force_reflecting, unilateral): 1, 0.
+struct BilateralCoupling {
+  Vector6d twist_gain = Vector6d::Ones();
+  double wrench_gain = 0.0;
+};
 
 class HostTeleop {
  public:
@@ -21,18 +37,41 @@ class HostTeleop {
   // (nullptr: no yaw) are copied. Throws std::invalid_argument on bad settings.
   HostTeleop(int udp_fd, const MasterLimits& limits, double stale_after, double grace, const Pose& X_world_master,
              const TeleopSettings& settings, const SwivelEstimator& estimator, const YawMapping* mapping);
+  // Bilateral: link_fd a bound, non-blocking UDP socket connected to the master's address
+  // (it receives only the master's datagrams and replies to it); link limits in the slave's
+  // world. Throws std::invalid_argument on bad settings or an unconnected socket.
+  HostTeleop(int link_fd, const LinkLimits& limits, const BilateralCoupling& coupling, double stale_after, double grace,
+             const Pose& X_world_master, const TeleopSettings& settings, const SwivelEstimator& estimator,
+             const YawMapping* mapping);
 
   // One tick at host time t [s], teleop time t_teleop [s] (since the start), the
   // measured joints q: updates target (when a sample exists) and returns fault bits.
   std::uint32_t step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
+  // Bilateral: this tick's packet to the master (the tool's pose X_WT, twist V_WT [m/s; rad/s]
+  // and measured external wrench F_ext_WT [N; N m], world), stamped t [s]; a non-finite one is
+  // not sent (counted: the master sees the link go stale). Nothing without the link.
+  void reply(double t, const Pose& X_WT, const Vector6d& V_WT, const Vector6d& F_ext_WT);
 
+  bool bilateral() const { return bilateral_; }
   const MasterReceiver& master() const { return master_; }
+  const LinkReceiver& link() const { return link_; }
+  long sent() const { return sent_; }
+  long unsent() const { return unsent_; }        // non-finite values
+  long send_failed() const { return send_failed_; }  // the socket refused (e.g. nobody listening)
   std::int64_t poll_ns() const { return poll_ns_; }  // [ns] the last step's datagram reads
   const TeleopTick& teleop() const { return *tick_; }
 
  private:
+  std::uint32_t step_link(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
+
   int fd_;
+  bool bilateral_ = false;
   MasterReceiver master_;
+  LinkReceiver link_{LinkSide::kMasterToSlave};
+  BilateralCoupling coupling_;
+  std::array<std::uint8_t, kLinkPacketSize> out_{};
+  std::uint32_t seq_ = 0;
+  long sent_ = 0, unsent_ = 0, send_failed_ = 0;
   double stale_after_, grace_;
   Pose X_world_master_;
   SwivelEstimator estimator_;
