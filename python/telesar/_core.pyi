@@ -719,6 +719,30 @@ class CanHost:
         """
         Per drive: {statusword, nmt, emergency (active), emergency_code (last)}.
         """
+    def enable_bilateral(
+        self,
+        link_fd: typing.SupportsInt | typing.SupportsIndex,
+        stale_after: typing.SupportsFloat | typing.SupportsIndex,
+        grace: typing.SupportsFloat | typing.SupportsIndex,
+        X_world_master: typing.Any,
+        engage_time: typing.SupportsFloat | typing.SupportsIndex,
+        feedforward_hz: typing.SupportsFloat | typing.SupportsIndex,
+        yaw_filter_hz: typing.SupportsFloat | typing.SupportsIndex,
+        sensor_period: typing.SupportsFloat | typing.SupportsIndex,
+        X_start: typing.Any,
+        yaw_start: typing.SupportsFloat | typing.SupportsIndex,
+        estimator: ...,
+        mapping: ...,
+        twist_gain: typing.Any,
+        wrench_gain: typing.SupportsFloat | typing.SupportsIndex,
+        limits: dict = {},
+    ) -> None:
+        """
+        Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,
+        non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick
+        with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the
+        slave's packet back (impedance control only).
+        """
     def enable_teleop(
         self,
         udp_fd: typing.SupportsInt | typing.SupportsIndex,
@@ -796,6 +820,8 @@ class CanHost:
     def impedance(self) -> bool: ...
     @property
     def latched_bits(self) -> int: ...
+    @property
+    def link(self) -> typing.Any: ...
     @property
     def master(self) -> typing.Any: ...
     @property
@@ -943,16 +969,20 @@ class LinkReceiver:
     """
     Decodes and checks the bilateral link's packets (no socket).
     """
-    def __init__(self, side: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def __init__(self, side: typing.SupportsInt | typing.SupportsIndex, limits: dict = {}) -> None:
         """
-        side: the direction it receives, 0 (master to slave) or 1 (slave to master).
+        side: the direction it receives, 0 (master to slave) or 1 (slave to master); limits: any of
+        workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] (unbounded by
+        default), resync_after, max_per_poll.
         """
-    def consider(self, packet: bytes) -> bool:
+    def consider(self, packet: bytes, now: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> bool:
         """
-        One datagram; True if accepted.
+        One datagram received at now [s]; True if accepted.
         """
     @property
     def accepted(self) -> int: ...
+    @property
+    def resyncs(self) -> int: ...
     @property
     def latest(self) -> typing.Any: ...
     @property
