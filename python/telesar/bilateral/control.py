@@ -61,6 +61,28 @@ class Coupling:
                 raise ValueError(f"{name} must be finite and > 0, got {value}")
 
 
+def impedance_gains(coupling: Coupling | None = None) -> dict:
+    """The impedance controller's gains of either arm in impedance_bilateral: the paper's Md,
+    Bd + Bc, Kc (translation); Bd_rot + Bc_rot, Kc_rot (rotation)."""
+    g, c = GAINS, coupling or Coupling()
+    return {"Md": g["Md"], "Bd": g["Bd"] + c.Bc, "Kd": c.Kc, "Bd_rot": g["Bd_rot"] + c.Bc_rot,
+            "Kd_rot": c.Kc_rot}  # fmt: skip
+
+
+def slave_link_gains(architecture: str, coupling: Coupling | None = None) -> tuple:
+    """How the slave takes the master's packet: (twist_gain (6,), wrench_gain), so that its
+    target twist is twist_gain * V and its target wrench wrench_gain * F (telesar/host/
+    host_teleop.hpp): Bc / (Bd + Bc) per part and 1 in impedance_bilateral, 1 and 0 where the
+    slave follows the master."""
+    if architecture not in ARCHITECTURES:
+        raise ValueError(f"unknown architecture {architecture!r}; one of {ARCHITECTURES}")
+    if architecture != "impedance_bilateral":
+        return np.ones(6), 0.0
+    g, c = GAINS, coupling or Coupling()
+    trans, rot = c.Bc / (c.Bc + g["Bd"]), c.Bc_rot / (c.Bc_rot + g["Bd_rot"])
+    return np.array([trans] * 3 + [rot] * 3), 1.0
+
+
 class Side:
     """One arm's controller: ``model`` (the controller's ArmModel, without the operator's
     hand), its ``wrist_sensor`` (the handle's or the wrist's), ``strategy`` ("pseudo_inverse"
@@ -87,10 +109,9 @@ class Side:
         self.renders = role == "master" and architecture != "impedance_bilateral"
         joint = {} if pd_joint is None else {"pd_joint": pd_joint}
         self.controller = ImpedanceController(model, strategy, wrist_sensor=wrist_sensor, **joint)
-        g, c = GAINS, coupling
         if architecture == "impedance_bilateral":
-            rotation = {"Bd_rot": g["Bd_rot"] + c.Bc_rot, "Kd_rot": c.Kc_rot}
-            self.controller.set_impedance(Md=g["Md"], Bd=g["Bd"] + c.Bc, Kd=c.Kc, **rotation)
+            self.controller.set_impedance(**impedance_gains(coupling))
+        self.twist_gain, self.wrench_gain = slave_link_gains(architecture, coupling)
         if observer_gain and not self.renders:
             self.controller.set_disturbance_observer(observer_gain, dt, delay_ticks)
         self.F_measured = np.zeros(6)  # [N; N m] the last tick's estimate of the external wrench
@@ -106,13 +127,10 @@ class Side:
         if self.renders:
             return self._render(q, qd, wrench_S, other)
         target = {"X_WT0": other.X, "q_joint0": q_joint0}
-        if self.architecture == "impedance_bilateral":
-            c, g = self.coupling, GAINS
-            V0 = np.concatenate([c.Bc / (c.Bc + g["Bd"]) * other.V[:3],
-                                 c.Bc_rot / (c.Bc_rot + g["Bd_rot"]) * other.V[3:]])  # fmt: skip
-            target |= {"V_WT0": V0, "F_WT0": other.F}
-        else:  # the slave follows the master
-            target["V_WT0"] = other.V
+        # The other side's twist and wrench as the slave's host takes them (slave_link_gains).
+        target["V_WT0"] = self.twist_gain * other.V
+        if self.wrench_gain:
+            target["F_WT0"] = self.wrench_gain * other.F
         tau = self.controller.step_from_sensor(q, qd, wrench_S, **target)
         self.F_measured = self.controller.last.F_ext_WT.copy()
         return tau

@@ -59,6 +59,7 @@ class LinkEnd:
     def __init__(self, side: int, initial: Packet, limits: dict | None = None) -> None:
         self._receiver = _core.LinkReceiver(side, dict(limits or {}))
         self.latest = initial
+        self.received: float | None = None  # [s] when the newest accepted packet came
 
     def receive(self, datagram: bytes, now: float = 0.0) -> bool:
         """True if the datagram (received at ``now`` [s]) was accepted (then :attr:`latest` is
@@ -66,12 +67,16 @@ class LinkEnd:
         if not self._receiver.consider(datagram, now):
             return False
         _, _, X, V, F, f_elbow = self._receiver.latest
-        self.latest = Packet(X, V, F, f_elbow)
+        self.latest, self.received = Packet(X, V, F, f_elbow), now
         return True
 
     @property
     def accepted(self) -> int:
         return self._receiver.accepted
+
+    def stale(self, now: float, after: float) -> bool:
+        """No packet accepted for ``after`` [s] at ``now`` [s] (or none yet)."""
+        return self.received is None or now - self.received > after
 
     @property
     def resyncs(self) -> int:
@@ -99,19 +104,27 @@ class UdpLink:
     MAX_PER_POLL = 16  # datagrams read per poll (the rest wait for the next)
 
     def __init__(self, side: int, initial: Packet, local: tuple[str, int] = ("127.0.0.1", 0),
-                 remote: tuple[str, int] | None = None) -> None:  # fmt: skip
+                 remote: tuple[str, int] | None = None, connect: bool = False,
+                 limits: dict | None = None) -> None:  # fmt: skip
+        """``connect``: the socket connected to ``remote`` (it then receives only the remote's
+        datagrams: what the C++ host's bilateral link needs); ``limits``: :class:`LinkEnd`'s."""
         if side not in (MASTER_TO_SLAVE, SLAVE_TO_MASTER):
             raise ValueError(f"side must be {MASTER_TO_SLAVE} or {SLAVE_TO_MASTER}, got {side!r}")
+        if connect and remote is None:
+            raise ValueError("connect=True needs the remote address")
         import socket
 
-        self.side, self.remote, self.seq = side, remote, 0
-        self.end = LinkEnd(1 - side, initial)  # it receives the other direction
+        self.side, self.remote, self.seq, self.limits = side, remote, 0, dict(limits or {})
+        self.refused = 0  # sends the socket refused
+        self.end = LinkEnd(1 - side, initial, self.limits)  # it receives the other direction
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._socket.bind(local)
+            if connect:
+                self._socket.connect(remote)
         except OSError as error:
             self._socket.close()
-            raise OSError(f"cannot open the bilateral link on {local}: {error}") from error
+            raise OSError(f"cannot open the bilateral link on {local} to {remote}: {error}") from error
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
 
@@ -120,17 +133,34 @@ class UdpLink:
         if self.remote is None:
             raise ValueError("no remote address to send to: give remote=(host, port)")
         self.seq = (self.seq + 1) & 0xFFFFFFFF
-        self._socket.sendto(encode(self.side, self.seq, timestamp, packet), self.remote)
+        try:
+            self._socket.sendto(encode(self.side, self.seq, timestamp, packet), self.remote)
+        except ConnectionRefusedError:
+            self.refused += 1  # an earlier datagram found nobody listening (ICMP)
 
-    def poll(self) -> Packet:
-        """Reads the waiting datagrams; the newest accepted packet (or the initial one)."""
+    def poll(self, now: float = 0.0) -> Packet:
+        """Reads the waiting datagrams (received at ``now`` [s]); the newest accepted packet (or
+        the initial one)."""
         for _ in range(self.MAX_PER_POLL):
             try:
                 datagram = self._socket.recv(2048)
-            except (BlockingIOError, InterruptedError):
-                break
-            self.end.receive(datagram)
+            except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+                break  # refused: an ICMP error of an earlier send (nobody listening yet)
+            self.end.receive(datagram, now)
         return self.end.latest
+
+    def wait(self, timeout: float = 1.0) -> None:
+        """Blocks until a datagram waits, at most ``timeout`` [s] (TimeoutError). Lockstep: after
+        the other side sent over loopback, before this side polls, so every run is the same."""
+        import select
+
+        if not select.select([self._socket], [], [], timeout)[0]:
+            raise TimeoutError(f"no bilateral link datagram arrived on {self.address} within "
+                               f"{timeout:g} s")  # fmt: skip
+
+    def fileno(self) -> int:
+        """The socket's descriptor (the C++ host reads and sends on it)."""
+        return self._socket.fileno()
 
     def close(self) -> None:
         self._socket.close()
