@@ -124,7 +124,8 @@ class UdpLink:
                 self._socket.connect(remote)
         except OSError as error:
             self._socket.close()
-            raise OSError(f"cannot open the bilateral link on {local} to {remote}: {error}") from error
+            where = f"{local}" + (f" to {remote}" if connect else "")
+            raise OSError(f"cannot open the bilateral link on {where}: {error}") from error
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
 
