@@ -133,8 +133,9 @@ def test_bad_inputs_are_refused():
 def test_a_bilateral_run_into_the_wall_is_stable_and_passive():
     from telesar.bilateral.session import run
 
-    log = run("wall", "impedance_bilateral", "realistic", stiffness=10e3, duration=3.5)
-    s = stable(log.t, log.xm, log.xs, log.fh, log.fe, (1.0, 3.5))
+    # Up to the end of the hold (6.5 s of 9.5), judged over the hold: the operator still.
+    log = run("wall", "impedance_bilateral", "realistic", stiffness=10e3, duration=6.5)
+    s = stable(log.t, log.xm, log.xs, log.fh, log.fe, log.phases["hold"])
     assert s.stable and s.passive
     assert s.energy_generated_j < ENERGY_FLOOR < s.operator_energy_j
     assert np.abs(log.fe[:, 0]).max() > 5.0  # it did press the wall

@@ -91,9 +91,10 @@ def oscillation(t: np.ndarray, x: np.ndarray, window: float, threshold: float,
     if not (np.isfinite(window) and window > 0 and np.isfinite(threshold) and threshold > 0):
         raise ValueError("window [s] and threshold must be finite and > 0")
     x = x.reshape(len(t), -1)
-    count = int(np.floor(2 * (t[-1] - t[0]) / window + 1e-9)) - 1
+    # n samples every dt span n dt (the last one's period included).
+    count = int(np.floor(2 * (t[-1] - t[0] + np.median(np.diff(t))) / window + 1e-9)) - 1
     if count < 3:
-        raise ValueError(f"{t[-1] - t[0]:.3g} s holds fewer than 3 windows of {window} s")
+        raise ValueError(f"{t[-1] - t[0]:.3g} s hold fewer than 3 windows of {window} s")
     # Each window: the residual about its best straight line.
     ends = t[-1] - 0.5 * window * np.arange(count)[::-1]
     centre, amplitude = ends - window / 2, np.zeros(count)
