@@ -82,6 +82,14 @@ priority = int_range(0, 99, "SCHED_FIFO priority, 0: none")
 cpu = int_range(-1, (os.cpu_count() or 1) - 1, f"-1: not pinned, else one of {os.cpu_count()} CPUs")
 
 
+def address(text: str) -> tuple[str, int]:
+    """HOST:PORT (a UDP peer), the port in 1..65535."""
+    host, sep, number = text.rpartition(":")
+    if not sep or not host:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host, int_range(1, 65535)(number)
+
+
 def can_interface(text: str) -> str:
     """The name of a python-can interface ("socketcan", "pcan", "virtual", ...)."""
     from can.interfaces import VALID_INTERFACES

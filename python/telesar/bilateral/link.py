@@ -129,6 +129,15 @@ class UdpLink:
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
 
+    def connect(self, remote: tuple[str, int]) -> None:
+        """From now on the socket talks to ``remote`` (host, port) only (sends to it, receives
+        only its datagrams)."""
+        try:
+            self._socket.connect(remote)
+        except OSError as error:
+            raise OSError(f"cannot connect the bilateral link to {remote}: {error}") from error
+        self.remote = remote
+
     def send(self, timestamp: float, packet: Packet) -> None:
         """This period's packet to the remote side (the sequence numbered from 1)."""
         if self.remote is None:

@@ -22,6 +22,7 @@ import os
 import numpy as np
 
 from telesar import cli_args as arg
+from telesar.bilateral.control import ARCHITECTURES, impedance_gains
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML, robot_name
@@ -67,6 +68,14 @@ def add_parser(commands) -> None:
                 "--port", type=arg.port, default=47000, help="UDP port of the master stream"
             )
             p.add_argument("--bind", default="127.0.0.1", help="address to receive it on")
+            p.add_argument("--bilateral", nargs="?", const="impedance_bilateral",
+                           choices=ARCHITECTURES, metavar="ARCHITECTURE",
+                           help="bilateral: the master's link packets on --port from --master, "
+                           "the slave's sent back (C++ host; docs/bilateral.md) [alone: "
+                           f"impedance_bilateral; one of {', '.join(ARCHITECTURES)}]")  # fmt: skip
+            p.add_argument("--master", type=arg.address, metavar="HOST:PORT",
+                           help="the force-feedback master's link address (--bilateral; with "
+                           "--sim a simulated master is run)")  # fmt: skip
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
 
@@ -118,13 +127,22 @@ def run(args: argparse.Namespace, drill=None) -> int:
     # Everything slow happens before the drives are enabled: once they are, their watchdogs
     # quick-stop them if the host's RPDOs or heartbeat stop for more than a few cycles.
     teleop = args.hw_command == "teleop"
+    if teleop and args.bilateral and args.sim and robot_name(args.config) != "telesar":
+        raise ValueError("the simulated master is the bundled arm's (telesar.models.master): "
+                         "--bilateral --sim needs a configuration of robot 'telesar'")  # fmt: skip
     chosen = robot(robot_name(args.config))  # the configuration's arm
     pieces = _teleop_pieces(chosen) if teleop else None
     if args.viewer and not args.sim:
         raise ValueError("--viewer shows the simulated drives' arm: add --sim")
     with contextlib.ExitStack() as stack:
         stack.enter_context(watching(args, f"hw {args.hw_command}"))  # before the plant
-        receiver, sender = _master_stream(args, stack, chosen.side) if teleop else (None, None)
+        bilateral = teleop and args.bilateral is not None
+        if bilateral:
+            receiver, sender = _bilateral_link(args, stack)
+        elif teleop:
+            receiver, sender = _master_stream(args, stack, chosen.side)
+        else:
+            receiver, sender = None, None
         try:
             arm, _plant, rig, fds = stack.enter_context(
                 open_arm(
@@ -192,6 +210,8 @@ def _controller(args, arm, pd_joint: str):
         return GravityCompensation(model, HAND_GUIDING_DAMPING, arm.wrist_sensor), ""
     controller = ImpedanceController(model, pd_joint=pd_joint, wrist_sensor=arm.wrist_sensor)
     gains = {k: getattr(args, k, d) for k, d in DEFAULTS.items()}
+    if getattr(args, "bilateral", None) == "impedance_bilateral":
+        gains = impedance_gains()  # the virtual tool's (docs/bilateral.md)
     controller.set_impedance(**gains)
     return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
 
@@ -201,6 +221,28 @@ def _other_cpu(args) -> int:
     if args.sim != "wallclock" or getattr(args, "cpu", -1) < 0 or os.cpu_count() < 2:
         return -1
     return 0 if args.cpu != 0 else 1
+
+
+def _bilateral_link(args, stack: contextlib.ExitStack):
+    """The slave's end of the bilateral link on (--bind, --port), connected to --master; with
+    --sim, a simulated master (:func:`telesar.bilateral.master_end.simulated_master`) whose
+    ticks the returned sender runs. Closed by ``stack``."""
+    from telesar.bilateral.link import SLAVE_TO_MASTER, UdpLink
+    from telesar.bilateral.master_end import LINK_LIMITS, simulated_master, start_packet
+
+    if args.host != "cpp":
+        raise ValueError("--bilateral runs on the C++ host: leave out --host python")
+    if args.master is None and not args.sim:
+        raise ValueError("--bilateral needs the master's link address: --master HOST:PORT")
+    link = UdpLink(SLAVE_TO_MASTER, start_packet(), (args.bind, args.port), limits=LINK_LIMITS)
+    stack.callback(link.close)
+    if not args.sim:
+        link.connect(args.master)
+        return link, None
+    end = simulated_master(args.bilateral, link.address)
+    stack.callback(end.close)
+    link.connect(end.address)
+    return link, end.sender(lockstep=args.sim != "wallclock")
 
 
 def _master_stream(args, stack: contextlib.ExitStack, side: str):

@@ -208,6 +208,46 @@ class CppHost:
             estimator.core, None if mapping is None else mapping.core, receiver.limits,
         )  # fmt: skip
 
+    def enable_bilateral(
+        self,
+        link,
+        architecture: str,
+        X_world_master: np.ndarray,
+        X_start: np.ndarray,
+        yaw_start: float,
+        estimator,
+        mapping,
+        sensor_period: float,
+        grace: float,
+        stale_after: float,
+        coupling=None,
+    ) -> None:
+        """Bilateral teleoperation in the loop (impedance only; docs/bilateral.md): each tick
+        reads the master's link packets on ``link``'s socket (a
+        :class:`telesar.bilateral.link.UdpLink` of the slave side, connected to the master;
+        Python then no longer polls it, its limits apply), runs the C++ teleop tick on them
+        (the engagement blend, the elbow sensor's yaw: as :meth:`enable_teleop`) and sends the
+        slave's packet back. ``architecture``: impedance_bilateral (the packet's twist times
+        Bc / (Bd + Bc), its wrench as the target wrench: the controller must have the virtual
+        tool's gains, :func:`telesar.bilateral.control.impedance_gains`) or one whose slave
+        follows the master (the packet's twist, no wrench); ``stale_after`` [s] without a
+        valid packet (after ``grace``) is the master_stale fault."""
+        from telesar.bilateral.control import slave_link_gains
+        from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+
+        twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
+        self._host.enable_bilateral(
+            link.fileno(), stale_after, grace, X_world_master, ENGAGE_TIME, FEEDFORWARD_HZ,
+            YAW_FILTER_HZ, sensor_period, X_start, yaw_start, estimator.core,
+            None if mapping is None else mapping.core, twist_gain, wrench_gain, link.limits,
+        )  # fmt: skip
+
+    @property
+    def link(self) -> dict | None:
+        """The loop's bilateral link counts {accepted, resyncs, rejected, sent, unsent,
+        send_failed} (bilateral; not while the thread runs)."""
+        return self._host.link
+
     @property
     def master(self) -> dict | None:
         """The loop's master stream counts {accepted, resyncs, rejected} (teleop; not while

@@ -67,6 +67,19 @@ def print_master(counts: dict | None) -> None:
     )
 
 
+def print_link(counts: dict | None) -> None:
+    """The bilateral link's summary: {accepted, resyncs, rejected, sent, unsent, send_failed}."""
+    if counts is None:
+        return
+    rejected = ", ".join(f"{k} {v}" for k, v in sorted(counts["rejected"].items()))
+    print(
+        f"bilateral link: master packets accepted {counts['accepted']}, rejected "
+        f"{rejected or 'none'}, resynchronised {counts['resyncs']}; slave packets sent "
+        f"{counts['sent']}, not sent (non-finite) {counts['unsent']}, refused "
+        f"{counts['send_failed']}"
+    )
+
+
 def print_check(arm, q, tau, status, wrench_S, faults, nmt=None) -> int:
     """The drives' table of ``telesar hw check``; 0 if nothing is wrong, else 1."""
     w = max([16] + [len(j.name) + 1 for j in arm.joints])  # the joint column's width

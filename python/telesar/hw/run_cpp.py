@@ -18,11 +18,12 @@ import numpy as np
 
 from telesar import _core
 from telesar.hw.cpp_host import STATES, CppHost, fault_names
-from telesar.hw.report import print_check, print_fault, print_master
+from telesar.hw.report import print_check, print_fault, print_link, print_master
 from telesar.models.robots import robot
 
 READ_PERIOD = 0.01  # [s] Python reads the loop's records this often (thread mode)
 CHECK_TIME = 0.05  # [s] `telesar hw check` cycles the drives this long
+LINK_STALE = 0.1  # [s] without a valid packet of the bilateral master: master_stale
 
 
 class _Watch:
@@ -141,7 +142,12 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
     if kind == "impedance":
         host.post(X_WT0=model.tool_pose(q0), q_joint0=yaw)
     if teleop is not None:
-        host.enable_teleop(receiver, X_start=model.tool_pose(q0), yaw_start=yaw, **teleop)
+        start = {"X_start": model.tool_pose(q0), "yaw_start": yaw}
+        if getattr(args, "bilateral", None):
+            host.enable_bilateral(receiver, args.bilateral, stale_after=LINK_STALE, **start,
+                                  **teleop)  # fmt: skip
+        else:
+            host.enable_teleop(receiver, **start, **teleop)
     lockstep = _lockstep(rig)
     watch = _Watch(host, arm, log, lockstep)
     stop = {"asked": 0}
@@ -216,4 +222,5 @@ def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
         f"ring drops {stats['drops']}; supervisor {state}, faults {latched or 'none'}"
     )
     print_master(host.master)
+    print_link(host.link)
     return 0 if state == "running" else 1

@@ -1,0 +1,67 @@
+"""`telesar hw teleop --bilateral`: the C++ host on the bilateral link with a master at the
+other end (telesar.bilateral.master_end), lockstep over loopback UDP and simulated drives."""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+
+from telesar.bilateral.link import MASTER_TO_SLAVE, SLAVE_TO_MASTER, UdpLink, encode
+from telesar.bilateral.master_end import start_packet
+from telesar.cli import main
+from telesar.hw.config import ROBOT_TOML
+from telesar.hw.runlog import load_log
+
+CONFIG = str(ROBOT_TOML)
+MOVE_START, MOVE_END = 1.5, 2.5  # [s] the first Fig. 7 move of the simulated operator
+
+
+def _teleop(tmp_path, *extra: str) -> list[str]:
+    return ["hw", "teleop", "--sim", "--config", CONFIG, "--port", "0", "--log",
+            str(tmp_path / "run.csv"), *extra]  # fmt: skip
+
+
+@pytest.mark.parametrize("architecture", ["impedance_bilateral", "force_reflecting"])
+def test_the_slave_follows_a_master_over_the_link_and_answers_every_tick(tmp_path, capsys,
+                                                                         architecture):  # fmt: skip
+    assert main([*_teleop(tmp_path, "--duration", "3", "--bilateral", architecture)]) == 0
+    out = capsys.readouterr().out
+    assert "supervisor running, faults none" in out
+    assert ("bilateral link: master packets accepted 3000, rejected none, resynchronised 0; "
+            "slave packets sent 3000, not sent (non-finite) 0, refused 0") in out  # fmt: skip
+    log = load_log(tmp_path / "run.csv")
+    x = log["p_WT_x"]
+    moved = x[log["t"] >= MOVE_END + 0.4].mean() - x[log["t"] < MOVE_START].mean()
+    assert moved == pytest.approx(0.05, abs=0.5e-3)  # the operator's 5 cm move
+    assert np.abs(log["p_WT_y"] - log["p_WT_y"][0]).max() < 1e-3
+
+
+def test_bad_bilateral_options_are_refused_with_what_to_do(tmp_path, capsys):
+    base = ["hw", "teleop", "--config", CONFIG, "--port", "0", "--bilateral"]
+    assert main(base) == 2
+    assert "--master HOST:PORT" in capsys.readouterr().err
+    assert main([*base, "--sim", "--host", "python"]) == 2
+    assert "C++ host" in capsys.readouterr().err
+    openarm = str(ROBOT_TOML.parent / "openarm.toml")
+    assert main(["hw", "teleop", "--sim", "--config", openarm, "--port", "0", "--bilateral"]) == 2
+    assert "robot 'telesar'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*base, "--master", "nohostport"])
+    assert "HOST:PORT" in capsys.readouterr().err
+
+
+def test_the_slaves_link_takes_only_the_masters_datagrams():
+    """Connected to the master: a stray sender's packets never reach the host's reader."""
+    with UdpLink(SLAVE_TO_MASTER, start_packet()) as slave, \
+            UdpLink(MASTER_TO_SLAVE, start_packet(), remote=slave.address) as master:  # fmt: skip
+        slave.connect(master.address)
+        X = np.eye(4)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as stray:
+            stray.sendto(encode(MASTER_TO_SLAVE, 7, 0.0, start_packet()), slave.address)
+        master.send(0.0, start_packet().__class__(X, np.ones(6), np.zeros(6)))
+        slave.wait()
+        slave.poll()
+        assert slave.end.accepted == 1 and slave.end.rejected == {}
+        np.testing.assert_array_equal(slave.end.latest.V, np.ones(6))
