@@ -975,7 +975,9 @@ class LinkReceiver:
         workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] (unbounded by
         default), resync_after, max_per_poll.
         """
-    def consider(self, packet: bytes, now: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> bool:
+    def consider(
+        self, packet: bytes, now: typing.SupportsFloat | typing.SupportsIndex = 0.0
+    ) -> bool:
         """
         One datagram received at now [s]; True if accepted.
         """
