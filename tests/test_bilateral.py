@@ -9,9 +9,9 @@ import json
 import numpy as np
 import pytest
 
-from telesar.bilateral.control import GAINS, Coupling, Packet, Side
+from telesar.bilateral.control import ARCHITECTURES, GAINS, Coupling, Packet, Side
 from telesar.bilateral.metrics import transparency
-from telesar.bilateral.scenarios import intention
+from telesar.bilateral.scenarios import SCENARIOS, intention
 from telesar.bilateral.session import BilateralLog
 from telesar.models.master import controller_arm, master_spec
 from telesar.wrist_sensor import wrist_sensor_from_mujoco
@@ -22,7 +22,8 @@ def realistic(reproduce_out):
     """The realistic runs of ``telesar reproduce`` (bilateral_metrics.json), by (scenario,
     architecture): every architecture on every scenario, the wall at 10 kN/m."""
     runs = json.loads((reproduce_out / "bilateral_metrics.json").read_text())["runs"]
-    assert {r["profile"] for r in runs} == {"realistic"} and len(runs) == 12
+    assert {r["profile"] for r in runs} == {"realistic"}
+    assert len(runs) == len(SCENARIOS) * len(ARCHITECTURES)
     return {(r["scenario"], r["architecture"]): r for r in runs}
 
 
@@ -71,6 +72,21 @@ def test_free_motion_tracks_as_the_unilateral_system(realistic):
     assert 0.0 < ours["operator_effort_free_rms_n"] < 5.0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("architecture", ARCHITECTURES)
+def test_the_slave_swivel_follows_the_operators_elbow(realistic, architecture):
+    """The elbow sensor resolves the slave's 7th DOF in every architecture: with the hand
+    still and the elbow swinging 30 deg, the slave's swivel follows the operator's as in the
+    unilateral elbow experiment (2.03 deg rms there, its bound 3 deg) and the tool stays with
+    the handle; where the operator's elbow stays at 0, so does the slave's."""
+    elbow = realistic["elbow", architecture]
+    assert elbow["swivel_error_rms_deg"] <= 3.0 and elbow["stable"]
+    assert elbow["position_error_max_m"] <= 0.002
+    assert elbow["force_error_steady_rel"] is None and elbow["operator_effort_free_rms_n"] is None
+    for scenario in ("free", "wall", "soft", "chirp"):
+        assert realistic[scenario, architecture]["swivel_error_rms_deg"] <= 0.5
+
+
 def test_the_transparency_estimate_recovers_a_known_impedance():
     """A synthetic chirp through F = K x + B v + M a: the estimator's |Z| within 0.2 dB."""
     K, B, M, dt = 500.0, 20.0, 1.2, 1e-3
@@ -83,7 +99,8 @@ def test_the_transparency_estimate_recovers_a_known_impedance():
     xm[:, 0] = x
     fh = zeros.copy()
     fh[:, 0] = force
-    log = BilateralLog(plan.t, xm, xm, fh, zeros, xm, plan.phases, K, B)
+    swivel = np.zeros(len(x))
+    log = BilateralLog(plan.t, xm, xm, fh, zeros, xm, plan.phases, K, B, swivel, swivel, swivel)
     z = transparency(log)
     s = 2j * np.pi * z["f_hz"]
     truth = np.abs(K + B * s + M * s**2)

@@ -120,13 +120,15 @@ class Side:
         if self.friction.shape != modelled.shape or not np.all(np.isfinite(self.friction)):
             raise ValueError(f"friction must be finite with shape {modelled.shape}")
 
-    def torque(self, q, qd, wrench_S, other: Packet, q_joint0: float = 0.0) -> np.ndarray:
+    def torque(self, q, qd, wrench_S, other: Packet, q_joint0: float = 0.0,
+               qd_joint0: float = 0.0) -> np.ndarray:  # fmt: skip
         """tau (dof,) [N m] from this side's reading (q, qd (dof,) [rad, rad/s], the raw
-        sensor wrench_S (6,)) and the other side's last packet; the wrench it measured in
-        :attr:`F_measured`."""
+        sensor wrench_S (6,)) and the other side's last packet; ``q_joint0`` [rad] and
+        ``qd_joint0`` [rad/s]: the PD joint's target and its rate (the slave's redundant joint,
+        from the elbow sensor); the wrench it measured in :attr:`F_measured`."""
         if self.renders:
             return self._render(q, qd, wrench_S, other)
-        target = {"X_WT0": other.X, "q_joint0": q_joint0}
+        target = {"X_WT0": other.X, "q_joint0": q_joint0, "qd_joint0": qd_joint0}
         # The other side's twist and wrench as the slave's host takes them (slave_link_gains).
         target["V_WT0"] = self.twist_gain * other.V
         if self.wrench_gain:

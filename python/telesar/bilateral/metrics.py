@@ -5,7 +5,9 @@ BilateralLog`: position error between master and slave, steady force error while
 perceived stiffness (slope of the operator's force over the master's position while pressing),
 peak contact force, contact losses after the first touch, the operator's effort in free motion,
 and the transmitted impedance Z_t = F_h / x_m of the chirp against |Z_ideal| = |Z_e + Md s^2 +
-Bd s|, in dB. A metric that does not apply to the scenario is None.
+Bd s|, in dB. A metric that does not apply to the scenario is None. In every run: the rms of
+the slave's elbow swivel against the operator's (the 7th DOF from the elbow sensor) after the
+engagement (``ENGAGE_TIME``, over which the slave's yaw blends from its start).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from telesar.bilateral.control import GAINS
+from telesar.teleop.session import ENGAGE_TIME
 
 CONTACT_FORCE = 0.5  # [N] above this the tool is in contact
 SETTLED = 1.0  # [s] into the hold before the steady force error is averaged
@@ -70,6 +73,8 @@ def _db(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
     """The row of ``bilateral_metrics.json`` for one run."""
     d = np.linalg.norm(log.xm - log.xs, axis=1)
+    engaged = log.t >= ENGAGE_TIME
+    swivel_error = log.slave_swivel[engaged] - log.operator_swivel[engaged]  # [rad]
     row = {
         "architecture": architecture, "profile": profile, "scenario": scenario,
         "env_stiffness_n_per_m": log.env_stiffness,
@@ -79,11 +84,13 @@ def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
         "peak_contact_force_n": None, "contact_losses": None,
         "operator_effort_free_rms_n": None, "transparency_db_max_dev": None,
         "transparency_db_max_dev_env_1hz": None,
+        "swivel_error_rms_deg": float(np.degrees(np.sqrt(np.mean(swivel_error**2)))),
         "stable": bool(np.all(np.isfinite(d)) and d.max() < DIVERGED),
     }  # fmt: skip
     fe, fh = log.fe[:, 0], log.fh[:, 0]
     if scenario == "free":
         row["operator_effort_free_rms_n"] = float(np.sqrt(np.mean(np.sum(log.fh**2, axis=1))))
+    if scenario in ("free", "elbow"):  # no contact
         return row
     row["peak_contact_force_n"] = float(np.abs(log.fe).max())
     touching = np.abs(fe) > CONTACT_FORCE

@@ -1,13 +1,31 @@
 """Bilateral teleoperation in simulation: the operator's hand on the actuated master, the slave
 against its environment, two plants stepped together that share only the link's packets.
 
-Each control period: both arms read their sensors; each side's controller (telesar.bilateral.
-control) computes its torque from its own reading and the other side's last packet (a period
-old: what a link at the control rate carries); the operator's grasp (telesar.bilateral.grasp)
-pulls the handle toward the intended pose (telesar.bilateral.scenarios) and carries the hand's
-weight; both plants step. The master's world is the slave's: its kinematics are the slave's
-less the upper-arm yaw, on the same base (telesar.models.master), so the master frame is the
-paper's (at the slave's shoulder) with no calibration to apply.
+The master is a device (telesar.bilateral.device.SimulatedMaster: the arm interface, its world
+the slave's, the operator's elbow accelerometer) with the simulated operator on it
+(telesar.bilateral.operator). Each control period k, at t = k dt, in this order (what a
+real-time host runs on each side):
+
+1. both arms read their sensors (``read()``);
+2. the slave's teleop tick (``telesar._core.TeleopTick``, as the unilateral session's) on the
+   master's last packet: its pose as X_M and, when ``sensor_due(t)``, its elbow reading
+   ``f_elbow`` as f_S, with the slave's measured joints: the swivel estimate and the redundant
+   joint's (shoulder yaw) target and rate; its pose outputs are not used (the bilateral target
+   is the packet's);
+3. each side's controller (telesar.bilateral.control) computes its torque from its own reading
+   and the other side's last packet (a period old: what a link at the control rate carries),
+   the slave's PD joint given the tick's yaw and yaw rate;
+4. each side sends this period's packet (the master's with the operator's elbow reading),
+   received by the other side next period;
+5. the master device's ``write(tau)``: the operator's grasp (telesar.bilateral.grasp) pulls the
+   handle toward the intended pose (telesar.bilateral.scenarios) and carries the hand's weight,
+   the master plant steps, the operator's arm follows the handle at the intended swivel; the
+   slave plant steps.
+
+Before the first packet arrives the slave assumes the master at rest at its start with no
+elbow reading (zeros: the estimator holds). The master's world is the slave's: its kinematics
+are the slave's less the upper-arm yaw, on the same base (telesar.models.master); the operator's
+frame is the robot's master calibration (telesar.models.robots) inverted.
 """
 
 from __future__ import annotations
@@ -16,7 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telesar import _core
 from telesar.bilateral.control import Coupling, Packet, Side
+from telesar.bilateral.device import SimulatedMaster
 from telesar.bilateral.environment import (
     APPROACH_GAP,
     contact_force,
@@ -27,13 +47,16 @@ from telesar.bilateral.environment import (
 )
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.link import MASTER_TO_SLAVE, SLAVE_TO_MASTER, LinkEnd, encode
-from telesar.bilateral.scenarios import intention
-from telesar.models import REDUNDANT_JOINT
-from telesar.models.master import SENSOR_SITE, TOOL_SITE, controller_arm, master_spec
+from telesar.bilateral.scenarios import Intention, intention
+from telesar.models.robots import robot
 from telesar.sim import MujocoArm
-from telesar.wrist_sensor import wrist_sensor_from_mujoco
+from telesar.teleop.elbow_sensor import SwivelEstimator
+from telesar.teleop.mapping import SwivelMapping
+from telesar.teleop.operator import operator_geometry
+from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 
-ENVIRONMENT = {"free": "free", "wall": "wall", "soft": "soft", "chirp": "soft"}
+ROBOT = robot("telesar")  # the slave: its redundant joint, swivel geometry, master calibration
+ENVIRONMENT = {"free": "free", "wall": "wall", "soft": "soft", "chirp": "soft", "elbow": "free"}
 PRESS_FORCE = 10.0  # [N] the contact force the operator means to reach (through the grasp)
 
 
@@ -42,7 +65,8 @@ class BilateralLog:
     """One row per control period, world frame: master handle and slave tool positions [m], the
     force the operator's hand applies to the handle (the grasp's, less the hand's inertia) and
     the one the environment applies to the tool [N] (both true, from the simulation), the
-    intended hand position, the scenario's phases and the environment's k."""
+    intended hand position, the scenario's phases and the environment's k; the operator's
+    (intended) elbow swivel, the slave's estimate of it and the slave's own swivel [rad]."""
 
     t: np.ndarray
     xm: np.ndarray  # (n, 3)
@@ -53,25 +77,57 @@ class BilateralLog:
     phases: dict
     env_stiffness: float | None  # [N/m]
     env_damping: float | None  # [N s/m]
-
-
-def _master(profile: str, rate: float, grasp: HandGrasp):
-    """The master plant (the operator's hand mass at the handle), and the controller's model
-    and handle sensor (without it)."""
-    plant = MujocoArm(profile, rate, xml=master_spec(grasp.hand_mass), tool_site=TOOL_SITE,
-                      sensor_site=SENSOR_SITE)  # fmt: skip
-    plant.reset(plant.model.key_qpos[plant.model.key("fig4").id])
-    sensor = wrist_sensor_from_mujoco(master_spec(0.0).compile(), SENSOR_SITE, TOOL_SITE)
-    return plant, controller_arm(), sensor
+    operator_swivel: np.ndarray  # (n,) [rad]
+    estimated_swivel: np.ndarray  # (n,) [rad]
+    slave_swivel: np.ndarray  # (n,) [rad]
 
 
 def _twist(arm, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return arm.jacobian(q) @ qd
 
 
-def _packet(arm, reading, side: Side) -> Packet:
-    """What a side sends: its tool's pose and twist from its encoders, the wrench it measured."""
-    return Packet(arm.tool_pose(reading.q), _twist(arm, reading.q, reading.qd), side.F_measured)
+def _packet(arm, reading, side: Side, f_elbow: np.ndarray | None = None) -> Packet:
+    """What a side sends: its tool's pose and twist from its encoders, the wrench it measured
+    (and, from the master, the operator's elbow reading)."""
+    X, V = arm.tool_pose(reading.q), _twist(arm, reading.q, reading.qd)
+    return Packet(X, V, side.F_measured, np.zeros(3) if f_elbow is None else f_elbow)
+
+
+def _teleop_tick(slave: MujocoArm, geometry, q_start: np.ndarray, calibration: np.ndarray,
+                 operator) -> _core.TeleopTick:  # fmt: skip
+    """The slave side of the unilateral teleop tick (telesar.teleop.session's) for this run:
+    the elbow sensor's swivel estimate (the ``operator``'s arm and sensor period) mapped onto
+    the slave's swivel (its ``geometry``) through its redundant joint, from its start q_start
+    (dof,) [rad]; ``calibration`` (4, 4): the master's frame in the slave's world."""
+    joint = ROBOT.redundant_joint
+    estimator = SwivelEstimator(operator_geometry(operator.side))
+    yaw_start = float(q_start[slave.arm.joint_names.index(joint)])
+    return _core.TeleopTick(
+        slave.dt, ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ, operator.period,
+        slave.arm.tool_pose(q_start), yaw_start, np.linalg.inv(calibration), 1.0,
+        estimator.core, SwivelMapping(geometry, joint).core,
+    )  # fmt: skip
+
+
+def scene(scenario: str, profile: str, stiffness: float | None, grasp: HandGrasp,
+          control_rate: float = 1000.0) -> tuple[MujocoArm, Intention, list, float | None,
+                                                  float | None]:  # fmt: skip
+    """The slave plant in the scenario's environment (``stiffness`` [N/m], None: its default)
+    at Fig. 4, the operator's intended motion for ``grasp``, the environment's geom names and
+    its stated k [N/m] and b [N s/m] (None in free space)."""
+    env = ENVIRONMENT.get(scenario)
+    if env is None:
+        raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(ENVIRONMENT)}")
+    slave = MujocoArm(profile, control_rate, xml=slave_scene(env, stiffness))
+    tune_contacts(slave.model)  # the profile's mass changes kept off the stated k and b
+    slave.reset(slave.model.key_qpos[slave.model.key("fig4").id])
+    names = environment_names(slave.model)
+    k_env, b_env = stated(slave.model, names[0])[:2] if names else (None, None)
+    # The operator means to press PRESS_FORCE into the environment through the grasp's spring
+    # (the two springs in series).
+    press = PRESS_FORCE * (1.0 / grasp.K + 1.0 / k_env) if k_env else 0.0
+    plan = intention(scenario, slave.dt, APPROACH_GAP if env != "free" else 0.0, press)
+    return slave, plan, names, k_env, b_env
 
 
 def run(scenario: str, architecture: str, profile: str = "ideal",
@@ -82,66 +138,58 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's)."""
     grasp = HandGrasp() if grasp is None else grasp
     coupling = Coupling() if coupling is None else coupling
-    env = ENVIRONMENT.get(scenario)
-    if env is None:
-        raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(ENVIRONMENT)}")
-    slave = MujocoArm(profile, control_rate, xml=slave_scene(env, stiffness))
-    tune_contacts(slave.model)  # the profile's mass changes kept off the stated k and b
-    slave.reset(slave.model.key_qpos[slave.model.key("fig4").id])
-    names = environment_names(slave.model)
-    k_env, b_env = stated(slave.model, names[0])[:2] if names else (None, None)
-    master, master_arm, master_sensor = _master(profile, control_rate, grasp)
+    slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp, control_rate)
     dt = slave.dt
+    calibration = ROBOT.master_calibration(slave)
+    master = SimulatedMaster(profile, control_rate, plan, grasp, calibration, ROBOT.side,
+                             seed=slave.profile.seed)  # fmt: skip
     delay = slave.profile.delay_ticks
     # The ideal profile's plant has no joint friction: the controller's model neither.
-    friction = None if master.profile.friction else np.zeros(master_arm.dof)
+    friction = None if master.plant.profile.friction else np.zeros(master.arm.dof)
     sides = (
-        Side(master_arm, master_sensor, "pseudo_inverse", "master", architecture, coupling,
+        Side(master.arm, master.wrist_sensor, "pseudo_inverse", "master", architecture, coupling,
              dt=dt, delay_ticks=delay, friction=friction),
         Side(slave.arm, slave.wrist_sensor, "shoulder_yaw_pd", "slave", architecture, coupling,
-             dt=dt, delay_ticks=delay, pd_joint=REDUNDANT_JOINT),
+             dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint),
     )  # fmt: skip
-    q_slave0 = slave.read().q
-    yaw0 = float(q_slave0[slave.arm.joint_names.index(REDUNDANT_JOINT)])
-    # The operator means to press PRESS_FORCE into the environment through the grasp's spring
-    # (the two springs in series).
-    press = PRESS_FORCE * (1.0 / grasp.K + 1.0 / k_env) if k_env else 0.0
-    plan = intention(scenario, dt, APPROACH_GAP if env != "free" else 0.0, press)
+    # The slave's 7th DOF from the operator's elbow, from the slave's start as it reads it.
+    geometry = ROBOT.geometry(slave)
+    tick = _teleop_tick(slave, geometry, slave.read().q, calibration, master.operator)
     end = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end / dt))
-    X0 = master_arm.tool_pose(master.read().q)
+    X0 = master.operator.X0  # the handle's start as the master reads it
     # Each side's receiving end of the link: the other's packets as datagrams, checked.
     start = Packet(X0, np.zeros(6), np.zeros(6))
     at_slave, at_master = LinkEnd(MASTER_TO_SLAVE, start), LinkEnd(SLAVE_TO_MASTER, start)
     log = {k: np.zeros((n, 3)) for k in ("xm", "xs", "fh", "fe", "xi")}
-    hand_weight = grasp.hand_mass * master_arm.gravity  # [N], the operator carries it
+    swivel = {k: np.zeros(n) for k in ("operator", "estimated", "slave")}
     for k in range(n):
-        rm, rs = master.read(), slave.read()
-        tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest)
-        tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, at_slave.latest, q_joint0=yaw0)
-        # This period's packets, read by the other side next period.
         t = k * dt
-        at_slave.receive(encode(MASTER_TO_SLAVE, k, t, _packet(master_arm, rm, sides[0])))
+        rm, rs = master.read(), slave.read()
+        # The slave's teleop tick on the master's last packet: the yaw from the elbow.
+        from_master = at_slave.latest
+        f_S = from_master.f_elbow if tick.sensor_due(t) else None
+        _, _, _, yaw, yaw_rate, psi, _ = tick.tick(t, from_master.X, f_S, rs.q)
+        tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest)
+        tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate)
+        # This period's packets, read by the other side next period.
+        f_elbow = master.elbow_accel()
+        at_slave.receive(encode(MASTER_TO_SLAVE, k, t, _packet(master.arm, rm, sides[0], f_elbow)))
         at_master.receive(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])))
-        # The operator's hand: toward the intended pose, its weight carried.
-        X_i = X0.copy()
-        X_i[0, 3] += plan.x[k]
-        V_i = np.zeros(6)
-        V_i[0] = plan.v[k]
-        q_true, qd_true = master.data.qpos.copy(), master.data.qvel.copy()
-        X_h, V_h = master_arm.tool_pose(q_true), _twist(master_arm, q_true, qd_true)
-        wrench = grasp.wrench(X_i, V_i, X_h, V_h)
-        wrench[:3] -= hand_weight
-        master.push(wrench[:3], wrench[3:])
-        log["xm"][k], log["xs"][k] = X_h[:3, 3], slave.tool_position()
-        log["fh"][k], log["xi"][k] = wrench[:3] + hand_weight, X_i[:3, 3]
+        # The master's period (the operator's hand on the handle), then the slave's.
+        master.write(tau_m)
+        log["xm"][k], log["xs"][k] = master.handle[:3, 3], slave.tool_position()
+        log["fh"][k] = master.wrench[:3] + master.operator.hand_weight
+        log["xi"][k] = master.operator.intended(k)[0][:3, 3]
         log["fe"][k] = contact_force(slave.model, slave.data, names[0]) if names else 0.0
-        master.step(tau_m)
+        swivel["operator"][k], swivel["estimated"][k] = master.operator.swivel(k), psi
+        swivel["slave"][k] = geometry.swivel(slave.data.qpos)
         slave.step(tau_s)
     t = np.arange(n) * dt
     # The hand's own inertia is the operator's: the force on the handle is the grasp's less it.
     accel = np.zeros_like(log["xm"])
     accel[1:-1] = (log["xm"][2:] - 2 * log["xm"][1:-1] + log["xm"][:-2]) / dt**2
     fh = log["fh"] - grasp.hand_mass * accel
+    psi = (swivel[k] for k in ("operator", "estimated", "slave"))
     return BilateralLog(t, log["xm"], log["xs"], fh, log["fe"], log["xi"], plan.phases, k_env,
-                        b_env)  # fmt: skip
+                        b_env, *psi)  # fmt: skip

@@ -1,10 +1,12 @@
 """Bilateral teleoperation beside the paper's unilateral system (issue 13, docs/bilateral.md).
 
 Scenarios (telesar.bilateral.scenarios): free motion (the Fig. 7 profile), the wall (pressed
-to about 10 N, held, released), the soft object (500 N/m, the same) and the transparency sweep
-(a chirp against the soft object); architectures: unilateral, force_reflecting,
+to about 10 N, held, released), the soft object (500 N/m, the same), the transparency sweep
+(a chirp against the soft object) and the elbow (the hand still, the elbow swinging: the slave's
+7th DOF from the elbow sensor); architectures: unilateral, force_reflecting,
 impedance_bilateral; physics profiles ideal and realistic. Outputs in ``out``: a figure per
-scenario, ``bilateral_transparency.png``, ``bilateral_<scenario>_<architecture>_<profile>.csv``
+scenario, ``bilateral_transparency.png``, ``bilateral_elbow_swivel.png`` (the operator's,
+the estimated and the slave's swivel), ``bilateral_<scenario>_<architecture>_<profile>.csv``
 (t, xm_x..z, xs_x..z, fh_x..z, fe_x..z: master handle and slave tool positions [m], the force
 the operator applies to the handle and the environment to the tool [N], world frame) and
 ``bilateral_metrics.json`` ({"runs": [...]}, telesar.bilateral.metrics).
@@ -81,6 +83,26 @@ def _plot_transparency(runs: list, path: Path) -> None:
     _save(fig, path)
 
 
+def _plot_swivel(runs: list, path: Path) -> None:
+    """The operator's elbow swivel, the slave's estimate of it and the slave's own, per run of
+    the elbow scenario."""
+    from telesar.plots import _save, plt
+
+    chosen = [r for r in runs if r[0] == "elbow"]
+    fig, axes = plt.subplots(1, len(chosen), figsize=(3.6 * len(chosen), 3.2), squeeze=False,
+                             sharey=True)  # fmt: skip
+    for ax, (_, arch, profile, log, row) in zip(axes[0], chosen, strict=True):
+        ax.plot(log.t, np.degrees(log.operator_swivel), "k-", lw=1.5, label="operator")
+        ax.plot(log.t, np.degrees(log.estimated_swivel), lw=1.0, label="estimated (elbow sensor)")
+        ax.plot(log.t, np.degrees(log.slave_swivel), lw=1.0, ls="--", label="slave")
+        ax.set_title(f"{arch}, {profile}\nrms error {row['swivel_error_rms_deg']:.2f} deg",
+                     fontsize=9)  # fmt: skip
+        ax.set_xlabel("time [s]")
+    axes[0][0].set_ylabel("swivel [deg]")
+    axes[0][0].legend(fontsize=8)
+    _save(fig, path)
+
+
 def _run(task: tuple[str, str, str]):
     """One (profile, scenario, architecture) run, the wall at WALL_STIFFNESS."""
     profile, scenario, arch = task
@@ -124,6 +146,8 @@ def run_experiment(
         _plot(runs, scenario, out / f"bilateral_{scenario}.png")
     if "chirp" in scenarios:
         _plot_transparency(runs, out / "bilateral_transparency.png")
+    if "elbow" in scenarios:
+        _plot_swivel(runs, out / "bilateral_elbow_swivel.png")
     rows = [r[4] for r in runs]
     (out / "bilateral_metrics.json").write_text(json.dumps({"runs": rows}, indent=2) + "\n")
     return rows

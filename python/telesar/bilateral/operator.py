@@ -1,0 +1,132 @@
+"""The operator holding the master's handle (issue 13): the hand's wrench on the handle and the
+elbow accelerometer on the upper arm, the sensor that resolves the slave's 7th DOF.
+
+Each control tick k (time t_k = k dt [s]), from the handle's true pose and twist:
+
+- the wrench: the grasp (telesar.bilateral.grasp) pulls the handle toward the intended pose,
+  the start pose X0 moved by the scenario's x_k along the world's x (telesar.bilateral.
+  scenarios), and the hand carries its own weight (the master plant has the hand's mass at the
+  handle): applied wrench = grasp wrench - m_hand g;
+- the arm's posture (:meth:`SimulatedOperator.observe`): the hand AT the handle's true pose, in
+  the operator's frame (the master calibration's inverse applied to the slave-world pose), the
+  elbow at the intended swivel psi_k: ``telesar.teleop.swivel.solve_ik`` from the last tick's
+  posture (RuntimeError if it does not converge);
+- the elbow sensor: the ``elbow_sensor`` site's acceleration by the backward second difference
+  of its positions, a_k = (p_k - 2 p_{k-1} + p_{k-2}) / dt^2 (causal: the arm's motion up to
+  t_k; the central estimate of the acceleration at t_{k-1}, one tick late; before t_0 the arm
+  was at rest, p_{-1} = p_{-2} = p_0), the specific force at that middle tick f_S =
+  R_{k-1}^T (a_k - g) in the sensor's frame (R: the site's orientation) plus a constant bias and
+  seeded white noise, sampled at the sensor's rate and held between samples (as
+  :class:`telesar.teleop.elbow_sensor.ElbowAccelerometer`, whose defaults these are).
+
+After the plan's last tick the operator holds its last intention.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+
+from telesar.bilateral.grasp import HandGrasp
+from telesar.bilateral.scenarios import Intention
+from telesar.models import keyframe
+from telesar.teleop.elbow_sensor import ElbowAccelerometer
+from telesar.teleop.operator import OPERATOR_XML, operator_geometry, operator_model
+from telesar.teleop.swivel import solve_ik
+
+# The unilateral sensor's rate [Hz], noise [m/s^2], bias (3,) [m/s^2] and seed: one source.
+ACCELEROMETER = {
+    name: p.default
+    for name, p in inspect.signature(ElbowAccelerometer).parameters.items()
+    if p.default is not inspect.Parameter.empty
+}
+
+
+class SimulatedOperator:
+    """The operator's ``side`` arm on the handle, following ``plan`` (sampled every ``dt`` [s],
+    the control period) from the intended start pose ``X0`` (4, 4, slave world) through
+    ``grasp``; ``calibration`` (4, 4): the master's frame in the slave's world (the operator's
+    frame is its inverse applied to slave-world poses); the accelerometer's ``rate`` [Hz],
+    ``noise`` [m/s^2] (std per axis), ``bias`` (3,) [m/s^2] and ``seed``."""
+
+    def __init__(self, plan: Intention, grasp: HandGrasp, X0: np.ndarray,
+                 calibration: np.ndarray, dt: float, side: str = "right",
+                 rate: float = ACCELEROMETER["rate"], noise: float = ACCELEROMETER["noise"],
+                 bias: tuple[float, float, float] = ACCELEROMETER["bias"],
+                 seed: int = ACCELEROMETER["seed"]) -> None:  # fmt: skip
+        X0, calibration = np.asarray(X0, dtype=float), np.asarray(calibration, dtype=float)
+        for name, X in (("X0", X0), ("calibration", calibration)):
+            if X.shape != (4, 4) or not np.all(np.isfinite(X)):
+                raise ValueError(f"{name} must be a finite (4, 4) pose")
+        if not (np.isfinite(dt) and dt > 0 and np.isfinite(rate) and rate > 0):
+            raise ValueError(f"dt [s] and rate [Hz] must be finite and > 0, got {dt}, {rate}")
+        if not (np.isfinite(noise) and noise >= 0):
+            raise ValueError(f"noise must be finite and >= 0 [m/s^2], got {noise}")
+        self.bias = np.asarray(bias, dtype=float)
+        if self.bias.shape != (3,) or not np.all(np.isfinite(self.bias)):
+            raise ValueError(f"bias must be finite with shape (3,) [m/s^2], got {bias}")
+        self.plan, self.grasp, self.X0, self.dt, self.side = plan, grasp, X0, float(dt), side
+        self.period, self.noise = 1.0 / rate, float(noise)  # [s], [m/s^2]
+        self.X_operator_world = np.linalg.inv(calibration)
+        self.geometry = operator_geometry(side)
+        self.site = operator_model("elbow_sensor", side)
+        self.gravity = self.site.gravity  # (3,) [m/s^2] the operator's world's
+        self.hand_weight = grasp.hand_mass * self.gravity  # (3,) [N], carried by the operator
+        self._rng = np.random.default_rng(seed)
+        self.q = keyframe("fig4", OPERATOR_XML)  # (7,) [rad] the arm's posture (IK warm start)
+        self.tick = -1  # the last tick observed
+        self._X: tuple[np.ndarray, ...] = ()  # (4, 4) the site's poses at ticks k, k-1, k-2
+        self._sampled_at, self.reading = -np.inf, np.zeros(3)  # [s], (3,) [m/s^2] held
+
+    def _index(self, k: int) -> int:
+        return min(k, len(self.plan.t) - 1)
+
+    def intended(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k, world."""
+        i = self._index(k)
+        X_i = self.X0.copy()
+        X_i[0, 3] += self.plan.x[i]
+        V_i = np.zeros(6)
+        V_i[0] = self.plan.v[i]
+        return X_i, V_i
+
+    def swivel(self, k: int) -> float:
+        """[rad] the intended (and held) elbow swivel at tick k."""
+        return float(self.plan.swivel[self._index(k)])
+
+    def wrench(self, k: int, X_handle: np.ndarray, V_handle: np.ndarray) -> np.ndarray:
+        """(6,) [N; N m about the handle point] the hand's wrench on the handle at tick k, world
+        frame, from the handle's true pose X_handle (4, 4) and twist V_handle (6,) [m/s; rad/s]:
+        the grasp's, less the hand's weight (which the operator carries)."""
+        wrench = self.grasp.wrench(*self.intended(k), X_handle, V_handle)
+        wrench[:3] -= self.hand_weight
+        return wrench
+
+    def observe(self, k: int, X_handle: np.ndarray) -> np.ndarray:
+        """The arm at tick k with its hand at the handle's true pose X_handle (4, 4, slave
+        world) and the intended swivel; ticks in order from 0. The accelerometer's reading
+        (3,) [m/s^2], sensor frame (new at the sensor's rate, else the held one)."""
+        if k != self.tick + 1:
+            raise ValueError(f"ticks are observed in order: {self.tick + 1} next, got {k}")
+        X_hand = self.X_operator_world @ np.asarray(X_handle, dtype=float)
+        q, ok = solve_ik(self.geometry, X_hand, self.swivel(k), self.q)
+        if not ok:
+            raise RuntimeError(
+                f"the operator's {self.side} arm cannot hold the handle at "
+                f"{np.round(X_hand[:3, 3], 4)} m (operator frame) with swivel "
+                f"{np.degrees(self.swivel(k)):.1f} deg at t = {k * self.dt:.3f} s"
+            )
+        self.q, self.tick = q, k
+        # The site's poses, newest first; at rest before the first tick.
+        X = self.site.tool_pose(q)
+        self._X = (X, X, X) if k == 0 else (X, *self._X[:2])
+        t = k * self.dt
+        if t >= self._sampled_at + self.period - 1e-9:
+            # The specific force at the middle tick (k - 1), where the difference is central.
+            p0, p1, p2 = (X[:3, 3] for X in self._X)
+            accel = (p0 - 2 * p1 + p2) / self.dt**2
+            f_S = self._X[1][:3, :3].T @ (accel - self.gravity)
+            noise = self._rng.normal(0.0, self.noise, 3)
+            self._sampled_at, self.reading = t, f_S + self.bias + noise
+        return self.reading
