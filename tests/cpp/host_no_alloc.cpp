@@ -1,6 +1,8 @@
 // The C++ CAN host's tick: no heap allocation after construction (operator new
-// counted), gravity and impedance, over a socketpair with a minimal drive echo.
+// counted), gravity, impedance and bilateral teleoperation (the master's link packets over
+// loopback UDP, the reply sent), over a socketpair with a minimal drive echo.
 // Built and run by tests/test_cpp_host.py; exit 0 on success.
+#include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -37,6 +39,40 @@ static void echo(int fd, int dof) {
   }
 }
 
+// An S-R-S arm (shoulder z-y-z, elbow y 0.3 m below, wrist z-y-z 0.3 m further): the
+// swivel estimator's geometry for the bilateral kind.
+static std::vector<Link> srs_links() {
+  std::vector<Link> links(7);
+  for (int i = 0; i < 7; ++i) {
+    Link& l = links[i];
+    l.joint_name = "srs_" + std::to_string(i);
+    l.X_PB.p = Vector3d(0.0, 0.0, i == 3 || i == 4 ? -0.3 : 0.0);
+    l.axis_B = i % 2 == 0 ? Vector3d(0, 0, 1) : Vector3d(0, 1, 0);
+    l.mass = 1.0;
+    l.com_B = Vector3d(0.0, 0.0, -0.05);
+    l.I_com_B = Eigen::Vector3d(0.01, 0.01, 0.01).asDiagonal();
+    l.tau_max = 50.0;
+  }
+  return links;
+}
+
+// Two loopback UDP sockets connected to each other (the slave's first); false on failure.
+static bool udp_pair(int fd[2]) {
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  sockaddr_in bound[2];
+  for (int k = 0; k < 2; ++k) {
+    fd[k] = ::socket(AF_INET, SOCK_DGRAM, 0);
+    socklen_t n = sizeof bound[k];
+    if (fd[k] < 0 || ::bind(fd[k], reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::getsockname(fd[k], reinterpret_cast<sockaddr*>(&bound[k]), &n) != 0)
+      return false;
+  }
+  return ::connect(fd[0], reinterpret_cast<sockaddr*>(&bound[1]), sizeof bound[1]) == 0 &&
+         ::connect(fd[1], reinterpret_cast<sockaddr*>(&bound[0]), sizeof bound[0]) == 0;
+}
+
 int main() {
   std::vector<Link> links(7);
   for (int i = 0; i < 7; ++i) {
@@ -55,7 +91,16 @@ int main() {
   sensor.hand_mass = 0.4;
   long total = 0;
   int failures = 0;
-  for (int kind = 0; kind < 2; ++kind) {
+  const std::vector<Link> srs = srs_links();
+  Pose X_BT;
+  X_BT.p = Vector3d(0.0, 0.0, -0.1);
+  const ArmModel hand(srs, 6, X_BT, Vector3d(0, 0, -9.81)), elbow(srs, 3, Pose{}, Vector3d(0, 0, -9.81)),
+      wrist(srs, 4, Pose{}, Vector3d(0, 0, -9.81));
+  const SwivelGeometry geometry(hand, elbow, wrist);
+  const SwivelEstimator estimator(geometry);
+  int udp[2] = {-1, -1};
+  if (!udp_pair(udp)) return 3;
+  for (int kind = 0; kind < 3; ++kind) {
     int sv[2];
     if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0) return 2;
     HostConfig c;
@@ -67,10 +112,28 @@ int main() {
     ImpedanceController controller(model, Redundancy::kJointPd, 2);
     controller.set_wrist_sensor(sensor);
     CanHost host = kind == 0 ? CanHost(c, model, sensor, 1.0, limits) : CanHost(c, controller, limits);
+    // Bilateral: the master's packets on udp[0] (sent from udp[1] each tick), replies drained.
+    std::uint8_t packet[kLinkPacketSize], reply[2048];
+    Pose X_M;
+    X_M.p = Vector3d(0.3, -0.1, -0.4);
+    if (kind == 2) {
+      TeleopSettings t;
+      host.enable_teleop(std::make_unique<HostTeleop>(udp[0], LinkLimits{}, BilateralCoupling{}, 0.1, 0.1, Pose{}, t,
+                                                      estimator, nullptr));
+    }
+    auto master = [&](int k) {
+      if (kind != 2) return;
+      while (::recv(udp[1], reply, sizeof reply, MSG_DONTWAIT) > 0) {
+      }
+      encode_link_packet(LinkSide::kMasterToSlave, static_cast<std::uint32_t>(k + 1), 1e-3 * k, X_M,
+                         Vector6d::Constant(0.01), Vector6d::Constant(0.5), Vector3d(0.0, 0.0, 9.81), packet);
+      ::send(udp[1], packet, sizeof packet, 0);
+    };
     // A gains change, applied at the first tick's boundary (ImpedanceController::set_gains).
     host.staged().gains.Kd *= 2.0;
     host.staged().gains_version = 1;
     host.post();
+    master(0);
     const long before_gains = telesar_bench::allocations();
     host.tick();
     echo(sv[1], 7);
@@ -79,6 +142,7 @@ int main() {
     total += gains_tick;
     const long before = telesar_bench::allocations();
     for (int k = 1; k < 1000; ++k) {
+      master(k);
       host.tick();
       echo(sv[1], 7);
     }
@@ -89,9 +153,17 @@ int main() {
                 static_cast<long long>(s.ticks), static_cast<long long>(s.drops), static_cast<long long>(s.unexpected),
                 static_cast<int>(host.supervisor().state()));
     failures += s.ticks != 1000 || s.drops != 1000 - 256 || s.unexpected < 999;
+    if (kind == 2) {
+      const HostTeleop& t = *host.teleop();
+      std::printf("kind=2 link accepted=%ld sent=%ld unsent=%ld send_failed=%ld\n", t.link().accepted(), t.sent(),
+                  t.unsent(), t.send_failed());
+      failures += t.link().accepted() != 1000 || t.sent() + t.unsent() != 1000;
+    }
     ::close(sv[0]);
     ::close(sv[1]);
   }
+  ::close(udp[0]);
+  ::close(udp[1]);
   std::printf("allocations=%ld\n", total);
   return total == 0 && failures == 0 ? 0 : 1;
 }
