@@ -3,6 +3,7 @@ other end (telesar.bilateral.master_end), lockstep over loopback UDP and simulat
 
 from __future__ import annotations
 
+import contextlib
 import socket
 
 import numpy as np
@@ -65,3 +66,52 @@ def test_the_slaves_link_takes_only_the_masters_datagrams():
         slave.poll()
         assert slave.end.accepted == 1 and slave.end.rejected == {}
         np.testing.assert_array_equal(slave.end.latest.V, np.ones(6))
+
+
+def test_the_master_process_runs_a_device_against_a_slave(capsys):
+    """`telesar hw master --sim` in real time against a stand-in slave that answers every
+    packet: packets flow both ways, every one valid and in order (counts vary with the clock;
+    nothing asserted of them but that they came)."""
+    import threading
+
+    from telesar.bilateral.control import Packet
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]  # a free port for the master's end
+    done = threading.Event()
+    with UdpLink(SLAVE_TO_MASTER, start_packet()) as slave:
+        slave.connect(("127.0.0.1", port))
+
+        def answer() -> None:
+            seen = 0
+            while not done.is_set():
+                with contextlib.suppress(TimeoutError):
+                    slave.wait(0.05)
+                latest = slave.poll()
+                if slave.end.accepted > seen:
+                    seen = slave.end.accepted
+                    slave.send(0.0, Packet(latest.X, np.zeros(6), np.zeros(6)))
+
+        thread = threading.Thread(target=answer, daemon=True)
+        thread.start()
+        argv = ["hw", "master", "--sim", "--slave", f"127.0.0.1:{slave.address[1]}", "--port",
+                str(port), "--duration", "1"]  # fmt: skip
+        try:
+            assert main(argv) == 0
+        finally:
+            done.set()
+            thread.join()
+        assert slave.end.accepted > 0 and slave.end.rejected == {}
+    out = capsys.readouterr().out
+    assert "rejected none, resynchronised 0" in out
+
+
+def test_a_device_that_is_not_a_master_device_is_refused(capsys):
+    argv = ["hw", "master", "--slave", "127.0.0.1:47999", "--port", "0", "--device"]
+    assert main([*argv, "telesar.models:REDUNDANT_JOINT"]) == 2
+    assert "not a callable" in capsys.readouterr().err
+    assert main([*argv, "telesar:load_arm"]) == 2  # an ArmModel
+    assert "not a MasterDevice" in capsys.readouterr().err
+    assert main([*argv, "telesar.no_such_module:x"]) == 2
+    assert "No module named" in capsys.readouterr().err

@@ -126,10 +126,11 @@ def simulated_master(
     scenario: str = "free",
     profile: str = "ideal",
     control_rate: float = 1000.0,
+    local: tuple[str, int] = ("127.0.0.1", 0),
 ) -> MasterEnd:
     """A :class:`MasterEnd` on a :class:`telesar.bilateral.device.SimulatedMaster` (the
     bundled arm's master frame; the operator's intended motion that of ``scenario``'s, in free
-    space), linked to the slave at ``slave`` (host, port)."""
+    space), linked from ``local`` to the slave at ``slave`` (host, port)."""
     from telesar.bilateral.device import SimulatedMaster
     from telesar.bilateral.grasp import HandGrasp
     from telesar.bilateral.scenarios import intention
@@ -141,5 +142,5 @@ def simulated_master(
     device = SimulatedMaster(profile, control_rate, plan, HandGrasp(), calibration)
     # The ideal profile's plant has no joint friction: its compensation would be active.
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
-    return MasterEnd(device, architecture, slave, friction=friction,
+    return MasterEnd(device, architecture, slave, local, friction=friction,
                      delay_ticks=device.plant.profile.delay_ticks)  # fmt: skip

@@ -78,8 +78,10 @@ def add_parser(commands) -> None:
                            "--sim a simulated master is run)")  # fmt: skip
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
+    from telesar.hw.cli_master import add_parser as add_master
 
     add_bench(sub)
+    add_master(sub)
 
 
 def _arm_options(p: argparse.ArgumentParser) -> None:

@@ -1,0 +1,80 @@
+"""``telesar hw master``: the master's end of bilateral teleoperation, in a process of its own.
+
+Runs a :class:`telesar.bilateral.master_end.MasterEnd` in real time on a force-feedback master
+(``--device MODULE:FACTORY``: a callable giving a
+:class:`telesar.bilateral.device.MasterDevice`; or ``--sim``: the simulated master, its
+operator doing the scenario's intended motion) linked over UDP to the slave's C++ host
+(``telesar hw teleop --bilateral --master THIS_HOST:PORT``). Ends braked, with the link's
+counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from telesar import cli_args as arg
+from telesar.bilateral.control import ARCHITECTURES
+from telesar.bilateral.scenarios import SCENARIOS
+
+
+def add_parser(sub) -> None:
+    """Adds ``master`` to the ``telesar hw`` commands."""
+    p = sub.add_parser("master", help="the force-feedback master's end of --bilateral",
+                       description=__doc__.split("\n\n")[0])  # fmt: skip
+    p.add_argument("--slave", type=arg.address, required=True, metavar="HOST:PORT",
+                   help="the slave's link address (its --bind and --port)")  # fmt: skip
+    p.add_argument("--bind", default="127.0.0.1", help="address to receive the slave's packets on")
+    p.add_argument("--port", type=arg.port, default=47001, help="UDP port of this end")
+    p.add_argument("--architecture", choices=ARCHITECTURES, default="impedance_bilateral")
+    p.add_argument("--duration", type=arg.positive_float, default=10.0, metavar="S",
+                   help="[s] of control")  # fmt: skip
+    device = p.add_mutually_exclusive_group(required=True)
+    device.add_argument("--device", metavar="MODULE:FACTORY",
+                        help="a callable returning the MasterDevice")  # fmt: skip
+    device.add_argument("--sim", action="store_true", help="the simulated master")
+    p.add_argument("--scenario", choices=SCENARIOS, default="free",
+                   help="--sim: the operator's intended motion (in free space)")  # fmt: skip
+    p.set_defaults(func=run)
+
+
+def _device(spec: str):
+    """The MasterDevice of ``MODULE:FACTORY``; ValueError saying what is wrong."""
+    from telesar.bilateral.device import MasterDevice
+
+    module, sep, name = spec.partition(":")
+    if not sep or not module or not name:
+        raise ValueError(f"--device must be MODULE:FACTORY, got {spec!r}")
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"--device {spec}: {error}") from None
+    if not callable(factory):
+        raise ValueError(f"--device {spec}: {name} is a {type(factory).__name__}, not a callable")
+    device = factory()
+    if not isinstance(device, MasterDevice):
+        raise ValueError(f"--device {spec} gave a {type(device).__name__}, not a MasterDevice "
+                         "(read, write, enable, brake, elbow_accel, arm, dt, wrist_sensor, "
+                         "side)")  # fmt: skip
+    return device
+
+
+def run(args: argparse.Namespace) -> int:
+    """Runs the master's end for ``args.duration``; 0 if the slave's packets came."""
+    from telesar.bilateral.master_end import MasterEnd, simulated_master
+
+    local = (args.bind, args.port)
+    if args.sim:
+        end = simulated_master(args.architecture, args.slave, args.scenario, local=local)
+    else:
+        end = MasterEnd(_device(args.device), args.architecture, args.slave, local)
+    with end:
+        end.device.enable()
+        end.run(args.duration)
+        c = end.link.end
+        rejected = ", ".join(f"{k} {v}" for k, v in sorted(c.rejected.items())) or "none"
+        print(f"master ({args.architecture}): {end.ticks} ticks, {end.stale_ticks} without a "
+              f"fresh slave packet; slave packets accepted {c.accepted}, rejected {rejected}, "
+              f"resynchronised {c.resyncs}; sent {end.link.seq}")  # fmt: skip
+        counts = c
+    return 0 if counts.accepted else 1
