@@ -115,3 +115,39 @@ def test_a_device_that_is_not_a_master_device_is_refused(capsys):
     assert "not a MasterDevice" in capsys.readouterr().err
     assert main([*argv, "telesar.no_such_module:x"]) == 2
     assert "No module named" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def wall_through_the_host():
+    from telesar.bilateral.host_run import run_host
+
+    return run_host("wall", "impedance_bilateral", "realistic", stiffness=10e3)
+
+
+def test_the_wall_is_felt_through_the_cpp_host(wall_through_the_host):
+    """The issue's wall targets on the hardware path: the C++ host on simulated CiA 402 drives,
+    the master's end over loopback UDP, every packet of both directions taken."""
+    from telesar.bilateral.metrics import metrics
+
+    log, counts = wall_through_the_host
+    n = len(log.t)
+    assert counts == {"accepted": n, "resyncs": 0, "rejected": {}, "sent": n, "unsent": 0,
+                      "send_failed": 0}  # fmt: skip
+    m = metrics(log, "wall", "impedance_bilateral", "realistic")
+    assert m["force_error_steady_rel"] <= 0.05
+    assert m["contact_losses"] == 0 and m["stable"]
+    assert m["perceived_stiffness_n_per_m"] == pytest.approx(10e3, rel=0.05)
+    assert m["peak_contact_force_n"] == pytest.approx(10.0, abs=0.5)
+
+
+def test_the_elbow_sets_the_slaves_yaw_through_the_cpp_host():
+    """The operator's elbow accelerometer in the master's packets, the host's estimate and
+    mapping: the slave's swivel follows the operator's first 30 degree swing."""
+    from telesar.bilateral.host_run import run_host
+
+    log, counts = run_host("elbow", "impedance_bilateral", "realistic", duration=4.0)
+    assert counts["accepted"] == len(log.t) and counts["rejected"] == {}
+    late = log.t >= 3.5  # the swing (1.5-2.5 s) done, the dwell
+    assert np.degrees(log.operator_swivel[late]).mean() == pytest.approx(-30.0, abs=1e-9)
+    error = np.degrees(log.slave_swivel[late] - log.operator_swivel[late])
+    assert np.abs(error).max() < 3.0

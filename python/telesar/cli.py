@@ -295,11 +295,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
                      help="physics profile(s) to run")  # fmt: skip
-    architectures = ["unilateral", "force_reflecting", "impedance_bilateral", "all"]
+    from telesar.bilateral.control import ARCHITECTURES
+    from telesar.bilateral.scenarios import SCENARIOS
+
     sub.add_argument("--architecture", default="all", help="one architecture or all",
-                     choices=architectures)  # fmt: skip
+                     choices=[*ARCHITECTURES, "all"])  # fmt: skip
     sub.add_argument("--scenario", default="all", help="one scenario or all",
-                     choices=["free", "wall", "soft", "chirp", "all"])  # fmt: skip
+                     choices=[*SCENARIOS, "all"])  # fmt: skip
     sub.add_argument("--jobs", type=positive_int, default=1, help="runs in parallel (processes)")
     sub.set_defaults(func=bilateral)
     from telesar.bench.cli import add_parser as add_bench

@@ -185,11 +185,18 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         swivel["operator"][k], swivel["estimated"][k] = master.operator.swivel(k), psi
         swivel["slave"][k] = geometry.swivel(slave.data.qpos)
         slave.step(tau_s)
-    t = np.arange(n) * dt
+    return bilateral_log(log, swivel, dt, grasp.hand_mass, plan.phases, k_env, b_env)
+
+
+def bilateral_log(log: dict, swivel: dict, dt: float, hand_mass: float, phases: dict,
+                  k_env: float | None, b_env: float | None) -> BilateralLog:  # fmt: skip
+    """The run's :class:`BilateralLog` from its rows (``log``: xm, xs, fh (the grasp's force),
+    fe, xi, (n, 3); ``swivel``: operator, estimated, slave, (n,) [rad]) every ``dt`` [s]."""
+    t = np.arange(len(log["xm"])) * dt
     # The hand's own inertia is the operator's: the force on the handle is the grasp's less it.
     accel = np.zeros_like(log["xm"])
     accel[1:-1] = (log["xm"][2:] - 2 * log["xm"][1:-1] + log["xm"][:-2]) / dt**2
-    fh = log["fh"] - grasp.hand_mass * accel
+    fh = log["fh"] - hand_mass * accel
     psi = (swivel[k] for k in ("operator", "estimated", "slave"))
-    return BilateralLog(t, log["xm"], log["xs"], fh, log["fe"], log["xi"], plan.phases, k_env,
-                        b_env, *psi)  # fmt: skip
+    return BilateralLog(t, log["xm"], log["xs"], fh, log["fe"], log["xi"], phases, k_env, b_env,
+                        *psi)  # fmt: skip

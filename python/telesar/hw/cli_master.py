@@ -26,7 +26,8 @@ def add_parser(sub) -> None:
                    help="the slave's link address (its --bind and --port)")  # fmt: skip
     p.add_argument("--bind", default="127.0.0.1", help="address to receive the slave's packets on")
     p.add_argument("--port", type=arg.port, default=47001, help="UDP port of this end")
-    p.add_argument("--architecture", choices=ARCHITECTURES, default="impedance_bilateral")
+    p.add_argument("--architecture", choices=ARCHITECTURES, default="impedance_bilateral",
+                   help="the bilateral architecture (the slave's --bilateral's)")  # fmt: skip
     p.add_argument("--duration", type=arg.positive_float, default=10.0, metavar="S",
                    help="[s] of control")  # fmt: skip
     device = p.add_mutually_exclusive_group(required=True)
