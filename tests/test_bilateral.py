@@ -133,3 +133,15 @@ def test_the_force_reflecting_master_renders_the_slaves_wrench():
     tau = side.torque(q, np.zeros(6), np.zeros(6), other)
     expected = model.gravity_torques(q) + model.jacobian(q).T @ F_e
     np.testing.assert_allclose(tau, np.clip(expected, -model.torque_limits, model.torque_limits))
+
+
+@pytest.mark.slow
+def test_every_run_rests_and_only_the_unilateral_system_is_active(realistic):
+    """Stability by its own criterion (telesar.bilateral.stability: no divergence, no growing
+    or sustained oscillation where the operator holds still) in every run; passivity reported:
+    the unilateral slave puts energy into the soft object that the operator never did (the
+    operator feels nothing), the virtual tool generates none beyond numerical noise."""
+    assert all(r["stable"] for r in realistic.values())
+    soft = {a: realistic["soft", a]["energy_generated_j"] for a in ARCHITECTURES}
+    assert soft["unilateral"] > 1e-3  # [J]
+    assert soft["impedance_bilateral"] < 1e-4 and soft["force_reflecting"] < 1e-4

@@ -27,7 +27,11 @@ from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController
 
 ARCHITECTURES = ("unilateral", "force_reflecting", "impedance_bilateral")
 GAINS = {k: float(np.asarray(v).flat[0]) for k, v in DEFAULT_GAINS.items()}  # the paper's
-FRICTION_SPEED = 0.02  # [rad/s] the speed over which the friction compensation reaches full
+# [rad/s] the speed over which the friction compensation reaches full: its slope F_c / speed
+# must stay below what the plant's friction and the grasp's damping absorb (at 0.02 rad/s the
+# realistic handle held a sustained 1.8 Hz, 0.4 mm limit cycle in free space; at 0.05 none,
+# 0.004 mm, for 1 % more of the operator's effort)
+FRICTION_SPEED = 0.05
 
 
 @dataclass(frozen=True)

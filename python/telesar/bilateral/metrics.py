@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from telesar.bilateral.control import GAINS
+from telesar.bilateral.stability import stable
+from telesar.teleop.operator import DWELL
 from telesar.teleop.session import ENGAGE_TIME
 
 CONTACT_FORCE = 0.5  # [N] above this the tool is in contact
@@ -22,7 +24,7 @@ SETTLED = 1.0  # [s] into the hold before the steady force error is averaged
 BANDS = 16  # log-spaced frequency bands of the transparency estimate
 BAND = (0.1, 5.0)  # [Hz] the transparency's band (the issue's)
 TAPER = 0.1  # fraction of the sweep's window cosine-tapered at each end (a Tukey window)
-DIVERGED = 0.05  # [m] a master-slave separation beyond this is not a stable run
+STILL_WINDOW = (1.0, 0.5)  # [s] the oscillation windows of a 2.5 s hold, of a 1-1.5 s stillness
 
 
 def _window(log, phase: str, skip: float = 0.0) -> np.ndarray:
@@ -85,8 +87,23 @@ def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
         "operator_effort_free_rms_n": None, "transparency_db_max_dev": None,
         "transparency_db_max_dev_env_1hz": None,
         "swivel_error_rms_deg": float(np.degrees(np.sqrt(np.mean(swivel_error**2)))),
-        "stable": bool(np.all(np.isfinite(d)) and d.max() < DIVERGED),
+        "stable": None, "energy_generated_j": None,
     }  # fmt: skip
+    # Stability and passivity (telesar.bilateral.stability), judged where the operator holds
+    # still: the hold, the pressed second before the sweep, the last dwell.
+    # In contact the separation is judged along the surface's normal (x), in free space in full.
+    axes = (0,) if scenario in ("wall", "soft", "chirp") else (0, 1, 2)
+    if scenario in ("wall", "soft"):
+        segment, window = log.phases["hold"], STILL_WINDOW[0]
+    elif scenario == "chirp":
+        segment, window = (log.phases["press"][1], log.phases["sweep"][0]), STILL_WINDOW[1]
+    else:
+        segment, window = (log.t[-1] - DWELL, log.t[-1]), STILL_WINDOW[1]
+    # Passivity is reported (energy_generated_j), not part of "stable": the unilateral system
+    # puts energy into what it presses (the operator feels nothing) and still rests.
+    verdict = stable(log.t, log.xm, log.xs, log.fh, log.fe, segment, window=window,
+                     energy_rel=None, axes=axes)  # fmt: skip
+    row["stable"], row["energy_generated_j"] = verdict.stable, verdict.energy_generated_j
     fe, fh = log.fe[:, 0], log.fh[:, 0]
     if scenario == "free":
         row["operator_effort_free_rms_n"] = float(np.sqrt(np.mean(np.sum(log.fh**2, axis=1))))

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SEPARATION = 0.05  # [m] a master-slave separation beyond this diverged (metrics.DIVERGED)
+SEPARATION = 0.05  # [m] a master-slave separation beyond this diverged
 WINDOW = 1.0  # [s] envelope window: >= 2 cycles from 2 Hz (Md = 1.5 kg on 0.5 kN/m: 2.9 Hz)
 GROWTH = 1.5  # envelope ratio over the segment read as growth: 5x the estimate's error (< 10 %)
+TREND = 2  # degree of the polynomial removed per window: a settling's curvature is not a cycle
 STILL = 0.1  # fraction of the threshold below which an envelope is still (its ratio is noise)
 POSITION_AMPLITUDE = 0.25e-3  # [m] 1 count of the master's encoder at the handle (models README)
 FORCE_AMPLITUDE = 0.5  # [N] 5 % of the 10 N press: the issue's steady force error bound
@@ -79,9 +80,10 @@ def oscillation(t: np.ndarray, x: np.ndarray, window: float, threshold: float,
     """Growing or sustained oscillation of ``x`` (n,) or (n, d) over the times ``t`` (n,) [s].
 
     Windows of ``window`` [s], half-overlapping, end at t[-1] (at least 3 fit). In each, a
-    straight line is fitted and removed: an offset or a slow drift (the operator pressing, a
-    steady separation) leaves nothing, an oscillation of >= 2 cycles per window keeps >= 90 % of
-    its amplitude (one: >= 60 %); sqrt(2) x the residual's rms norm is a sinusoid's amplitude.
+    polynomial of degree TREND is fitted and removed: an offset, a slow drift or a settling's
+    curvature (the operator pressing, a steady separation, the slave coming to rest after an
+    elbow swing) leaves nothing, an oscillation of >= 2 cycles per window keeps most of its
+    amplitude (tests/test_stability.py); sqrt(2) x the residual's rms norm is a sinusoid's.
     A line fitted to the log of that envelope over the windows' centres is the exponential a
     linear instability grows or a damped mode decays with (amplitudes below STILL x
     ``threshold`` raised to it: a still signal's ratio is noise): ``growth_ratio`` is the fit's
@@ -102,7 +104,7 @@ def oscillation(t: np.ndarray, x: np.ndarray, window: float, threshold: float,
         k = (t >= end - window - 1e-9 * window) & (t <= end)
         if k.sum() < 4:
             raise ValueError(f"fewer than 4 samples in a window of {window} s")
-        A = np.stack([np.ones(k.sum()), t[k] - centre[i]], axis=1)
+        A = np.stack([(t[k] - centre[i]) ** p for p in range(TREND + 1)], axis=1)
         residual = x[k] - A @ np.linalg.lstsq(A, x[k], rcond=None)[0]
         amplitude[i] = np.sqrt(2.0 * np.mean(np.sum(residual**2, axis=1)))
     # The envelope's exponential fit.
@@ -128,7 +130,8 @@ class Stability:
 def stable(t: np.ndarray, xm: np.ndarray, xs: np.ndarray, fh: np.ndarray, fe: np.ndarray,
            segment: tuple[float, float], window: float = WINDOW,
            energy_rel: float | None = ENERGY_REL, position_amplitude: float = POSITION_AMPLITUDE,
-           force_amplitude: float = FORCE_AMPLITUDE) -> Stability:  # fmt: skip
+           force_amplitude: float = FORCE_AMPLITUDE,
+           axes: tuple[int, ...] = (0, 1, 2)) -> Stability:  # fmt: skip
     """A run is stable if finite, its separation |xm - xs| stays below SEPARATION, neither the
     separation nor the contact force oscillates (growing, or above ``position_amplitude`` [m] /
     ``force_amplitude`` [N] in its last window) over ``segment`` (start, end) [s] (a phase where the
@@ -136,7 +139,9 @@ def stable(t: np.ndarray, xm: np.ndarray, xs: np.ndarray, fh: np.ndarray, fe: np
     the energy generated is below max(``energy_rel`` x the operator's input, ENERGY_FLOOR) (a
     passivity test; None: not applied, the energy still reported). ``t`` (n,) [s]; ``xm``, ``xs``
     (n, 3) [m] the handle's and the tool's positions; ``fh``, ``fe`` (n, 3) [N] as in
-    :func:`port_energy`. Velocities are np.gradient of the positions."""
+    :func:`port_energy`. Velocities are np.gradient of the positions. ``axes``: the world axes
+    whose separation is judged for oscillation (a contact's normal alone: the tool may slide
+    along a frictionless surface, a drift, not the force loop's cycle)."""
     t, xm, xs, fh, fe = _checked(t, xm, xs, fh, fe, finite=False)
     if not all(np.all(np.isfinite(a)) for a in (xm, xs, fh, fe)):
         return Stability(False, ("non-finite",), None, None, None, None, None, None)
@@ -154,7 +159,7 @@ def stable(t: np.ndarray, xm: np.ndarray, xs: np.ndarray, fh: np.ndarray, fe: np
     if d.max() >= SEPARATION:
         reasons.append(f"diverged: separation {d.max():.3g} m")
     k = (t >= segment[0]) & (t <= segment[1])
-    sep = oscillation(t[k], (xm - xs)[k], window, position_amplitude)
+    sep = oscillation(t[k], (xm - xs)[k][:, list(axes)], window, position_amplitude)
     force = oscillation(t[k], fe[k], window, force_amplitude)
     for name, o in (("separation", sep), ("contact force", force)):
         if o.growing:

@@ -67,6 +67,9 @@ COLUMNS = {
         ("losses", "contact_losses", 1.0, 0),
         ("effort rms [N]", "operator_effort_free_rms_n", 1.0, 2),
         ("Z_t dev [dB]", "transparency_db_max_dev", 1.0, 2),
+        ("swivel rms [deg]", "swivel_error_rms_deg", 1.0, 2),
+        ("energy gen. [mJ]", "energy_generated_j", 1e3, 3),
+        ("stable", "stable", 1.0, 0),
     ),
 }
 # What the columns mean, printed under each table.
@@ -86,13 +89,18 @@ NOTES = {
     "held in contact. K felt: slope of the operator's force over the master's position while "
     "pressing (K env: the environment's). Losses: contact ending after the first touch before "
     "the release. Effort: rms |F_h| in free motion. Z_t dev: the largest |20 log10(|Z_t| / "
-    "|Z_ideal|)| over 0.1-5 Hz, Z_ideal = Z_e + Md s^2 + Bd s.",
+    "|Z_ideal|)| over 0.1-5 Hz, Z_ideal = Z_e + Md s^2 + Bd s. Swivel: rms of the slave's "
+    "elbow swivel minus the operator's after the engagement (the elbow scenario swings it 30 "
+    "deg). Energy generated: the most the two-port gave out beyond what it took in (> 0: not "
+    "passive). Stable: no divergence, no growing or sustained oscillation while held still.",
 }
 
 
 def cell(metrics: dict, key: str, scale: float, digits: int) -> str:
     """One metric as shown in a table; '-' for a metric without a value (None)."""
     x = metrics[key]
+    if isinstance(x, bool):
+        return "yes" if x else "no"
     return "-" if x is None else f"{x * scale:.{digits}f}"
 
 
