@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import socket
+import time
 
 import numpy as np
 import pytest
@@ -84,14 +85,15 @@ def test_the_master_process_runs_a_device_against_a_slave(capsys):
         slave.connect(("127.0.0.1", port))
 
         def answer() -> None:
-            seen = 0
+            seen, start = 0, time.monotonic()
             while not done.is_set():
                 with contextlib.suppress(TimeoutError):
                     slave.wait(0.05)
                 latest = slave.poll()
                 if slave.end.accepted > seen:
                     seen = slave.end.accepted
-                    slave.send(0.0, Packet(latest.X, np.zeros(6), np.zeros(6)))
+                    now = time.monotonic() - start  # stamped: the master bounds the speed
+                    slave.send(now, Packet(latest.X, np.zeros(6), np.zeros(6)))
 
         thread = threading.Thread(target=answer, daemon=True)
         thread.start()

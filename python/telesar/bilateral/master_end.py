@@ -25,7 +25,7 @@ from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME
 
 STALE_AFTER = 0.1  # [s] without a slave packet: the master renders nothing
-# What the slave's host accepts of the master's handle (the master stream's MasterLimits
+# What either end accepts of the other's tool position (the master stream's MasterLimits
 # defaults; no workspace sphere: the link's poses are in the slave's world, not about the master).
 LINK_LIMITS = {"max_jump": 0.5, "max_speed": 3.0}  # [m], [m/s]
 REPLY_TIMEOUT = 1.0  # [s] lockstep: the host's reply not queued by then is taken as lost
@@ -53,7 +53,8 @@ class MasterEnd:
         reading = device.read()
         self.X_start = device.arm.tool_pose(reading.q)
         self.alone = Packet(self.X_start, np.zeros(6), np.zeros(6))
-        self.link = UdpLink(MASTER_TO_SLAVE, self.alone, local, slave, connect=True)
+        self.link = UdpLink(MASTER_TO_SLAVE, self.alone, local, slave, connect=True,
+                            limits=LINK_LIMITS)  # fmt: skip
         self.ticks = 0
         self.stale_ticks = 0  # ticks rendered without a fresh slave packet
 
