@@ -1,10 +1,12 @@
-// The bilateral link's packets (telesar/bilateral_link.hpp) for Python.
+// The bilateral link's packets (telesar/bilateral_link.hpp) and the network channel between its
+// ends (telesar/link_channel.hpp) for Python.
 #include <pybind11/pybind11.h>
 
 #include <string>
 
 #include "convert.hpp"
 #include "telesar/bilateral_link.hpp"
+#include "telesar/link_channel.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
@@ -84,5 +86,43 @@ void bind_link_packets(py::module_& m) {
         const telesar::LinkSample& s = r.latest();
         return py::make_tuple(s.seq, s.timestamp, cv::to_numpy_2d(cv::homogeneous(s.X)), cv::to_numpy(s.V),
                               cv::to_numpy(s.F), cv::to_numpy(s.f_elbow));
+      });
+  py::class_<telesar::Channel>(m, "Channel",
+                               "One direction of a network between the link's ends: delay, jitter, loss,\n"
+                               "duplication, rate mismatch; seeded (telesar/link_channel.hpp).")
+      .def(py::init([](double delay, double jitter, double loss, double duplicate, double rate, std::uint64_t seed,
+                       int capacity) {
+             telesar::ChannelSettings s;
+             s.delay = delay, s.jitter = jitter, s.loss = loss, s.duplicate = duplicate, s.rate = rate;
+             s.seed = seed, s.capacity = capacity;
+             return telesar::Channel(s);
+           }),
+           py::arg("delay") = 0.0, py::arg("jitter") = 0.0, py::arg("loss") = 0.0, py::arg("duplicate") = 0.0,
+           py::arg("rate") = 1.0, py::arg("seed") = 0, py::arg("capacity") = 4096,
+           "delay [s] one way, jitter [s] (latency uniform within delay +- jitter, >= 0), loss and\n"
+           "duplicate probabilities in [0, 1), rate in (0, 1] of the offered datagrams sent.")
+      .def(
+          "send",
+          [](telesar::Channel& c, const py::bytes& datagram, double t) {
+            const std::string d = datagram;
+            c.send(reinterpret_cast<const std::uint8_t*>(d.data()), static_cast<int>(d.size()), t);
+          },
+          py::arg("datagram"), py::arg("t"), "Offers one datagram (<= 256 bytes) sent at t [s].")
+      .def(
+          "receive",
+          [](telesar::Channel& c, double t) -> py::object {
+            std::uint8_t out[telesar::Channel::kMaxDatagram];
+            int size = 0;
+            if (!c.receive(t, out, size)) return py::none();
+            return py::bytes(reinterpret_cast<const char*>(out), static_cast<std::size_t>(size));
+          },
+          py::arg("t"), "The next datagram arrived by t [s], or None.")
+      .def_property_readonly("in_flight", &telesar::Channel::in_flight)
+      .def_property_readonly("stats", [](const telesar::Channel& c) {
+        const telesar::ChannelStats& s = c.stats();
+        py::dict d;
+        d["offered"] = s.offered, d["sent"] = s.sent, d["lost"] = s.lost, d["duplicated"] = s.duplicated;
+        d["delivered"] = s.delivered, d["overflowed"] = s.overflowed;
+        return d;
       });
 }

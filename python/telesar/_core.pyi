@@ -18,6 +18,7 @@ import numpy.typing
 __all__: list[str] = [
     "ArmModel",
     "CanHost",
+    "Channel",
     "FAULTS",
     "ImpedanceController",
     "ImpedanceStep",
@@ -652,6 +653,38 @@ class SafetySupervisor:
         """
         check() calls since construction.
         """
+
+class Channel:
+    """
+    One direction of a network between the link's ends: delay, jitter, loss,
+    duplication, rate mismatch; seeded (telesar/link_channel.hpp).
+    """
+    def __init__(
+        self,
+        delay: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        jitter: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        loss: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        duplicate: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        rate: typing.SupportsFloat | typing.SupportsIndex = 1.0,
+        seed: typing.SupportsInt | typing.SupportsIndex = 0,
+        capacity: typing.SupportsInt | typing.SupportsIndex = 4096,
+    ) -> None:
+        """
+        delay [s] one way, jitter [s] (latency uniform within delay +- jitter, >= 0), loss and
+        duplicate probabilities in [0, 1), rate in (0, 1] of the offered datagrams sent.
+        """
+    def receive(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Any:
+        """
+        The next datagram arrived by t [s], or None.
+        """
+    def send(self, datagram: bytes, t: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Offers one datagram (<= 256 bytes) sent at t [s].
+        """
+    @property
+    def in_flight(self) -> int: ...
+    @property
+    def stats(self) -> dict: ...
 
 class CanHost:
     """

@@ -21,7 +21,15 @@ import mujoco
 import numpy as np
 
 from telesar.chain import find_chain
-from telesar.cli_args import Parser, existing_file, new_file, nonnegative_int, positive_int
+from telesar.cli_args import (
+    Parser,
+    existing_file,
+    new_file,
+    nonnegative_float,
+    nonnegative_int,
+    positive_int,
+    probability,
+)
 from telesar.cli_robot import add_robot_options, robot_from_args
 from telesar.mjcf import site_id
 from telesar.model import ArmModel
@@ -181,11 +189,14 @@ def bilateral(args: argparse.Namespace) -> int:
 
     profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
     pick = lambda value, every: every if value == "all" else (value,)  # noqa: E731
+    from telesar.bilateral.channel import Network
     from telesar.bilateral.control import ARCHITECTURES
     from telesar.bilateral.scenarios import SCENARIOS
 
+    network = Network(args.delay, args.jitter, args.loss)
     rows = run_experiment(args.out, profiles, pick(args.architecture, ARCHITECTURES),
-                          pick(args.scenario, SCENARIOS), progress, args.jobs)  # fmt: skip
+                          pick(args.scenario, SCENARIOS), progress, args.jobs,
+                          network)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]
     _print_table("bilateral", labels, [([r["profile"], r["scenario"], r["architecture"]], r)
                                        for r in rows])  # fmt: skip
@@ -303,6 +314,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--scenario", default="all", help="one scenario or all",
                      choices=[*SCENARIOS, "all"])  # fmt: skip
     sub.add_argument("--jobs", type=positive_int, default=1, help="runs in parallel (processes)")
+    sub.add_argument("--delay", type=nonnegative_float, default=0.0, metavar="S",
+                     help="[s] round-trip delay of the link (half each way)")  # fmt: skip
+    sub.add_argument("--jitter", type=nonnegative_float, default=0.0, metavar="R",
+                     help="each way's latency spread, a fraction of its delay")  # fmt: skip
+    sub.add_argument("--loss", type=probability, default=0.0, metavar="P",
+                     help="fraction of packets lost, each way")  # fmt: skip
     sub.set_defaults(func=bilateral)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw

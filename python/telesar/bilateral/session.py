@@ -6,6 +6,8 @@ the slave's, the operator's elbow accelerometer) with the simulated operator on 
 (telesar.bilateral.operator). Each control period k, at t = k dt, in this order (what a
 real-time host runs on each side):
 
+0. each side's link end takes what the network (telesar.bilateral.channel) delivered by t:
+   without delay, jitter or loss, the other side's packet of the last period;
 1. both arms read their sensors (``read()``);
 2. the slave's teleop tick (``telesar._core.TeleopTick``, as the unilateral session's) on the
    master's last packet: its pose as X_M and, when ``sensor_due(t)``, its elbow reading
@@ -15,8 +17,8 @@ real-time host runs on each side):
 3. each side's controller (telesar.bilateral.control) computes its torque from its own reading
    and the other side's last packet (a period old: what a link at the control rate carries),
    the slave's PD joint given the tick's yaw and yaw rate;
-4. each side sends this period's packet (the master's with the operator's elbow reading),
-   received by the other side next period;
+4. each side sends this period's packet (the master's with the operator's elbow reading) into
+   its direction's channel;
 5. the master device's ``write(tau)``: the operator's grasp (telesar.bilateral.grasp) pulls the
    handle toward the intended pose (telesar.bilateral.scenarios) and carries the hand's weight,
    the master plant steps, the operator's arm follows the handle at the intended swivel; the
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesar import _core
+from telesar.bilateral.channel import Network, deliver
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.device import SimulatedMaster
 from telesar.bilateral.environment import (
@@ -133,10 +136,12 @@ def scene(scenario: str, profile: str, stiffness: float | None, grasp: HandGrasp
 def run(scenario: str, architecture: str, profile: str = "ideal",
         stiffness: float | None = None, grasp: HandGrasp | None = None,
         coupling: Coupling | None = None, control_rate: float = 1000.0,
-        duration: float | None = None) -> BilateralLog:  # fmt: skip
+        duration: float | None = None, network: Network | None = None) -> BilateralLog:  # fmt: skip
     """One bilateral run; ``stiffness`` [N/m] of the environment (None: the scenario's
-    default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's)."""
+    default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's), ``network``
+    the link's two channels (None: no delay, jitter or loss: each packet read a period late)."""
     grasp = HandGrasp() if grasp is None else grasp
+    to_slave, to_master = (network or Network()).channels()
     coupling = Coupling() if coupling is None else coupling
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp, control_rate)
     dt = slave.dt
@@ -165,6 +170,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     swivel = {k: np.zeros(n) for k in ("operator", "estimated", "slave")}
     for k in range(n):
         t = k * dt
+        # What the network has delivered by now (without delay: the last period's packets).
+        deliver(to_slave, t, at_slave)
+        deliver(to_master, t, at_master)
         rm, rs = master.read(), slave.read()
         # The slave's teleop tick on the master's last packet: the yaw from the elbow.
         from_master = at_slave.latest
@@ -172,10 +180,10 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         _, _, _, yaw, yaw_rate, psi, _ = tick.tick(t, from_master.X, f_S, rs.q)
         tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest)
         tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate)
-        # This period's packets, read by the other side next period.
+        # This period's packets into the network.
         f_elbow = master.elbow_accel()
-        at_slave.receive(encode(MASTER_TO_SLAVE, k, t, _packet(master.arm, rm, sides[0], f_elbow)))
-        at_master.receive(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])))
+        to_slave.send(encode(MASTER_TO_SLAVE, k, t, _packet(master.arm, rm, sides[0], f_elbow)), t)
+        to_master.send(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])), t)
         # The master's period (the operator's hand on the handle), then the slave's.
         master.write(tau_m)
         log["xm"][k], log["xs"][k] = master.handle[:3, 3], slave.tool_position()

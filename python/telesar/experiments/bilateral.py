@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
@@ -103,10 +104,11 @@ def _plot_swivel(runs: list, path: Path) -> None:
     _save(fig, path)
 
 
-def _run(task: tuple[str, str, str]):
-    """One (profile, scenario, architecture) run, the wall at WALL_STIFFNESS."""
-    profile, scenario, arch = task
-    return run(scenario, arch, profile, stiffness=WALL_STIFFNESS if scenario == "wall" else None)
+def _run(task: tuple[str, str, str, Network | None]):
+    """One (profile, scenario, architecture, network) run, the wall at WALL_STIFFNESS."""
+    profile, scenario, arch, network = task
+    stiffness = WALL_STIFFNESS if scenario == "wall" else None
+    return run(scenario, arch, profile, stiffness=stiffness, network=network)
 
 
 def run_experiment(
@@ -116,15 +118,17 @@ def run_experiment(
     scenarios: tuple[str, ...] = SCENARIOS,
     progress: Callable[[int, int, str], None] | None = None,
     jobs: int = 1,
+    network: Network | None = None,
 ) -> list[dict]:
     """Every (profile, scenario, architecture): CSVs, figures, the metrics JSON; the rows.
     ``jobs`` runs at a time in processes of their own (the same numbers: each run is
-    deterministic and independent)."""
+    deterministic and independent); ``network``: the link's channels (None: no delay), its
+    round trip, jitter and loss in every row."""
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(p, s, a) for p in profiles for s in scenarios for a in architectures]
+    todo = [(p, s, a, network) for p in profiles for s in scenarios for a in architectures]
     if jobs > 1 and len(todo) > 1:
         if progress:
             progress(0, len(todo), f"bilateral: {len(todo)} runs on {jobs} processes")
@@ -134,12 +138,14 @@ def run_experiment(
         logs = []
         for i, task in enumerate(todo):
             if progress:
-                progress(i, len(todo), "bilateral " + " ".join(task))
+                progress(i, len(todo), "bilateral " + " ".join(task[:3]))
             logs.append(_run(task))
     runs = []
-    for (profile, scenario, arch), log in zip(todo, logs, strict=True):
+    net = network or Network()
+    link = {"rtt_s": net.rtt, "jitter_rel": net.jitter_rel, "loss": net.loss}
+    for (profile, scenario, arch, _), log in zip(todo, logs, strict=True):
         _write_csv(log, out / f"bilateral_{scenario}_{arch}_{profile}.csv")
-        runs.append((scenario, arch, profile, log, metrics(log, scenario, arch, profile)))
+        runs.append((scenario, arch, profile, log, metrics(log, scenario, arch, profile) | link))
     if progress:
         progress(len(todo), len(todo), "done")
     for scenario in scenarios:
