@@ -2,11 +2,14 @@
 // ends (telesar/link_channel.hpp) for Python.
 #include <pybind11/pybind11.h>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "convert.hpp"
 #include "telesar/bilateral_link.hpp"
 #include "telesar/link_channel.hpp"
+#include "telesar/passivity.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
@@ -125,4 +128,32 @@ void bind_link_packets(py::module_& m) {
         d["delivered"] = s.delivered, d["overflowed"] = s.overflowed;
         return d;
       });
+  py::class_<telesar::PassivityPort>(
+      m, "PassivityPort",
+      "One side's passivity observer and controller of the delayed link, one 3-D port\n"
+      "(telesar/passivity.hpp: Ryu and Hannaford; Artigas et al.'s time-delay power network).")
+      .def(py::init([](double dt, double alpha_max, double v_min) {
+             telesar::PassivitySettings s;
+             s.alpha_max = alpha_max, s.v_min = v_min;
+             return telesar::PassivityPort(dt, s);
+           }),
+           py::arg("dt"), py::arg("alpha_max") = std::numeric_limits<double>::infinity(), py::arg("v_min") = 1e-5,
+           "dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which\n"
+           "nothing is dissipated.")
+      .def(
+          "step",
+          [](telesar::PassivityPort& p, const py::handle& F_ch, const py::handle& V, double E_in_other) {
+            if (!std::isfinite(E_in_other)) throw py::value_error("E_in_other must be finite [J]");
+            return cv::to_numpy(p.step(cv::vector<telesar::Vector3d>(F_ch, 3, "F_ch", false),
+                                       cv::vector<telesar::Vector3d>(V, 3, "V", false), E_in_other));
+          },
+          py::arg("F_ch"), py::arg("V"), py::arg("E_in_other"),
+          "The force (3,) to apply for the link's F_ch (3,) at the arm's velocity V (3,) and the other\n"
+          "side's E_in [J] as received (non-finite input: NaN out).")
+      .def("observed", &telesar::PassivityPort::observed, py::arg("E_in_other"), "E_obs [J].")
+      .def_property_readonly("energy_in", &telesar::PassivityPort::energy_in)
+      .def_property_readonly("energy_out", &telesar::PassivityPort::energy_out)
+      .def_property_readonly("dissipated", &telesar::PassivityPort::dissipated)
+      .def_property_readonly("unbounded", &telesar::PassivityPort::unbounded)
+      .def_property_readonly("alpha", &telesar::PassivityPort::alpha);
 }

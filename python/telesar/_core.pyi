@@ -28,6 +28,7 @@ __all__: list[str] = [
     "MAX_DOF",
     "MasterReceiver",
     "PaperMapping",
+    "PassivityPort",
     "PushingHand",
     "Redundancy",
     "SafetyLimits",
@@ -259,6 +260,46 @@ class ArmModel:
     def torque_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
     def upper_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
+
+class PassivityPort:
+    """
+    One side's passivity observer and controller of the delayed link, one 3-D port
+    (telesar/passivity.hpp: Ryu and Hannaford; Artigas et al.'s time-delay power network).
+    """
+    def __init__(
+        self,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        alpha_max: typing.SupportsFloat | typing.SupportsIndex = ...,
+        v_min: typing.SupportsFloat | typing.SupportsIndex = 1e-05,
+    ) -> None:
+        """
+        dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which
+        nothing is dissipated.
+        """
+    def observed(self, E_in_other: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        E_obs [J].
+        """
+    def step(
+        self,
+        F_ch: typing.Any,
+        V: typing.Any,
+        E_in_other: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> typing.Any:
+        """
+        The force (3,) to apply for the link's F_ch (3,) at the arm's velocity V (3,) and the other
+        side's E_in [J] as received (non-finite input: NaN out).
+        """
+    @property
+    def alpha(self) -> float: ...
+    @property
+    def dissipated(self) -> float: ...
+    @property
+    def energy_in(self) -> float: ...
+    @property
+    def energy_out(self) -> float: ...
+    @property
+    def unbounded(self) -> float: ...
 
 class WristSensor:
     """
