@@ -29,6 +29,7 @@ from telesar.cli_args import (
     nonnegative_int,
     positive_int,
     probability,
+    scheduler_address,
 )
 from telesar.cli_robot import add_robot_options, robot_from_args
 from telesar.mjcf import site_id
@@ -143,6 +144,13 @@ def _print_table(kind: str, labels: list[str], rows: list[tuple[list[str], dict]
     print(textwrap.fill(NOTES[kind], width=100))
 
 
+def _executor(args: argparse.Namespace) -> int | str | None:
+    """Where a sweep's runs go: ``--scheduler``'s cluster, else ``--jobs`` processes (1: here)."""
+    from telesar.experiments.sweep import from_jobs
+
+    return args.scheduler or from_jobs(args.jobs)
+
+
 def fig5(args: argparse.Namespace) -> int:
     """Runs the Fig. 5 push experiment; writes figure, CSVs and metrics; prints a summary."""
     from telesar.control import OBSERVER_GAIN
@@ -151,7 +159,8 @@ def fig5(args: argparse.Namespace) -> int:
     profiles = ["ideal", "realistic"] if args.profile == "all" else [args.profile]
     gain = {"none": None, "observer": OBSERVER_GAIN}[args.compensation]
     with watching(args, "fig5"):
-        results = run_fig5(args.out, profiles, progress, gain, args.jobs, robot_from_args(args))
+        results = run_fig5(args.out, profiles, progress, gain, _executor(args),
+                           robot_from_args(args))  # fmt: skip
     rows = [([c.profile, c.axis, f"{c.Bd:g}"], c.metrics) for c in results]
     _print_table("fig5", ["profile", "axis", "Bd [N s/m]"], rows)
     rtf = sum(c.real_time_factor for c in results) / len(results)
@@ -195,7 +204,7 @@ def bilateral(args: argparse.Namespace) -> int:
 
     network = Network(args.delay, args.jitter, args.loss)
     rows = run_experiment(args.out, profiles, pick(args.architecture, ARCHITECTURES),
-                          pick(args.scenario, SCENARIOS), progress, args.jobs,
+                          pick(args.scenario, SCENARIOS), progress, _executor(args),
                           network)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]
     _print_table("bilateral", labels, [([r["profile"], r["scenario"], r["architecture"]], r)
@@ -208,7 +217,7 @@ def reproduce(args: argparse.Namespace) -> int:
     """Every experiment in both profiles, the figures and summary.md."""
     from telesar.experiments.reproduce import reproduce as run_all
 
-    path = run_all(args.out, progress)
+    path = run_all(args.out, progress, args.scheduler or 0)
     print(path.read_text())
     print(f"wrote {path}")
     return 0
@@ -257,6 +266,17 @@ def _experiment_options(sub: argparse.ArgumentParser) -> None:
     add_options(sub)
 
 
+def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
+    """--jobs N or --scheduler ADDRESS: where a sweep's ``what`` run (telesar.experiments.sweep)."""
+    where = sub.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=positive_int, default=1, metavar="N",
+                       help=f"{what} run in parallel: 1 in this process, N > 1 on a local Dask "
+                       "cluster of N processes")  # fmt: skip
+    where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
+                       help=f"run the {what} on the Dask cluster of this scheduler "
+                       "(tcp://host:8786; dask scheduler, dask worker)")  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``telesar`` command line: every subcommand, its options typed and validated
     (:mod:`telesar.cli_args`), their units and defaults in the help."""
@@ -288,9 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="none",
         help="none: the paper's controller; observer: plus the momentum observer",
     )
-    sub.add_argument(
-        "--jobs", type=positive_int, default=1, help="cases run in parallel (processes)"
-    )
+    _sweep_options(sub, "cases")
     add_robot_options(sub)
     sub.set_defaults(func=fig5)
     for name, func, help_text in (
@@ -313,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
                      choices=[*ARCHITECTURES, "all"])  # fmt: skip
     sub.add_argument("--scenario", default="all", help="one scenario or all",
                      choices=[*SCENARIOS, "all"])  # fmt: skip
-    sub.add_argument("--jobs", type=positive_int, default=1, help="runs in parallel (processes)")
+    _sweep_options(sub, "runs")
     sub.add_argument("--delay", type=nonnegative_float, default=0.0, metavar="S",
                      help="[s] round-trip delay of the link (half each way)")  # fmt: skip
     sub.add_argument("--jitter", type=nonnegative_float, default=0.0, metavar="R",
@@ -335,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "every experiment of the paper and summary.md"
     sub = commands.add_parser("reproduce", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    sub.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
+                     help="run the sweeps on the Dask cluster of this scheduler (tcp://host:8786) "
+                     "[default: a local cluster of one worker per core]")  # fmt: skip
     sub.set_defaults(func=reproduce)
     return parser
 

@@ -106,6 +106,16 @@ def address(text: str) -> tuple[str, int]:
     return host, int_range(1, 65535)(number)
 
 
+def scheduler_address(text: str) -> str:
+    """A Dask scheduler's address, [scheme://]host:port (telesar.experiments.sweep)."""
+    from telesar.experiments.sweep import check_address
+
+    try:
+        return check_address(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def can_interface(text: str) -> str:
     """The name of a python-can interface ("socketcan", "pcan", "virtual", ...)."""
     from can.interfaces import VALID_INTERFACES

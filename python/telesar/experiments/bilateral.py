@@ -17,7 +17,6 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +26,7 @@ from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
 from telesar.bilateral.session import run
+from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 
 WALL_STIFFNESS = 10e3  # [N/m] the issue's wall for the force-error target
 COLUMNS = [f"{q}_{a}" for q in ("xm", "xs", "fh", "fe") for a in "xyz"]
@@ -111,43 +111,33 @@ def _run(task: tuple[str, str, str, Network | None]):
     return run(scenario, arch, profile, stiffness=stiffness, network=network)
 
 
+def _label(task: tuple) -> str:
+    return "bilateral " + " ".join(task[:3])
+
+
 def run_experiment(
     out: Path | str,
     profiles: list[str],
     architectures: tuple[str, ...] = ARCHITECTURES,
     scenarios: tuple[str, ...] = SCENARIOS,
     progress: Callable[[int, int, str], None] | None = None,
-    jobs: int = 1,
+    executor: ExecutorSpec = None,
     network: Network | None = None,
 ) -> list[dict]:
     """Every (profile, scenario, architecture): CSVs, figures, the metrics JSON; the rows.
-    ``jobs`` runs at a time in processes of their own (the same numbers: each run is
-    deterministic and independent); ``network``: the link's channels (None: no delay), its
-    round trip, jitter and loss in every row."""
-    if not isinstance(jobs, int) or jobs < 1:
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    The runs on ``executor`` (None: in this process; :mod:`telesar.experiments.sweep`; the
+    same numbers anywhere: each run is deterministic and independent); ``network``: the link's
+    channels (None: no delay), its round trip, jitter and loss in every row."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     todo = [(p, s, a, network) for p in profiles for s in scenarios for a in architectures]
-    if jobs > 1 and len(todo) > 1:
-        if progress:
-            progress(0, len(todo), f"bilateral: {len(todo)} runs on {jobs} processes")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-            logs = list(pool.map(_run, todo))
-    else:
-        logs = []
-        for i, task in enumerate(todo):
-            if progress:
-                progress(i, len(todo), "bilateral " + " ".join(task[:3]))
-            logs.append(_run(task))
+    logs = values(run_cells(_run, todo, executor, progress, _label))
     runs = []
     net = network or Network()
     link = {"rtt_s": net.rtt, "jitter_rel": net.jitter_rel, "loss": net.loss}
     for (profile, scenario, arch, _), log in zip(todo, logs, strict=True):
         _write_csv(log, out / f"bilateral_{scenario}_{arch}_{profile}.csv")
         runs.append((scenario, arch, profile, log, metrics(log, scenario, arch, profile) | link))
-    if progress:
-        progress(len(todo), len(todo), "done")
     for scenario in scenarios:
         _plot(runs, scenario, out / f"bilateral_{scenario}.png")
     if "chirp" in scenarios:

@@ -23,6 +23,7 @@ import numpy as np
 
 from telesar import analysis
 from telesar.control import DEFAULT_GAINS, ImpedanceController
+from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 from telesar.hw.rig import hil_backend
 from telesar.models import robots
 from telesar.sim import ClosedLoop, PushingHand, rollout
@@ -257,38 +258,34 @@ def write_case_csv(case: Fig5Case, out: Path) -> Path:
     return path
 
 
+def run_cell(cell: dict) -> Fig5Case:
+    """:func:`run_case` of a cell's keyword arguments: one case of a sweep
+    (:func:`telesar.experiments.sweep.run_cells`)."""
+    return run_case(**cell)
+
+
 def run_fig5(
     out: Path | str,
     profiles: list[str],
     progress: Callable[[int, int, str], None] | None = None,
     observer_gain: float | None = None,
-    jobs: int = 1,
+    executor: ExecutorSpec = None,
     robot: robots.Robot | str = "telesar",
 ) -> list[Fig5Case]:
-    """Runs every case for ``profiles`` (``jobs`` processes at a time, see
-    :mod:`telesar.experiments.sweep`); writes fig5.png, the CSVs and fig5_metrics.json to out."""
-    from telesar.experiments.sweep import Fig5Task, run_tasks
+    """Runs every case for ``profiles`` on ``executor`` (None: in this process; see
+    :mod:`telesar.experiments.sweep`); writes fig5.png, the CSVs and fig5_metrics.json to out.
+    A failed case: the others' CSVs written, then :class:`~telesar.experiments.sweep.SweepError`."""
     from telesar.plots import plot_fig5
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = cases(profiles)
-    tasks = [Fig5Task(axis, Bd, profile, observer_gain=observer_gain, robot=robot)
-             for axis, Bd, profile in todo]  # fmt: skip
-    if jobs > 1:
-        if progress:
-            progress(0, len(todo), f"{len(todo)} cases on {jobs} processes")
-        results = run_tasks(tasks, jobs)
-    else:
-        results = []
-        for i, task in enumerate(tasks):
-            if progress:
-                progress(i, len(todo), f"{task.profile} {task.axis} Bd={task.Bd:g}")
-            results += run_tasks([task], 1)
-    for case in results:
-        write_case_csv(case, out)
-    if progress:
-        progress(len(todo), len(todo), "done")
+    cells = [dict(axis=axis, Bd=Bd, profile=profile, observer_gain=observer_gain, robot=robot)
+             for axis, Bd, profile in cases(profiles)]  # fmt: skip
+    done = run_cells(run_cell, cells, executor, progress, _label)
+    for result in done:
+        if result.ok:
+            write_case_csv(result.value, out)
+    results = values(done)
     plot_fig5(results, out / "fig5.png")
     metrics = {
         "cases": [c.metrics for c in results],
@@ -296,3 +293,7 @@ def run_fig5(
     }
     (out / "fig5_metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return results
+
+
+def _label(cell: dict) -> str:
+    return f"{cell['profile']} {cell['axis']} Bd={cell['Bd']:g}"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -12,6 +11,7 @@ from telesar.analysis import SETTLING_BAND
 from telesar.control import OBSERVER_GAIN
 from telesar.experiments.bilateral import run_experiment as run_bilateral
 from telesar.experiments.fig5 import KD, MD, RECORD, run_fig5
+from telesar.experiments.sweep import ExecutorSpec, open_executor
 from telesar.experiments.teleop import STEADY_WINDOW, VARIANTS, run_experiment
 from telesar.render import render_strip
 from telesar.teleop.operator import scripted
@@ -180,16 +180,25 @@ def summary(fig5, fig7, elbow, strips, bilateral: list[dict] | None = None) -> s
     return "\n".join(lines) + "\n"
 
 
-def reproduce(out: Path | str, progress: Callable[[int, int, str], None] | None = None) -> Path:
-    """Runs everything into ``out``; returns the path of summary.md."""
+def reproduce(
+    out: Path | str,
+    progress: Callable[[int, int, str], None] | None = None,
+    executor: ExecutorSpec = 0,
+) -> Path:
+    """Runs everything into ``out``; returns the path of summary.md. The Fig. 5 and bilateral
+    sweeps on ``executor`` (:mod:`telesar.experiments.sweep`; 0: a local cluster of one worker
+    per core, started once for both)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fig5 = run_fig5(out, PROFILES, progress)
-    fig5_observer = run_fig5(out / "fig5_observer", ["realistic"], progress, OBSERVER_GAIN)
+    with open_executor(executor) as pool:
+        fig5 = run_fig5(out, PROFILES, progress, executor=pool)
+        fig5_observer = run_fig5(out / "fig5_observer", ["realistic"], progress, OBSERVER_GAIN,
+                                 executor=pool)  # fmt: skip
+        # Bilateral in the realistic profile only (the issue's targets): `telesar bilateral`
+        # runs both.
+        bilateral = run_bilateral(out, ["realistic"], progress=progress, executor=pool)
     fig7 = run_experiment("fig7", out, PROFILES, progress)
     elbow = run_experiment("elbow", out, PROFILES, progress)
-    # Bilateral in the realistic profile only (the issue's targets): `telesar bilateral` runs both.
-    bilateral = run_bilateral(out, ["realistic"], progress=progress, jobs=os.cpu_count() or 1)
     strips = render_strips(out)
     path = out / "summary.md"
     path.write_text(summary(fig5 + fig5_observer, fig7, elbow, strips, bilateral))

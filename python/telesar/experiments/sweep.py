@@ -1,68 +1,246 @@
-"""Many simulated experiments in parallel: a process per core, one Fig. 5 case per task.
+"""Sweeps: many independent runs (cells), here, on a Dask cluster or on any Executor.
+
+    from telesar.experiments.sweep import run_cells, values
+    results = run_cells(fn, cells, executor=2, progress=progress)  # a local cluster of 2
+    rows = values(results)  # the values in the cells' order, or SweepError naming the failures
+
+``fn`` is a picklable top-level function of one cell (a dict or tuple of parameters); each cell
+builds what it needs (its own MuJoCo plant and controller), so the cells share nothing and
+their results do not depend on where or on how many workers they ran (tested, to the bit).
+``executor``: None runs the cells in this process, one after the other; an int n starts an
+embedded Dask cluster (:class:`distributed.LocalCluster`) of n worker processes of one thread
+each (0 or "all": one per core) and shuts it down afterwards; an address ("tcp://host:8786")
+connects to a running Dask scheduler; a :class:`distributed.Client` or any
+:class:`concurrent.futures.Executor` (process or thread pool) is used as it is and left open.
+Dask is the ``dask`` extra (``pip install telesar[dask]``).
 
     from telesar.experiments.sweep import sweep_fig5
     rows = sweep_fig5(Bd=[5, 10, 20, 30, 60], axes=["x", "z"], jobs=2)
-
-Each case builds its own MuJoCo plant and controller in its worker, so the cases share
-nothing and the results do not depend on ``jobs`` (tested). ``jobs=None`` uses every core.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import logging
 import os
-from concurrent.futures import ProcessPoolExecutor
+import re
+import sys
+import traceback
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, TypeAlias
 
-from telesar.experiments.fig5 import KD, MD, Fig5Case, run_case
-from telesar.models.robots import Robot
+if TYPE_CHECKING:
+    import distributed
+
+# Where cells run: see the module's docstring.
+ExecutorSpec: TypeAlias = "int | str | Executor | distributed.Client | None"
+Progress = Callable[[int, int, str], None]  # (cells done, cells in all, message)
+CONNECT_TIMEOUT = 10.0  # [s] to reach a Dask scheduler
+# A scheduler's address: [scheme://]host:port, the host a name, an IPv4 or a bracketed IPv6.
+ADDRESS = re.compile(r"^([a-z]+://)?(\[[0-9a-fA-F:]+\]|[^\s/:\[\]]+):\d{1,5}$")
+INSTALL = "Dask runs the sweeps on a cluster: pip install telesar[dask]"
 
 
 @dataclass(frozen=True)
-class Fig5Task:
-    """One case of a sweep (the arguments of :func:`telesar.experiments.fig5.run_case`)."""
+class CellError:
+    """The exception a cell raised, as text (it may come from another machine)."""
 
-    axis: str
-    Bd: float  # [N s/m]
-    profile: str = "ideal"
-    Md: float = MD  # [kg]
-    Kd: float = KD  # [N/m]
-    observer_gain: float | None = None  # [1/s]
-    robot: Robot | str = "telesar"  # telesar.models.robots (a Robot or a name)
+    type: str  # the exception's class, e.g. "ValueError"
+    message: str
+    traceback: str  # formatted where the cell ran
 
 
-def _run(task: Fig5Task) -> Fig5Case:
-    return run_case(
-        task.axis,
-        task.Bd,
-        task.profile,
-        task.Md,
-        task.Kd,
-        observer_gain=task.observer_gain,
-        robot=task.robot,
-    )
+@dataclass(frozen=True)
+class CellResult:
+    """One cell's outcome: its parameters and its value, or the error it raised."""
+
+    cell: Any
+    value: Any = None
+    error: CellError | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
 
 
-def run_tasks(tasks: list[Fig5Task], jobs: int | None = None) -> list[Fig5Case]:
-    """Runs every task, ``jobs`` at a time (None: one per core; 1: in this process), in order."""
+class SweepError(RuntimeError):
+    """Cells failed; ``results`` holds every cell's outcome, the others' values kept."""
+
+    def __init__(self, results: list[CellResult]) -> None:
+        self.results = results
+        failed = [r for r in results if not r.ok]
+        lines = [f"{r.cell!r}: {r.error.type}: {r.error.message}" for r in failed]
+        super().__init__(f"{len(failed)} of {len(results)} cells failed:\n" + "\n".join(lines))
+
+
+def values(results: list[CellResult]) -> list:
+    """The cells' values in order; :class:`SweepError` if any cell failed."""
+    if not all(r.ok for r in results):
+        raise SweepError(results)
+    return [r.value for r in results]
+
+
+@dataclass(frozen=True)
+class _Guarded:
+    """``fn`` of a cell, its exception caught where it ran (picklable as ``fn`` is)."""
+
+    fn: Callable[[Any], Any]
+
+    def __call__(self, cell: Any) -> CellResult:
+        try:
+            return CellResult(cell, self.fn(cell))
+        except Exception as error:
+            return CellResult(cell, error=_error(error, traceback.format_exc()))
+
+
+def _error(error: BaseException, text: str) -> CellError:
+    return CellError(type(error).__name__, str(error), text)
+
+
+def _distributed():
+    """The dask.distributed module, or an ImportError saying how to install it."""
+    try:
+        import distributed
+    except ImportError as error:
+        raise ImportError(INSTALL) from error
+    return distributed
+
+
+def _workers(executor: int | str) -> int:
+    """The worker count an int or "all" asks for (0 and "all": one per core)."""
+    if executor == "all" or executor == 0:
+        return os.cpu_count() or 1
+    if executor < 0:
+        raise ValueError(f"executor must be a worker count >= 0, got {executor}")
+    return executor
+
+
+def check_address(text: str) -> str:
+    """A Dask scheduler's address, [scheme://]host:port (what ``dask scheduler`` prints)."""
+    if not ADDRESS.match(text):
+        raise ValueError(f"expected a scheduler address such as tcp://host:8786, got {text!r}")
+    return text
+
+
+def _is_client(executor: Any) -> bool:
+    """A distributed.Client (without importing Dask where no one did)."""
+    module = sys.modules.get("distributed")
+    return module is not None and isinstance(executor, module.Client)
+
+
+def from_jobs(jobs: int | None) -> int | None:
+    """The executor of ``jobs`` processes: None (this process) for 1, a local cluster of
+    ``jobs`` workers above, of one per core for None."""
     if jobs is None:
-        jobs = os.cpu_count() or 1
-    if jobs < 1:
-        raise ValueError("jobs must be >= 1")
-    if jobs == 1 or len(tasks) <= 1:
-        return [_run(t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
-        return list(pool.map(_run, tasks))
+        return 0
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1 or None, got {jobs!r}")
+    return None if jobs == 1 else jobs
+
+
+@contextlib.contextmanager
+def open_executor(executor: ExecutorSpec) -> Iterator[ExecutorSpec]:
+    """What ``executor`` asks for, ready for :func:`run_cells` (None, a Client, an Executor),
+    for several sweeps in a row; closes on exit only what it opened (a cluster, a client)."""
+    # Checked before anything starts: a bad value is refused whether Dask is installed or not.
+    if executor is None or isinstance(executor, Executor) or _is_client(executor):
+        yield executor
+        return
+    if isinstance(executor, bool) or not isinstance(executor, (int, str)):
+        raise TypeError(
+            "executor must be None, a worker count, 'all', a scheduler address, a "
+            f"distributed.Client or a concurrent.futures.Executor, got {type(executor).__name__}"
+        )
+    address = None if executor == "all" or isinstance(executor, int) else check_address(executor)
+    n = None if address else _workers(executor)
+    distributed = _distributed()
+    if address:
+        try:
+            client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except OSError as error:
+            raise OSError(f"no Dask scheduler reached at {address}: {error}") from error
+        with client:
+            yield client
+        return
+    # Quiet: no dashboard, distributed's log at ERROR (no INFO lines of workers coming and going).
+    cluster = distributed.LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    with cluster, distributed.Client(cluster, set_as_default=False) as client:
+        yield client
+
+
+def _where(executor: ExecutorSpec) -> str:
+    """Where the cells run, for the progress message."""
+    if executor is None:
+        return "in this process"
+    if _is_client(executor):
+        workers = len(executor.scheduler_info()["workers"])
+        return f"on {workers} Dask workers ({executor.scheduler.address})"
+    return f"on a {type(executor).__name__}"
+
+
+def run_cells(
+    fn: Callable[[Any], Any],
+    cells: Iterable[Any],
+    executor: ExecutorSpec = None,
+    progress: Progress | None = None,
+    label: Callable[[Any], str] = repr,
+) -> list[CellResult]:
+    """``fn(cell)`` for every cell, on ``executor`` (the module's docstring): the results in the
+    cells' order, each with its value or its error (one failure loses no other cell).
+    ``progress(done, total, message)``: at the start, then as each cell finishes (``label`` of
+    the cell that did)."""
+    cells = list(cells)
+    total = len(cells)
+    guarded = _Guarded(fn)
+    with open_executor(executor) as pool:
+        if progress:
+            progress(0, total, f"{total} cells {_where(pool)}")
+        if pool is None:
+            results = []
+            for cell in cells:
+                results.append(guarded(cell))
+                if progress:
+                    progress(len(results), total, label(cell))
+            return results
+        # A Client's tasks through its concurrent.futures face, each cell a task of its own.
+        submit = pool.get_executor(pure=False).submit if _is_client(pool) else pool.submit
+        futures = {submit(guarded, cell): i for i, cell in enumerate(cells)}
+        results: list[CellResult | None] = [None] * total
+        for done, future in enumerate(as_completed(futures), start=1):
+            i = futures[future]
+            try:
+                results[i] = future.result()
+            except Exception as error:  # the worker itself was lost, or the cell not picklable
+                results[i] = CellResult(cells[i], error=_error(error, traceback.format_exc()))
+            if progress:
+                progress(done, total, label(cells[i]))
+        return results
 
 
 def sweep_fig5(
     Bd: list[float],
     axes: list[str] = ("x",),
     profiles: list[str] = ("ideal",),
-    Md: float = MD,
-    Kd: float = KD,
+    Md: float | None = None,
+    Kd: float | None = None,
     jobs: int | None = None,
 ) -> list[dict]:
-    """The Fig. 5 push for every (profile, Bd, axis): the metrics of each case, in that order."""
-    tasks = [Fig5Task(a, float(b), p, Md, Kd) for p, b, a in itertools.product(profiles, Bd, axes)]
-    return [case.metrics for case in run_tasks(tasks, jobs)]
+    """The Fig. 5 push for every (profile, Bd, axis): the metrics of each case, in that order.
+    ``Md`` [kg], ``Kd`` [N/m]: the paper's where None. ``jobs`` processes (:func:`from_jobs`;
+    None: one per core); elsewhere (a scheduler, an Executor): :func:`run_cells` of
+    :func:`telesar.experiments.fig5.run_cell`."""
+    from telesar.experiments.fig5 import run_cell
+
+    gains = {k: float(v) for k, v in (("Md", Md), ("Kd", Kd)) if v is not None}
+    cells = [dict(axis=a, Bd=float(b), profile=p, **gains)
+             for p, b, a in itertools.product(profiles, Bd, axes)]  # fmt: skip
+    return [case.metrics for case in values(run_cells(run_cell, cells, from_jobs(jobs)))]

@@ -107,8 +107,9 @@ def watching(args, title: str) -> Iterator[Watch | None]:
     if not getattr(args, "viewer", False):
         yield None
         return
-    if getattr(args, "jobs", 1) > 1:
-        raise ValueError("--viewer watches one run at a time: drop --jobs")
+    if getattr(args, "jobs", 1) > 1 or getattr(args, "scheduler", None):
+        raise ValueError("--viewer watches one run at a time in this process: drop --jobs "
+                         "and --scheduler")  # fmt: skip
     with Watch(title, args.viewer_pace) as watch:
         yield watch
     if watch.error is not None:
