@@ -57,17 +57,19 @@ void bind_link_packets(py::module_& m) {
   m.def(
       "encode_link_packet",
       [](int side, std::uint32_t seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F,
-         const py::handle& f_elbow) {
+         const py::handle& f_elbow, const py::handle& E_in) {
         std::uint8_t out[telesar::kLinkPacketSize];
         telesar::encode_link_packet(side_of(side), seq, timestamp, cv::pose(X, "X"),
                                     cv::vector<telesar::Vector6d>(V, 6, "V"), cv::vector<telesar::Vector6d>(F, 6, "F"),
-                                    cv::vector<telesar::Vector3d>(f_elbow, 3, "f_elbow"), out);
+                                    cv::vector<telesar::Vector3d>(f_elbow, 3, "f_elbow"),
+                                    cv::vector<Eigen::Vector2d>(E_in, 2, "E_in"), out);
         return py::bytes(reinterpret_cast<const char*>(out), telesar::kLinkPacketSize);
       },
       py::arg("side"), py::arg("seq"), py::arg("timestamp"), py::arg("X"), py::arg("V"), py::arg("F"),
-      py::arg("f_elbow"),
-      "One 200-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
-      "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], finite (checked).");
+      py::arg("f_elbow"), py::arg("E_in"),
+      "One 216-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
+      "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], energy put into the link\n"
+      "E_in (2,) [J] (translation, rotation), finite (checked).");
   py::class_<LinkReceiver>(m, "LinkReceiver", "Decodes and checks the bilateral link's packets (no socket).")
       .def(py::init([](int side, const py::dict& limits) { return LinkReceiver(side_of(side), link_limits(limits)); }),
            py::arg("side"), py::arg("limits") = py::dict(),
@@ -88,7 +90,7 @@ void bind_link_packets(py::module_& m) {
         if (!r.has_sample()) return py::none();
         const telesar::LinkSample& s = r.latest();
         return py::make_tuple(s.seq, s.timestamp, cv::to_numpy_2d(cv::homogeneous(s.X)), cv::to_numpy(s.V),
-                              cv::to_numpy(s.F), cv::to_numpy(s.f_elbow));
+                              cv::to_numpy(s.F), cv::to_numpy(s.f_elbow), cv::to_numpy(s.E_in));
       });
   py::class_<telesar::Channel>(m, "Channel",
                                "One direction of a network between the link's ends: delay, jitter, loss,\n"

@@ -1330,10 +1330,12 @@ def encode_link_packet(
     V: typing.Any,
     F: typing.Any,
     f_elbow: typing.Any,
+    E_in: typing.Any,
 ) -> bytes:
     """
-    One 200-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
-    wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], finite (checked).
+    One 216-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
+    wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], energy put into the link
+    E_in (2,) [J] (translation, rotation), finite (checked).
     """
 
 def encode_master_packet(
@@ -1434,7 +1436,7 @@ IMPEDANCE_DEFAULTS: dict = {
     "Bd_rot": 1.0,
     "Kd_rot": 10.0,
 }
-LINK_PACKET_SIZE: int = 200
+LINK_PACKET_SIZE: int = 216
 LINK_REJECTS: tuple = ("malformed", "corrupt", "invalid", "wrong_side", "duplicate", "out_of_order")
 MASTER_PACKET_SIZE: int = 104
 MASTER_REJECTS: tuple = (

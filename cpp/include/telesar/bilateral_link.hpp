@@ -1,13 +1,15 @@
 // The bilateral link's packets: each side's pose, twist and measured wrench, one datagram
 // per control period in each direction (docs/bilateral.md; telesar.bilateral.link).
 //
-// Packet (little endian, 200 bytes): magic "TSBL", version u16 (2), side u16 (0: master to
+// Packet (little endian, 216 bytes): magic "TSBL", version u16 (3), side u16 (0: master to
 // slave, 1: slave to master), sequence u32, timestamp f64 [s] (the sender's clock), position
 // 3 x f64 [m], quaternion (w, x, y, z) 4 x f64, twist [v; w] 6 x f64 [m/s; rad/s], wrench
 // [f; t] 6 x f64 [N; N m] (the external wrench the sender measured on its tool or handle,
 // about that point), all in the slave's world frame; the operator's elbow accelerometer
 // 3 x f64 [m/s^2] in its sensor frame (master to slave; zeros from the slave, or from a
-// master without the sensor); CRC-32 (zlib's) of bytes 0..195.
+// master without the sensor); the energy the sender's port has put into the link so far,
+// translation and rotation, 2 x f64 [J] (the time-domain passivity approach; zeros without
+// it); CRC-32 (zlib's) of bytes 0..211.
 // The receiver keeps the newest valid sample and counts each rejection by reason; it follows
 // a restarted sender after `resync_after` packets in order from it, and may bound the pose
 // (a workspace sphere, a jump, a speed by the sender's timestamps: LinkLimits, unbounded by
@@ -23,7 +25,7 @@
 
 namespace telesar {
 
-inline constexpr int kLinkPacketSize = 200;
+inline constexpr int kLinkPacketSize = 216;
 
 enum class LinkSide : std::uint16_t { kMasterToSlave = 0, kSlaveToMaster = 1 };
 
@@ -60,13 +62,14 @@ struct LinkSample {
   Vector6d V = Vector6d::Zero();     // [m/s; rad/s]
   Vector6d F = Vector6d::Zero();     // [N; N m]
   Vector3d f_elbow = Vector3d::Zero();  // [m/s^2] the elbow accelerometer, its sensor frame
+  Eigen::Vector2d E_in = Eigen::Vector2d::Zero();  // [J] put into the link: translation, rotation
   double received = 0.0;             // [s] the receiver's clock
 };
 
 // Encodes one packet into out (kLinkPacketSize bytes); the rotation is written as a unit
 // quaternion (w >= 0).
 void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, const Pose& X, const Vector6d& V,
-                        const Vector6d& F, const Vector3d& f_elbow, std::uint8_t* out);
+                        const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, std::uint8_t* out);
 
 class LinkReceiver {
  public:

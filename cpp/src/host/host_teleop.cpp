@@ -112,7 +112,8 @@ void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const V
     ++unsent_;
     return;
   }
-  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), out_.data());
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(),
+                     Eigen::Vector2d::Zero(), out_.data());
   if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
   else ++send_failed_;
 }

@@ -39,12 +39,15 @@ class Packet:
     """What one side sends the other each period, world frame: the tool's (handle's) pose
     X (4, 4), twist V (6,) [m/s; rad/s] and measured external wrench F (6,) [N; N m about it];
     from the master, the operator's elbow accelerometer f_elbow (3,) [m/s^2, its sensor frame]
-    (zeros from the slave, or from a master without the sensor)."""
+    (zeros from the slave, or from a master without the sensor); the energy E_in (2,) [J] the
+    sender's port has put into the link, translation and rotation (the time-domain passivity
+    approach; zeros without it)."""
 
     X: np.ndarray
     V: np.ndarray
     F: np.ndarray
     f_elbow: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    E_in: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [J] translation, rotation
 
 
 @dataclass(frozen=True)

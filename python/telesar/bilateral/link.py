@@ -1,11 +1,11 @@
 """The bilateral link: what master and slave send each other every control period.
 
 Packet (the C++ core's, ``telesar._core.encode_link_packet`` / ``LinkReceiver``,
-cpp/include/telesar/bilateral_link.hpp; little endian, 200 bytes):
+cpp/include/telesar/bilateral_link.hpp; little endian, 216 bytes):
 
   offset size  field
   0      4     magic b"TSBL"
-  4      2     version (2)                 uint16
+  4      2     version (3)                 uint16
   6      2     side: 0 master to slave,    uint16
                1 slave to master
   8      4     sequence number             uint32, +1 per packet
@@ -18,7 +18,9 @@ cpp/include/telesar/bilateral_link.hpp; little endian, 200 bytes):
   172    24    elbow accelerometer         3 x float64 [m/s^2], the operator's, its sensor
                                            frame (master to slave; zeros from the slave or
                                            from a master without the sensor)
-  196    4     CRC-32 of bytes 0..195      uint32 (zlib.crc32)
+  196    16    energy put into the link    2 x float64 [J], translation and rotation (the
+                                           time-domain passivity approach; zeros without it)
+  212    4     CRC-32 of bytes 0..211      uint32 (zlib.crc32)
 
 The receiver keeps the newest valid packet and counts each rejection by reason: wrong size,
 magic, version or side field ("malformed"), bad CRC ("corrupt"), a non-finite value or a
@@ -46,7 +48,7 @@ MASTER_TO_SLAVE, SLAVE_TO_MASTER = 0, 1
 def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
     """One datagram of ``packet`` from ``side`` (MASTER_TO_SLAVE or SLAVE_TO_MASTER)."""
     return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F,
-                                    packet.f_elbow)  # fmt: skip
+                                    packet.f_elbow, packet.E_in)  # fmt: skip
 
 
 class LinkEnd:
@@ -66,8 +68,8 @@ class LinkEnd:
         its packet)."""
         if not self._receiver.consider(datagram, now):
             return False
-        _, _, X, V, F, f_elbow = self._receiver.latest
-        self.latest, self.received = Packet(X, V, F, f_elbow), now
+        _, _, X, V, F, f_elbow, E_in = self._receiver.latest
+        self.latest, self.received = Packet(X, V, F, f_elbow, E_in), now
         return True
 
     @property
@@ -91,7 +93,7 @@ class LinkEnd:
 
 def same(a: Packet, b: Packet) -> bool:
     """The two packets carry the same values (the link's round trip is exact)."""
-    pairs = ((a.X, b.X), (a.V, b.V), (a.F, b.F), (a.f_elbow, b.f_elbow))
+    pairs = ((a.X, b.X), (a.V, b.V), (a.F, b.F), (a.f_elbow, b.f_elbow), (a.E_in, b.E_in))
     return all(np.array_equal(x, y) for x, y in pairs)
 
 

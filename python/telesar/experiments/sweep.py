@@ -182,8 +182,7 @@ def _where(executor: ExecutorSpec) -> str:
     if executor is None:
         return "in this process"
     if _is_client(executor):
-        workers = len(executor.scheduler_info()["workers"])
-        return f"on {workers} Dask workers ({executor.scheduler.address})"
+        return f"on {len(executor.nthreads())} Dask workers ({executor.scheduler.address})"
     return f"on a {type(executor).__name__}"
 
 
