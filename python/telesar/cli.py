@@ -205,7 +205,7 @@ def bilateral(args: argparse.Namespace) -> int:
     network = Network(args.delay, args.jitter, args.loss)
     rows = run_experiment(args.out, profiles, pick(args.architecture, ARCHITECTURES),
                           pick(args.scenario, SCENARIOS), progress, _executor(args),
-                          network)  # fmt: skip
+                          network, args.method)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]
     _print_table("bilateral", labels, [([r["profile"], r["scenario"], r["architecture"]], r)
                                        for r in rows])  # fmt: skip
@@ -325,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
                      help="physics profile(s) to run")  # fmt: skip
     from telesar.bilateral.control import ARCHITECTURES
+    from telesar.bilateral.passivity import METHODS
     from telesar.bilateral.scenarios import SCENARIOS
 
     sub.add_argument("--architecture", default="all", help="one architecture or all",
@@ -338,6 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="each way's latency spread, a fraction of its delay")  # fmt: skip
     sub.add_argument("--loss", type=probability, default=0.0, metavar="P",
                      help="fraction of packets lost, each way")  # fmt: skip
+    sub.add_argument("--method", choices=METHODS, default="none",
+                     help="the delay's passivity control on both sides")  # fmt: skip
     sub.set_defaults(func=bilateral)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw

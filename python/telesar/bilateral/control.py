@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from telesar.bilateral.passivity import METHODS, Tdpa
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController
 
 ARCHITECTURES = ("unilateral", "force_reflecting", "impedance_bilateral")
@@ -97,13 +98,16 @@ class Side:
     ("master" or "slave"), the architecture, coupling, ``force_scale`` (force reflecting),
     ``observer_gain`` [1/s] (None: off), the period ``dt`` [s] and the readings' delay;
     ``friction`` (dof,) [N m]: the joint friction the rendering master compensates (default:
-    its model's; a frictionless plant, as the ideal profile's, needs zeros)."""
+    its model's; a frictionless plant, as the ideal profile's, needs zeros); ``method``: "none"
+    or "tdpa" (telesar.bilateral.passivity: its energy in the packets, its damping added)."""
 
     def __init__(self, model, wrist_sensor, strategy: str, role: str, architecture: str,
                  coupling: Coupling = Coupling(), force_scale: float = 1.0,
                  observer_gain: float | None = OBSERVER_GAIN, dt: float = 1e-3,
                  delay_ticks: int = 0, pd_joint: str | None = None,
-                 friction: np.ndarray | None = None) -> None:  # fmt: skip
+                 friction: np.ndarray | None = None, method: str = "none") -> None:  # fmt: skip
+        if method not in METHODS:
+            raise ValueError(f"unknown method {method!r}; one of {METHODS}")
         if architecture not in ARCHITECTURES:
             raise ValueError(f"unknown architecture {architecture!r}; one of {ARCHITECTURES}")
         if role not in ("master", "slave"):
@@ -122,6 +126,7 @@ class Side:
         if observer_gain and not self.renders:
             self.controller.set_disturbance_observer(observer_gain, dt, delay_ticks)
         self.F_measured = np.zeros(6)  # [N; N m] the last tick's estimate of the external wrench
+        self.tdpa = Tdpa(dt) if method == "tdpa" else None
         modelled = np.array([link.friction_loss for link in model.links])
         self.friction = modelled if friction is None else np.asarray(friction, dtype=float)
         if self.friction.shape != modelled.shape or not np.all(np.isfinite(self.friction)):
@@ -133,25 +138,42 @@ class Side:
         sensor wrench_S (6,)) and the other side's last packet; ``q_joint0`` [rad] and
         ``qd_joint0`` [rad/s]: the PD joint's target and its rate (the slave's redundant joint,
         from the elbow sensor); the wrench it measured in :attr:`F_measured`."""
+        extra = self._passivity(q, qd, other)
         if self.renders:
-            return self._render(q, qd, wrench_S, other)
+            return self._render(q, qd, wrench_S, other, extra)
         target = {"X_WT0": other.X, "q_joint0": q_joint0, "qd_joint0": qd_joint0}
         # The other side's twist and wrench as the slave's host takes them (slave_link_gains).
         target["V_WT0"] = self.twist_gain * other.V
-        if self.wrench_gain:
-            target["F_WT0"] = self.wrench_gain * other.F
+        if self.wrench_gain or self.tdpa:
+            target["F_WT0"] = self.wrench_gain * other.F + extra
         tau = self.controller.step_from_sensor(q, qd, wrench_S, **target)
         self.F_measured = self.controller.last.F_ext_WT.copy()
         return tau
 
-    def _render(self, q, qd, wrench_S, other: Packet) -> np.ndarray:
-        """The master's gravity and friction compensation and, force reflecting,
-        J^T (force_scale F_e)."""
+    @property
+    def E_in(self) -> np.ndarray:
+        """(2,) [J] the energy that has entered at this side's port (TDPA; zeros without)."""
+        return np.zeros(2) if self.tdpa is None else self.tdpa.E_in
+
+    def _passivity(self, q, qd, other: Packet) -> np.ndarray:
+        """The passivity controller's extra wrench (6,) [N; N m], world (zeros without TDPA), on
+        the last tick's measured wrench and this tick's twist."""
+        if self.tdpa is None:
+            return np.zeros(6)
+        V = self.model.jacobian(np.asarray(q, float)) @ np.asarray(qd, float)
+        return self.tdpa.damping(self.F_measured, V, other.E_in)
+
+    def _render(self, q, qd, wrench_S, other: Packet, extra: np.ndarray) -> np.ndarray:
+        """The master's gravity and friction compensation, J^T of the passivity controller's
+        ``extra`` wrench and, force reflecting, J^T (force_scale F_e)."""
         arm = self.model
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         tau = arm.gravity_torques(q) + self.friction * np.tanh(qd / FRICTION_SPEED)
+        wrench = extra.copy()
         if self.architecture == "force_reflecting":
-            tau = tau + arm.jacobian(q).T @ (self.force_scale * np.asarray(other.F, dtype=float))
+            wrench += self.force_scale * np.asarray(other.F, dtype=float)
+        if np.any(wrench):
+            tau = tau + arm.jacobian(q).T @ wrench
         # The operator's wrench for the packet: the handle sensor less the handle's own mass.
         self.F_measured = self.sensor.external_wrench(arm, q, qd, np.zeros(arm.dof), wrench_S)
         limits = arm.torque_limits

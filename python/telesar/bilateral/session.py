@@ -93,7 +93,8 @@ def _packet(arm, reading, side: Side, f_elbow: np.ndarray | None = None) -> Pack
     """What a side sends: its tool's pose and twist from its encoders, the wrench it measured
     (and, from the master, the operator's elbow reading)."""
     X, V = arm.tool_pose(reading.q), _twist(arm, reading.q, reading.qd)
-    return Packet(X, V, side.F_measured, np.zeros(3) if f_elbow is None else f_elbow)
+    elbow = np.zeros(3) if f_elbow is None else f_elbow
+    return Packet(X, V, side.F_measured, elbow, side.E_in)
 
 
 def _teleop_tick(slave: MujocoArm, geometry, q_start: np.ndarray, calibration: np.ndarray,
@@ -136,10 +137,12 @@ def scene(scenario: str, profile: str, stiffness: float | None, grasp: HandGrasp
 def run(scenario: str, architecture: str, profile: str = "ideal",
         stiffness: float | None = None, grasp: HandGrasp | None = None,
         coupling: Coupling | None = None, control_rate: float = 1000.0,
-        duration: float | None = None, network: Network | None = None) -> BilateralLog:  # fmt: skip
+        duration: float | None = None, network: Network | None = None,
+        method: str = "none") -> BilateralLog:  # fmt: skip
     """One bilateral run; ``stiffness`` [N/m] of the environment (None: the scenario's
     default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's), ``network``
-    the link's two channels (None: no delay, jitter or loss: each packet read a period late)."""
+    the link's two channels (None: no delay, jitter or loss: each packet read a period late),
+    ``method`` the delay's passivity control on both sides (telesar.bilateral.passivity)."""
     grasp = HandGrasp() if grasp is None else grasp
     to_slave, to_master = (network or Network()).channels()
     coupling = Coupling() if coupling is None else coupling
@@ -153,9 +156,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     friction = None if master.plant.profile.friction else np.zeros(master.arm.dof)
     sides = (
         Side(master.arm, master.wrist_sensor, "pseudo_inverse", "master", architecture, coupling,
-             dt=dt, delay_ticks=delay, friction=friction),
+             dt=dt, delay_ticks=delay, friction=friction, method=method),
         Side(slave.arm, slave.wrist_sensor, "shoulder_yaw_pd", "slave", architecture, coupling,
-             dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint),
+             dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint, method=method),
     )  # fmt: skip
     # The slave's 7th DOF from the operator's elbow, from the slave's start as it reads it.
     geometry = ROBOT.geometry(slave)

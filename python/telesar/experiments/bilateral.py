@@ -104,11 +104,11 @@ def _plot_swivel(runs: list, path: Path) -> None:
     _save(fig, path)
 
 
-def _run(task: tuple[str, str, str, Network | None]):
-    """One (profile, scenario, architecture, network) run, the wall at WALL_STIFFNESS."""
-    profile, scenario, arch, network = task
+def _run(task: tuple[str, str, str, Network | None, str]):
+    """One (profile, scenario, architecture, network, method) run, the wall at WALL_STIFFNESS."""
+    profile, scenario, arch, network, method = task
     stiffness = WALL_STIFFNESS if scenario == "wall" else None
-    return run(scenario, arch, profile, stiffness=stiffness, network=network)
+    return run(scenario, arch, profile, stiffness=stiffness, network=network, method=method)
 
 
 def _label(task: tuple) -> str:
@@ -123,6 +123,7 @@ def run_experiment(
     progress: Callable[[int, int, str], None] | None = None,
     executor: ExecutorSpec = None,
     network: Network | None = None,
+    method: str = "none",
 ) -> list[dict]:
     """Every (profile, scenario, architecture): CSVs, figures, the metrics JSON; the rows.
     The runs on ``executor`` (None: in this process; :mod:`telesar.experiments.sweep`; the
@@ -130,12 +131,13 @@ def run_experiment(
     channels (None: no delay), its round trip, jitter and loss in every row."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(p, s, a, network) for p in profiles for s in scenarios for a in architectures]
+    todo = [(p, s, a, network, method) for p in profiles for s in scenarios
+            for a in architectures]  # fmt: skip
     logs = values(run_cells(_run, todo, executor, progress, _label))
     runs = []
     net = network or Network()
-    link = {"rtt_s": net.rtt, "jitter_rel": net.jitter_rel, "loss": net.loss}
-    for (profile, scenario, arch, _), log in zip(todo, logs, strict=True):
+    link = {"method": method, "rtt_s": net.rtt, "jitter_rel": net.jitter_rel, "loss": net.loss}
+    for (profile, scenario, arch, *_), log in zip(todo, logs, strict=True):
         _write_csv(log, out / f"bilateral_{scenario}_{arch}_{profile}.csv")
         runs.append((scenario, arch, profile, log, metrics(log, scenario, arch, profile) | link))
     for scenario in scenarios:
