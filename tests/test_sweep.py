@@ -9,6 +9,7 @@ import io
 import json
 import math
 import multiprocessing
+import socket
 import sys
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -144,7 +145,11 @@ def test_the_commands_take_jobs_or_a_scheduler_not_both(capsys):
 
 
 def test_a_local_cluster_is_quiet_and_shut_down_afterwards(capfd):
-    with open_executor(1) as client:
-        assert values(run_cells(math.sqrt, [9.0], client)) == [3.0]
+    # Dask's default HTTP port held (by another cluster): no "Port 8787 is already in use".
+    with contextlib.ExitStack() as held:
+        with contextlib.suppress(OSError):  # held already
+            held.enter_context(socket.create_server(("127.0.0.1", 8787)))
+        with open_executor(1) as client:
+            assert values(run_cells(math.sqrt, [9.0], client)) == [3.0]
     assert client.status == "closed"
     assert capfd.readouterr() == ("", "")  # no dashboard, no log lines, no shutdown noise

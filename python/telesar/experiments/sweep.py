@@ -165,12 +165,14 @@ def open_executor(executor: ExecutorSpec) -> Iterator[ExecutorSpec]:
         with client:
             yield client
         return
-    # Quiet: no dashboard, distributed's log at ERROR (no INFO lines of workers coming and going).
+    # Quiet: no dashboard (the scheduler's own HTTP routes on a free local port, not 8787, which
+    # another cluster may hold), distributed's log at ERROR (no lines of workers coming and going).
     cluster = distributed.LocalCluster(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address="127.0.0.1:0",
+        scheduler_kwargs={"dashboard": False},
         silence_logs=logging.ERROR,
     )
     with cluster, distributed.Client(cluster, set_as_default=False) as client:
