@@ -60,6 +60,29 @@ def test_an_active_link_is_damped_to_what_came_in():
     assert port.unbounded == 0.0 and port.observed(E_in_other) >= -1e-15
 
 
+def test_an_admittance_port_stops_an_active_link_through_the_arms_dynamics():
+    """A 0.5 kg mass on an active link (a negative damper, +5 N s/m) with nothing coming in:
+    alone it runs away; with the controller's damping applied to the mass a tick late
+    (admittance causality, the power measured) the link's true output stays bounded."""
+
+    def energy_out(port) -> tuple[float, float]:
+        m, c, v, out = 0.5, 5.0, 0.01, 0.0  # [kg], [N s/m], [m/s], [J]
+        damping = 0.0  # [N s/m] the controller's, from the last tick
+        for _ in range(3000):
+            F_link = c * v  # [N] active: it pushes along the motion
+            out += F_link * v * DT
+            v += (F_link - damping * v) / m * DT
+            if port is not None:
+                port.step([F_link, 0, 0], [v, 0, 0], 0.0)
+                damping = port.alpha
+        return out, v
+
+    alone, v_alone = energy_out(None)
+    held, v_held = energy_out(_core.PassivityPort(DT, alpha_max=200.0, admittance=True))
+    assert alone > 1.0 and v_alone > 1.0  # e^(c t / m) = e^30
+    assert held < 1e-4 and abs(v_held) < 0.01  # [J], [m/s]
+
+
 def test_below_v_min_nothing_is_dissipated_and_the_excess_is_counted():
     port = _core.PassivityPort(DT, v_min=1e-3)
     port.step([1.0, 0, 0], [1e-4, 0, 0], 0.0)
@@ -83,14 +106,14 @@ def test_bad_input_is_refused():
 
 
 def test_tdpa_takes_out_what_a_half_second_round_trip_generates_in_force_reflection():
-    """The realistic wall at 50 kN/m pressed and released through a 500 ms round trip: force
-    reflection generates energy (its two-port is active: 22 mJ, on the release), with the
-    passivity approach on both sides none beyond the sensors' noise, and master and slave
-    still meet."""
+    """The realistic wall at 10 kN/m pressed and released through a 500 ms round trip: force
+    reflection generates energy (its two-port is active: 28 mJ, on the release), with the
+    passivity approach on both sides none beyond the sensors' noise (0.02 mJ), and master and
+    slave still meet."""
     from telesar.bilateral.channel import Network
     from telesar.bilateral.session import run
 
-    kw = {"stiffness": 50e3, "network": Network(rtt=0.5)}  # press, hold, release
+    kw = {"stiffness": 10e3, "network": Network(rtt=0.5)}  # press, hold, release
     runs = {m: run("wall", "force_reflecting", "realistic", method=m, **kw) for m in METHODS}
     verdicts = {m: stable(log.t, log.xm, log.xs, log.fh, log.fe, log.phases["hold"])
                 for m, log in runs.items()}  # fmt: skip

@@ -134,14 +134,16 @@ void bind_link_packets(py::module_& m) {
       m, "PassivityPort",
       "One side's passivity observer and controller of the delayed link, one 3-D port\n"
       "(telesar/passivity.hpp: Ryu and Hannaford; Artigas et al.'s time-delay power network).")
-      .def(py::init([](double dt, double alpha_max, double v_min) {
+      .def(py::init([](double dt, double alpha_max, double v_min, bool admittance) {
              telesar::PassivitySettings s;
-             s.alpha_max = alpha_max, s.v_min = v_min;
+             s.alpha_max = alpha_max, s.v_min = v_min, s.admittance = admittance;
              return telesar::PassivityPort(dt, s);
            }),
            py::arg("dt"), py::arg("alpha_max") = std::numeric_limits<double>::infinity(), py::arg("v_min") = 1e-5,
+           py::arg("admittance") = false,
            "dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which\n"
-           "nothing is dissipated.")
+           "nothing is dissipated; admittance: the port's force measured, the damping acting a tick late\n"
+           "(E_out counts the measured power, the deficit is damped; unbounded: the largest deficit).")
       .def(
           "step",
           [](telesar::PassivityPort& p, const py::handle& F_ch, const py::handle& V, double E_in_other) {

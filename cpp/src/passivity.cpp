@@ -25,6 +25,18 @@ const Vector3d& PassivityPort::step(const Vector3d& F_ch, const Vector3d& V, dou
     E_in_ -= P * dt_;
     return out_;
   }
+  if (settings_.admittance) {
+    // The measured output counted; the deficit damped out of the arm's motion from now on.
+    E_out_ += P * dt_;
+    const double deficit = E_out_ - E_in_other, v2 = V.squaredNorm();
+    if (deficit > 0.0 && v2 > settings_.v_min * settings_.v_min) {
+      alpha_ = std::min(deficit / (dt_ * v2), settings_.alpha_max);
+      out_ = F_ch - alpha_ * V;
+      dissipated_ += alpha_ * v2 * dt_;
+    }
+    unbounded_ = std::max(unbounded_, deficit);  // the largest deficit seen
+    return out_;
+  }
   // An output: at most what the other side put in (the observer kept >= 0).
   const double excess = E_out_ + P * dt_ - std::max(E_in_other, E_out_);
   if (excess > 0.0) {

@@ -271,10 +271,12 @@ class PassivityPort:
         dt: typing.SupportsFloat | typing.SupportsIndex,
         alpha_max: typing.SupportsFloat | typing.SupportsIndex = ...,
         v_min: typing.SupportsFloat | typing.SupportsIndex = 1e-05,
+        admittance: bool = False,
     ) -> None:
         """
         dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which
-        nothing is dissipated.
+        nothing is dissipated; admittance: the port's force measured, the damping acting a tick late
+        (E_out counts the measured power, the deficit is damped; unbounded: the largest deficit).
         """
     def observed(self, E_in_other: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """

@@ -22,6 +22,11 @@ namespace telesar {
 struct PassivitySettings {
   double alpha_max = std::numeric_limits<double>::infinity();  // [N s/m] or [N m s/rad]
   double v_min = 1e-5;  // [m/s] or [rad/s] below which no damping is applied
+  // false (impedance causality): the damping changes the port's force at once, E_out counts
+  // the corrected power. true (admittance causality: the port's force is measured, the
+  // damping acts through the arm's dynamics, a tick late): E_out counts the measured power and
+  // the damping is the deficit E_out - E_in_other spread over the tick (at most alpha_max).
+  bool admittance = false;
 };
 
 class PassivityPort {

@@ -21,12 +21,17 @@ from telesar import _core
 METHODS = ("none", "tdpa")
 
 
+ALPHA_MAX = (300.0, 1.0)  # [N s/m], [N m s/rad]: alpha dt at most 0.3 kg, 1e-3 kg m^2 per tick
+
+
 class Tdpa:
     """One side's passivity observers and controllers (translation, rotation) at period ``dt``
-    [s]; ``alpha_max`` the largest damping [N s/m] (rotation: the same number [N m s/rad])."""
+    [s]; ``alpha_max`` the largest dampings (ALPHA_MAX: a tick's damping impulse below the
+    hand's 0.45 kg, so that the damping itself stays stable). The ports are admittance-type: the
+    side measures the wrench and its damping acts through the arm's dynamics, a tick late."""
 
-    def __init__(self, dt: float, alpha_max: float = np.inf) -> None:
-        self.ports = (_core.PassivityPort(dt, alpha_max), _core.PassivityPort(dt, alpha_max))
+    def __init__(self, dt: float, alpha_max: tuple[float, float] = ALPHA_MAX) -> None:
+        self.ports = tuple(_core.PassivityPort(dt, a, admittance=True) for a in alpha_max)
 
     def damping(self, F: np.ndarray, V: np.ndarray, E_in_other: np.ndarray) -> np.ndarray:
         """The extra wrench (6,) [N; N m] for this tick: F (6,) the external wrench measured on
