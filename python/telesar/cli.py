@@ -266,6 +266,32 @@ def _experiment_options(sub: argparse.ArgumentParser) -> None:
     add_options(sub)
 
 
+def stability_map(args: argparse.Namespace) -> int:
+    """The bilateral stability map (telesar.experiments.stability_map): JSON, heat maps, table."""
+    from telesar.experiments.stability_map import GRID, QUICK, run_map
+
+    executor = args.scheduler or (None if args.jobs == 1 else args.jobs)
+    rows = run_map(args.out, QUICK if args.quick else GRID, args.architecture, executor, progress)
+    failed = [r for r in rows if "error" in r]
+    keys = ("method", "rtt_s", "env_stiffness_n_per_m", "jitter_rel", "loss", "stable",
+            "energy_generated_j", "max_drift_m", "force_error_rel")  # fmt: skip
+    print(" ".join(f"{k:>12.12}" for k in keys))
+    for r in rows:
+        print(" ".join(f"{_short(r.get(k)):>12}" for k in keys))
+    for r in failed:
+        print(f"failed: {r['error']} ({', '.join(f'{k}={r[k]}' for k in keys[:5])})")
+    print(f"wrote {args.out}/stability_map.json and the heat maps ({len(rows)} cells, "
+          f"{len(failed)} failed)")  # fmt: skip
+    return 1 if failed else 0
+
+
+def _short(value) -> str:
+    """A table cell: numbers in 4 significant digits, '-' for None."""
+    if value is None:
+        return "-"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
     """--jobs N or --scheduler ADDRESS: where a sweep's ``what`` run (telesar.experiments.sweep)."""
     where = sub.add_mutually_exclusive_group()
@@ -342,6 +368,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--method", choices=METHODS, default="none",
                      help="the delay's passivity control on both sides")  # fmt: skip
     sub.set_defaults(func=bilateral)
+    help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
+    sub = commands.add_parser("stability-map", help=help_text, description=help_text)
+    sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    sub.add_argument("--quick", action="store_true", help="a small grid (12 cells) for a check")
+    sub.add_argument("--architecture", choices=ARCHITECTURES, default="impedance_bilateral",
+                     help="the bilateral architecture mapped")  # fmt: skip
+    where = sub.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
+                       help="cells in parallel on a local Dask cluster of N processes (0: every "
+                       "core; 1: in this process)")  # fmt: skip
+    where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
+                       help="run the cells on the Dask cluster of this scheduler "
+                       "(tcp://host:8786)")  # fmt: skip
+    sub.set_defaults(func=stability_map)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw
     from telesar.logs.cli import add_parser as add_log
