@@ -39,9 +39,10 @@ def start_packet() -> Packet:
 
 class MasterEnd:
     """``device`` (a MasterDevice), ``architecture`` (telesar.bilateral.control.ARCHITECTURES),
-    the slave's address ``slave`` (host, port) and this end's ``local`` one; ``coupling`` and
-    ``observer_gain`` as :class:`Side`'s; ``friction``: the joint friction the rendering modes
-    compensate (None: the device model's)."""
+    the slave's address ``slave`` (host, port) and this end's ``local`` one; ``coupling`` as
+    :class:`Side`'s; ``friction``: the joint friction the rendering modes compensate (None: the
+    device model's); ``delay_ticks``: its readings' delay (the disturbance observer's). No
+    passivity control on this path yet (the packets carry E_in = 0)."""
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
