@@ -1,6 +1,7 @@
 """The passivity observer and controller of one side of the delayed link (telesar._core.
 PassivityPort, telesar/passivity.hpp) on its own: its energy bookkeeping against the integral of
-the power, a passive exchange left alone, an active one damped to what came in."""
+the power, a passive exchange left alone, an active one damped to what came in. In a bilateral
+run (force reflection through a 500 ms round trip): tests/test_stability_map.py."""
 
 from __future__ import annotations
 
@@ -8,8 +9,6 @@ import numpy as np
 import pytest
 
 from telesar import _core
-from telesar.bilateral.passivity import METHODS
-from telesar.bilateral.stability import stable
 
 DT = 1e-3  # [s]
 
@@ -103,22 +102,3 @@ def test_bad_input_is_refused():
         port.step([0, 0], [0, 0, 0], 0.0)
     with pytest.raises(ValueError, match="E_in_other"):
         port.step([0, 0, 0], [0, 0, 0], np.inf)
-
-
-def test_tdpa_takes_out_what_a_half_second_round_trip_generates_in_force_reflection():
-    """The realistic wall at 10 kN/m pressed and released through a 500 ms round trip: force
-    reflection generates energy (its two-port is active: 28 mJ, on the release), with the
-    passivity approach on both sides none beyond the sensors' noise (0.02 mJ), and master and
-    slave still meet."""
-    from telesar.bilateral.channel import Network
-    from telesar.bilateral.session import run
-
-    kw = {"stiffness": 10e3, "network": Network(rtt=0.5)}  # press, hold, release
-    runs = {m: run("wall", "force_reflecting", "realistic", method=m, **kw) for m in METHODS}
-    verdicts = {m: stable(log.t, log.xm, log.xs, log.fh, log.fe, log.phases["hold"])
-                for m, log in runs.items()}  # fmt: skip
-    assert verdicts["none"].reasons[0].startswith("active") and not verdicts["none"].passive
-    assert verdicts["none"].energy_generated_j > 5e-3  # [J]
-    assert verdicts["tdpa"].stable and verdicts["tdpa"].energy_generated_j < 1e-4
-    tdpa = runs["tdpa"]
-    assert np.linalg.norm(tdpa.xm[-1] - tdpa.xs[-1]) < 5e-3  # [m] the drift at the end

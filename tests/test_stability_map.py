@@ -22,6 +22,9 @@ def mapped(tmp_path_factory):
 
 
 def test_the_cells_rows_and_files(mapped):
+    """Force reflection generates energy through the round trip (28 mJ, on the release); with
+    the passivity approach on both sides none beyond the sensors' noise, and master and slave
+    still meet."""
     out, rows = mapped
     assert [r["method"] for r in rows] == ["none", "tdpa"]
     none, tdpa = rows
