@@ -153,3 +153,38 @@ def test_the_elbow_sets_the_slaves_yaw_through_the_cpp_host():
     assert np.degrees(log.operator_swivel[late]).mean() == pytest.approx(-30.0, abs=1e-9)
     error = np.degrees(log.slave_swivel[late] - log.operator_swivel[late])
     assert np.abs(error).max() < 3.0
+
+
+def test_a_delayed_jittered_lossy_network_emulated_at_the_master(tmp_path, capsys):
+    """--sim --bilateral over 200 ms round trip, 30 % jitter, 10 % loss at the simulated master's
+    end: the host keeps running (its grace covers the delay), takes the newest packets and
+    rejects the overtaken ones; lockstep and seeded, the same counts every run."""
+    argv = _teleop(tmp_path, "--duration", "2", "--bilateral", "--delay", "0.2", "--jitter",
+                   "0.3", "--loss", "0.1", "--overwrite")  # fmt: skip
+    outs = []
+    for _ in range(2):
+        assert main(argv) == 0
+        outs.append(capsys.readouterr().out)
+    links = [out.split("bilateral link: ")[1] for out in outs]  # the timings differ, not these
+    assert links[0] == links[1] and "supervisor running, faults none" in outs[0]
+    link = links[0]
+    accepted = int(link.split("master packets accepted ")[1].split(",")[0])
+    assert 0 < accepted < 2000 * 0.9 and "out_of_order" in link
+    real = ["hw", "teleop", "--config", CONFIG, "--port", "0", "--bilateral", "--master",
+            "127.0.0.1:47999", "--delay", "0.1"]  # fmt: skip
+    assert main(real) == 2
+    assert "telesar hw master --delay" in capsys.readouterr().err
+
+
+def test_the_emulated_network_holds_back_what_is_not_due():
+    from telesar.bilateral.channel import Network
+
+    with UdpLink(SLAVE_TO_MASTER, start_packet()) as slave, \
+            UdpLink(MASTER_TO_SLAVE, start_packet(), remote=slave.address,
+                    network=Network(rtt=0.02)) as master:  # fmt: skip
+        sent = [master.send(k * 1e-3, start_packet()) for k in range(15)]
+        assert sent == [0] * 10 + [1] * 5  # 10 ms one way: the first arrives at 10 ms
+        slave.wait()
+        while slave.end.accepted < 5:
+            slave.poll()
+        assert slave.end.rejected == {}

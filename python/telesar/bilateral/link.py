@@ -38,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from telesar import _core
+from telesar.bilateral.channel import deliver
 from telesar.bilateral.control import Packet
 
 PACKET_SIZE = _core.LINK_PACKET_SIZE
@@ -107,9 +108,13 @@ class UdpLink:
 
     def __init__(self, side: int, initial: Packet, local: tuple[str, int] = ("127.0.0.1", 0),
                  remote: tuple[str, int] | None = None, connect: bool = False,
-                 limits: dict | None = None) -> None:  # fmt: skip
+                 limits: dict | None = None, network=None) -> None:  # fmt: skip
         """``connect``: the socket connected to ``remote`` (it then receives only the remote's
-        datagrams: what the C++ host's bilateral link needs); ``limits``: :class:`LinkEnd`'s."""
+        datagrams: what the C++ host's bilateral link needs); ``limits``: :class:`LinkEnd`'s;
+        ``network``: a :class:`telesar.bilateral.channel.Network` emulated at this end for both
+        directions (its packets held back before the socket, the other's after it: a live run
+        over a delayed, jittered, lossy link for lab experiments), times the ones given to
+        :meth:`send` and :meth:`poll`."""
         if side not in (MASTER_TO_SLAVE, SLAVE_TO_MASTER):
             raise ValueError(f"side must be {MASTER_TO_SLAVE} or {SLAVE_TO_MASTER}, got {side!r}")
         if connect and remote is None:
@@ -117,6 +122,11 @@ class UdpLink:
         import socket
 
         self.side, self.remote, self.seq, self.limits = side, remote, 0, dict(limits or {})
+        # The emulated network: this side's direction out, the other's in.
+        self._out = self._in = None
+        if network is not None:
+            channels = network.channels()  # (master to slave, slave to master)
+            self._out, self._in = channels[side], channels[1 - side]
         self.refused = 0  # sends the socket refused
         self.end = LinkEnd(1 - side, initial, self.limits)  # it receives the other direction
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -140,13 +150,27 @@ class UdpLink:
             raise OSError(f"cannot connect the bilateral link to {remote}: {error}") from error
         self.remote = remote
 
-    def send(self, timestamp: float, packet: Packet) -> None:
-        """This period's packet to the remote side (the sequence numbered from 1)."""
+    def send(self, timestamp: float, packet: Packet) -> int:
+        """This period's packet to the remote side (the sequence numbered from 1), at
+        ``timestamp`` [s]; how many datagrams went on the wire (with an emulated network: those
+        due by then, none or several)."""
         if self.remote is None:
             raise ValueError("no remote address to send to: give remote=(host, port)")
         self.seq = (self.seq + 1) & 0xFFFFFFFF
+        datagram = encode(self.side, self.seq, timestamp, packet)
+        if self._out is None:
+            self._wire(datagram)
+            return 1
+        self._out.send(datagram, timestamp)
+        count = 0
+        while (due := self._out.receive(timestamp)) is not None:
+            self._wire(due)
+            count += 1
+        return count
+
+    def _wire(self, datagram: bytes) -> None:
         try:
-            self._socket.sendto(encode(self.side, self.seq, timestamp, packet), self.remote)
+            self._socket.sendto(datagram, self.remote)
         except ConnectionRefusedError:
             self.refused += 1  # an earlier datagram found nobody listening (ICMP)
 
@@ -158,7 +182,12 @@ class UdpLink:
                 datagram = self._socket.recv(2048)
             except (BlockingIOError, InterruptedError, ConnectionRefusedError):
                 break  # refused: an ICMP error of an earlier send (nobody listening yet)
-            self.end.receive(datagram, now)
+            if self._in is None:
+                self.end.receive(datagram, now)
+            else:
+                self._in.send(datagram, now)
+        if self._in is not None:
+            deliver(self._in, now, self.end)
         return self.end.latest
 
     def wait(self, timeout: float = 1.0) -> None:

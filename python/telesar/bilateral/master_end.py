@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from telesar import _core
+from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.link import MASTER_TO_SLAVE, UdpLink
 from telesar.teleop.operator import minimum_jerk
@@ -46,7 +47,8 @@ class MasterEnd:
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
-                 friction: np.ndarray | None = None, delay_ticks: int = 0) -> None:  # fmt: skip
+                 friction: np.ndarray | None = None, delay_ticks: int = 0,
+                 network: Network | None = None) -> None:  # fmt: skip
         self.device, self.dt = device, float(device.dt)
         self.side = Side(device.arm, device.wrist_sensor, "pseudo_inverse", "master", architecture,
                          coupling or Coupling(), dt=self.dt, delay_ticks=delay_ticks,
@@ -55,7 +57,8 @@ class MasterEnd:
         self.X_start = device.arm.tool_pose(reading.q)
         self.alone = Packet(self.X_start, np.zeros(6), np.zeros(6))
         self.link = UdpLink(MASTER_TO_SLAVE, self.alone, local, slave, connect=True,
-                            limits=LINK_LIMITS)  # fmt: skip
+                            limits=LINK_LIMITS, network=network)  # fmt: skip
+        self.sent = 0  # datagrams the last tick put on the wire
         self.ticks = 0
         self.stale_ticks = 0  # ticks rendered without a fresh slave packet
 
@@ -85,7 +88,7 @@ class MasterEnd:
         self.device.write(tau)
         V = self.device.arm.jacobian(r.q) @ r.qd
         elbow = np.asarray(self.device.elbow_accel(), dtype=float)
-        self.link.send(t, Packet(X_W, V, self.side.F_measured, elbow))
+        self.sent = self.link.send(t, Packet(X_W, V, self.side.F_measured, elbow))
         self.ticks += 1
         return tau
 
@@ -100,15 +103,16 @@ class MasterEnd:
             self.device.brake()
 
     def sender(self, lockstep: bool = True):
-        """``send(t)`` for a host's loop: one tick at t [s]; lockstep, after waiting for the
-        host's reply to the last tick (queued over loopback, so every run is the same; one
-        that never comes is lost, as over a network)."""
+        """``send(t) -> int`` for a host's loop: one tick at t [s], the datagrams it put on the
+        wire; lockstep, after waiting for the host's reply to the last tick (queued over
+        loopback, so every run is the same; one that never comes is lost, as over a network)."""
 
-        def send(t: float) -> None:
+        def send(t: float) -> int:
             if lockstep and self.ticks:
                 with contextlib.suppress(TimeoutError):
                     self.link.wait(REPLY_TIMEOUT)
             self.tick(t)
+            return self.sent
 
         return send
 
@@ -129,10 +133,12 @@ def simulated_master(
     profile: str = "ideal",
     control_rate: float = 1000.0,
     local: tuple[str, int] = ("127.0.0.1", 0),
+    network: Network | None = None,
 ) -> MasterEnd:
     """A :class:`MasterEnd` on a :class:`telesar.bilateral.device.SimulatedMaster` (the
     bundled arm's master frame; the operator's intended motion that of ``scenario``'s, in free
-    space), linked from ``local`` to the slave at ``slave`` (host, port)."""
+    space), linked from ``local`` to the slave at ``slave`` (host, port), over ``network``
+    emulated at this end (None: as it is)."""
     from telesar.bilateral.device import SimulatedMaster
     from telesar.bilateral.grasp import HandGrasp
     from telesar.bilateral.scenarios import intention
@@ -145,4 +151,4 @@ def simulated_master(
     # The ideal profile's plant has no joint friction: its compensation would be active.
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
     return MasterEnd(device, architecture, slave, local, friction=friction,
-                     delay_ticks=device.plant.profile.delay_ticks)  # fmt: skip
+                     delay_ticks=device.plant.profile.delay_ticks, network=network)  # fmt: skip

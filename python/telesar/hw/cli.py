@@ -76,12 +76,28 @@ def add_parser(commands) -> None:
             p.add_argument("--master", type=arg.address, metavar="HOST:PORT",
                            help="the force-feedback master's link address (--bilateral; with "
                            "--sim a simulated master is run)")  # fmt: skip
+            add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
+            p.add_argument("--grace", type=arg.nonnegative_float, metavar="S",
+                           help="[s] the master may be silent at the start [default: 0.1, with "
+                           "--sim plus --delay; a delayed real master: give its round trip "
+                           "more]")  # fmt: skip
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
     from telesar.hw.cli_master import add_parser as add_master
 
     add_bench(sub)
     add_master(sub)
+
+
+def add_network_options(p: argparse.ArgumentParser, what: str) -> None:
+    """--delay, --jitter, --loss: a network emulated at the master's end (telesar.bilateral.
+    channel.Network)."""
+    p.add_argument("--delay", type=arg.nonnegative_float, default=0.0, metavar="S",
+                   help=f"[s] round-trip delay ({what})")  # fmt: skip
+    p.add_argument("--jitter", type=arg.nonnegative_float, default=0.0, metavar="R",
+                   help="each way's latency spread, a fraction of its delay")  # fmt: skip
+    p.add_argument("--loss", type=arg.probability, default=0.0, metavar="P",
+                   help="fraction of packets lost, each way")  # fmt: skip
 
 
 def _arm_options(p: argparse.ArgumentParser) -> None:
@@ -173,7 +189,7 @@ def run(args: argparse.Namespace, drill=None) -> int:
         controller, gains = _controller(args, arm, chosen.redundant_joint)
         log = open_run_log(args, arm.arm, arm.config, gains)
         if pieces is not None:
-            pieces |= {"sensor_period": ELBOW_PERIOD, "grace": MASTER_GRACE}
+            pieces |= {"sensor_period": ELBOW_PERIOD, "grace": _grace(args)}
         if args.host == "python":
             arm.enable()
             return control_python(args, arm, rig, controller, receiver, sender, pieces, log, drill)
@@ -225,10 +241,19 @@ def _other_cpu(args) -> int:
     return 0 if args.cpu != 0 else 1
 
 
+def _grace(args) -> float:
+    """[s] the master may be silent at the start: --grace, else MASTER_GRACE (plus the
+    emulated round trip of a simulated master)."""
+    if getattr(args, "grace", None) is not None:
+        return args.grace
+    return MASTER_GRACE + (getattr(args, "delay", 0.0) if args.sim else 0.0)
+
+
 def _bilateral_link(args, stack: contextlib.ExitStack):
     """The slave's end of the bilateral link on (--bind, --port), connected to --master; with
     --sim, a simulated master (:func:`telesar.bilateral.master_end.simulated_master`) whose
     ticks the returned sender runs. Closed by ``stack``."""
+    from telesar.bilateral.channel import Network
     from telesar.bilateral.link import SLAVE_TO_MASTER, UdpLink
     from telesar.bilateral.master_end import LINK_LIMITS, simulated_master, start_packet
 
@@ -236,12 +261,17 @@ def _bilateral_link(args, stack: contextlib.ExitStack):
         raise ValueError("--bilateral runs on the C++ host: leave out --host python")
     if args.master is None and not args.sim:
         raise ValueError("--bilateral needs the master's link address: --master HOST:PORT")
+    network = Network(args.delay, args.jitter, args.loss)
+    if not args.sim and not network.ideal:
+        raise ValueError("--delay/--jitter/--loss are the simulated master's: with a real one, "
+                         "emulate the network at it (telesar hw master --delay ...) and give "
+                         "this side --grace")  # fmt: skip
     link = UdpLink(SLAVE_TO_MASTER, start_packet(), (args.bind, args.port), limits=LINK_LIMITS)
     stack.callback(link.close)
     if not args.sim:
         link.connect(args.master)
         return link, None
-    end = simulated_master(args.bilateral, link.address)
+    end = simulated_master(args.bilateral, link.address, network=network)
     stack.callback(end.close)
     link.connect(end.address)
     return link, end.sender(lockstep=args.sim != "wallclock")
@@ -262,6 +292,9 @@ def _master_stream(args, stack: contextlib.ExitStack, side: str):
     out = MasterSender(receiver.address)
     stack.callback(out.close)
     # Stamped with the run's time t [s] (simulated in lockstep): the speed check's clock.
-    return receiver, lambda t: out.send(
-        geometry.hand.tool_pose(motion.at(t)), np.array([0, 0, 9.81]), timestamp=t
-    )
+
+    def send(t: float) -> int:
+        out.send(geometry.hand.tool_pose(motion.at(t)), np.array([0, 0, 9.81]), timestamp=t)
+        return 1  # one datagram on the wire
+
+    return receiver, send

@@ -36,6 +36,9 @@ def add_parser(sub) -> None:
     device.add_argument("--sim", action="store_true", help="the simulated master")
     p.add_argument("--scenario", choices=SCENARIOS, default="free",
                    help="--sim: the operator's intended motion (in free space)")  # fmt: skip
+    from telesar.hw.cli import add_network_options
+
+    add_network_options(p, "emulated at this end, both ways")
     p.set_defaults(func=run)
 
 
@@ -62,13 +65,16 @@ def _device(spec: str):
 
 def run(args: argparse.Namespace) -> int:
     """Runs the master's end for ``args.duration``; 0 if the slave's packets came."""
+    from telesar.bilateral.channel import Network
     from telesar.bilateral.master_end import MasterEnd, simulated_master
 
-    local = (args.bind, args.port)
+    local, network = (args.bind, args.port), Network(args.delay, args.jitter, args.loss)
     if args.sim:
-        end = simulated_master(args.architecture, args.slave, args.scenario, local=local)
+        end = simulated_master(args.architecture, args.slave, args.scenario, local=local,
+                               network=network)  # fmt: skip
     else:
-        end = MasterEnd(_device(args.device), args.architecture, args.slave, local)
+        end = MasterEnd(_device(args.device), args.architecture, args.slave, local,
+                        network=network)  # fmt: skip
     with end:
         end.device.enable()
         end.run(args.duration)

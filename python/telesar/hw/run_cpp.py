@@ -159,9 +159,10 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
                 faults = set(drill(k, arm, rig, host) or ()) if drill is not None else set()
                 if stop["asked"] or "stop_requested" in faults:
                     host.post(stop=True)
-                if sender is not None:
-                    sender(k * arm.dt)
-                    receiver.wait()  # queued before the tick reads it: the same run every time
+                # What the master put on the wire queued before the tick reads it: the same
+                # run every time (over an emulated network some ticks send nothing).
+                if sender is not None and sender(k * arm.dt):
+                    receiver.wait()
                 host.tick()
                 rig.serve()
                 watch.take()
