@@ -188,3 +188,20 @@ def test_the_emulated_network_holds_back_what_is_not_due():
         while slave.end.accepted < 5:
             slave.poll()
         assert slave.end.rejected == {}
+
+
+def test_tdpa_through_the_cpp_host_over_an_emulated_half_second_round_trip():
+    """Force reflection on the 10 kN/m wall, 500 ms round trip emulated at the master's end, the
+    passivity approach at both ports (the host's in C++): no energy generated beyond the
+    sensors' noise (without it the same run generates 27 mJ: the session's test_stability_map),
+    master and slave meet at the end, every packet that arrived taken."""
+    from telesar.bilateral.channel import Network
+    from telesar.bilateral.host_run import run_host
+    from telesar.bilateral.stability import stable
+
+    log, counts = run_host("wall", "force_reflecting", "realistic", stiffness=10e3,
+                           network=Network(rtt=0.5), method="tdpa")  # fmt: skip
+    verdict = stable(log.t, log.xm, log.xs, log.fh, log.fe, log.phases["hold"])
+    assert verdict.stable and verdict.energy_generated_j < 1e-5  # [J]
+    assert np.linalg.norm(log.xm[-1] - log.xs[-1]) < 1e-3  # [m]
+    assert counts["rejected"] == {} and counts["accepted"] == len(log.t) - 250  # 250 ms late

@@ -212,7 +212,7 @@ void bind_host(py::module_& m) {
              double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::handle& twist_gain, double wrench_gain,
-             const py::dict& limits) {
+             const py::dict& limits, bool tdpa) {
             not_running(h, "enable_bilateral");
             const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
             const telesar::TeleopSettings s = teleop_settings(h.host->config().dt, engage_time, feedforward_hz,
@@ -220,17 +220,18 @@ void bind_host(py::module_& m) {
             telesar::host::BilateralCoupling c;
             c.twist_gain = cv::vector<telesar::Vector6d>(twist_gain, 6, "twist_gain");
             c.wrench_gain = wrench_gain;
+            c.tdpa = tdpa;
             h.host->enable_teleop(std::make_unique<telesar::host::HostTeleop>(
                 link_fd, link_limits(limits), c, stale_after, grace, X_wm, s, estimator, mapping));
           },
           py::arg("link_fd"), py::arg("stale_after"), py::arg("grace"), py::arg("X_world_master"),
           py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"), py::arg("sensor_period"),
           py::arg("X_start"), py::arg("yaw_start"), py::arg("estimator"), py::arg("mapping").none(true),
-          py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(),
+          py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(), py::arg("tdpa") = false,
           "Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,\n"
           "non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick\n"
           "with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the\n"
-          "slave's packet back (impedance control only).")
+          "slave's packet back (impedance control only); tdpa: the passivity approach at its port.")
       .def_property_readonly("link",
                              [](const PyHost& h) -> py::object {
                                const telesar::host::HostTeleop* t = h.host->teleop();

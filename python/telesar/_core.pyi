@@ -812,12 +812,13 @@ class CanHost:
         twist_gain: typing.Any,
         wrench_gain: typing.SupportsFloat | typing.SupportsIndex,
         limits: dict = {},
+        tdpa: bool = False,
     ) -> None:
         """
         Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,
         non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick
         with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the
-        slave's packet back (impedance control only).
+        slave's packet back (impedance control only); tdpa: the passivity approach at its port.
         """
     def enable_teleop(
         self,

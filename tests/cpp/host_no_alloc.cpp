@@ -118,8 +118,10 @@ int main() {
     X_M.p = Vector3d(0.3, -0.1, -0.4);
     if (kind == 2) {
       TeleopSettings t;
-      host.enable_teleop(std::make_unique<HostTeleop>(udp[0], LinkLimits{}, BilateralCoupling{}, 0.1, 0.1, Pose{}, t,
-                                                      estimator, nullptr));
+      BilateralCoupling coupling;
+      coupling.tdpa = true;
+      host.enable_teleop(
+          std::make_unique<HostTeleop>(udp[0], LinkLimits{}, coupling, 0.1, 0.1, Pose{}, t, estimator, nullptr));
     }
     auto master = [&](int k) {
       if (kind != 2) return;

@@ -50,6 +50,12 @@ HostTeleop::HostTeleop(int link_fd, const LinkLimits& limits, const BilateralCou
   bilateral_ = true;
   link_ = LinkReceiver(LinkSide::kMasterToSlave, limits);
   coupling_ = coupling;
+  if (coupling.tdpa) {
+    PassivitySettings v, w;
+    v.admittance = w.admittance = true;
+    v.alpha_max = coupling.alpha_max[0], w.alpha_max = coupling.alpha_max[1];
+    port_v_ = PassivityPort(settings.dt, v), port_w_ = PassivityPort(settings.dt, w);
+  }
 }
 
 namespace {
@@ -101,6 +107,13 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
     target.V_WT0 = c.blend * coupling_.twist_gain.cwiseProduct(s.V);
     target.A_WT0.setZero();
     target.F_WT0 = (c.blend * coupling_.wrench_gain) * s.F;
+    if (coupling_.tdpa) {
+      // The link's output here is the work this side does on what it touches: -F . V.
+      port_v_.step(-F_last_.head<3>(), V_last_.head<3>(), s.E_in[0]);
+      port_w_.step(-F_last_.tail<3>(), V_last_.tail<3>(), s.E_in[1]);
+      target.F_WT0.head<3>() -= port_v_.alpha() * V_last_.head<3>();
+      target.F_WT0.tail<3>() -= port_w_.alpha() * V_last_.tail<3>();
+    }
     has_target = true;
   }
   return faults;
@@ -112,8 +125,9 @@ void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const V
     ++unsent_;
     return;
   }
-  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(),
-                     Eigen::Vector2d::Zero(), out_.data());
+  V_last_ = V_WT, F_last_ = F_ext_WT;
+  const Eigen::Vector2d E_in(port_v_.energy_in(), port_w_.energy_in());  // 0 without TDPA
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, out_.data());
   if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
   else ++send_failed_;
 }

@@ -19,6 +19,7 @@ import contextlib
 
 import numpy as np
 
+from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Side
 from telesar.bilateral.device import SimulatedMaster
 from telesar.bilateral.environment import contact_force
@@ -40,10 +41,12 @@ DATAGRAM_TIMEOUT = 1.0  # [s] a loopback datagram not queued by then: an error, 
 
 def run_host(scenario: str, architecture: str, profile: str = "ideal",
              stiffness: float | None = None, duration: float | None = None,
-             config=ROBOT_TOML) -> tuple[BilateralLog, dict]:  # fmt: skip
+             config=ROBOT_TOML, network: Network | None = None,
+             method: str = "none") -> tuple[BilateralLog, dict]:  # fmt: skip
     """The scenario through the C++ host on lockstep drives (robot configuration ``config``);
     the log (its swivels the operator's, the host's estimate, the slave's) and the host's link
-    counts. RuntimeError if the host latches a fault."""
+    counts. ``network``: emulated at the master's end, both ways; ``method``: the passivity
+    control on both ends (the host's own in C++). RuntimeError if the host latches a fault."""
     grasp = HandGrasp()
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp)
     calibration = ROBOT.master_calibration(slave)
@@ -61,7 +64,8 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
     with contextlib.ExitStack() as stack:
         link = stack.enter_context(UdpLink(SLAVE_TO_MASTER, start_packet(), limits=LINK_LIMITS))
         master = stack.enter_context(MasterEnd(device, architecture, link.address,
-                                               friction=friction, delay_ticks=delay))  # fmt: skip
+                                               friction=friction, delay_ticks=delay,
+                                               network=network, method=method))  # fmt: skip
         link.connect(master.address)
         robot_config = load_config(config, slave.arm)
         arm, drives, fds = stack.enter_context(simulated_sockets(robot_config, slave))
@@ -75,12 +79,13 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
         host.enable_bilateral(
             link, architecture, calibration, X_start, yaw_start,
             SwivelEstimator(operator_geometry(ROBOT.side)), SwivelMapping(geometry, joint),
-            device.operator.period, GRACE, LINK_STALE,
+            device.operator.period, GRACE + (network.rtt if network else 0.0), LINK_STALE,
+            method=method,
         )  # fmt: skip
         loop, send = LockstepLoop(host, drives, controller), master.sender(lockstep=True)
         for k in range(n):
-            send(k * slave.dt)
-            link.wait(DATAGRAM_TIMEOUT)
+            if send(k * slave.dt):  # what is on the wire queued before the host reads
+                link.wait(DATAGRAM_TIMEOUT)
             record = loop.tick()[0]
             if record["latched"]:
                 names_ = fault_names(record["latched"])

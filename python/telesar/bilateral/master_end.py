@@ -42,17 +42,18 @@ class MasterEnd:
     """``device`` (a MasterDevice), ``architecture`` (telesar.bilateral.control.ARCHITECTURES),
     the slave's address ``slave`` (host, port) and this end's ``local`` one; ``coupling`` as
     :class:`Side`'s; ``friction``: the joint friction the rendering modes compensate (None: the
-    device model's); ``delay_ticks``: its readings' delay (the disturbance observer's). No
-    passivity control on this path yet (the packets carry E_in = 0)."""
+    device model's); ``delay_ticks``: its readings' delay (the disturbance observer's);
+    ``network``: emulated at this end (telesar.bilateral.link.UdpLink); ``method``: the passivity
+    control at the master's port (telesar.bilateral.passivity; the slave's host its own)."""
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
                  friction: np.ndarray | None = None, delay_ticks: int = 0,
-                 network: Network | None = None) -> None:  # fmt: skip
+                 network: Network | None = None, method: str = "none") -> None:  # fmt: skip
         self.device, self.dt = device, float(device.dt)
         self.side = Side(device.arm, device.wrist_sensor, "pseudo_inverse", "master", architecture,
                          coupling or Coupling(), dt=self.dt, delay_ticks=delay_ticks,
-                         friction=friction)  # fmt: skip
+                         friction=friction, method=method)  # fmt: skip
         reading = device.read()
         self.X_start = device.arm.tool_pose(reading.q)
         self.alone = Packet(self.X_start, np.zeros(6), np.zeros(6))
@@ -88,7 +89,8 @@ class MasterEnd:
         self.device.write(tau)
         V = self.device.arm.jacobian(r.q) @ r.qd
         elbow = np.asarray(self.device.elbow_accel(), dtype=float)
-        self.sent = self.link.send(t, Packet(X_W, V, self.side.F_measured, elbow))
+        packet = Packet(X_W, V, self.side.F_measured, elbow, self.side.E_in)
+        self.sent = self.link.send(t, packet)
         self.ticks += 1
         return tau
 
@@ -134,6 +136,7 @@ def simulated_master(
     control_rate: float = 1000.0,
     local: tuple[str, int] = ("127.0.0.1", 0),
     network: Network | None = None,
+    method: str = "none",
 ) -> MasterEnd:
     """A :class:`MasterEnd` on a :class:`telesar.bilateral.device.SimulatedMaster` (the
     bundled arm's master frame; the operator's intended motion that of ``scenario``'s, in free
@@ -151,4 +154,5 @@ def simulated_master(
     # The ideal profile's plant has no joint friction: its compensation would be active.
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
     return MasterEnd(device, architecture, slave, local, friction=friction,
-                     delay_ticks=device.plant.profile.delay_ticks, network=network)  # fmt: skip
+                     delay_ticks=device.plant.profile.delay_ticks, network=network,
+                     method=method)  # fmt: skip

@@ -23,6 +23,7 @@ import numpy as np
 
 from telesar import cli_args as arg
 from telesar.bilateral.control import ARCHITECTURES, impedance_gains
+from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML, robot_name
@@ -77,6 +78,9 @@ def add_parser(commands) -> None:
                            help="the force-feedback master's link address (--bilateral; with "
                            "--sim a simulated master is run)")  # fmt: skip
             add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
+            p.add_argument("--method", choices=METHODS, default="none",
+                           help="--bilateral: the passivity control at the slave's port (and at "
+                           "the simulated master's)")  # fmt: skip
             p.add_argument("--grace", type=arg.nonnegative_float, metavar="S",
                            help="[s] the master may be silent at the start [default: 0.1, with "
                            "--sim plus --delay; a delayed real master: give its round trip "
@@ -271,7 +275,7 @@ def _bilateral_link(args, stack: contextlib.ExitStack):
     if not args.sim:
         link.connect(args.master)
         return link, None
-    end = simulated_master(args.bilateral, link.address, network=network)
+    end = simulated_master(args.bilateral, link.address, network=network, method=args.method)
     stack.callback(end.close)
     link.connect(end.address)
     return link, end.sender(lockstep=args.sim != "wallclock")

@@ -39,6 +39,10 @@ def add_parser(sub) -> None:
     from telesar.hw.cli import add_network_options
 
     add_network_options(p, "emulated at this end, both ways")
+    from telesar.bilateral.passivity import METHODS
+
+    p.add_argument("--method", choices=METHODS, default="none",
+                   help="the passivity control at the master's port")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -71,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
     local, network = (args.bind, args.port), Network(args.delay, args.jitter, args.loss)
     if args.sim:
         end = simulated_master(args.architecture, args.slave, args.scenario, local=local,
-                               network=network)  # fmt: skip
+                               network=network, method=args.method)  # fmt: skip
     else:
         end = MasterEnd(_device(args.device), args.architecture, args.slave, local,
-                        network=network)  # fmt: skip
+                        network=network, method=args.method)  # fmt: skip
     with end:
         end.device.enable()
         end.run(args.duration)

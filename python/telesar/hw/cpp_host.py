@@ -221,6 +221,7 @@ class CppHost:
         grace: float,
         stale_after: float,
         coupling=None,
+        method: str = "none",
     ) -> None:
         """Bilateral teleoperation in the loop (impedance only; docs/bilateral.md): each tick
         reads the master's link packets on ``link``'s socket (a
@@ -231,7 +232,8 @@ class CppHost:
         Bc / (Bd + Bc), its wrench as the target wrench: the controller must have the virtual
         tool's gains, :func:`telesar.bilateral.control.impedance_gains`) or one whose slave
         follows the master (the packet's twist, no wrench); ``stale_after`` [s] without a
-        valid packet (after ``grace``) is the master_stale fault."""
+        valid packet (after ``grace``) is the master_stale fault; ``method``: "tdpa" runs the
+        passivity approach at the slave's port (telesar/host/host_teleop.hpp)."""
         from telesar.bilateral.control import slave_link_gains
         from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 
@@ -240,6 +242,7 @@ class CppHost:
             link.fileno(), stale_after, grace, X_world_master, ENGAGE_TIME, FEEDFORWARD_HZ,
             YAW_FILTER_HZ, sensor_period, X_start, yaw_start, estimator.core,
             None if mapping is None else mapping.core, twist_gain, wrench_gain, link.limits,
+            method == "tdpa",
         )  # fmt: skip
 
     @property

@@ -145,7 +145,7 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
         start = {"X_start": model.tool_pose(q0), "yaw_start": yaw}
         if getattr(args, "bilateral", None):
             host.enable_bilateral(receiver, args.bilateral, stale_after=LINK_STALE, **start,
-                                  **teleop)  # fmt: skip
+                                  **teleop, method=args.method)  # fmt: skip
         else:
             host.enable_teleop(receiver, **start, **teleop)
     lockstep = _lockstep(rig)

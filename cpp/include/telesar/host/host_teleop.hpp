@@ -17,6 +17,7 @@
 #include "telesar/bilateral_link.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/master_stream.hpp"
+#include "telesar/passivity.hpp"
 #include "telesar/teleop.hpp"
 
 namespace telesar::host {
@@ -27,6 +28,11 @@ namespace telesar::host {
 struct BilateralCoupling {
   Vector6d twist_gain = Vector6d::Ones();
   double wrench_gain = 0.0;
+  // The time-domain passivity approach at this side's port (telesar/passivity.hpp, admittance
+  // type: the measured wrench and twist of the last reply; the damping added to F_WT0, the
+  // energy that entered sent in the reply); alpha_max: translation [N s/m], rotation [N m s/rad].
+  bool tdpa = false;
+  Eigen::Vector2d alpha_max = Eigen::Vector2d(300.0, 1.0);
 };
 
 class HostTeleop {
@@ -69,6 +75,8 @@ class HostTeleop {
   MasterReceiver master_;
   LinkReceiver link_{LinkSide::kMasterToSlave};
   BilateralCoupling coupling_;
+  PassivityPort port_v_{1e-3}, port_w_{1e-3};  // translation, rotation (TDPA)
+  Vector6d V_last_ = Vector6d::Zero(), F_last_ = Vector6d::Zero();  // the last reply's
   std::array<std::uint8_t, kLinkPacketSize> out_{};
   std::uint32_t seq_ = 0;
   long sent_ = 0, unsent_ = 0, send_failed_ = 0;
