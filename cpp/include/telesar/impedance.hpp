@@ -121,6 +121,7 @@ class ImpedanceController {
   double kd() const { return kd_; }
   const DampedInverse& inverse() const { return inverse_; }
   const ImpedanceStep& last() const { return out_; }
+  const Pose& X_WT() const { return data_.X_WT; }  // the tool's pose at the last step's q
 
  private:
   bool begin(const VectorXq& q, const VectorXq& qd, const ImpedanceTarget& target);

@@ -193,11 +193,11 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   }
   const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
   control();
-  // Bilateral: this tick's pose, twist and measured wrench back to the master.
+  // Bilateral: this tick's pose, twist and measured wrench back to the master (the controller's
+  // kinematics of this tick; a non-finite reading leaves F_ext_WT_ NaN: not sent).
   if (teleop_ && teleop_->bilateral()) {
     const std::int64_t r0 = now_ns();
-    forward_kinematics(model_, data_, q_);
-    teleop_->reply(t, data_.X_WT, controller_->last().V_WT, F_ext_WT_);
+    teleop_->reply(t, controller_->X_WT(), controller_->last().V_WT, F_ext_WT_);
     io_ns += now_ns() - r0;
   }
   const VectorXq& tau = supervisor_.check(q_, qd_, command_, F_ext_WT_, external, feedback_age_, sensor_age_);

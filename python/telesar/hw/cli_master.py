@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     """Runs the master's end for ``args.duration``; 0 if the slave's packets came."""
     from telesar.bilateral.channel import Network
     from telesar.bilateral.master_end import MasterEnd, simulated_master
+    from telesar.hw.report import rejections
 
     local, network = (args.bind, args.port), Network(args.delay, args.jitter, args.loss)
     if args.sim:
@@ -82,10 +83,9 @@ def run(args: argparse.Namespace) -> int:
     with end:
         end.device.enable()
         end.run(args.duration)
-        c = end.link.end
-        rejected = ", ".join(f"{k} {v}" for k, v in sorted(c.rejected.items())) or "none"
+        counts = end.link.end
         print(f"master ({args.architecture}): {end.ticks} ticks, {end.stale_ticks} without a "
-              f"fresh slave packet; slave packets accepted {c.accepted}, rejected {rejected}, "
-              f"resynchronised {c.resyncs}; sent {end.link.seq}")  # fmt: skip
-        counts = c
+              f"fresh slave packet; slave packets accepted {counts.accepted}, rejected "
+              f"{rejections(counts.rejected)}, resynchronised {counts.resyncs}; sent "
+              f"{end.link.seq}")  # fmt: skip
     return 0 if counts.accepted else 1

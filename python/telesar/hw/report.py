@@ -56,14 +56,18 @@ def print_fault(tick: int, t: float, fault: str, detail: str = "", lines=()) -> 
         print(f"  {line}", flush=True)
 
 
+def rejections(rejected: dict[str, int]) -> str:
+    """Rejection counts by reason as printed, e.g. "duplicate 1, jump 2" ("none": none)."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(rejected.items())) or "none"
+
+
 def print_master(counts: dict | None) -> None:
     """The master stream's summary: {accepted, resyncs, rejected: {reason: n}}."""
     if counts is None:
         return
-    rejected = ", ".join(f"{k} {v}" for k, v in sorted(counts["rejected"].items()))
     print(
-        f"master stream: accepted {counts['accepted']}, rejected {rejected or 'none'}, "
-        f"resynchronised {counts['resyncs']}"
+        f"master stream: accepted {counts['accepted']}, rejected "
+        f"{rejections(counts['rejected'])}, resynchronised {counts['resyncs']}"
     )
 
 
@@ -71,10 +75,9 @@ def print_link(counts: dict | None) -> None:
     """The bilateral link's summary: {accepted, resyncs, rejected, sent, unsent, send_failed}."""
     if counts is None:
         return
-    rejected = ", ".join(f"{k} {v}" for k, v in sorted(counts["rejected"].items()))
     print(
         f"bilateral link: master packets accepted {counts['accepted']}, rejected "
-        f"{rejected or 'none'}, resynchronised {counts['resyncs']}; slave packets sent "
+        f"{rejections(counts['rejected'])}, resynchronised {counts['resyncs']}; slave packets sent "
         f"{counts['sent']}, not sent (non-finite) {counts['unsent']}, refused "
         f"{counts['send_failed']}"
     )
