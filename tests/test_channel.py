@@ -99,8 +99,8 @@ def test_a_full_pool_drops_and_counts_and_bad_settings_are_refused():
                 {"rate": 0.0}, {"rate": 1.5}, {"capacity": 0}):  # fmt: skip
         with pytest.raises(ValueError):
             _core.Channel(**bad)
-    with pytest.raises(ValueError, match="0..256 bytes"):
-        channel.send(bytes(257), 0.0)
+    with pytest.raises(ValueError, match="0..512 bytes"):
+        channel.send(bytes(513), 0.0)
     with pytest.raises(ValueError, match="finite"):
         channel.send(b"z", float("inf"))
     for bad in ({"rtt": -0.1}, {"jitter_rel": float("inf")}, {"loss": 1.0}, {"rate": 0.0}):

@@ -13,14 +13,14 @@ import telesar
 from telesar.bilateral.control import Packet
 from telesar.bilateral.link import MASTER_TO_SLAVE, PACKET_SIZE, SLAVE_TO_MASTER, LinkEnd, encode
 
-LAYOUT = struct.Struct("<4sHHId3d4d6d6d3d2d")  # the documented fields before the CRC
+LAYOUT = struct.Struct("<4sHHId3d4d6d6d3d2d6d")  # the documented fields before the CRC
 
 
 def _packet(seed: int = 0) -> Packet:
     rng = np.random.default_rng(seed)
     X = telesar.load_arm().tool_pose(telesar.keyframe("fig4") + rng.normal(0, 0.3, 7))
     return Packet(X, rng.normal(size=6), rng.normal(size=6) * 10, rng.normal(size=3) * 9.81,
-                  rng.uniform(0, 2, size=2))  # fmt: skip
+                  rng.uniform(0, 2, size=2), rng.normal(size=6))  # fmt: skip
 
 
 def _with_crc(body: bytes) -> bytes:
@@ -32,7 +32,7 @@ def test_the_layout_is_the_documented_one_and_the_round_trip_exact():
     raw = encode(SLAVE_TO_MASTER, 41, 1.25, packet)
     assert len(raw) == PACKET_SIZE == LAYOUT.size + 4
     magic, version, side, seq, t, *values = LAYOUT.unpack(raw[:-4])
-    assert (magic, version, side, seq, t) == (b"TSBL", 3, SLAVE_TO_MASTER, 41, 1.25)
+    assert (magic, version, side, seq, t) == (b"TSBL", 4, SLAVE_TO_MASTER, 41, 1.25)
     assert struct.unpack("<I", raw[-4:])[0] == zlib.crc32(raw[:-4])
     np.testing.assert_array_equal(values[:3], packet.X[:3, 3])
     w = values[3:7]
@@ -40,7 +40,8 @@ def test_the_layout_is_the_documented_one_and_the_round_trip_exact():
     np.testing.assert_array_equal(values[7:13], packet.V)
     np.testing.assert_array_equal(values[13:19], packet.F)
     np.testing.assert_array_equal(values[19:22], packet.f_elbow)
-    np.testing.assert_array_equal(values[22:], packet.E_in)
+    np.testing.assert_array_equal(values[22:24], packet.E_in)
+    np.testing.assert_array_equal(values[24:], packet.W)
     end = LinkEnd(SLAVE_TO_MASTER, _packet(1))
     assert end.receive(raw)
     np.testing.assert_allclose(end.latest.X, packet.X, atol=1e-15)
@@ -48,12 +49,13 @@ def test_the_layout_is_the_documented_one_and_the_round_trip_exact():
     np.testing.assert_array_equal(end.latest.F, packet.F)
     np.testing.assert_array_equal(end.latest.f_elbow, packet.f_elbow)
     np.testing.assert_array_equal(end.latest.E_in, packet.E_in)
+    np.testing.assert_array_equal(end.latest.W, packet.W)
 
 
 def _fields(side=MASTER_TO_SLAVE, seq=0, quaternion=(1.0, 0, 0, 0), twist=0.0, elbow=0.0,
-            energy=0.0):  # fmt: skip
-    return LAYOUT.pack(b"TSBL", 3, side, seq, 0.0, 0.4, -0.2, 1.1, *quaternion, *([twist] * 6),
-                       *([0.0] * 6), *([elbow] * 3), *([energy] * 2))  # fmt: skip
+            energy=0.0, wave=0.0):  # fmt: skip
+    return LAYOUT.pack(b"TSBL", 4, side, seq, 0.0, 0.4, -0.2, 1.1, *quaternion, *([twist] * 6),
+                       *([0.0] * 6), *([elbow] * 3), *([energy] * 2), *([wave] * 6))  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -61,12 +63,13 @@ def _fields(side=MASTER_TO_SLAVE, seq=0, quaternion=(1.0, 0, 0, 0), twist=0.0, e
     [
         (_with_crc(_fields())[:-1], "malformed"),  # one byte short
         (_with_crc(b"XSBL" + _fields()[4:]), "malformed"),
-        (_with_crc(_fields()[:4] + struct.pack("<H", 2) + _fields()[6:]), "malformed"),  # version
+        (_with_crc(_fields()[:4] + struct.pack("<H", 3) + _fields()[6:]), "malformed"),  # version
         (_with_crc(_fields(side=7)), "malformed"),
         (_fields() + b"\x00\x00\x00\x00", "corrupt"),
         (_with_crc(_fields(twist=float("nan"))), "invalid"),
         (_with_crc(_fields(elbow=float("inf"))), "invalid"),
         (_with_crc(_fields(energy=float("nan"))), "invalid"),
+        (_with_crc(_fields(wave=float("-inf"))), "invalid"),
         (_with_crc(_fields(quaternion=(0.9, 0, 0, 0))), "invalid"),
         (_with_crc(_fields(side=SLAVE_TO_MASTER)), "wrong_side"),
     ],

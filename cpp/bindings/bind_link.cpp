@@ -10,6 +10,7 @@
 #include "telesar/bilateral_link.hpp"
 #include "telesar/link_channel.hpp"
 #include "telesar/passivity.hpp"
+#include "telesar/wave.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
@@ -49,6 +50,93 @@ py::dict link_rejected(const LinkReceiver& r) {
   return d;
 }
 
+namespace {
+
+// Wave variables (telesar/wave.hpp): one 3-D port, and one side's two ports with the slave's target.
+void bind_wave(py::module_& m) {
+  using telesar::Vector3d;
+  using telesar::Vector6d;
+  using Vector2d = Eigen::Vector2d;
+  py::class_<telesar::WavePort>(m, "WavePort",
+                                "One 3-D port's wave transforms with wave integrals and energy-bounded\n"
+                                "reconstruction (telesar/wave.hpp; Niemeyer and Slotine).")
+      .def(py::init<double, double, bool>(), py::arg("dt"), py::arg("b"), py::arg("energy_limit") = true,
+           "dt [s]; b the wave impedance [N s/m or N m s/rad]; energy_limit: the received wave never\n"
+           "uses more energy than was received.")
+      .def(
+          "master",
+          [](telesar::WavePort& p, const py::handle& V, const py::handle& W, double E) {
+            if (!std::isfinite(E)) throw py::value_error("E_received must be finite [J]");
+            return cv::to_numpy(p.master(cv::vector<Vector3d>(V, 3, "V"), cv::vector<Vector3d>(W, 3, "W_received"), E));
+          },
+          py::arg("V"), py::arg("W_received"), py::arg("E_received"),
+          "F_m (3,): the link's force against the handle's velocity V (3,), from the slave's wave\n"
+          "integral W_received (3,) and energy E_received [J] as last received.")
+      .def(
+          "slave",
+          [](telesar::WavePort& p, const py::handle& e, const py::handle& V_s, double K, double B, const py::handle& W,
+             double E) {
+            if (!(std::isfinite(K) && K >= 0.0 && std::isfinite(B) && B >= 0.0))
+              throw py::value_error("K and B must be finite and >= 0");
+            if (!std::isfinite(E)) throw py::value_error("E_received must be finite [J]");
+            return cv::to_numpy(p.slave(cv::vector<Vector3d>(e, 3, "e"), cv::vector<Vector3d>(V_s, 3, "V_s"), K, B,
+                                        cv::vector<Vector3d>(W, 3, "W_received"), E));
+          },
+          py::arg("e"), py::arg("V_s"), py::arg("K"), py::arg("B"), py::arg("W_received"), py::arg("E_received"),
+          "V_sd (3,): the target's velocity, from its offset e = x_sd - x_s (3,) from the tool, the tool's\n"
+          "velocity V_s (3,), the local coupling K, B and the master's W_received (3,), E_received [J].")
+      .def_property_readonly("sent_integral",
+                             [](const telesar::WavePort& p) { return cv::to_numpy(p.sent_integral()); })
+      .def_property_readonly("sent_energy", &telesar::WavePort::sent_energy)
+      .def_property_readonly("used_energy", &telesar::WavePort::used_energy)
+      .def_property_readonly("limited", &telesar::WavePort::limited)
+      .def_property_readonly("force", [](const telesar::WavePort& p) { return cv::to_numpy(p.force()); })
+      .def_property_readonly("b", &telesar::WavePort::b);
+  py::class_<telesar::WaveSide>(m, "WaveSide",
+                                "One side's wave transforms, translation and rotation (telesar/wave.hpp).")
+      .def(py::init<double, double, double, bool>(), py::arg("dt"), py::arg("b"), py::arg("b_rot"),
+           py::arg("energy_limit") = true, "dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances.")
+      .def(
+          "master",
+          [](telesar::WaveSide& w, const py::handle& V, const py::handle& W, const py::handle& E) {
+            return cv::to_numpy(w.master(cv::vector<Vector6d>(V, 6, "V_WM"), cv::vector<Vector6d>(W, 6, "W_received"),
+                                         cv::vector<Vector2d>(E, 2, "E_received")));
+          },
+          py::arg("V_WM"), py::arg("W_received"), py::arg("E_received"),
+          "The link's wrench (6,) [N; N m] on the handle, world frame, from its twist V_WM (6,) and the\n"
+          "slave's W_received (6,), E_received (2,) [J].")
+      .def(
+          "start", [](telesar::WaveSide& w, const py::handle& X) { w.start(cv::pose(X, "X_WT0")); }, py::arg("X_WT0"),
+          "The slave's target pose (4, 4) to start from.")
+      .def(
+          "slave",
+          [](telesar::WaveSide& w, const py::handle& X, const py::handle& V, const py::handle& K, const py::handle& B,
+             const py::handle& W, const py::handle& E) {
+            const Vector2d k = cv::vector<Vector2d>(K, 2, "K"), b = cv::vector<Vector2d>(B, 2, "B");
+            if ((k.array() < 0.0).any() || (b.array() < 0.0).any()) throw py::value_error("K and B must be >= 0");
+            const telesar::Pose& X_WT0 =
+                w.slave(cv::pose(X, "X_WT"), cv::vector<Vector6d>(V, 6, "V_WT"), k, b,
+                        cv::vector<Vector6d>(W, 6, "W_received"), cv::vector<Vector2d>(E, 2, "E_received"));
+            return py::make_tuple(cv::to_numpy_2d(cv::homogeneous(X_WT0)), cv::to_numpy(w.target_twist()));
+          },
+          py::arg("X_WT"), py::arg("V_WT"), py::arg("K"), py::arg("B"), py::arg("W_received"), py::arg("E_received"),
+          "(X_WT0 (4, 4), V_WT0 (6,)): the target moved by the master's wave, from the tool's pose X_WT and\n"
+          "twist V_WT (6,), the local coupling K (2,) [N/m, N m/rad], B (2,) [N s/m, N m s/rad] and the\n"
+          "master's W_received (6,), E_received (2,) [J].")
+      .def_property_readonly("sent_integral",
+                             [](const telesar::WaveSide& w) { return cv::to_numpy(w.sent_integral()); })
+      .def_property_readonly("sent_energy", [](const telesar::WaveSide& w) { return cv::to_numpy(w.sent_energy()); })
+      .def(
+          "port",
+          [](const telesar::WaveSide& w, int k) -> const telesar::WavePort& {
+            if (k != 0 && k != 1) throw py::value_error("k must be 0 (translation) or 1 (rotation)");
+            return w.port(k);
+          },
+          py::arg("k"), py::return_value_policy::reference_internal, "Port 0 (translation) or 1 (rotation).");
+}
+
+}  // namespace
+
 void bind_link_packets(py::module_& m) {
   py::list names;
   for (const char* n : telesar::kLinkRejectNames) names.append(n);
@@ -57,19 +145,20 @@ void bind_link_packets(py::module_& m) {
   m.def(
       "encode_link_packet",
       [](int side, std::uint32_t seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F,
-         const py::handle& f_elbow, const py::handle& E_in) {
+         const py::handle& f_elbow, const py::handle& E_in, const py::handle& W) {
         std::uint8_t out[telesar::kLinkPacketSize];
+        const telesar::Vector6d w = W.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(W, 6, "W");
         telesar::encode_link_packet(side_of(side), seq, timestamp, cv::pose(X, "X"),
                                     cv::vector<telesar::Vector6d>(V, 6, "V"), cv::vector<telesar::Vector6d>(F, 6, "F"),
                                     cv::vector<telesar::Vector3d>(f_elbow, 3, "f_elbow"),
-                                    cv::vector<Eigen::Vector2d>(E_in, 2, "E_in"), out);
+                                    cv::vector<Eigen::Vector2d>(E_in, 2, "E_in"), w, out);
         return py::bytes(reinterpret_cast<const char*>(out), telesar::kLinkPacketSize);
       },
       py::arg("side"), py::arg("seq"), py::arg("timestamp"), py::arg("X"), py::arg("V"), py::arg("F"),
-      py::arg("f_elbow"), py::arg("E_in"),
-      "One 216-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
+      py::arg("f_elbow"), py::arg("E_in"), py::arg("W") = py::none(),
+      "One 264-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],\n"
       "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], energy put into the link\n"
-      "E_in (2,) [J] (translation, rotation), finite (checked).");
+      "E_in (2,) [J] (translation, rotation), the waves' integral W (6,) (None: zeros), finite (checked).");
   py::class_<LinkReceiver>(m, "LinkReceiver", "Decodes and checks the bilateral link's packets (no socket).")
       .def(py::init([](int side, const py::dict& limits) { return LinkReceiver(side_of(side), link_limits(limits)); }),
            py::arg("side"), py::arg("limits") = py::dict(),
@@ -90,7 +179,7 @@ void bind_link_packets(py::module_& m) {
         if (!r.has_sample()) return py::none();
         const telesar::LinkSample& s = r.latest();
         return py::make_tuple(s.seq, s.timestamp, cv::to_numpy_2d(cv::homogeneous(s.X)), cv::to_numpy(s.V),
-                              cv::to_numpy(s.F), cv::to_numpy(s.f_elbow), cv::to_numpy(s.E_in));
+                              cv::to_numpy(s.F), cv::to_numpy(s.f_elbow), cv::to_numpy(s.E_in), cv::to_numpy(s.W));
       });
   py::class_<telesar::Channel>(m, "Channel",
                                "One direction of a network between the link's ends: delay, jitter, loss,\n"
@@ -112,7 +201,7 @@ void bind_link_packets(py::module_& m) {
             const std::string d = datagram;
             c.send(reinterpret_cast<const std::uint8_t*>(d.data()), static_cast<int>(d.size()), t);
           },
-          py::arg("datagram"), py::arg("t"), "Offers one datagram (<= 256 bytes) sent at t [s].")
+          py::arg("datagram"), py::arg("t"), "Offers one datagram (<= 512 bytes) sent at t [s].")
       .def(
           "receive",
           [](telesar::Channel& c, double t) -> py::object {
@@ -160,4 +249,5 @@ void bind_link_packets(py::module_& m) {
       .def_property_readonly("dissipated", &telesar::PassivityPort::dissipated)
       .def_property_readonly("unbounded", &telesar::PassivityPort::unbounded)
       .def_property_readonly("alpha", &telesar::PassivityPort::alpha);
+  bind_wave(m);
 }

@@ -13,7 +13,7 @@ namespace telesar {
 namespace {
 
 constexpr char kMagic[4] = {'T', 'S', 'B', 'L'};
-constexpr std::uint16_t kVersion = 3;
+constexpr std::uint16_t kVersion = 4;
 constexpr int kCrcAt = kLinkPacketSize - 4;
 
 template <typename T>
@@ -37,7 +37,8 @@ Eigen::Vector4d quaternion_of(const Matrix3d& R) {
 }  // namespace
 
 void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, const Pose& X, const Vector6d& V,
-                        const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, std::uint8_t* out) {
+                        const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, const Vector6d& W,
+                        std::uint8_t* out) {
   std::memcpy(out, kMagic, 4);
   store<std::uint16_t>(out + 4, kVersion);
   store<std::uint16_t>(out + 6, static_cast<std::uint16_t>(side));
@@ -50,6 +51,7 @@ void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, cons
   for (int k = 0; k < 6; ++k) store<double>(out + 124 + 8 * k, F[k]);
   for (int k = 0; k < 3; ++k) store<double>(out + 172 + 8 * k, f_elbow[k]);
   for (int k = 0; k < 2; ++k) store<double>(out + 196 + 8 * k, E_in[k]);
+  for (int k = 0; k < 6; ++k) store<double>(out + 212 + 8 * k, W[k]);
   store<std::uint32_t>(out + kCrcAt, crc32(out, kCrcAt));
 }
 
@@ -82,8 +84,9 @@ bool LinkReceiver::consider(const std::uint8_t* p, int size, double now) {
     for (int k = 0; k < 6; ++k) s.V[k] = load<double>(p + 76 + 8 * k), s.F[k] = load<double>(p + 124 + 8 * k);
     for (int k = 0; k < 3; ++k) s.f_elbow[k] = load<double>(p + 172 + 8 * k);
     for (int k = 0; k < 2; ++k) s.E_in[k] = load<double>(p + 196 + 8 * k);
+    for (int k = 0; k < 6; ++k) s.W[k] = load<double>(p + 212 + 8 * k);
     const bool finite = std::isfinite(s.timestamp) && s.X.p.allFinite() && q.allFinite() && s.V.allFinite() &&
-                        s.F.allFinite() && s.f_elbow.allFinite() && s.E_in.allFinite();
+                        s.F.allFinite() && s.f_elbow.allFinite() && s.E_in.allFinite() && s.W.allFinite();
     if (!finite || std::abs(q.norm() - 1.0) > 1e-6) {
       reason = kLinkInvalid;
     } else if (load<std::uint16_t>(p + 6) != static_cast<std::uint16_t>(expected_)) {

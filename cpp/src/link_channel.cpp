@@ -50,7 +50,7 @@ void Channel::schedule(const std::uint8_t* data, int size, double arrive) {
 }
 
 void Channel::send(const std::uint8_t* data, int size, double t) {
-  if (size < 0 || size > kMaxDatagram) throw std::invalid_argument("Channel.send: a datagram of 0..256 bytes");
+  if (size < 0 || size > kMaxDatagram) throw std::invalid_argument("Channel.send: a datagram of 0..512 bytes");
   if (!std::isfinite(t)) throw std::invalid_argument("Channel.send: t must be finite");
   ++stats_.offered;
   // The slower sender: rate of the offered datagrams, evenly spread.

@@ -39,6 +39,8 @@ __all__: list[str] = [
     "SwivelMapping",
     "TeleopTick",
     "TrackingFilter",
+    "WavePort",
+    "WaveSide",
     "WristSensor",
     "YawMapping",
     "elbow_on_circle",
@@ -302,6 +304,105 @@ class PassivityPort:
     def energy_out(self) -> float: ...
     @property
     def unbounded(self) -> float: ...
+
+class WavePort:
+    """
+    One 3-D port's wave transforms with wave integrals and energy-bounded
+    reconstruction (telesar/wave.hpp; Niemeyer and Slotine).
+    """
+    def __init__(
+        self,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        b: typing.SupportsFloat | typing.SupportsIndex,
+        energy_limit: bool = True,
+    ) -> None:
+        """
+        dt [s]; b the wave impedance [N s/m or N m s/rad]; energy_limit: the received wave never
+        uses more energy than was received.
+        """
+    def master(
+        self,
+        V: typing.Any,
+        W_received: typing.Any,
+        E_received: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        F_m (3,): the link's force against the handle's velocity V (3,), from the slave's wave
+        integral W_received (3,) and energy E_received [J] as last received.
+        """
+    def slave(
+        self,
+        e: typing.Any,
+        V_s: typing.Any,
+        K: typing.SupportsFloat | typing.SupportsIndex,
+        B: typing.SupportsFloat | typing.SupportsIndex,
+        W_received: typing.Any,
+        E_received: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        V_sd (3,): the target's velocity, from its offset e = x_sd - x_s (3,) from the tool, the tool's
+        velocity V_s (3,), the local coupling K, B and the master's W_received (3,), E_received [J].
+        """
+    @property
+    def b(self) -> float: ...
+    @property
+    def force(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def limited(self) -> float: ...
+    @property
+    def sent_energy(self) -> float: ...
+    @property
+    def sent_integral(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def used_energy(self) -> float: ...
+
+class WaveSide:
+    """
+    One side's wave transforms, translation and rotation (telesar/wave.hpp).
+    """
+    def __init__(
+        self,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        b: typing.SupportsFloat | typing.SupportsIndex,
+        b_rot: typing.SupportsFloat | typing.SupportsIndex,
+        energy_limit: bool = True,
+    ) -> None:
+        """
+        dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances.
+        """
+    def master(
+        self, V_WM: typing.Any, W_received: typing.Any, E_received: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The link's wrench (6,) [N; N m] on the handle, world frame, from its twist V_WM (6,) and the
+        slave's W_received (6,), E_received (2,) [J].
+        """
+    def port(self, k: typing.SupportsInt | typing.SupportsIndex) -> WavePort:
+        """
+        Port 0 (translation) or 1 (rotation).
+        """
+    def slave(
+        self,
+        X_WT: typing.Any,
+        V_WT: typing.Any,
+        K: typing.Any,
+        B: typing.Any,
+        W_received: typing.Any,
+        E_received: typing.Any,
+    ) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        (X_WT0 (4, 4), V_WT0 (6,)): the target moved by the master's wave, from the tool's pose X_WT and
+        twist V_WT (6,), the local coupling K (2,) [N/m, N m/rad], B (2,) [N s/m, N m s/rad] and the
+        master's W_received (6,), E_received (2,) [J].
+        """
+    def start(self, X_WT0: typing.Any) -> None:
+        """
+        The slave's target pose (4, 4) to start from.
+        """
+    @property
+    def sent_energy(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def sent_integral(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
 class WristSensor:
     """
@@ -722,7 +823,7 @@ class Channel:
         """
     def send(self, datagram: bytes, t: typing.SupportsFloat | typing.SupportsIndex) -> None:
         """
-        Offers one datagram (<= 256 bytes) sent at t [s].
+        Offers one datagram (<= 512 bytes) sent at t [s].
         """
     @property
     def in_flight(self) -> int: ...
@@ -1334,11 +1435,12 @@ def encode_link_packet(
     F: typing.Any,
     f_elbow: typing.Any,
     E_in: typing.Any,
+    W: typing.Any = None,
 ) -> bytes:
     """
-    One 216-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
+    One 264-byte packet: side 0 (master to slave) or 1, pose X (4, 4), twist V (6,) [m/s; rad/s],
     wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], energy put into the link
-    E_in (2,) [J] (translation, rotation), finite (checked).
+    E_in (2,) [J] (translation, rotation), the waves' integral W (6,) (None: zeros), finite (checked).
     """
 
 def encode_master_packet(
@@ -1439,7 +1541,7 @@ IMPEDANCE_DEFAULTS: dict = {
     "Bd_rot": 1.0,
     "Kd_rot": 10.0,
 }
-LINK_PACKET_SIZE: int = 216
+LINK_PACKET_SIZE: int = 264
 LINK_REJECTS: tuple = ("malformed", "corrupt", "invalid", "wrong_side", "duplicate", "out_of_order")
 MASTER_PACKET_SIZE: int = 104
 MASTER_REJECTS: tuple = (

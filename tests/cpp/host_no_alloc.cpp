@@ -129,7 +129,7 @@ int main() {
       }
       encode_link_packet(LinkSide::kMasterToSlave, static_cast<std::uint32_t>(k + 1), 1e-3 * k, X_M,
                          Vector6d::Constant(0.01), Vector6d::Constant(0.5), Vector3d(0.0, 0.0, 9.81),
-                         Eigen::Vector2d::Zero(), packet);
+                         Eigen::Vector2d::Zero(), Vector6d::Zero(), packet);
       ::send(udp[1], packet, sizeof packet, 0);
     };
     // A gains change, applied at the first tick's boundary (ImpedanceController::set_gains).

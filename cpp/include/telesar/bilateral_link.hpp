@@ -1,15 +1,16 @@
 // The bilateral link's packets: each side's pose, twist and measured wrench, one datagram
 // per control period in each direction (docs/bilateral.md; telesar.bilateral.link).
 //
-// Packet (little endian, 216 bytes): magic "TSBL", version u16 (3), side u16 (0: master to
+// Packet (little endian, 264 bytes): magic "TSBL", version u16 (4), side u16 (0: master to
 // slave, 1: slave to master), sequence u32, timestamp f64 [s] (the sender's clock), position
 // 3 x f64 [m], quaternion (w, x, y, z) 4 x f64, twist [v; w] 6 x f64 [m/s; rad/s], wrench
 // [f; t] 6 x f64 [N; N m] (the external wrench the sender measured on its tool or handle,
 // about that point), all in the slave's world frame; the operator's elbow accelerometer
 // 3 x f64 [m/s^2] in its sensor frame (master to slave; zeros from the slave, or from a
 // master without the sensor); the energy the sender's port has put into the link so far,
-// translation and rotation, 2 x f64 [J] (the time-domain passivity approach; zeros without
-// it); CRC-32 (zlib's) of bytes 0..211.
+// translation and rotation, 2 x f64 [J] (the time-domain passivity approach, or the energy of
+// the waves sent; zeros without either); the integral of the waves sent [u; w] 6 x f64 (wave
+// variables, telesar/wave.hpp; zeros without); CRC-32 (zlib's) of bytes 0..259.
 // The receiver keeps the newest valid sample and counts each rejection by reason; it follows
 // a restarted sender after `resync_after` packets in order from it, and may bound the pose
 // (a workspace sphere, a jump, a speed by the sender's timestamps: LinkLimits, unbounded by
@@ -25,7 +26,7 @@
 
 namespace telesar {
 
-inline constexpr int kLinkPacketSize = 216;
+inline constexpr int kLinkPacketSize = 264;
 
 enum class LinkSide : std::uint16_t { kMasterToSlave = 0, kSlaveToMaster = 1 };
 
@@ -63,13 +64,15 @@ struct LinkSample {
   Vector6d F = Vector6d::Zero();     // [N; N m]
   Vector3d f_elbow = Vector3d::Zero();  // [m/s^2] the elbow accelerometer, its sensor frame
   Eigen::Vector2d E_in = Eigen::Vector2d::Zero();  // [J] put into the link: translation, rotation
+  Vector6d W = Vector6d::Zero();     // the integral of the waves sent (wave variables)
   double received = 0.0;             // [s] the receiver's clock
 };
 
 // Encodes one packet into out (kLinkPacketSize bytes); the rotation is written as a unit
 // quaternion (w >= 0).
 void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, const Pose& X, const Vector6d& V,
-                        const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, std::uint8_t* out);
+                        const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, const Vector6d& W,
+                        std::uint8_t* out);
 
 class LinkReceiver {
  public:

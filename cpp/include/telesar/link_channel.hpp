@@ -35,7 +35,7 @@ struct ChannelStats {
 
 class Channel {
  public:
-  static constexpr int kMaxDatagram = 256;  // [bytes]
+  static constexpr int kMaxDatagram = 512;  // [bytes]
   // Throws std::invalid_argument on settings out of range or non-finite.
   explicit Channel(const ChannelSettings& settings);
   // Offers one datagram (size <= kMaxDatagram, else std::invalid_argument) sent at t [s].

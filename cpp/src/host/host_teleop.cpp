@@ -127,7 +127,8 @@ void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const V
   }
   V_last_ = V_WT, F_last_ = F_ext_WT;
   const Eigen::Vector2d E_in(port_v_.energy_in(), port_w_.energy_in());  // 0 without TDPA
-  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, out_.data());
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, Vector6d::Zero(),
+                     out_.data());
   if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
   else ++send_failed_;
 }

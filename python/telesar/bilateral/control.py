@@ -42,13 +42,15 @@ class Packet:
     from the master, the operator's elbow accelerometer f_elbow (3,) [m/s^2, its sensor frame]
     (zeros from the slave, or from a master without the sensor); the energy E_in (2,) [J] the
     sender's port has put into the link, translation and rotation (the time-domain passivity
-    approach; zeros without it)."""
+    approach, or the waves' energy; zeros without either); W (6,) the integral of the waves
+    sent (wave variables; zeros without)."""
 
     X: np.ndarray
     V: np.ndarray
     F: np.ndarray
     f_elbow: np.ndarray = field(default_factory=lambda: np.zeros(3))
     E_in: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [J] translation, rotation
+    W: np.ndarray = field(default_factory=lambda: np.zeros(6))  # the waves' integral [u; w]
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,11 @@
 """The bilateral link: what master and slave send each other every control period.
 
 Packet (the C++ core's, ``telesar._core.encode_link_packet`` / ``LinkReceiver``,
-cpp/include/telesar/bilateral_link.hpp; little endian, 216 bytes):
+cpp/include/telesar/bilateral_link.hpp; little endian, 264 bytes):
 
   offset size  field
   0      4     magic b"TSBL"
-  4      2     version (3)                 uint16
+  4      2     version (4)                 uint16
   6      2     side: 0 master to slave,    uint16
                1 slave to master
   8      4     sequence number             uint32, +1 per packet
@@ -19,8 +19,11 @@ cpp/include/telesar/bilateral_link.hpp; little endian, 216 bytes):
                                            frame (master to slave; zeros from the slave or
                                            from a master without the sensor)
   196    16    energy put into the link    2 x float64 [J], translation and rotation (the
-                                           time-domain passivity approach; zeros without it)
-  212    4     CRC-32 of bytes 0..211      uint32 (zlib.crc32)
+                                           time-domain passivity approach, or the energy of
+                                           the waves sent; zeros without either)
+  212    48    wave integral [u; w]        6 x float64, the integral of the waves sent
+                                           (wave variables; zeros without)
+  260    4     CRC-32 of bytes 0..259      uint32 (zlib.crc32)
 
 The receiver keeps the newest valid packet and counts each rejection by reason: wrong size,
 magic, version or side field ("malformed"), bad CRC ("corrupt"), a non-finite value or a
@@ -49,7 +52,7 @@ MASTER_TO_SLAVE, SLAVE_TO_MASTER = 0, 1
 def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
     """One datagram of ``packet`` from ``side`` (MASTER_TO_SLAVE or SLAVE_TO_MASTER)."""
     return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F,
-                                    packet.f_elbow, packet.E_in)  # fmt: skip
+                                    packet.f_elbow, packet.E_in, packet.W)  # fmt: skip
 
 
 class LinkEnd:
@@ -69,8 +72,8 @@ class LinkEnd:
         its packet)."""
         if not self._receiver.consider(datagram, now):
             return False
-        _, _, X, V, F, f_elbow, E_in = self._receiver.latest
-        self.latest, self.received = Packet(X, V, F, f_elbow, E_in), now
+        _, _, X, V, F, f_elbow, E_in, W = self._receiver.latest
+        self.latest, self.received = Packet(X, V, F, f_elbow, E_in, W), now
         return True
 
     @property
