@@ -75,54 +75,78 @@ void bind_wave(py::module_& m) {
       .def(
           "slave",
           [](telesar::WavePort& p, const py::handle& e, const py::handle& V_s, double K, double B, const py::handle& W,
-             double E) {
+             double E, const py::handle& d, double drift_gain) {
             if (!(std::isfinite(K) && K >= 0.0 && std::isfinite(B) && B >= 0.0))
               throw py::value_error("K and B must be finite and >= 0");
+            if (!(std::isfinite(drift_gain) && drift_gain >= 0.0))
+              throw py::value_error("drift_gain must be finite and >= 0 [1/s]");
             if (!std::isfinite(E)) throw py::value_error("E_received must be finite [J]");
+            const Vector3d drift = d.is_none() ? Vector3d::Zero() : cv::vector<Vector3d>(d, 3, "d");
             return cv::to_numpy(p.slave(cv::vector<Vector3d>(e, 3, "e"), cv::vector<Vector3d>(V_s, 3, "V_s"), K, B,
-                                        cv::vector<Vector3d>(W, 3, "W_received"), E));
+                                        cv::vector<Vector3d>(W, 3, "W_received"), E, drift, drift_gain));
           },
           py::arg("e"), py::arg("V_s"), py::arg("K"), py::arg("B"), py::arg("W_received"), py::arg("E_received"),
+          py::arg("d") = py::none(), py::arg("drift_gain") = 0.0,
           "V_sd (3,): the target's velocity, from its offset e = x_sd - x_s (3,) from the tool, the tool's\n"
-          "velocity V_s (3,), the local coupling K, B and the master's W_received (3,), E_received [J].")
+          "velocity V_s (3,), the local coupling K, B, the master's W_received (3,), E_received [J] and\n"
+          "the target's drift d = x_m - x_sd (3,) (None: zeros) corrected at drift_gain [1/s] within the\n"
+          "reserve.")
+
       .def_property_readonly("sent_integral",
                              [](const telesar::WavePort& p) { return cv::to_numpy(p.sent_integral()); })
       .def_property_readonly("sent_energy", &telesar::WavePort::sent_energy)
       .def_property_readonly("used_energy", &telesar::WavePort::used_energy)
       .def_property_readonly("limited", &telesar::WavePort::limited)
+      .def_property_readonly("corrected", &telesar::WavePort::corrected)
       .def_property_readonly("force", [](const telesar::WavePort& p) { return cv::to_numpy(p.force()); })
       .def_property_readonly("b", &telesar::WavePort::b);
   py::class_<telesar::WaveSide>(m, "WaveSide",
-                                "One side's wave transforms, translation and rotation (telesar/wave.hpp).")
-      .def(py::init<double, double, double, bool>(), py::arg("dt"), py::arg("b"), py::arg("b_rot"),
-           py::arg("energy_limit") = true, "dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances.")
+                                "One side's wave transforms, translation and rotation, and the playout of\n"
+                                "the other side's waves (telesar/wave.hpp).")
+      .def(py::init<double, double, double, bool, double, double>(), py::arg("dt"), py::arg("b"), py::arg("b_rot"),
+           py::arg("energy_limit") = true, py::arg("drift_gain") = 2.0, py::arg("playout") = 0.0,
+           "dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances; drift_gain [1/s] the slave's drift\n"
+           "correction toward the master's pose, paid from the energy held back; playout [s] the jitter\n"
+           "margin of the constant-delay playout.")
+      .def(
+          "receive",
+          [](telesar::WaveSide& w, double t_sent, const py::handle& W, const py::handle& E, double now) {
+            if (!std::isfinite(now)) throw py::value_error("now must be finite [s]");
+            if (!std::isfinite(t_sent)) throw py::value_error("t_sent must be finite [s]");
+            w.receive(t_sent, cv::vector<Vector6d>(W, 6, "W"), cv::vector<Vector2d>(E, 2, "E"), now);
+          },
+          py::arg("t_sent"), py::arg("W"), py::arg("E"), py::arg("now"),
+          "The other side's newest packet (sent at t_sent [s], W (6,), E (2,) [J]) at now [s], before\n"
+          "master() or slave(); the tick uses the playout's W and E for now.")
+      .def(
+          "play",
+          [](telesar::WaveSide& w, double now) {
+            w.receive(std::nan(""), telesar::Vector6d::Zero(), Vector2d::Zero(), now);
+          },
+          py::arg("now"), "This tick's playout at now [s] with no new packet.")
       .def(
           "master",
-          [](telesar::WaveSide& w, const py::handle& V, const py::handle& W, const py::handle& E) {
-            return cv::to_numpy(w.master(cv::vector<Vector6d>(V, 6, "V_WM"), cv::vector<Vector6d>(W, 6, "W_received"),
-                                         cv::vector<Vector2d>(E, 2, "E_received")));
+          [](telesar::WaveSide& w, const py::handle& V) {
+            return cv::to_numpy(w.master(cv::vector<Vector6d>(V, 6, "V_WM")));
           },
-          py::arg("V_WM"), py::arg("W_received"), py::arg("E_received"),
-          "The link's wrench (6,) [N; N m] on the handle, world frame, from its twist V_WM (6,) and the\n"
-          "slave's W_received (6,), E_received (2,) [J].")
+          py::arg("V_WM"), "The link's wrench (6,) [N; N m] on the handle, world frame, at its twist V_WM (6,).")
       .def(
           "start", [](telesar::WaveSide& w, const py::handle& X) { w.start(cv::pose(X, "X_WT0")); }, py::arg("X_WT0"),
           "The slave's target pose (4, 4) to start from.")
       .def(
           "slave",
           [](telesar::WaveSide& w, const py::handle& X, const py::handle& V, const py::handle& K, const py::handle& B,
-             const py::handle& W, const py::handle& E) {
+             const py::handle& X_WM) {
             const Vector2d k = cv::vector<Vector2d>(K, 2, "K"), b = cv::vector<Vector2d>(B, 2, "B");
             if ((k.array() < 0.0).any() || (b.array() < 0.0).any()) throw py::value_error("K and B must be >= 0");
             const telesar::Pose& X_WT0 =
-                w.slave(cv::pose(X, "X_WT"), cv::vector<Vector6d>(V, 6, "V_WT"), k, b,
-                        cv::vector<Vector6d>(W, 6, "W_received"), cv::vector<Vector2d>(E, 2, "E_received"));
+                w.slave(cv::pose(X, "X_WT"), cv::vector<Vector6d>(V, 6, "V_WT"), k, b, cv::pose(X_WM, "X_WM"));
             return py::make_tuple(cv::to_numpy_2d(cv::homogeneous(X_WT0)), cv::to_numpy(w.target_twist()));
           },
-          py::arg("X_WT"), py::arg("V_WT"), py::arg("K"), py::arg("B"), py::arg("W_received"), py::arg("E_received"),
+          py::arg("X_WT"), py::arg("V_WT"), py::arg("K"), py::arg("B"), py::arg("X_WM"),
           "(X_WT0 (4, 4), V_WT0 (6,)): the target moved by the master's wave, from the tool's pose X_WT and\n"
           "twist V_WT (6,), the local coupling K (2,) [N/m, N m/rad], B (2,) [N s/m, N m s/rad] and the\n"
-          "master's W_received (6,), E_received (2,) [J].")
+          "master's pose X_WM (4, 4) as received.")
       .def_property_readonly("sent_integral",
                              [](const telesar::WaveSide& w) { return cv::to_numpy(w.sent_integral()); })
       .def_property_readonly("sent_energy", [](const telesar::WaveSide& w) { return cv::to_numpy(w.sent_energy()); })

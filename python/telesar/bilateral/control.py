@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from telesar.bilateral.passivity import METHODS, Tdpa
+from telesar.bilateral.wave import Wave
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController
 
 ARCHITECTURES = ("unilateral", "force_reflecting", "impedance_bilateral")
@@ -43,7 +44,7 @@ class Packet:
     (zeros from the slave, or from a master without the sensor); the energy E_in (2,) [J] the
     sender's port has put into the link, translation and rotation (the time-domain passivity
     approach, or the waves' energy; zeros without either); W (6,) the integral of the waves
-    sent (wave variables; zeros without)."""
+    sent (wave variables; zeros without); the sender's timestamp [s] of a received one."""
 
     X: np.ndarray
     V: np.ndarray
@@ -51,6 +52,7 @@ class Packet:
     f_elbow: np.ndarray = field(default_factory=lambda: np.zeros(3))
     E_in: np.ndarray = field(default_factory=lambda: np.zeros(2))  # [J] translation, rotation
     W: np.ndarray = field(default_factory=lambda: np.zeros(6))  # the waves' integral [u; w]
+    timestamp: float | None = None  # [s] when it was sent, the sender's clock (None: not sent)
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,16 @@ def impedance_gains(coupling: Coupling | None = None) -> dict:
             "Kd_rot": c.Kc_rot}  # fmt: skip
 
 
+def follower_gains(stiffness: float) -> dict:
+    """A following slave's translational impedance at ``stiffness`` Kd [N/m] (finite, > 0), its
+    damping Bd at the paper's damping ratio (Bd / (2 sqrt(Kd Md)) = 0.71); rotation as the
+    paper's. At 1.5 kN/m: Bd = 67 N s/m, the stiff position follower of the delay literature."""
+    if isinstance(stiffness, bool) or not (np.isfinite(stiffness) and stiffness > 0):
+        raise ValueError(f"slave_stiffness must be finite and > 0 [N/m], got {stiffness!r}")
+    g = GAINS
+    return {"Kd": float(stiffness), "Bd": g["Bd"] * float(np.sqrt(stiffness / g["Kd"]))}
+
+
 def slave_link_gains(architecture: str, coupling: Coupling | None = None) -> tuple:
     """How the slave takes the master's packet: (twist_gain (6,), wrench_gain), so that its
     target twist is twist_gain * V and its target wrench wrench_gain * F (telesar/host/
@@ -100,18 +112,31 @@ class Side:
     ("master" or "slave"), the architecture, coupling, ``force_scale`` (force reflecting),
     ``observer_gain`` [1/s] (None: off), the period ``dt`` [s] and the readings' delay;
     ``friction`` (dof,) [N m]: the joint friction the rendering master compensates (default:
-    its model's; a frictionless plant, as the ideal profile's, needs zeros); ``method``: "none"
-    or "tdpa" (telesar.bilateral.passivity: its energy in the packets, its damping added)."""
+    its model's; a frictionless plant, as the ideal profile's, needs zeros); ``method``: "none",
+    "tdpa" (telesar.bilateral.passivity: its energy in the packets, its damping added) or "wave"
+    (telesar.bilateral.wave, force_reflecting only: waves in the packets, the master rendering
+    the wave's force, the slave's target moved by the wave); ``slave_stiffness`` [N/m]: a
+    following slave's Kd (:func:`follower_gains`; None: the paper's 300 N/m); ``playout`` [s]
+    the wave method's jitter margin (telesar.bilateral.wave.Wave)."""
 
     def __init__(self, model, wrist_sensor, strategy: str, role: str, architecture: str,
                  coupling: Coupling = Coupling(), force_scale: float = 1.0,
                  observer_gain: float | None = OBSERVER_GAIN, dt: float = 1e-3,
                  delay_ticks: int = 0, pd_joint: str | None = None,
-                 friction: np.ndarray | None = None, method: str = "none") -> None:  # fmt: skip
+                 friction: np.ndarray | None = None, method: str = "none",
+                 slave_stiffness: float | None = None, playout: float = 0.0) -> None:  # fmt: skip
         if method not in METHODS:
             raise ValueError(f"unknown method {method!r}; one of {METHODS}")
         if architecture not in ARCHITECTURES:
             raise ValueError(f"unknown architecture {architecture!r}; one of {ARCHITECTURES}")
+        if method == "wave" and architecture != "force_reflecting":
+            raise ValueError(
+                "method 'wave' recodes the force-reflecting link (pose forward, force "
+                f"back): the architecture must be force_reflecting, got {architecture!r}"
+            )
+        if slave_stiffness is not None and architecture == "impedance_bilateral":
+            raise ValueError("slave_stiffness is a following slave's (unilateral, force_reflecting); "
+                             "impedance_bilateral's stiffness is its Coupling")  # fmt: skip
         if role not in ("master", "slave"):
             raise ValueError(f"role must be 'master' or 'slave', got {role!r}")
         if not (np.isfinite(force_scale) and force_scale >= 0):
@@ -122,30 +147,46 @@ class Side:
         self.renders = role == "master" and architecture != "impedance_bilateral"
         joint = {} if pd_joint is None else {"pd_joint": pd_joint}
         self.controller = ImpedanceController(model, strategy, wrist_sensor=wrist_sensor, **joint)
+        self.gains = dict(GAINS)  # the impedance this side's controller runs
         if architecture == "impedance_bilateral":
-            self.controller.set_impedance(**impedance_gains(coupling))
+            self.gains |= impedance_gains(coupling)
+        elif slave_stiffness is not None and role == "slave":
+            self.gains |= follower_gains(slave_stiffness)
+        if self.gains != GAINS:
+            self.controller.set_impedance(**self.gains)
         self.twist_gain, self.wrench_gain = slave_link_gains(architecture, coupling)
         if observer_gain and not self.renders:
             self.controller.set_disturbance_observer(observer_gain, dt, delay_ticks)
         self.F_measured = np.zeros(6)  # [N; N m] the last tick's estimate of the external wrench
         self.tdpa = Tdpa(dt) if method == "tdpa" else None
+        self.wave = Wave(dt, playout=playout) if method == "wave" else None
         modelled = np.array([link.friction_loss for link in model.links])
         self.friction = modelled if friction is None else np.asarray(friction, dtype=float)
         if self.friction.shape != modelled.shape or not np.all(np.isfinite(self.friction)):
             raise ValueError(f"friction must be finite with shape {modelled.shape}")
 
     def torque(self, q, qd, wrench_S, other: Packet, q_joint0: float = 0.0,
-               qd_joint0: float = 0.0) -> np.ndarray:  # fmt: skip
+               qd_joint0: float = 0.0, now: float | None = None) -> np.ndarray:  # fmt: skip
         """tau (dof,) [N m] from this side's reading (q, qd (dof,) [rad, rad/s], the raw
         sensor wrench_S (6,)) and the other side's last packet; ``q_joint0`` [rad] and
         ``qd_joint0`` [rad/s]: the PD joint's target and its rate (the slave's redundant joint,
-        from the elbow sensor); the wrench it measured in :attr:`F_measured`."""
+        from the elbow sensor); ``now`` [s] the tick's time (the wave method's playout needs
+        it); the wrench it measured in :attr:`F_measured`."""
+        if self.wave is not None and now is None:
+            raise ValueError("the wave method needs the tick's time: torque(..., now=t)")
         extra = self._passivity(q, qd, other)
         if self.renders:
-            return self._render(q, qd, wrench_S, other, extra)
+            return self._render(q, qd, wrench_S, other, extra, now)
         target = {"X_WT0": other.X, "q_joint0": q_joint0, "qd_joint0": qd_joint0}
         # The other side's twist and wrench as the slave's host takes them (slave_link_gains).
         target["V_WT0"] = self.twist_gain * other.V
+        if self.wave is not None:
+            # The target moved by the master's wave, its start the master's first pose.
+            q, qd = np.asarray(q, float), np.asarray(qd, float)
+            K = np.array([self.gains["Kd"], self.gains["Kd_rot"]])
+            B = np.array([self.gains["Bd"], self.gains["Bd_rot"]])
+            X, V = self.model.tool_pose(q), self.model.jacobian(q) @ qd
+            target["X_WT0"], target["V_WT0"] = self.wave.slave_target(X, V, K, B, other, now)
         if self.wrench_gain or self.tdpa:
             target["F_WT0"] = self.wrench_gain * other.F + extra
         tau = self.controller.step_from_sensor(q, qd, wrench_S, **target)
@@ -154,8 +195,15 @@ class Side:
 
     @property
     def E_in(self) -> np.ndarray:
-        """(2,) [J] the energy that has entered at this side's port (TDPA; zeros without)."""
-        return np.zeros(2) if self.tdpa is None else self.tdpa.E_in
+        """(2,) [J] the energy that has entered at this side's port (TDPA), or that of the waves
+        it has sent (wave); zeros without either."""
+        method = self.tdpa or self.wave
+        return np.zeros(2) if method is None else method.E_in
+
+    @property
+    def W(self) -> np.ndarray:
+        """(6,) the integral of the waves this side has sent (zeros without wave variables)."""
+        return np.zeros(6) if self.wave is None else self.wave.W
 
     def _passivity(self, q, qd, other: Packet) -> np.ndarray:
         """The passivity controller's extra wrench (6,) [N; N m], world (zeros without TDPA), on
@@ -165,14 +213,17 @@ class Side:
         V = self.model.jacobian(np.asarray(q, float)) @ np.asarray(qd, float)
         return self.tdpa.damping(self.F_measured, V, other.E_in)
 
-    def _render(self, q, qd, wrench_S, other: Packet, extra: np.ndarray) -> np.ndarray:
+    def _render(self, q, qd, wrench_S, other: Packet, extra: np.ndarray,
+                now: float | None) -> np.ndarray:  # fmt: skip
         """The master's gravity and friction compensation, J^T of the passivity controller's
-        ``extra`` wrench and, force reflecting, J^T (force_scale F_e)."""
+        ``extra`` wrench and, force reflecting, J^T (force_scale F_e) or J^T of the wave's."""
         arm = self.model
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         tau = arm.gravity_torques(q) + self.friction * np.tanh(qd / FRICTION_SPEED)
         wrench = extra.copy()
-        if self.architecture == "force_reflecting":
+        if self.wave is not None:
+            wrench += self.wave.master_wrench(arm.jacobian(q) @ qd, other, now)
+        elif self.architecture == "force_reflecting":
             wrench += self.force_scale * np.asarray(other.F, dtype=float)
         if np.any(wrench):
             tau = tau + arm.jacobian(q).T @ wrench

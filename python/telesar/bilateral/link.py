@@ -72,8 +72,8 @@ class LinkEnd:
         its packet)."""
         if not self._receiver.consider(datagram, now):
             return False
-        _, _, X, V, F, f_elbow, E_in, W = self._receiver.latest
-        self.latest, self.received = Packet(X, V, F, f_elbow, E_in, W), now
+        _, sent, X, V, F, f_elbow, E_in, W = self._receiver.latest
+        self.latest, self.received = Packet(X, V, F, f_elbow, E_in, W, sent), now
         return True
 
     @property

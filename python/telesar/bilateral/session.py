@@ -94,7 +94,7 @@ def _packet(arm, reading, side: Side, f_elbow: np.ndarray | None = None) -> Pack
     (and, from the master, the operator's elbow reading)."""
     X, V = arm.tool_pose(reading.q), _twist(arm, reading.q, reading.qd)
     elbow = np.zeros(3) if f_elbow is None else f_elbow
-    return Packet(X, V, side.F_measured, elbow, side.E_in)
+    return Packet(X, V, side.F_measured, elbow, side.E_in, side.W)
 
 
 def _teleop_tick(slave: MujocoArm, geometry, q_start: np.ndarray, calibration: np.ndarray,
@@ -138,13 +138,15 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         stiffness: float | None = None, grasp: HandGrasp | None = None,
         coupling: Coupling | None = None, control_rate: float = 1000.0,
         duration: float | None = None, network: Network | None = None,
-        method: str = "none") -> BilateralLog:  # fmt: skip
+        method: str = "none", slave_stiffness: float | None = None) -> BilateralLog:  # fmt: skip
     """One bilateral run; ``stiffness`` [N/m] of the environment (None: the scenario's
     default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's), ``network``
     the link's two channels (None: no delay, jitter or loss: each packet read a period late),
-    ``method`` the delay's passivity control on both sides (telesar.bilateral.passivity)."""
+    ``method`` the delay's control on both sides (none, tdpa, wave: telesar.bilateral.
+    passivity, telesar.bilateral.wave), ``slave_stiffness`` [N/m] a following slave's Kd
+    (telesar.bilateral.control.follower_gains; None: the paper's)."""
     grasp = HandGrasp() if grasp is None else grasp
-    to_slave, to_master = (network or Network()).channels()
+    to_slave, to_master = (network or Network()).channels()  # fresh: seeded per run
     coupling = Coupling() if coupling is None else coupling
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp, control_rate)
     dt = slave.dt
@@ -152,13 +154,18 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     master = SimulatedMaster(profile, control_rate, plan, grasp, calibration, ROBOT.side,
                              seed=slave.profile.seed)  # fmt: skip
     delay = slave.profile.delay_ticks
+    net = network or Network()
+    playout = (
+        net.jitter_rel * net.rtt
+    )  # [s] the wave method's margin: each way's spread, 2 x jitter
     # The ideal profile's plant has no joint friction: the controller's model neither.
     friction = None if master.plant.profile.friction else np.zeros(master.arm.dof)
     sides = (
         Side(master.arm, master.wrist_sensor, "pseudo_inverse", "master", architecture, coupling,
-             dt=dt, delay_ticks=delay, friction=friction, method=method),
+             dt=dt, delay_ticks=delay, friction=friction, method=method, playout=playout),
         Side(slave.arm, slave.wrist_sensor, "shoulder_yaw_pd", "slave", architecture, coupling,
-             dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint, method=method),
+             dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint, method=method,
+             slave_stiffness=slave_stiffness, playout=playout),
     )  # fmt: skip
     # The slave's 7th DOF from the operator's elbow, from the slave's start as it reads it.
     geometry = ROBOT.geometry(slave)
@@ -181,8 +188,8 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         from_master = at_slave.latest
         f_S = from_master.f_elbow if tick.sensor_due(t) else None
         _, _, _, yaw, yaw_rate, psi, _ = tick.tick(t, from_master.X, f_S, rs.q)
-        tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest)
-        tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate)
+        tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest, now=t)
+        tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate, now=t)
         # This period's packets into the network.
         f_elbow = master.elbow_accel()
         to_slave.send(encode(MASTER_TO_SLAVE, k, t, _packet(master.arm, rm, sides[0], f_elbow)), t)
