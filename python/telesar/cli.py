@@ -27,6 +27,7 @@ from telesar.cli_args import (
     new_file,
     nonnegative_float,
     nonnegative_int,
+    positive_float,
     positive_int,
     probability,
     scheduler_address,
@@ -203,9 +204,15 @@ def bilateral(args: argparse.Namespace) -> int:
     from telesar.bilateral.scenarios import SCENARIOS
 
     network = Network(args.delay, args.jitter, args.loss)
-    rows = run_experiment(args.out, profiles, pick(args.architecture, ARCHITECTURES),
-                          pick(args.scenario, SCENARIOS), progress, _executor(args),
-                          network, args.method)  # fmt: skip
+    architectures = pick(args.architecture, ARCHITECTURES)
+    if args.method == "wave" and architectures != ("force_reflecting",):
+        raise SystemExit("telesar bilateral: --method wave needs --architecture force_reflecting")
+    if args.slave_stiffness is not None and "impedance_bilateral" in architectures:
+        raise SystemExit("telesar bilateral: --slave-stiffness is a following slave's: choose "
+                         "--architecture unilateral or force_reflecting")  # fmt: skip
+    rows = run_experiment(args.out, profiles, architectures, pick(args.scenario, SCENARIOS),
+                          progress, _executor(args), network, args.method,
+                          args.slave_stiffness)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]
     _print_table("bilateral", labels, [([r["profile"], r["scenario"], r["architecture"]], r)
                                        for r in rows])  # fmt: skip
@@ -365,15 +372,25 @@ def build_parser() -> argparse.ArgumentParser:
                      help="each way's latency spread, a fraction of its delay")  # fmt: skip
     sub.add_argument("--loss", type=probability, default=0.0, metavar="P",
                      help="fraction of packets lost, each way")  # fmt: skip
-    sub.add_argument("--method", choices=METHODS, default="none",
-                     help="the delay's passivity control on both sides")  # fmt: skip
+    sub.add_argument(
+        "--method",
+        choices=METHODS,
+        default="none",
+        help="the delay's control on both sides (wave: force_reflecting only)",
+    )
+    sub.add_argument("--slave-stiffness", type=positive_float, metavar="N_PER_M",
+                     help="[N/m] a following slave's Kd (unilateral, force_reflecting) "
+                     "[default: the paper's 300]")  # fmt: skip
     sub.set_defaults(func=bilateral)
     help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
     sub = commands.add_parser("stability-map", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
-    sub.add_argument("--quick", action="store_true", help="a small grid (12 cells) for a check")
-    sub.add_argument("--architecture", choices=ARCHITECTURES, default="impedance_bilateral",
-                     help="the bilateral architecture mapped")  # fmt: skip
+    from telesar.experiments.stability_map import ARCHITECTURE
+
+    sub.add_argument("--quick", action="store_true", help="a small grid (9 cells) for a check")
+    sub.add_argument("--architecture", choices=ARCHITECTURES, default=ARCHITECTURE,
+                     help="the bilateral architecture mapped [default: force_reflecting with a "
+                     "stiff following slave]")  # fmt: skip
     where = sub.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
                        help="cells in parallel on a local Dask cluster of N processes (0: every "

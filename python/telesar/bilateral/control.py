@@ -135,8 +135,8 @@ class Side:
                 f"back): the architecture must be force_reflecting, got {architecture!r}"
             )
         if slave_stiffness is not None and architecture == "impedance_bilateral":
-            raise ValueError("slave_stiffness is a following slave's (unilateral, force_reflecting); "
-                             "impedance_bilateral's stiffness is its Coupling")  # fmt: skip
+            raise ValueError("slave_stiffness is a following slave's (unilateral, force_"
+                             "reflecting); impedance_bilateral's is its Coupling")  # fmt: skip
         if role not in ("master", "slave"):
             raise ValueError(f"role must be 'master' or 'slave', got {role!r}")
         if not (np.isfinite(force_scale) and force_scale >= 0):

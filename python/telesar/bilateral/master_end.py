@@ -22,6 +22,7 @@ from telesar import _core
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.link import MASTER_TO_SLAVE, UdpLink
+from telesar.bilateral.passivity import HW_METHODS
 from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME
 
@@ -44,12 +45,16 @@ class MasterEnd:
     :class:`Side`'s; ``friction``: the joint friction the rendering modes compensate (None: the
     device model's); ``delay_ticks``: its readings' delay (the disturbance observer's);
     ``network``: emulated at this end (telesar.bilateral.link.UdpLink); ``method``: the passivity
-    control at the master's port (telesar.bilateral.passivity; the slave's host its own)."""
+    control at the master's port (telesar.bilateral.passivity.HW_METHODS; the slave's host its
+    own)."""
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
                  friction: np.ndarray | None = None, delay_ticks: int = 0,
                  network: Network | None = None, method: str = "none") -> None:  # fmt: skip
+        if method not in HW_METHODS:
+            raise ValueError(f"method {method!r} is not on the hardware path (the C++ host runs "
+                             f"{HW_METHODS})")  # fmt: skip
         self.device, self.dt = device, float(device.dt)
         self.side = Side(device.arm, device.wrist_sensor, "pseudo_inverse", "master", architecture,
                          coupling or Coupling(), dt=self.dt, delay_ticks=delay_ticks,

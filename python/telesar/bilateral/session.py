@@ -61,6 +61,7 @@ from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 ROBOT = robot("telesar")  # the slave: its redundant joint, swivel geometry, master calibration
 ENVIRONMENT = {"free": "free", "wall": "wall", "soft": "soft", "chirp": "soft", "elbow": "free"}
 PRESS_FORCE = 10.0  # [N] the contact force the operator means to reach (through the grasp)
+PLAYOUT_TICKS = 3  # the wave playout's margin beyond the jitter: two lost packets in a row
 
 
 @dataclass
@@ -146,7 +147,7 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     passivity, telesar.bilateral.wave), ``slave_stiffness`` [N/m] a following slave's Kd
     (telesar.bilateral.control.follower_gains; None: the paper's)."""
     grasp = HandGrasp() if grasp is None else grasp
-    to_slave, to_master = (network or Network()).channels()  # fresh: seeded per run
+    to_slave, to_master = (network or Network()).channels()
     coupling = Coupling() if coupling is None else coupling
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp, control_rate)
     dt = slave.dt
@@ -154,10 +155,10 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     master = SimulatedMaster(profile, control_rate, plan, grasp, calibration, ROBOT.side,
                              seed=slave.profile.seed)  # fmt: skip
     delay = slave.profile.delay_ticks
+    # [s] the wave method's playout margin: each way's spread (2 x its jitter) and PLAYOUT_TICKS
+    # (lost packets interpolated over, not lumped)
     net = network or Network()
-    playout = (
-        net.jitter_rel * net.rtt
-    )  # [s] the wave method's margin: each way's spread, 2 x jitter
+    playout = net.jitter_rel * net.rtt + PLAYOUT_TICKS * dt
     # The ideal profile's plant has no joint friction: the controller's model neither.
     friction = None if master.plant.profile.friction else np.zeros(master.arm.dof)
     sides = (

@@ -23,7 +23,7 @@ import numpy as np
 
 from telesar import cli_args as arg
 from telesar.bilateral.control import ARCHITECTURES, impedance_gains
-from telesar.bilateral.passivity import METHODS
+from telesar.bilateral.passivity import HW_METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML, robot_name
@@ -78,7 +78,7 @@ def add_parser(commands) -> None:
                            help="the force-feedback master's link address (--bilateral; with "
                            "--sim a simulated master is run)")  # fmt: skip
             add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
-            p.add_argument("--method", choices=METHODS, default="none",
+            p.add_argument("--method", choices=HW_METHODS, default="none",
                            help="--bilateral: the passivity control at the slave's port (and at "
                            "the simulated master's)")  # fmt: skip
             p.add_argument("--grace", type=arg.nonnegative_float, metavar="S",

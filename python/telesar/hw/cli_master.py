@@ -39,9 +39,9 @@ def add_parser(sub) -> None:
     from telesar.hw.cli import add_network_options
 
     add_network_options(p, "emulated at this end, both ways")
-    from telesar.bilateral.passivity import METHODS
+    from telesar.bilateral.passivity import HW_METHODS
 
-    p.add_argument("--method", choices=METHODS, default="none",
+    p.add_argument("--method", choices=HW_METHODS, default="none",
                    help="the passivity control at the master's port")  # fmt: skip
     p.set_defaults(func=run)
 
