@@ -154,7 +154,8 @@ def _transparency(rows: list[dict], grid: dict, methods: list[str], path: Path) 
         ax.set_title(f"wall {k / 1e3:g} kN/m (jitter {jitter:g}, loss {loss:g})", fontsize=9)
         ax.set_xlabel("round trip [ms]")
     axes[0][0].set_ylabel("perceived stiffness [N/m]\n(hollow: unstable)")
-    axes[0][0].legend(fontsize=8)
+    if axes[0][0].get_legend_handles_labels()[0]:
+        axes[0][0].legend(fontsize=8)
     _save(fig, path)
 
 
