@@ -52,6 +52,8 @@ def test_bad_bilateral_options_are_refused_with_what_to_do(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([*base, "--master", "nohostport"])
     assert "HOST:PORT" in capsys.readouterr().err
+    assert main([*base, "impedance_bilateral", "--sim", "--method", "wave"]) == 2
+    assert "--bilateral force_reflecting" in capsys.readouterr().err
 
 
 def test_the_slaves_link_takes_only_the_masters_datagrams():
@@ -205,3 +207,23 @@ def test_tdpa_through_the_cpp_host_over_an_emulated_half_second_round_trip():
     assert verdict.stable and verdict.energy_generated_j < 1e-5  # [J]
     assert np.linalg.norm(log.xm[-1] - log.xs[-1]) < 1e-3  # [m]
     assert counts["rejected"] == {} and counts["accepted"] == len(log.t) - 250  # 250 ms late
+
+
+def test_wave_variables_through_the_cpp_host_hold_the_stiff_wall_over_a_bad_network():
+    """Force reflection with the stiff following slave (1.5 kN/m) on the 50 kN/m wall through
+    100 ms, 30 % jitter and 10 % loss emulated at the master's end: unstable without control (the
+    stability map's cell; through the host the supervisor stops it), held by wave variables on
+    both ends (the host's in C++): passive, pressing, master and slave meet at the end."""
+    from telesar.bilateral.channel import Network
+    from telesar.bilateral.host_run import run_host
+    from telesar.bilateral.stability import ENERGY_FLOOR, stable
+
+    log, counts = run_host("wall", "force_reflecting", "realistic", stiffness=50e3,
+                           network=Network(0.1, 0.3, 0.1), method="wave",
+                           slave_stiffness=1500.0)  # fmt: skip
+    verdict = stable(log.t, log.xm, log.xs, log.fh, log.fe, log.phases["hold"])
+    assert verdict.stable and verdict.energy_generated_j < ENERGY_FLOOR  # [J]
+    assert np.abs(log.fe).max() > 8.0  # [N] pressed
+    assert np.linalg.norm(log.xm[-1] - log.xs[-1]) < 2e-3  # [m]
+    # Reordered by the jitter: what came behind a newer packet was refused, nothing else.
+    assert set(counts["rejected"]) == {"out_of_order"} and counts["accepted"] > 1000

@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from telesar import _core
+from telesar import _core, load_arm
 from telesar.bilateral.control import Side, follower_gains
-from telesar import load_arm
 
 DT = 1e-3  # [s]
 B = 60.0  # [N s/m] the wave impedance

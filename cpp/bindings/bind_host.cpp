@@ -212,7 +212,7 @@ void bind_host(py::module_& m) {
              double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::handle& twist_gain, double wrench_gain,
-             const py::dict& limits, bool tdpa) {
+             const py::dict& limits, bool tdpa, const py::object& wave) {
             not_running(h, "enable_bilateral");
             const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
             const telesar::TeleopSettings s = teleop_settings(h.host->config().dt, engage_time, feedforward_hz,
@@ -221,6 +221,18 @@ void bind_host(py::module_& m) {
             c.twist_gain = cv::vector<telesar::Vector6d>(twist_gain, 6, "twist_gain");
             c.wrench_gain = wrench_gain;
             c.tdpa = tdpa;
+            if (!wave.is_none()) {
+              // {b, K, B (2,) each: translation, rotation; drift_gain [1/s]; playout [s]}
+              const py::dict w = wave.cast<py::dict>();
+              for (const char* key : {"b", "K", "B", "drift_gain", "playout"})
+                if (!w.contains(key)) throw py::value_error(std::string("wave needs the key ") + key);
+              c.wave = true;
+              c.wave_b = cv::vector<Eigen::Vector2d>(w["b"], 2, "wave b");
+              c.wave_K = cv::vector<Eigen::Vector2d>(w["K"], 2, "wave K");
+              c.wave_B = cv::vector<Eigen::Vector2d>(w["B"], 2, "wave B");
+              c.drift_gain = cv::scalar(w["drift_gain"], "wave drift_gain");
+              c.playout = cv::scalar(w["playout"], "wave playout");
+            }
             h.host->enable_teleop(std::make_unique<telesar::host::HostTeleop>(
                 link_fd, link_limits(limits), c, stale_after, grace, X_wm, s, estimator, mapping));
           },
@@ -228,10 +240,12 @@ void bind_host(py::module_& m) {
           py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"), py::arg("sensor_period"),
           py::arg("X_start"), py::arg("yaw_start"), py::arg("estimator"), py::arg("mapping").none(true),
           py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(), py::arg("tdpa") = false,
+          py::arg("wave") = py::none(),
           "Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,\n"
           "non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick\n"
           "with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the\n"
-          "slave's packet back (impedance control only); tdpa: the passivity approach at its port.")
+          "slave's packet back (impedance control only); tdpa: the passivity approach at its port; wave:\n"
+          "{b, K, B (2,), drift_gain [1/s], playout [s]} wave variables move the target once engaged.")
       .def_property_readonly("link",
                              [](const PyHost& h) -> py::object {
                                const telesar::host::HostTeleop* t = h.host->teleop();

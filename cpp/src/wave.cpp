@@ -37,6 +37,11 @@ bool WavePort::receive(const Vector3d& W_received, double E_received, Vector3d& 
   return true;
 }
 
+void WavePort::sync(const Vector3d& W_received, double E_received) {
+  W_last_ = W_received;
+  E_used_ = E_received_ = E_received;
+}
+
 void WavePort::send(const Vector3d& w) {
   W_sent_ += w * dt_;
   E_sent_ += 0.5 * w.squaredNorm() * dt_;
@@ -137,6 +142,8 @@ void WaveSide::start(const Pose& X_WT0) {
     throw std::invalid_argument("WaveSide::start: X_WT0 must be a finite pose with a rotation matrix");
   X_WT0_ = X_WT0;
   V_WT0_.setZero();
+  trans_.sync(W_.head<3>(), E_(0));
+  rot_.sync(W_.tail<3>(), E_(1));
 }
 
 const Pose& WaveSide::slave(const Pose& X_WT, const Vector6d& V_WT, const Eigen::Vector2d& K, const Eigen::Vector2d& B,

@@ -53,6 +53,9 @@ class WavePort {
   const Vector3d& slave(const Vector3d& e, const Vector3d& V_s, double K, double B, const Vector3d& W_received,
                         double E_received, const Vector3d& d = Vector3d::Zero(), double drift_gain = 0.0);
 
+  // Takes the other side's W and E so far as used (a start after waves have come).
+  void sync(const Vector3d& W_received, double E_received);
+
   const Vector3d& sent_integral() const { return W_sent_; }  // W of the waves sent
   double sent_energy() const { return E_sent_; }             // [J] E of the waves sent
   double used_energy() const { return E_used_; }             // [J] of the received waves used
@@ -110,7 +113,8 @@ class WaveSide {
   // link applies to the handle, world frame.
   const Vector6d& master(const Vector6d& V_WM);
 
-  // Slave: the target pose's start (the first target of the follower).
+  // Slave: the target pose's start (the first target of the follower); the waves played out
+  // so far are taken as used (only what comes after moves the target).
   void start(const Pose& X_WT0);
   // The tool's pose X_WT and twist V_WT (6,), the local coupling's stiffness and damping
   // (translation, rotation: K (2,) [N/m, N m/rad], B (2,) [N s/m, N m s/rad]) and the master's

@@ -50,6 +50,13 @@ HostTeleop::HostTeleop(int link_fd, const LinkLimits& limits, const BilateralCou
   bilateral_ = true;
   link_ = LinkReceiver(LinkSide::kMasterToSlave, limits);
   coupling_ = coupling;
+  if (coupling.tdpa && coupling.wave) throw std::invalid_argument("HostTeleop: tdpa or wave, not both");
+  if (coupling.wave) {
+    const bool gains = coupling.wave_K.allFinite() && coupling.wave_B.allFinite() &&
+                       (coupling.wave_K.array() >= 0.0).all() && (coupling.wave_B.array() >= 0.0).all();
+    if (!gains) throw std::invalid_argument("HostTeleop: the wave's K and B must be finite and >= 0");
+    wave_ = WaveSide(settings.dt, coupling.wave_b[0], coupling.wave_b[1], true, coupling.drift_gain, coupling.playout);
+  }
   if (coupling.tdpa) {
     PassivitySettings v, w;
     v.admittance = w.admittance = true;
@@ -114,6 +121,17 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
       target.F_WT0.head<3>() -= port_v_.alpha() * V_last_.head<3>();
       target.F_WT0.tail<3>() -= port_w_.alpha() * V_last_.tail<3>();
     }
+    if (coupling_.wave) {
+      // The master's waves played out; once engaged they move the target (from where the
+      // blend left it), the tool's pose and twist the last reply's.
+      wave_.receive(s.timestamp, s.W, s.E_in, t);
+      if (c.blend >= 1.0 && replied_) {
+        if (!wave_started_) wave_.start(target.X_WT0), wave_started_ = true;
+        target.X_WT0 = wave_.slave(X_last_, V_last_, coupling_.wave_K, coupling_.wave_B, s.X);
+        target.V_WT0 = wave_.target_twist();
+        target.F_WT0.setZero();
+      }
+    }
     has_target = true;
   }
   return faults;
@@ -125,10 +143,12 @@ void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const V
     ++unsent_;
     return;
   }
-  V_last_ = V_WT, F_last_ = F_ext_WT;
-  const Eigen::Vector2d E_in(port_v_.energy_in(), port_w_.energy_in());  // 0 without TDPA
-  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, Vector6d::Zero(),
-                     out_.data());
+  V_last_ = V_WT, F_last_ = F_ext_WT, X_last_ = X_WT, replied_ = true;
+  // The energy put into the link (TDPA) or the waves' (wave); zeros without either.
+  const Eigen::Vector2d E_in =
+      coupling_.wave ? wave_.sent_energy() : Eigen::Vector2d(port_v_.energy_in(), port_w_.energy_in());
+  const Vector6d W = coupling_.wave ? wave_.sent_integral() : Vector6d::Zero();
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, W, out_.data());
   if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
   else ++send_failed_;
 }

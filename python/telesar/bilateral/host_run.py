@@ -27,6 +27,7 @@ from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.link import SLAVE_TO_MASTER, UdpLink
 from telesar.bilateral.master_end import LINK_LIMITS, MasterEnd, start_packet
 from telesar.bilateral.session import ROBOT, BilateralLog, bilateral_log, scene
+from telesar.bilateral.wave import playout
 from telesar.hw.config import ROBOT_TOML, load_config
 from telesar.hw.cpp_host import CppHost, LockstepLoop, fault_names
 from telesar.hw.rig import simulated_sockets
@@ -42,11 +43,13 @@ DATAGRAM_TIMEOUT = 1.0  # [s] a loopback datagram not queued by then: an error, 
 def run_host(scenario: str, architecture: str, profile: str = "ideal",
              stiffness: float | None = None, duration: float | None = None,
              config=ROBOT_TOML, network: Network | None = None,
-             method: str = "none") -> tuple[BilateralLog, dict]:  # fmt: skip
+             method: str = "none",
+             slave_stiffness: float | None = None) -> tuple[BilateralLog, dict]:  # fmt: skip
     """The scenario through the C++ host on lockstep drives (robot configuration ``config``);
     the log (its swivels the operator's, the host's estimate, the slave's) and the host's link
-    counts. ``network``: emulated at the master's end, both ways; ``method``: the passivity
-    control on both ends (the host's own in C++). RuntimeError if the host latches a fault."""
+    counts. ``network``: emulated at the master's end, both ways; ``method``: the delay's
+    control on both ends (the host's own in C++); ``slave_stiffness`` [N/m] a following slave's
+    Kd (None: the paper's). RuntimeError if the host latches a fault."""
     grasp = HandGrasp()
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp)
     calibration = ROBOT.master_calibration(slave)
@@ -54,8 +57,18 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
     delay, joint = slave.profile.delay_ticks, ROBOT.redundant_joint
     # The slave's controller as the direct session's (gains, observer); the host copies it.
-    controller = Side(slave.arm, slave.wrist_sensor, "shoulder_yaw_pd", "slave", architecture,
-                      dt=slave.dt, delay_ticks=delay, pd_joint=joint).controller  # fmt: skip
+    side = Side(
+        slave.arm,
+        slave.wrist_sensor,
+        "shoulder_yaw_pd",
+        "slave",
+        architecture,
+        dt=slave.dt,
+        delay_ticks=delay,
+        pd_joint=joint,
+        slave_stiffness=slave_stiffness,
+    )
+    controller = side.controller
     geometry = ROBOT.geometry(slave)
     end_time = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end_time / slave.dt))
@@ -80,7 +93,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
             link, architecture, calibration, X_start, yaw_start,
             SwivelEstimator(operator_geometry(ROBOT.side)), SwivelMapping(geometry, joint),
             device.operator.period, GRACE + (network.rtt if network else 0.0), LINK_STALE,
-            method=method,
+            method=method, wave_gains=side.gains, playout=playout(network),
         )  # fmt: skip
         loop, send = LockstepLoop(host, drives, controller), master.sender(lockstep=True)
         for k in range(n):

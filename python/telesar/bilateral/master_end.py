@@ -22,7 +22,7 @@ from telesar import _core
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.link import MASTER_TO_SLAVE, UdpLink
-from telesar.bilateral.passivity import HW_METHODS
+from telesar.bilateral.wave import playout as wave_playout
 from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME
 
@@ -45,20 +45,19 @@ class MasterEnd:
     :class:`Side`'s; ``friction``: the joint friction the rendering modes compensate (None: the
     device model's); ``delay_ticks``: its readings' delay (the disturbance observer's);
     ``network``: emulated at this end (telesar.bilateral.link.UdpLink); ``method``: the passivity
-    control at the master's port (telesar.bilateral.passivity.HW_METHODS; the slave's host its
-    own)."""
+    control at the master's port (none, tdpa, wave; the slave's host its own); ``playout`` [s]
+    the wave method's jitter margin (None: telesar.bilateral.wave.playout of ``network``)."""
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
                  friction: np.ndarray | None = None, delay_ticks: int = 0,
-                 network: Network | None = None, method: str = "none") -> None:  # fmt: skip
-        if method not in HW_METHODS:
-            raise ValueError(f"method {method!r} is not on the hardware path (the C++ host runs "
-                             f"{HW_METHODS})")  # fmt: skip
+                 network: Network | None = None, method: str = "none",
+                 playout: float | None = None) -> None:  # fmt: skip
         self.device, self.dt = device, float(device.dt)
+        margin = wave_playout(network) if playout is None else playout
         self.side = Side(device.arm, device.wrist_sensor, "pseudo_inverse", "master", architecture,
                          coupling or Coupling(), dt=self.dt, delay_ticks=delay_ticks,
-                         friction=friction, method=method)  # fmt: skip
+                         friction=friction, method=method, playout=margin)  # fmt: skip
         reading = device.read()
         self.X_start = device.arm.tool_pose(reading.q)
         self.alone = Packet(self.X_start, np.zeros(6), np.zeros(6))
@@ -75,26 +74,28 @@ class MasterEnd:
     def _slave(self, t: float, X_W: np.ndarray) -> Packet:
         """The slave's packet blended in from the start (or the master alone when stale)."""
         latest = self.link.poll(t)
+        # The waves as they came (their own transform is passive: neither blended nor dropped).
+        waves = {"E_in": latest.E_in, "W": latest.W, "timestamp": latest.timestamp}
         if self.link.end.stale(t, STALE_AFTER):
             self.stale_ticks += 1
-            return Packet(X_W, np.zeros(6), np.zeros(6))
+            return Packet(X_W, np.zeros(6), np.zeros(6), **waves)
         s = float(minimum_jerk(np.array(min(t / ENGAGE_TIME, 1.0))))
         X = _core.slerp_blend(self.X_start, latest.X, s)
-        return Packet(X, s * latest.V, s * latest.F)
+        return Packet(X, s * latest.V, s * latest.F, **waves)
 
     def tick(self, t: float) -> np.ndarray:
         """One period at this end's time t [s]: the torque (dof,) [N m] written to the device."""
         r = self.device.read()
         X_W = self.device.arm.tool_pose(r.q)
         other = self._slave(t, X_W)
-        tau = self.side.torque(r.q, r.qd, r.wrench_S, other)
+        tau = self.side.torque(r.q, r.qd, r.wrench_S, other, now=t)
         if not np.all(np.isfinite(tau)):  # a non-finite reading: never a torque, brake
             self.device.brake()
             raise RuntimeError(f"the master's controller gave a non-finite torque at t = {t:.3f} s")
         self.device.write(tau)
         V = self.device.arm.jacobian(r.q) @ r.qd
         elbow = np.asarray(self.device.elbow_accel(), dtype=float)
-        packet = Packet(X_W, V, self.side.F_measured, elbow, self.side.E_in)
+        packet = Packet(X_W, V, self.side.F_measured, elbow, self.side.E_in, self.side.W)
         self.sent = self.link.send(t, packet)
         self.ticks += 1
         return tau
@@ -142,6 +143,7 @@ def simulated_master(
     local: tuple[str, int] = ("127.0.0.1", 0),
     network: Network | None = None,
     method: str = "none",
+    playout: float | None = None,
 ) -> MasterEnd:
     """A :class:`MasterEnd` on a :class:`telesar.bilateral.device.SimulatedMaster` (the
     bundled arm's master frame; the operator's intended motion that of ``scenario``'s, in free
@@ -160,4 +162,4 @@ def simulated_master(
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
     return MasterEnd(device, architecture, slave, local, friction=friction,
                      delay_ticks=device.plant.profile.delay_ticks, network=network,
-                     method=method)  # fmt: skip
+                     method=method, playout=playout)  # fmt: skip

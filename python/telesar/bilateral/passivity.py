@@ -19,7 +19,6 @@ import numpy as np
 from telesar import _core
 
 METHODS = ("none", "tdpa", "wave")  # the delay's control: none, this module, bilateral.wave
-HW_METHODS = ("none", "tdpa")  # on the hardware path (the C++ host runs no wave variables yet)
 
 
 ALPHA_MAX = (300.0, 1.0)  # [N s/m], [N m s/rad]: alpha dt at most 0.3 kg, 1e-3 kg m^2 per tick

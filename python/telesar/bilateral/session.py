@@ -51,6 +51,7 @@ from telesar.bilateral.environment import (
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.link import MASTER_TO_SLAVE, SLAVE_TO_MASTER, LinkEnd, encode
 from telesar.bilateral.scenarios import Intention, intention
+from telesar.bilateral.wave import playout
 from telesar.models.robots import robot
 from telesar.sim import MujocoArm
 from telesar.teleop.elbow_sensor import SwivelEstimator
@@ -61,7 +62,6 @@ from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 ROBOT = robot("telesar")  # the slave: its redundant joint, swivel geometry, master calibration
 ENVIRONMENT = {"free": "free", "wall": "wall", "soft": "soft", "chirp": "soft", "elbow": "free"}
 PRESS_FORCE = 10.0  # [N] the contact force the operator means to reach (through the grasp)
-PLAYOUT_TICKS = 3  # the wave playout's margin beyond the jitter: two lost packets in a row
 
 
 @dataclass
@@ -155,18 +155,15 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     master = SimulatedMaster(profile, control_rate, plan, grasp, calibration, ROBOT.side,
                              seed=slave.profile.seed)  # fmt: skip
     delay = slave.profile.delay_ticks
-    # [s] the wave method's playout margin: each way's spread (2 x its jitter) and PLAYOUT_TICKS
-    # (lost packets interpolated over, not lumped)
-    net = network or Network()
-    playout = net.jitter_rel * net.rtt + PLAYOUT_TICKS * dt
+    margin = playout(network)  # [s] the wave method's jitter margin
     # The ideal profile's plant has no joint friction: the controller's model neither.
     friction = None if master.plant.profile.friction else np.zeros(master.arm.dof)
     sides = (
         Side(master.arm, master.wrist_sensor, "pseudo_inverse", "master", architecture, coupling,
-             dt=dt, delay_ticks=delay, friction=friction, method=method, playout=playout),
+             dt=dt, delay_ticks=delay, friction=friction, method=method, playout=margin),
         Side(slave.arm, slave.wrist_sensor, "shoulder_yaw_pd", "slave", architecture, coupling,
              dt=dt, delay_ticks=delay, pd_joint=ROBOT.redundant_joint, method=method,
-             slave_stiffness=slave_stiffness, playout=playout),
+             slave_stiffness=slave_stiffness, playout=margin),
     )  # fmt: skip
     # The slave's 7th DOF from the operator's elbow, from the slave's start as it reads it.
     geometry = ROBOT.geometry(slave)

@@ -30,6 +30,13 @@ if TYPE_CHECKING:
 # is about the slave's follower damping at 1.5 kN/m (67 N s/m) and three times the hand's own.
 WAVE_IMPEDANCE = (60.0, 1.0)
 DRIFT_GAIN = 2.0  # [1/s] the slave's drift correction toward the master's pose (0.5 s)
+WAVE_PLAYOUT = 3e-3  # [s] the playout's margin without jitter: two lost packets in a row
+
+
+def playout(network) -> float:
+    """[s] the playout margin for ``network`` (telesar.bilateral.channel.Network, or None): each
+    way's latency spread (twice its jitter) plus WAVE_PLAYOUT."""
+    return (0.0 if network is None else network.jitter_rel * network.rtt) + WAVE_PLAYOUT
 
 
 class Wave:

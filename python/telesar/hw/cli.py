@@ -23,7 +23,7 @@ import numpy as np
 
 from telesar import cli_args as arg
 from telesar.bilateral.control import ARCHITECTURES, impedance_gains
-from telesar.bilateral.passivity import HW_METHODS
+from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
 from telesar.hw.config import ROBOT_TOML, robot_name
@@ -78,9 +78,20 @@ def add_parser(commands) -> None:
                            help="the force-feedback master's link address (--bilateral; with "
                            "--sim a simulated master is run)")  # fmt: skip
             add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
-            p.add_argument("--method", choices=HW_METHODS, default="none",
-                           help="--bilateral: the passivity control at the slave's port (and at "
-                           "the simulated master's)")  # fmt: skip
+            p.add_argument(
+                "--method",
+                choices=METHODS,
+                default="none",
+                help="--bilateral: the delay's control at the slave's port (and "
+                "at the simulated master's); wave: --bilateral force_reflecting",
+            )
+            p.add_argument(
+                "--playout",
+                type=arg.nonnegative_float,
+                metavar="S",
+                help="[s] --method wave: the jitter margin of the waves' playout "
+                "[default: 3 ms, plus the emulated network's spread with --sim]",
+            )
             p.add_argument("--grace", type=arg.nonnegative_float, metavar="S",
                            help="[s] the master may be silent at the start [default: 0.1, with "
                            "--sim plus --delay; a delayed real master: give its round trip "
@@ -194,6 +205,8 @@ def run(args: argparse.Namespace, drill=None) -> int:
         log = open_run_log(args, arm.arm, arm.config, gains)
         if pieces is not None:
             pieces |= {"sensor_period": ELBOW_PERIOD, "grace": _grace(args)}
+        if bilateral and args.method == "wave":  # the waves' local coupling: the controller's
+            pieces |= {"wave_gains": _gains(args), "playout": _playout(args)}
         if args.host == "python":
             arm.enable()
             return control_python(args, arm, rig, controller, receiver, sender, pieces, log, drill)
@@ -226,14 +239,29 @@ def _teleop_pieces(chosen) -> dict:
     }
 
 
+def _gains(args) -> dict:
+    """The impedance gains of the command line (impedance_bilateral: the virtual tool's)."""
+    if getattr(args, "bilateral", None) == "impedance_bilateral":
+        return impedance_gains()  # docs/bilateral.md
+    return {k: getattr(args, k, d) for k, d in DEFAULTS.items()}
+
+
+def _playout(args) -> float:
+    """[s] the wave method's playout margin: --playout, else the emulated network's."""
+    from telesar.bilateral.channel import Network
+    from telesar.bilateral.wave import playout
+
+    if args.playout is not None:
+        return args.playout
+    return playout(Network(args.delay, args.jitter, args.loss) if args.sim else None)
+
+
 def _controller(args, arm, pd_joint: str):
     model = arm.arm
     if args.hw_command == "gravity":
         return GravityCompensation(model, HAND_GUIDING_DAMPING, arm.wrist_sensor), ""
     controller = ImpedanceController(model, pd_joint=pd_joint, wrist_sensor=arm.wrist_sensor)
-    gains = {k: getattr(args, k, d) for k, d in DEFAULTS.items()}
-    if getattr(args, "bilateral", None) == "impedance_bilateral":
-        gains = impedance_gains()  # the virtual tool's (docs/bilateral.md)
+    gains = _gains(args)
     controller.set_impedance(**gains)
     return controller, " ".join(f"{k}={v:g}" for k, v in gains.items())
 
@@ -263,6 +291,9 @@ def _bilateral_link(args, stack: contextlib.ExitStack):
 
     if args.host != "cpp":
         raise ValueError("--bilateral runs on the C++ host: leave out --host python")
+    if args.method == "wave" and args.bilateral != "force_reflecting":
+        raise ValueError("--method wave recodes the force-reflecting link: --bilateral "
+                         "force_reflecting")  # fmt: skip
     if args.master is None and not args.sim:
         raise ValueError("--bilateral needs the master's link address: --master HOST:PORT")
     network = Network(args.delay, args.jitter, args.loss)
@@ -275,7 +306,8 @@ def _bilateral_link(args, stack: contextlib.ExitStack):
     if not args.sim:
         link.connect(args.master)
         return link, None
-    end = simulated_master(args.bilateral, link.address, network=network, method=args.method)
+    end = simulated_master(args.bilateral, link.address, network=network, method=args.method,
+                           playout=args.playout)  # fmt: skip
     stack.callback(end.close)
     link.connect(end.address)
     return link, end.sender(lockstep=args.sim != "wallclock")

@@ -39,10 +39,17 @@ def add_parser(sub) -> None:
     from telesar.hw.cli import add_network_options
 
     add_network_options(p, "emulated at this end, both ways")
-    from telesar.bilateral.passivity import HW_METHODS
+    from telesar.bilateral.passivity import METHODS
 
-    p.add_argument("--method", choices=HW_METHODS, default="none",
-                   help="the passivity control at the master's port")  # fmt: skip
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="none",
+        help="the delay's control at the master's port (the slave's --method's)",
+    )
+    p.add_argument("--playout", type=arg.nonnegative_float, metavar="S",
+                   help="[s] --method wave: the jitter margin of the waves' playout [default: "
+                   "3 ms plus the emulated network's spread]")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -76,10 +83,11 @@ def run(args: argparse.Namespace) -> int:
     local, network = (args.bind, args.port), Network(args.delay, args.jitter, args.loss)
     if args.sim:
         end = simulated_master(args.architecture, args.slave, args.scenario, local=local,
-                               network=network, method=args.method)  # fmt: skip
+                               network=network, method=args.method,
+                               playout=args.playout)  # fmt: skip
     else:
         end = MasterEnd(_device(args.device), args.architecture, args.slave, local,
-                        network=network, method=args.method)  # fmt: skip
+                        network=network, method=args.method, playout=args.playout)  # fmt: skip
     with end:
         end.device.enable()
         end.run(args.duration)

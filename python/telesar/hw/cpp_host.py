@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from telesar import _core
+from telesar.bilateral.wave import WAVE_PLAYOUT
 from telesar.control import ImpedanceController
 from telesar.hw.can_arm import HEARTBEAT_LOST_AFTER, CanArm
 
@@ -222,6 +223,8 @@ class CppHost:
         stale_after: float,
         coupling=None,
         method: str = "none",
+        wave_gains: dict | None = None,
+        playout: float = WAVE_PLAYOUT,
     ) -> None:
         """Bilateral teleoperation in the loop (impedance only; docs/bilateral.md): each tick
         reads the master's link packets on ``link``'s socket (a
@@ -233,16 +236,29 @@ class CppHost:
         tool's gains, :func:`telesar.bilateral.control.impedance_gains`) or one whose slave
         follows the master (the packet's twist, no wrench); ``stale_after`` [s] without a
         valid packet (after ``grace``) is the master_stale fault; ``method``: "tdpa" runs the
-        passivity approach at the slave's port (telesar/host/host_teleop.hpp)."""
+        passivity approach at the slave's port, "wave" wave variables (force_reflecting: the
+        master's waves move the target once engaged; ``wave_gains`` the controller's impedance
+        {Kd, Kd_rot, Bd, Bd_rot}, the local coupling; ``playout`` [s] the jitter margin)
+        (telesar/host/host_teleop.hpp)."""
         from telesar.bilateral.control import slave_link_gains
         from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 
         twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
+        wave = None
+        if method == "wave":
+            from telesar.bilateral.wave import DRIFT_GAIN, WAVE_IMPEDANCE
+
+            if architecture != "force_reflecting" or wave_gains is None:
+                raise ValueError("method 'wave' needs architecture force_reflecting and the "
+                                 "controller's wave_gains {Kd, Kd_rot, Bd, Bd_rot}")  # fmt: skip
+            g = wave_gains
+            wave = {"b": WAVE_IMPEDANCE, "K": (g["Kd"], g["Kd_rot"]), "B": (g["Bd"], g["Bd_rot"]),
+                    "drift_gain": DRIFT_GAIN, "playout": playout}  # fmt: skip
         self._host.enable_bilateral(
             link.fileno(), stale_after, grace, X_world_master, ENGAGE_TIME, FEEDFORWARD_HZ,
             YAW_FILTER_HZ, sensor_period, X_start, yaw_start, estimator.core,
             None if mapping is None else mapping.core, twist_gain, wrench_gain, link.limits,
-            method == "tdpa",
+            method == "tdpa", wave,
         )  # fmt: skip
 
     @property

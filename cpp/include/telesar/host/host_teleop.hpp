@@ -7,8 +7,9 @@
 // over the bilateral link instead (telesar/bilateral_link.hpp, pose, twist, wrench and elbow
 // accelerometer in the slave's world); the target pose and the yaw are the teleop tick's
 // (the engagement blend, the elbow sensor), the target twist and wrench the packet's scaled
-// by BilateralCoupling (and by the blend, so nothing jumps at engagement); reply() sends
-// this side's packet back each tick on the same (connected) socket.
+// by BilateralCoupling (and by the blend, so nothing jumps at engagement), or with wave
+// variables the target moved by the master's waves once engaged; reply() sends this side's
+// packet back each tick on the same (connected) socket.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +20,7 @@
 #include "telesar/master_stream.hpp"
 #include "telesar/passivity.hpp"
 #include "telesar/teleop.hpp"
+#include "telesar/wave.hpp"
 
 namespace telesar::host {
 
@@ -33,6 +35,15 @@ struct BilateralCoupling {
   // energy that entered sent in the reply); alpha_max: translation [N s/m], rotation [N m s/rad].
   bool tdpa = false;
   Eigen::Vector2d alpha_max = Eigen::Vector2d(300.0, 1.0);
+  // Wave variables on the force-reflecting link (telesar/wave.hpp): once engaged (blend 1) the
+  // target pose is moved by the master's waves (its twist the wave's, no target wrench), the
+  // slave's impedance wave_K [N/m, N m/rad], wave_B [N s/m, N m s/rad] its local coupling, the
+  // waves' integral and energy sent in the reply; b the wave impedances [N s/m, N m s/rad],
+  // drift_gain [1/s], playout [s] the jitter margin.
+  bool wave = false;
+  Eigen::Vector2d wave_b = Eigen::Vector2d(60.0, 1.0);
+  Eigen::Vector2d wave_K = Eigen::Vector2d(300.0, 10.0), wave_B = Eigen::Vector2d(30.0, 1.0);
+  double drift_gain = 2.0, playout = 0.003;
 };
 
 class HostTeleop {
@@ -77,6 +88,9 @@ class HostTeleop {
   BilateralCoupling coupling_;
   PassivityPort port_v_{1e-3}, port_w_{1e-3};  // translation, rotation (TDPA)
   Vector6d V_last_ = Vector6d::Zero(), F_last_ = Vector6d::Zero();  // the last reply's
+  Pose X_last_;                                                      // and its tool pose
+  bool replied_ = false, wave_started_ = false;
+  WaveSide wave_{1e-3, 60.0, 1.0};
   std::array<std::uint8_t, kLinkPacketSize> out_{};
   std::uint32_t seq_ = 0;
   long sent_ = 0, unsent_ = 0, send_failed_ = 0;
