@@ -100,7 +100,8 @@ int main() {
   const SwivelEstimator estimator(geometry);
   int udp[2] = {-1, -1};
   if (!udp_pair(udp)) return 3;
-  for (int kind = 0; kind < 3; ++kind) {
+  for (int kind = 0; kind < 4; ++kind) {  // gravity, impedance, bilateral TDPA, bilateral wave
+    const bool link = kind >= 2;
     int sv[2];
     if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0) return 2;
     HostConfig c;
@@ -116,20 +117,25 @@ int main() {
     std::uint8_t packet[kLinkPacketSize], reply[2048];
     Pose X_M;
     X_M.p = Vector3d(0.3, -0.1, -0.4);
-    if (kind == 2) {
+    if (link) {
       TeleopSettings t;
+      t.engage_time = 0.01;  // [s] the waves move the target from then on
       BilateralCoupling coupling;
-      coupling.tdpa = true;
+      coupling.tdpa = kind == 2;
+      coupling.wave = kind == 3;
       host.enable_teleop(
           std::make_unique<HostTeleop>(udp[0], LinkLimits{}, coupling, 0.1, 0.1, Pose{}, t, estimator, nullptr));
     }
+    LinkReceiver replies(LinkSide::kSlaveToMaster);
     auto master = [&](int k) {
-      if (kind != 2) return;
-      while (::recv(udp[1], reply, sizeof reply, MSG_DONTWAIT) > 0) {
-      }
+      if (!link) return;
+      ssize_t n = 0;
+      while ((n = ::recv(udp[1], reply, sizeof reply, MSG_DONTWAIT)) > 0) replies.consider(reply, static_cast<int>(n));
+      // A steady wave of 0.1 (its integral and energy) beside the pose, twist and wrench.
+      const double t = 1e-3 * (k + 1);
       encode_link_packet(LinkSide::kMasterToSlave, static_cast<std::uint32_t>(k + 1), 1e-3 * k, X_M,
                          Vector6d::Constant(0.01), Vector6d::Constant(0.5), Vector3d(0.0, 0.0, 9.81),
-                         Eigen::Vector2d::Zero(), Vector6d::Zero(), packet);
+                         Eigen::Vector2d::Constant(0.5 * 0.01 * 3 * t), Vector6d::Constant(0.1 * t), packet);
       ::send(udp[1], packet, sizeof packet, 0);
     };
     // A gains change, applied at the first tick's boundary (ImpedanceController::set_gains).
@@ -156,11 +162,13 @@ int main() {
                 static_cast<long long>(s.ticks), static_cast<long long>(s.drops), static_cast<long long>(s.unexpected),
                 static_cast<int>(host.supervisor().state()));
     failures += s.ticks != 1000 || s.drops != 1000 - 256 || s.unexpected < 999;
-    if (kind == 2) {
+    if (link) {
       const HostTeleop& t = *host.teleop();
-      std::printf("kind=2 link accepted=%ld sent=%ld unsent=%ld send_failed=%ld\n", t.link().accepted(), t.sent(),
-                  t.unsent(), t.send_failed());
+      const double W = replies.has_sample() ? replies.latest().W.norm() : 0.0;
+      std::printf("kind=%d link accepted=%ld sent=%ld unsent=%ld send_failed=%ld replies=%ld |W|=%g\n", kind,
+                  t.link().accepted(), t.sent(), t.unsent(), t.send_failed(), replies.accepted(), W);
       failures += t.link().accepted() != 1000 || t.sent() + t.unsent() != 1000;
+      failures += kind == 3 && !(W > 0.0);  // the slave's waves went back
     }
     ::close(sv[0]);
     ::close(sv[1]);
