@@ -338,13 +338,19 @@ class WavePort:
         B: typing.SupportsFloat | typing.SupportsIndex,
         W_received: typing.Any,
         E_received: typing.SupportsFloat | typing.SupportsIndex,
+        d: typing.Any = None,
+        drift_gain: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
         V_sd (3,): the target's velocity, from its offset e = x_sd - x_s (3,) from the tool, the tool's
-        velocity V_s (3,), the local coupling K, B and the master's W_received (3,), E_received [J].
+        velocity V_s (3,), the local coupling K, B, the master's W_received (3,), E_received [J] and
+        the target's drift d = x_m - x_sd (3,) (None: zeros) corrected at drift_gain [1/s] within the
+        reserve.
         """
     @property
     def b(self) -> float: ...
+    @property
+    def corrected(self) -> float: ...
     @property
     def force(self) -> numpy.typing.NDArray[numpy.float64]: ...
     @property
@@ -358,7 +364,8 @@ class WavePort:
 
 class WaveSide:
     """
-    One side's wave transforms, translation and rotation (telesar/wave.hpp).
+    One side's wave transforms, translation and rotation, and the playout of
+    the other side's waves (telesar/wave.hpp).
     """
     def __init__(
         self,
@@ -366,34 +373,44 @@ class WaveSide:
         b: typing.SupportsFloat | typing.SupportsIndex,
         b_rot: typing.SupportsFloat | typing.SupportsIndex,
         energy_limit: bool = True,
+        drift_gain: typing.SupportsFloat | typing.SupportsIndex = 2.0,
+        playout: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None:
         """
-        dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances.
+        dt [s]; b [N s/m], b_rot [N m s/rad] the wave impedances; drift_gain [1/s] the slave's drift
+        correction toward the master's pose, paid from the energy held back; playout [s] the jitter
+        margin of the constant-delay playout.
         """
-    def master(
-        self, V_WM: typing.Any, W_received: typing.Any, E_received: typing.Any
-    ) -> numpy.typing.NDArray[numpy.float64]:
+    def master(self, V_WM: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
-        The link's wrench (6,) [N; N m] on the handle, world frame, from its twist V_WM (6,) and the
-        slave's W_received (6,), E_received (2,) [J].
+        The link's wrench (6,) [N; N m] on the handle, world frame, at its twist V_WM (6,).
+        """
+    def play(self, now: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        This tick's playout at now [s] with no new packet.
         """
     def port(self, k: typing.SupportsInt | typing.SupportsIndex) -> WavePort:
         """
         Port 0 (translation) or 1 (rotation).
         """
-    def slave(
+    def receive(
         self,
-        X_WT: typing.Any,
-        V_WT: typing.Any,
-        K: typing.Any,
-        B: typing.Any,
-        W_received: typing.Any,
-        E_received: typing.Any,
+        t_sent: typing.SupportsFloat | typing.SupportsIndex,
+        W: typing.Any,
+        E: typing.Any,
+        now: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None:
+        """
+        The other side's newest packet (sent at t_sent [s], W (6,), E (2,) [J]) at now [s], before
+        master() or slave(); the tick uses the playout's W and E for now.
+        """
+    def slave(
+        self, X_WT: typing.Any, V_WT: typing.Any, K: typing.Any, B: typing.Any, X_WM: typing.Any
     ) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
         (X_WT0 (4, 4), V_WT0 (6,)): the target moved by the master's wave, from the tool's pose X_WT and
         twist V_WT (6,), the local coupling K (2,) [N/m, N m/rad], B (2,) [N s/m, N m s/rad] and the
-        master's W_received (6,), E_received (2,) [J].
+        master's pose X_WM (4, 4) as received.
         """
     def start(self, X_WT0: typing.Any) -> None:
         """
@@ -914,12 +931,14 @@ class CanHost:
         wrench_gain: typing.SupportsFloat | typing.SupportsIndex,
         limits: dict = {},
         tdpa: bool = False,
+        wave: typing.Any = None,
     ) -> None:
         """
         Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,
         non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick
         with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the
-        slave's packet back (impedance control only); tdpa: the passivity approach at its port.
+        slave's packet back (impedance control only); tdpa: the passivity approach at its port; wave:
+        {b, K, B (2,), drift_gain [1/s], playout [s]} wave variables move the target once engaged.
         """
     def enable_teleop(
         self,
