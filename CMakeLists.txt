@@ -83,11 +83,27 @@ if(TELESAR_BUILD_BENCHMARKS)
   # The C++ host's tick over a socketpair, heap allocations counted (`telesar hw bench`, tests).
   add_executable(telesar_host_alloc tests/cpp/host_no_alloc.cpp)
   target_link_libraries(telesar_host_alloc PRIVATE telesar_core pthread)
-  foreach(target telesar_bench telesar_timer_floor telesar_host_alloc)
+  # The tests' programs: the control and teleop ticks' allocations, the core's argument checks
+  # (a copy of the core with -DTELESAR_CHECKS).
+  add_executable(telesar_core_alloc tests/cpp/no_alloc.cpp)
+  add_executable(telesar_teleop_alloc tests/cpp/teleop_no_alloc.cpp)
+  target_link_libraries(telesar_core_alloc PRIVATE telesar_core)
+  target_link_libraries(telesar_teleop_alloc PRIVATE telesar_core)
+  add_library(telesar_core_checked STATIC cpp/src/model.cpp cpp/src/kinematics.cpp cpp/src/jacobian.cpp
+    cpp/src/rnea.cpp cpp/src/crba.cpp cpp/src/damped_inverse.cpp cpp/src/momentum_observer.cpp
+    cpp/src/wrist_sensor.cpp cpp/src/impedance.cpp cpp/src/safety.cpp)
+  target_include_directories(telesar_core_checked PUBLIC cpp/include)
+  target_link_libraries(telesar_core_checked PUBLIC Eigen3::Eigen)
+  target_compile_definitions(telesar_core_checked PUBLIC TELESAR_CHECKS)
+  add_executable(telesar_core_checks tests/cpp/core_checks.cpp)
+  target_link_libraries(telesar_core_checks PRIVATE telesar_core_checked)
+  set(TELESAR_PROGRAMS telesar_bench telesar_timer_floor telesar_host_alloc telesar_core_alloc
+    telesar_teleop_alloc telesar_core_checks)
+  foreach(target ${TELESAR_PROGRAMS} telesar_core_checked)
     telesar_warnings(${target})
   endforeach()
   if(SKBUILD)
-    install(TARGETS telesar_bench telesar_timer_floor telesar_host_alloc DESTINATION telesar/bin)
+    install(TARGETS ${TELESAR_PROGRAMS} DESTINATION telesar/bin)
   endif()
 endif()
 

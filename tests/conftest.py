@@ -40,18 +40,6 @@ def arm() -> telesar.ArmModel:
 
 
 @pytest.fixture(scope="session")
-def core_objects(tmp_path_factory):
-    """The C++ core's object files, compiled once for the session (tests/core_build.py)."""
-    import shutil
-
-    from core_build import compile_core
-
-    if shutil.which("g++") is None:
-        pytest.skip("needs a C++ compiler")
-    return compile_core(tmp_path_factory.mktemp("core_objects"))
-
-
-@pytest.fixture(scope="session")
 def reproduce_out(tmp_path_factory):
     """The folder ``telesar reproduce`` wrote (run once for the session: test_teleop and
     test_bilateral read it)."""

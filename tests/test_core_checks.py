@@ -19,36 +19,17 @@ import telesar
 
 ROOT = Path(__file__).resolve().parents[1]
 INCLUDE = ROOT / "cpp" / "include"
-# The core's sources that tests/cpp/core_checks.cpp reaches (no host, no teleop).
-CORE = [
-    "model",
-    "kinematics",
-    "jacobian",
-    "rnea",
-    "crba",
-    "damped_inverse",
-    "momentum_observer",
-    "wrist_sensor",
-    "impedance",
-    "safety",
-]
 needs_compiler = pytest.mark.skipif(shutil.which("g++") is None, reason="needs a C++ compiler")
 
 
 @pytest.fixture(scope="module")
-def checks_run(tmp_path_factory) -> subprocess.CompletedProcess:
-    """tests/cpp/core_checks.cpp and the core, release-optimised with -DTELESAR_CHECKS, run."""
-    from core_build import compile_core, link
+def checks_run() -> subprocess.CompletedProcess:
+    """telesar_core_checks (tests/cpp/core_checks.cpp on a release-optimised core with
+    -DTELESAR_CHECKS, built with the wheel), run."""
+    from cpp_programs import program
 
-    if shutil.which("g++") is None:
-        pytest.skip("needs a C++ compiler")
-    folder = tmp_path_factory.mktemp("checks")
-    extra = ("-DNDEBUG", "-DTELESAR_CHECKS")
-    sources = [ROOT / "cpp" / "src" / f"{name}.cpp" for name in CORE]
-    objects = compile_core(folder, sources, extra)
-    link(ROOT / "tests" / "cpp" / "core_checks.cpp", objects, folder / "core_checks", extra)
-    exe = folder / "core_checks"
-    return subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    return subprocess.run([str(program("telesar_core_checks"))], capture_output=True, text=True,
+                          timeout=60)  # fmt: skip
 
 
 @pytest.mark.slow

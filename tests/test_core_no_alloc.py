@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import subprocess
 
-import pytest
-from core_build import ROOT, link
+from cpp_programs import program
 
 
-@pytest.mark.slow
-def test_tick_does_not_allocate_and_fails_safe(tmp_path, core_objects):
-    exe = tmp_path / "no_alloc"
-    link(ROOT / "tests" / "cpp" / "no_alloc.cpp", core_objects, exe)
-    run = subprocess.run([str(exe)], capture_output=True, text=True)
+def test_tick_does_not_allocate_and_fails_safe():
+    """telesar_core_alloc (tests/cpp/no_alloc.cpp, built with the wheel)."""
+    run = subprocess.run([str(program("telesar_core_alloc"))], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "allocations=0" in run.stdout
     assert "failsafe=1 failsafe_f=1 recovers=1 needs_sensor=1" in run.stdout

@@ -11,10 +11,10 @@ import socket
 import struct
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cpp_programs import program
 
 import telesar
 from telesar import _core
@@ -245,9 +245,7 @@ def test_open_socketcan_is_refused_clearly_here():
 def test_tick_does_not_allocate():
     """telesar_host_alloc (tests/cpp/host_no_alloc.cpp, built with the wheel): operator new
     counted over 1000 ticks of each controller and a gains change."""
-    exe = Path(_core.__file__).resolve().parent / "bin" / "telesar_host_alloc"
-    assert exe.exists(), "the wheel is built with TELESAR_BUILD_BENCHMARKS (pyproject.toml)"
-    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    run = subprocess.run([str(program("telesar_host_alloc"))], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "allocations=0" in run.stdout
 

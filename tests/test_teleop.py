@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from cpp_programs import program
 
 from telesar.render import render_strip
 from telesar.teleop import session
@@ -173,54 +174,15 @@ def test_teleop_tick_holds_the_start_and_reads_the_sensor_at_its_period():
     assert mapper._q is not None  # the mapping ran (and keeps its warm start)
 
 
-NO_ALLOC_PROGRAM = r"""
-#include <cstdio>
-#include "../cpp/bench/count_allocations.hpp"
-#include "telesar/kinematics.hpp"
-#include "telesar/model_io.hpp"
-#include "telesar/teleop.hpp"
-using namespace telesar;
-int main(int, char** argv) {
-  const ArmModel hand = load_arm_model(argv[1]);
-  const ArmModel elbow(hand.links(), 3, Pose{}, hand.gravity_W());
-  const ArmModel wrist(hand.links(), 5, Pose{}, hand.gravity_W());
-  const SwivelGeometry g(hand, elbow, wrist);
-  SwivelEstimator estimator(g);
-  SwivelMapping mapping(g, 2);
-  PaperMapping paper(g, 2, VectorXq::Constant(7, 0.2));
-  TeleopSettings s;
-  VectorXq q = VectorXq::Constant(7, 0.2);
-  ArmData d(hand);
-  forward_kinematics(hand, d, q);
-  s.X_start = d.X_WT;
-  TeleopTick tick(s, estimator, &mapping), tick_paper(s, estimator, &paper);
-  Pose X_M = s.X_start;
-  tick.tick(0.0, X_M, Vector3d(0.3, -0.2, 9.7), q);  // warm-up
-  const long before = telesar_bench::allocations();
-  double sum = 0.0;
-  for (int k = 1; k < 2000; ++k) {
-    X_M.p[0] = s.X_start.p[0] + 0.05 * k / 2000.0;  // the master moving away
-    sum += tick.tick(1e-3 * k, X_M, Vector3d(0.3, -0.2, 9.7), q).target.q_joint0;
-    sum += tick_paper.tick(1e-3 * k, X_M, Vector3d(0.3, -0.2, 9.7), q).target.q_joint0;
-  }
-  std::printf("allocations=%ld finite=%d\n", telesar_bench::allocations() - before, sum == sum);
-  return 0;
-}
-"""
-
-
-@pytest.mark.slow
-def test_teleop_tick_does_not_allocate(tmp_path, core_objects):
+def test_teleop_tick_does_not_allocate(tmp_path):
+    """telesar_teleop_alloc (tests/cpp/teleop_no_alloc.cpp, built with the wheel)."""
     import subprocess
-
-    from core_build import ROOT, link
 
     from telesar import load_arm
 
-    source, exe, arm = tmp_path / "t.cpp", tmp_path / "t", tmp_path / "arm.txt"
-    source.write_text(NO_ALLOC_PROGRAM.replace("../cpp", str(ROOT / "cpp")))
+    arm = tmp_path / "arm.txt"
     load_arm().save(arm)
-    link(source, core_objects, exe)
-    run = subprocess.run([str(exe), str(arm)], capture_output=True, text=True)
+    run = subprocess.run([str(program("telesar_teleop_alloc")), str(arm)], capture_output=True,
+                         text=True)  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert "allocations=0 finite=1" in run.stdout
