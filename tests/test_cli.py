@@ -28,6 +28,8 @@ BAD_OPTIONS = [
     (["fig5", "--out", "unused"], "--jobs", "0", "an integer >= 1"),
     (["fig5", "--out", "unused"], "--scheduler", "nowhere", "a scheduler address"),
     (["bilateral", "--out", "unused"], "--scheduler", "tcp://a", "a scheduler address"),
+    (["bilateral", "--out", "unused"], "--slave-stiffness", "0", "a finite number > 0"),
+    (["hw", "teleop", "--sim"], "--playout", "-1", "a number >= 0"),
     (["reproduce", "--out", "unused"], "--scheduler", "a b:1", "a scheduler address"),
     (["validate"], "--states", "0", "an integer >= 1"),
     (["validate"], "--seed", "-1", "an integer >= 0"),
@@ -46,6 +48,15 @@ BAD_OPTIONS = [
     (["bench"], "--json", "/no/folder/b.json", "a file in an existing folder"),
     (["export-arm"], "--out", "/", "a file to write"),
 ]
+
+
+def test_bilateral_refuses_a_method_or_stiffness_its_architecture_has_not(tmp_path, capsys):
+    base = ["bilateral", "--out", str(tmp_path), "--scenario", "wall"]
+    with pytest.raises(SystemExit, match="force_reflecting"):
+        main([*base, "--method", "wave"])  # every architecture: wave is force reflection's
+    with pytest.raises(SystemExit, match="following slave"):
+        main([*base, "--architecture", "impedance_bilateral", "--slave-stiffness", "1500"])
+    assert not any(tmp_path.iterdir())  # refused before anything ran
 
 
 def test_info_prints_joints_limits_and_tool_pose(capsys):
