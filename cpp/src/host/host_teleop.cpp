@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "telesar/safety.hpp"
+#include "telesar/so3.hpp"
 
 namespace telesar::host {
 namespace {
@@ -125,7 +126,9 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
       // The master's waves played out; once engaged they move the target (from where the
       // blend left it), the tool's pose and twist the last reply's.
       wave_.receive(s.timestamp, s.W, s.E_in, t);
-      if (c.blend >= 1.0 && replied_) {
+      // (start() refuses a pose that is not one: checked first, nothing throws in the tick)
+      const bool startable = wave_started_ || (target.X_WT0.p.allFinite() && is_rotation(target.X_WT0.R));
+      if (c.blend >= 1.0 && replied_ && startable) {
         if (!wave_started_) wave_.start(target.X_WT0), wave_started_ = true;
         target.X_WT0 = wave_.slave(X_last_, V_last_, coupling_.wave_K, coupling_.wave_B, s.X);
         target.V_WT0 = wave_.target_twist();
