@@ -285,7 +285,7 @@ class MujocoArm:
             d = self._data
             r = d.site_xpos[self._tool] - d.xipos[self._hand]
             d.xfrc_applied[self._hand, :3] = force_W
-            d.xfrc_applied[self._hand, 3:] = np.cross(r, force_W) + torque_W
+            d.xfrc_applied[self._hand, 3:] = _cross(r, force_W) + torque_W
             self._pushed_torque = torque_W.copy()
 
     def applied_wrench(self) -> np.ndarray:
@@ -310,3 +310,11 @@ class MujocoArm:
         with Turn(self, "tool_velocity"):
             mujoco.mj_jacSite(self.model, self._data, jacp, None, self._tool)
             return jacp @ self._data.qvel
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two (3,) vectors: np.cross's arithmetic without its axis handling (about 80 us
+    a call, the largest single cost of a bilateral run's tick)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
