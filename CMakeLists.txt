@@ -38,6 +38,7 @@ add_library(telesar_core STATIC
   cpp/src/bilateral_link.cpp
   cpp/src/link_channel.cpp
   cpp/src/passivity.cpp
+  cpp/src/passive_reference.cpp
   cpp/src/wave.cpp)
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)

@@ -9,6 +9,7 @@
 #include "convert.hpp"
 #include "telesar/bilateral_link.hpp"
 #include "telesar/link_channel.hpp"
+#include "telesar/passive_reference.hpp"
 #include "telesar/passivity.hpp"
 #include "telesar/wave.hpp"
 
@@ -247,16 +248,23 @@ void bind_link_packets(py::module_& m) {
       m, "PassivityPort",
       "One side's passivity observer and controller of the delayed link, one 3-D port\n"
       "(telesar/passivity.hpp: Ryu and Hannaford; Artigas et al.'s time-delay power network).")
-      .def(py::init([](double dt, double alpha_max, double v_min, bool admittance) {
+      .def(py::init([](double dt, double alpha_max, double v_min, bool admittance, double band, double reserve,
+                       double scale_energy, double scale_tau) {
              telesar::PassivitySettings s;
              s.alpha_max = alpha_max, s.v_min = v_min, s.admittance = admittance;
+             s.band = band, s.reserve = reserve, s.scale_energy = scale_energy, s.scale_tau = scale_tau;
              return telesar::PassivityPort(dt, s);
            }),
            py::arg("dt"), py::arg("alpha_max") = std::numeric_limits<double>::infinity(), py::arg("v_min") = 1e-5,
-           py::arg("admittance") = false,
+           py::arg("admittance") = false, py::arg("band") = 0.0,
+           py::arg("reserve") = std::numeric_limits<double>::infinity(), py::arg("scale_energy") = 1e-3,
+           py::arg("scale_tau") = 5e-3,
            "dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which\n"
            "nothing is dissipated; admittance: the port's force measured, the damping acting a tick late\n"
-           "(E_out counts the measured power, the deficit is damped; unbounded: the largest deficit).")
+           "(E_out counts the measured power, the deficit is damped; unbounded: the largest deficit);\n"
+           "band [J] the observers' dead band on the net energy; reserve [J] the budget kept (beyond it\n"
+           "handed back to the other side); scale_energy [J] the budget below which scale_force scales\n"
+           "down; scale_tau [s] the low-pass on the velocity it judges the force's work by.")
       .def(
           "step",
           [](telesar::PassivityPort& p, const py::handle& F_ch, const py::handle& V, double E_in_other) {
@@ -267,11 +275,60 @@ void bind_link_packets(py::module_& m) {
           py::arg("F_ch"), py::arg("V"), py::arg("E_in_other"),
           "The force (3,) to apply for the link's F_ch (3,) at the arm's velocity V (3,) and the other\n"
           "side's E_in [J] as received (non-finite input: NaN out).")
-      .def("observed", &telesar::PassivityPort::observed, py::arg("E_in_other"), "E_obs [J].")
+      .def("observed", py::overload_cast<double>(&telesar::PassivityPort::observed, py::const_), py::arg("E_in_other"),
+           "E_obs [J] against E_in_other.")
+      .def_property_readonly("budget", py::overload_cast<>(&telesar::PassivityPort::observed, py::const_),
+                             "E_obs [J] after the last step (the largest E_in_other received).")
+      .def(
+          "scale_force",
+          [](telesar::PassivityPort& p, const py::handle& F, const py::handle& V) {
+            return cv::to_numpy(p.scale_force(cv::vector<telesar::Vector3d>(F, 3, "F", false),
+                                              cv::vector<telesar::Vector3d>(V, 3, "V", false)));
+          },
+          py::arg("F"), py::arg("V"),
+          "A rendered force F (3,) at the arm's velocity V (3,): scaled by clamp(E_obs / scale_energy,\n"
+          "0, 1) where it works along V (low-passed), as it is elsewhere; once per tick.")
+      .def_property_readonly("scale", &telesar::PassivityPort::scale, "scale_force's last factor.")
+      .def_property_readonly("returned", &telesar::PassivityPort::returned)
       .def_property_readonly("energy_in", &telesar::PassivityPort::energy_in)
       .def_property_readonly("energy_out", &telesar::PassivityPort::energy_out)
       .def_property_readonly("dissipated", &telesar::PassivityPort::dissipated)
       .def_property_readonly("unbounded", &telesar::PassivityPort::unbounded)
       .def_property_readonly("alpha", &telesar::PassivityPort::alpha);
+  py::class_<telesar::PassiveReference>(
+      m, "PassiveReference",
+      "The slave's position-modulating passivity controller (telesar/passive_reference.hpp): its\n"
+      "reference follows the master's position but pushes only as far as the port's budget pays.")
+      .def(py::init([](double dt, double stiffness, double energy_ref, double drift_gain) {
+             telesar::PassiveReferenceSettings s;
+             s.stiffness = stiffness, s.energy_ref = energy_ref, s.drift_gain = drift_gain;
+             return telesar::PassiveReference(dt, s);
+           }),
+           py::arg("dt"), py::arg("stiffness") = 1500.0, py::arg("energy_ref") = 3e-3, py::arg("drift_gain") = 5.0,
+           "dt [s]; stiffness the slave's Kd [N/m]; energy_ref [J] the budget over which the push is\n"
+           "scaled down; drift_gain [1/s] the drift's give-back rate.")
+      .def(
+          "step",
+          [](telesar::PassiveReference& r, const py::handle& p_m, const py::handle& v_m, const py::handle& F,
+             const py::handle& p_s, double E_obs) {
+            r.step(cv::vector<telesar::Vector3d>(p_m, 3, "p_m", false),
+                   cv::vector<telesar::Vector3d>(v_m, 3, "v_m", false), cv::vector<telesar::Vector3d>(F, 3, "F", false),
+                   cv::vector<telesar::Vector3d>(p_s, 3, "p_s", false), E_obs);
+          },
+          py::arg("p_m"), py::arg("v_m"), py::arg("F"), py::arg("p_s"), py::arg("E_obs"),
+          "One tick: the master's position p_m (3,) [m] and velocity v_m (3,) [m/s] as received, the\n"
+          "measured contact force F (3,) [N] on the tool, the tool's position p_s (3,) [m], the port's\n"
+          "E_obs [J] (non-finite input: the reference NaN).")
+      .def("reset", &telesar::PassiveReference::reset, "Restart at the master's next position.")
+      .def_property_readonly(
+          "position", [](const telesar::PassiveReference& r) { return cv::to_numpy(r.position()); },
+          "(3,) [m] the modulated reference.")
+      .def_property_readonly(
+          "velocity", [](const telesar::PassiveReference& r) { return cv::to_numpy(r.velocity()); },
+          "(3,) [m/s] its velocity.")
+      .def_property_readonly(
+          "drift", [](const telesar::PassiveReference& r) { return cv::to_numpy(r.drift()); },
+          "(3,) [m] the master's received position less the reference.")
+      .def_property_readonly("scale", &telesar::PassiveReference::scale, "The last tick's push factor.");
   bind_wave(m);
 }

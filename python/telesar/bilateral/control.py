@@ -158,7 +158,9 @@ class Side:
         if observer_gain and not self.renders:
             self.controller.set_disturbance_observer(observer_gain, dt, delay_ticks)
         self.F_measured = np.zeros(6)  # [N; N m] the last tick's estimate of the external wrench
-        self.tdpa = Tdpa(dt) if method == "tdpa" else None
+        # TDPA: a side that follows the other's pose modulates its reference by its Kd.
+        follows = None if self.renders else self.gains["Kd"]
+        self.tdpa = Tdpa(dt, stiffness=follows) if method == "tdpa" else None
         self.wave = Wave(dt, playout=playout) if method == "wave" else None
         modelled = np.array([link.friction_loss for link in model.links])
         self.friction = modelled if friction is None else np.asarray(friction, dtype=float)
@@ -187,6 +189,12 @@ class Side:
             B = np.array([self.gains["Bd"], self.gains["Bd_rot"]])
             X, V = self.model.tool_pose(q), self.model.jacobian(q) @ qd
             target["X_WT0"], target["V_WT0"] = self.wave.slave_target(X, V, K, B, other, now)
+        if self.tdpa is not None:
+            # The reference moved into a contact only as far as the port's budget pays.
+            p = self.model.tool_pose(np.asarray(q, float))[:3, 3]
+            target["X_WT0"], target["V_WT0"] = self.tdpa.reference(
+                other.X, target["V_WT0"], self.F_measured, p
+            )
         if self.wrench_gain or self.tdpa:
             target["F_WT0"] = self.wrench_gain * other.F + extra
         tau = self.controller.step_from_sensor(q, qd, wrench_S, **target)
@@ -224,7 +232,10 @@ class Side:
         if self.wave is not None:
             wrench += self.wave.master_wrench(arm.jacobian(q) @ qd, other, now)
         elif self.architecture == "force_reflecting":
-            wrench += self.force_scale * np.asarray(other.F, dtype=float)
+            reflected = self.force_scale * np.asarray(other.F, dtype=float)
+            if self.tdpa is not None:  # scaled down while the port is in deficit
+                reflected = self.tdpa.scaled(reflected, arm.jacobian(q) @ qd)
+            wrench += reflected
         if np.any(wrench):
             tau = tau + arm.jacobian(q).T @ wrench
         # The operator's wrench for the packet: the handle sensor less the handle's own mass.

@@ -10,6 +10,16 @@ and bounds what leaves at its own by what the other side reports, a delay old; a
 taken out by an adaptive damping of this side's motion (Ryu and Hannaford 2002), applied as
 an extra wrench. Translation and rotation are two ports of their own (the C++
 ``telesar._core.PassivityPort``, cpp/include/telesar/passivity.hpp).
+
+A damping cannot take out what a slow press against a soft object puts in (alpha |V|^2 is tiny
+at a few mm/s; measured: 47 mJ generated at 500 ms on 500 N/m). So each side also acts where
+its port's energy flows: a side that follows the other's pose moves its impedance reference
+only as far into a contact as its budget pays (``telesar._core.PassiveReference``, the
+position drift given back where nothing is pushed), and a side that renders the other's force
+scales that force down as its budget runs out where the force works along its motion
+(``PassivityPort.scale_force``). The observers count the net energy's moves beyond a dead band
+(BAND: sensor noise is not flow both ways), and a side hands back what it holds beyond RESERVE
+(the operator's surplus returns to the master, which needs it to push the hand back).
 """
 
 from __future__ import annotations
@@ -22,16 +32,59 @@ METHODS = ("none", "tdpa", "wave")  # the delay's control: none, this module, bi
 
 
 ALPHA_MAX = (300.0, 1.0)  # [N s/m], [N m s/rad]: alpha dt at most 0.3 kg, 1e-3 kg m^2 per tick
+# [J] the observers' dead band: the realistic slave's net energy moves ~0.03 mJ p-p held still
+# at 7 N (its velocity noise), the classic split counted 3 mJ each way over a 2 s hold
+BAND = 1e-4
+RESERVE = 10e-3  # [J] the budget a side keeps; beyond it handed back to the other
+SCALE_ENERGY = 1e-3  # [J] the budget below which a rendered force working along the motion fades
+SCALE_TAU = 5e-3  # [s] the low-pass on the velocity that judges it (a still handle's noise: no)
+REFERENCE_ENERGY = 3e-3  # [J] the budget over which a following side's push is scaled down
+DRIFT_GAIN = 5.0  # [1/s] the reference's drift given back (where it pushes nothing)
 
 
 class Tdpa:
     """One side's passivity observers and controllers (translation, rotation) at period ``dt``
     [s]; ``alpha_max`` the largest dampings (ALPHA_MAX: a tick's damping impulse below the
     hand's 0.45 kg, so that the damping itself stays stable). The ports are admittance-type: the
-    side measures the wrench and its damping acts through the arm's dynamics, a tick late."""
+    side measures the wrench and its damping acts through the arm's dynamics, a tick late.
+    ``stiffness`` [N/m]: a side that follows the other's pose with this Kd modulates its
+    reference (:meth:`reference`); None: a side that renders the other's force
+    (:meth:`scaled`)."""
 
-    def __init__(self, dt: float, alpha_max: tuple[float, float] = ALPHA_MAX) -> None:
-        self.ports = tuple(_core.PassivityPort(dt, a, admittance=True) for a in alpha_max)
+    def __init__(self, dt: float, alpha_max: tuple[float, float] = ALPHA_MAX,
+                 stiffness: float | None = None) -> None:  # fmt: skip
+        self.ports = tuple(
+            _core.PassivityPort(dt, a, admittance=True, band=BAND, reserve=RESERVE,
+                                scale_energy=SCALE_ENERGY, scale_tau=SCALE_TAU)
+            for a in alpha_max
+        )  # fmt: skip
+        self.follower = None
+        if stiffness is not None:
+            self.follower = _core.PassiveReference(dt, stiffness, REFERENCE_ENERGY, DRIFT_GAIN)
+
+    def reference(self, X: np.ndarray, V: np.ndarray, F: np.ndarray,
+                  p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """The impedance target (X (4, 4), V (6,)) for the other side's pose X and twist V as
+        received, this side's measured wrench F (6,) [N; N m] and tool position p (3,) [m]: the
+        position moved into a contact only as far as the translation port's budget pays (the
+        rotation followed as received, its port damped)."""
+        if self.follower is None:
+            raise ValueError("reference() is a following side's: Tdpa(..., stiffness=Kd)")
+        ref = self.follower
+        ref.step(X[:3, 3], V[:3], F[:3], p, self.ports[0].budget)
+        X, V = X.copy(), np.array(V, dtype=float)
+        X[:3, 3], V[:3] = ref.position, ref.velocity
+        return X, V
+
+    def scaled(self, wrench: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """The rendered ``wrench`` (6,) [N; N m] at this side's twist V (6,), once per tick: each
+        part scaled down by its port (``PassivityPort.scale_force``) as its budget runs out where
+        it works along the motion, as it is elsewhere."""
+        out = np.zeros(6)
+        for k, port in enumerate(self.ports):
+            part = slice(3 * k, 3 * k + 3)
+            out[part] = port.scale_force(wrench[part], V[part])
+        return out
 
     def damping(self, F: np.ndarray, V: np.ndarray, E_in_other: np.ndarray) -> np.ndarray:
         """The extra wrench (6,) [N; N m] for this tick: F (6,) the external wrench measured on
