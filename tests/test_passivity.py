@@ -1,7 +1,9 @@
 """The passivity observer and controller of one side of the delayed link (telesar._core.
 PassivityPort, telesar/passivity.hpp) on its own: its energy bookkeeping against the integral of
 the power, a passive exchange left alone, an active one damped to what came in. In a bilateral
-run (force reflection through a 500 ms round trip): tests/test_stability_map.py."""
+run (force reflection through a 500 ms round trip): tests/test_stability_map.py and, on the
+soft object, the test at the end. The slave's position-modulating controller
+(telesar._core.PassiveReference) beside it."""
 
 from __future__ import annotations
 
@@ -102,3 +104,88 @@ def test_bad_input_is_refused():
         port.step([0, 0], [0, 0, 0], 0.0)
     with pytest.raises(ValueError, match="E_in_other"):
         port.step([0, 0, 0], [0, 0, 0], np.inf)
+    for bad in ({"band": -1e-4}, {"reserve": -1.0}, {"scale_energy": 0.0}, {"scale_tau": np.nan}):
+        with pytest.raises(ValueError):
+            _core.PassivityPort(DT, **bad)
+    with pytest.raises(ValueError, match="p_m"):
+        _core.PassiveReference(DT).step([np.nan, 0, 0], np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
+    for bad in ({"stiffness": 0.0}, {"energy_ref": -1.0}, {"drift_gain": np.inf}):
+        with pytest.raises(ValueError):
+            _core.PassiveReference(DT, **bad)
+
+
+def test_the_band_ignores_noise_and_counts_a_flow():
+    """A still arm's noise moves the net energy back and forth: the classic split counts it as
+    flow both ways (the observers leak), the dead band does not; a steady flow counts in full
+    (less the band's half width)."""
+    rng = np.random.default_rng(1)
+    F = np.array([7.0, 0.0, 0.0])  # [N] held against a contact
+    x = rng.normal(0.0, 1e-6, size=(2001, 3))  # [m] the position's noise (encoders, 1 um)
+    V = np.diff(x, axis=0) / DT  # [m/s] the velocity estimate's: its integral stays bounded
+    classic, banded = _core.PassivityPort(DT), _core.PassivityPort(DT, band=1e-4)
+    for v in V:
+        classic.step(F, v, 1e9), banded.step(F, v, 1e9)
+    net = -np.sum(V @ F) * DT  # [J] what really flowed in
+    assert classic.energy_in - classic.energy_out == pytest.approx(net, abs=1e-12)
+    assert classic.energy_out > 1e-3  # [J] counted out over 2 s of noise
+    assert banded.energy_in + banded.energy_out < 1e-4  # the noise's net moves stay in the band
+    steady = _core.PassivityPort(DT, band=1e-4)
+    for _ in range(1000):  # 7 N against 10 mm/s for 1 s: 70 mJ in
+        steady.step(-F, np.array([0.01, 0.0, 0.0]), 0.0)
+    assert steady.energy_in == pytest.approx(0.07 - 0.5e-4, rel=1e-9)
+
+
+def test_a_surplus_beyond_the_reserve_is_handed_back():
+    port = _core.PassivityPort(DT, reserve=0.01)
+    for E_other in np.linspace(0.0, 0.05, 100):  # the other side's input grows to 50 mJ
+        port.step(np.zeros(3), np.zeros(3), E_other)
+    assert port.budget == pytest.approx(0.01) and port.returned == pytest.approx(0.04)
+    assert port.energy_in == pytest.approx(0.04)  # sent back: the other side's to spend
+    port.step(np.zeros(3), np.zeros(3), 0.02)  # a stale packet lowers nothing
+    assert port.budget == pytest.approx(0.01)
+
+
+def test_a_rendered_force_fades_as_the_budget_runs_out():
+    port = _core.PassivityPort(DT, admittance=True, scale_energy=1e-3, scale_tau=0.0)
+    F, along, against = np.array([-5.0, 0, 0]), np.array([-0.01, 0, 0]), np.array([0.01, 0, 0])
+    port.step(np.zeros(3), np.zeros(3), 0.5e-3)  # half the scale's budget received
+    np.testing.assert_allclose(port.scale_force(F, along), 0.5 * F)  # works along the motion
+    np.testing.assert_array_equal(port.scale_force(F, against), F)  # the operator pushes into it
+    port.step(np.zeros(3), np.zeros(3), 5e-3)
+    np.testing.assert_array_equal(port.scale_force(F, along), F)
+    with pytest.raises(ValueError, match="F must be finite"):
+        port.scale_force([np.nan, 0, 0], along)
+
+
+def test_the_reference_pushes_only_as_far_as_the_budget_pays():
+    """A master 20 mm into a contact at once: the follower's reference goes in only while the
+    committed work is paid; in free space it follows, and the drift is given back there."""
+    K, F = 1500.0, np.array([5.0, 0.0, 0.0])  # [N/m]; [N] the contact's force out of it (+x)
+    p_m = np.array([-0.02, 0.0, 0.0])  # [m] the master, pushing along -x
+    ref = _core.PassiveReference(DT, stiffness=K, energy_ref=1e-3, drift_gain=5.0)
+    ref.step(np.zeros(3), np.zeros(3), F, np.zeros(3), 0.0)  # started at the master's 0
+    for _ in range(100):
+        ref.step(p_m, np.zeros(3), F, np.zeros(3), 0.0)  # nothing to spend
+    np.testing.assert_array_equal(ref.position, np.zeros(3))
+    assert ref.drift[0] == pytest.approx(-0.02) and ref.scale == 0.0
+    for _ in range(100):  # a budget: in until the spring's committed work is what it holds
+        ref.step(p_m, np.zeros(3), F, np.zeros(3), 2e-3)
+    e = -ref.position[0]
+    assert 0 < e < 0.02 and e * (K * e - 5.0) == pytest.approx(2e-3, rel=0.05)
+    for _ in range(2000):  # free space: the drift given back at 5 1/s
+        ref.step(p_m, np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
+    assert np.linalg.norm(ref.drift) < 1e-6
+
+
+def test_tdpa_keeps_a_slow_press_into_the_soft_object_passive():
+    """The stability map's worst tdpa cell before the reference's modulation (the stiff follower
+    on 500 N/m through 500 ms: 47 mJ generated with damping alone): passive now, and master and
+    slave meet at the end."""
+    from telesar.bilateral.stability import ENERGY_FLOOR
+    from telesar.experiments.stability_map import run_cell
+
+    row = run_cell({"rtt_s": 0.5, "env_stiffness_n_per_m": 500.0, "jitter_rel": 0.0, "loss": 0.0,
+                    "method": "tdpa", "architecture": "force_reflecting",
+                    "slave_stiffness_n_per_m": 1500.0})  # fmt: skip
+    assert row["stable"] and row["energy_generated_j"] <= ENERGY_FLOOR  # [J]
+    assert row["final_drift_m"] <= 5e-3 and row["peak_force_n"] > 5.0  # [m], [N]: pressed

@@ -212,7 +212,7 @@ void bind_host(py::module_& m) {
              double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::handle& twist_gain, double wrench_gain,
-             const py::dict& limits, bool tdpa, const py::object& wave) {
+             const py::dict& limits, const py::object& tdpa, const py::object& wave) {
             not_running(h, "enable_bilateral");
             const telesar::Pose X_wm = cv::pose(X_world_master, "X_world_master");
             const telesar::TeleopSettings s = teleop_settings(h.host->config().dt, engage_time, feedforward_hz,
@@ -220,7 +220,18 @@ void bind_host(py::module_& m) {
             telesar::host::BilateralCoupling c;
             c.twist_gain = cv::vector<telesar::Vector6d>(twist_gain, 6, "twist_gain");
             c.wrench_gain = wrench_gain;
-            c.tdpa = tdpa;
+            if (!tdpa.is_none()) {
+              // {alpha_max (2,), band [J], reserve [J], stiffness [N/m], reference_energy [J], drift_gain [1/s]}
+              const py::dict d = tdpa.cast<py::dict>();
+              for (const char* key : {"alpha_max", "band", "reserve", "stiffness", "reference_energy", "drift_gain"})
+                if (!d.contains(key)) throw py::value_error(std::string("tdpa needs the key ") + key);
+              c.tdpa = true;
+              c.alpha_max = cv::vector<Eigen::Vector2d>(d["alpha_max"], 2, "tdpa alpha_max");
+              c.band = cv::scalar(d["band"], "tdpa band"), c.reserve = cv::scalar(d["reserve"], "tdpa reserve");
+              c.tdpa_stiffness = cv::scalar(d["stiffness"], "tdpa stiffness");
+              c.reference_energy = cv::scalar(d["reference_energy"], "tdpa reference_energy");
+              c.reference_drift_gain = cv::scalar(d["drift_gain"], "tdpa drift_gain");
+            }
             if (!wave.is_none()) {
               // {b, K, B (2,) each: translation, rotation; drift_gain [1/s]; playout [s]}
               const py::dict w = wave.cast<py::dict>();
@@ -239,12 +250,13 @@ void bind_host(py::module_& m) {
           py::arg("link_fd"), py::arg("stale_after"), py::arg("grace"), py::arg("X_world_master"),
           py::arg("engage_time"), py::arg("feedforward_hz"), py::arg("yaw_filter_hz"), py::arg("sensor_period"),
           py::arg("X_start"), py::arg("yaw_start"), py::arg("estimator"), py::arg("mapping").none(true),
-          py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(), py::arg("tdpa") = false,
+          py::arg("twist_gain"), py::arg("wrench_gain"), py::arg("limits") = py::dict(), py::arg("tdpa") = py::none(),
           py::arg("wave") = py::none(),
           "Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,\n"
           "non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick\n"
           "with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the\n"
-          "slave's packet back (impedance control only); tdpa: the passivity approach at its port; wave:\n"
+          "slave's packet back (impedance control only); tdpa: {alpha_max (2,), band, reserve, stiffness,\n"
+          "reference_energy, drift_gain} the passivity approach at its port; wave:\n"
           "{b, K, B (2,), drift_gain [1/s], playout [s]} wave variables move the target once engaged.")
       .def_property_readonly("link",
                              [](const PyHost& h) -> py::object {

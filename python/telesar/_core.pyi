@@ -263,6 +263,60 @@ class ArmModel:
     @property
     def upper_limits(self) -> numpy.typing.NDArray[numpy.float64]: ...
 
+class PassiveReference:
+    """
+    The slave's position-modulating passivity controller (telesar/passive_reference.hpp): its
+    reference follows the master's position but pushes only as far as the port's budget pays.
+    """
+    def __init__(
+        self,
+        dt: typing.SupportsFloat | typing.SupportsIndex,
+        stiffness: typing.SupportsFloat | typing.SupportsIndex = 1500.0,
+        energy_ref: typing.SupportsFloat | typing.SupportsIndex = 0.003,
+        drift_gain: typing.SupportsFloat | typing.SupportsIndex = 5.0,
+    ) -> None:
+        """
+        dt [s]; stiffness the slave's Kd [N/m]; energy_ref [J] the budget over which the push is
+        scaled down; drift_gain [1/s] the drift's give-back rate.
+        """
+    def reset(self) -> None:
+        """
+        Restart at the master's next position.
+        """
+    def step(
+        self,
+        p_m: typing.Any,
+        v_m: typing.Any,
+        F: typing.Any,
+        p_s: typing.Any,
+        E_obs: typing.SupportsFloat | typing.SupportsIndex,
+    ) -> None:
+        """
+        One tick: the master's position p_m (3,) [m] and velocity v_m (3,) [m/s] as received, the
+        measured contact force F (3,) [N] on the tool, the tool's position p_s (3,) [m], the port's
+        E_obs [J] (non-finite input: the reference NaN).
+        """
+    @property
+    def drift(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m] the master's received position less the reference.
+        """
+    @property
+    def position(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m] the modulated reference.
+        """
+    @property
+    def scale(self) -> float:
+        """
+        The last tick's push factor.
+        """
+    @property
+    def velocity(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m/s] its velocity.
+        """
+
 class PassivityPort:
     """
     One side's passivity observer and controller of the delayed link, one 3-D port
@@ -274,22 +328,34 @@ class PassivityPort:
         alpha_max: typing.SupportsFloat | typing.SupportsIndex = ...,
         v_min: typing.SupportsFloat | typing.SupportsIndex = 1e-05,
         admittance: bool = False,
+        band: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        reserve: typing.SupportsFloat | typing.SupportsIndex = ...,
+        scale_energy: typing.SupportsFloat | typing.SupportsIndex = 0.001,
+        scale_tau: typing.SupportsFloat | typing.SupportsIndex = 0.005,
     ) -> None:
         """
         dt [s]; alpha_max the largest damping [N s/m or N m s/rad]; v_min [m/s or rad/s] below which
         nothing is dissipated; admittance: the port's force measured, the damping acting a tick late
-        (E_out counts the measured power, the deficit is damped; unbounded: the largest deficit).
+        (E_out counts the measured power, the deficit is damped; unbounded: the largest deficit);
+        band [J] the observers' dead band on the net energy; reserve [J] the budget kept (beyond it
+        handed back to the other side); scale_energy [J] the budget below which scale_force scales
+        down; scale_tau [s] the low-pass on the velocity it judges the force's work by.
         """
     def observed(self, E_in_other: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
-        E_obs [J].
+        E_obs [J] against E_in_other.
+        """
+    def scale_force(self, F: typing.Any, V: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        A rendered force F (3,) at the arm's velocity V (3,): scaled by clamp(E_obs / scale_energy,
+        0, 1) where it works along V (low-passed), as it is elsewhere; once per tick.
         """
     def step(
         self,
         F_ch: typing.Any,
         V: typing.Any,
         E_in_other: typing.SupportsFloat | typing.SupportsIndex,
-    ) -> typing.Any:
+    ) -> numpy.typing.NDArray[numpy.float64]:
         """
         The force (3,) to apply for the link's F_ch (3,) at the arm's velocity V (3,) and the other
         side's E_in [J] as received (non-finite input: NaN out).
@@ -297,11 +363,23 @@ class PassivityPort:
     @property
     def alpha(self) -> float: ...
     @property
+    def budget(self) -> float:
+        """
+        E_obs [J] after the last step (the largest E_in_other received).
+        """
+    @property
     def dissipated(self) -> float: ...
     @property
     def energy_in(self) -> float: ...
     @property
     def energy_out(self) -> float: ...
+    @property
+    def returned(self) -> float: ...
+    @property
+    def scale(self) -> float:
+        """
+        scale_force's last factor.
+        """
     @property
     def unbounded(self) -> float: ...
 
@@ -930,14 +1008,15 @@ class CanHost:
         twist_gain: typing.Any,
         wrench_gain: typing.SupportsFloat | typing.SupportsIndex,
         limits: dict = {},
-        tdpa: bool = False,
+        tdpa: typing.Any = None,
         wave: typing.Any = None,
     ) -> None:
         """
         Bilateral teleoperation: each tick reads the master's link packets on link_fd (a bound,
         non-blocking UDP socket connected to the master), sets the target through the C++ teleop tick
         with the packet's twist (times twist_gain) and wrench (times wrench_gain), and sends the
-        slave's packet back (impedance control only); tdpa: the passivity approach at its port; wave:
+        slave's packet back (impedance control only); tdpa: {alpha_max (2,), band, reserve, stiffness,
+        reference_energy, drift_gain} the passivity approach at its port; wave:
         {b, K, B (2,), drift_gain [1/s], playout [s]} wave variables move the target once engaged.
         """
     def enable_teleop(

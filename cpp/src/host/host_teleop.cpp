@@ -62,7 +62,12 @@ HostTeleop::HostTeleop(int link_fd, const LinkLimits& limits, const BilateralCou
     PassivitySettings v, w;
     v.admittance = w.admittance = true;
     v.alpha_max = coupling.alpha_max[0], w.alpha_max = coupling.alpha_max[1];
+    v.band = w.band = coupling.band, v.reserve = w.reserve = coupling.reserve;
     port_v_ = PassivityPort(settings.dt, v), port_w_ = PassivityPort(settings.dt, w);
+    PassiveReferenceSettings r;
+    r.stiffness = coupling.tdpa_stiffness, r.energy_ref = coupling.reference_energy;
+    r.drift_gain = coupling.reference_drift_gain;
+    reference_ = PassiveReference(settings.dt, r);
   }
 }
 
@@ -121,6 +126,13 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
       port_w_.step(-F_last_.tail<3>(), V_last_.tail<3>(), s.E_in[1]);
       target.F_WT0.head<3>() -= port_v_.alpha() * V_last_.head<3>();
       target.F_WT0.tail<3>() -= port_w_.alpha() * V_last_.tail<3>();
+      // Once engaged (and replied: the tool's pose known) the position pushes only as far as
+      // the budget pays, from where the blend left it.
+      if (c.blend >= 1.0 && replied_) {
+        reference_.step(target.X_WT0.p, target.V_WT0.head<3>(), F_last_.head<3>(), X_last_.p, port_v_.observed());
+        target.X_WT0.p = reference_.position();
+        target.V_WT0.head<3>() = reference_.velocity();
+      }
     }
     if (coupling_.wave) {
       // The master's waves played out; once engaged they move the target (from where the

@@ -93,7 +93,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
             link, architecture, calibration, X_start, yaw_start,
             SwivelEstimator(operator_geometry(ROBOT.side)), SwivelMapping(geometry, joint),
             device.operator.period, GRACE + (network.rtt if network else 0.0), LINK_STALE,
-            method=method, wave_gains=side.gains, playout=playout(network),
+            method=method, gains=side.gains, playout=playout(network),
         )  # fmt: skip
         loop, send = LockstepLoop(host, drives, controller), master.sender(lockstep=True)
         for k in range(n):

@@ -205,8 +205,8 @@ def run(args: argparse.Namespace, drill=None) -> int:
         log = open_run_log(args, arm.arm, arm.config, gains)
         if pieces is not None:
             pieces |= {"sensor_period": ELBOW_PERIOD, "grace": _grace(args)}
-        if bilateral and args.method == "wave":  # the waves' local coupling: the controller's
-            pieces |= {"wave_gains": _gains(args), "playout": _playout(args)}
+        if bilateral and args.method in ("tdpa", "wave"):  # the controller's impedance
+            pieces |= {"gains": _gains(args), "playout": _playout(args)}
         if args.host == "python":
             arm.enable()
             return control_python(args, arm, rig, controller, receiver, sender, pieces, log, drill)

@@ -223,7 +223,7 @@ class CppHost:
         stale_after: float,
         coupling=None,
         method: str = "none",
-        wave_gains: dict | None = None,
+        gains: dict | None = None,
         playout: float = WAVE_PLAYOUT,
     ) -> None:
         """Bilateral teleoperation in the loop (impedance only; docs/bilateral.md): each tick
@@ -236,29 +236,38 @@ class CppHost:
         tool's gains, :func:`telesar.bilateral.control.impedance_gains`) or one whose slave
         follows the master (the packet's twist, no wrench); ``stale_after`` [s] without a
         valid packet (after ``grace``) is the master_stale fault; ``method``: "tdpa" runs the
-        passivity approach at the slave's port, "wave" wave variables (force_reflecting: the
-        master's waves move the target once engaged; ``wave_gains`` the controller's impedance
-        {Kd, Kd_rot, Bd, Bd_rot}, the local coupling; ``playout`` [s] the jitter margin)
-        (telesar/host/host_teleop.hpp)."""
+        passivity approach at the slave's port (telesar.bilateral.passivity's settings, the
+        reference modulated by the controller's Kd), "wave" wave variables (force_reflecting:
+        the master's waves move the target once engaged, the local coupling the controller's
+        impedance; ``playout`` [s] the jitter margin); ``gains`` the controller's impedance
+        {Kd, Kd_rot, Bd, Bd_rot} (tdpa, wave) (telesar/host/host_teleop.hpp)."""
         from telesar.bilateral.control import slave_link_gains
         from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
 
         twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
-        wave = None
+        wave = tdpa = None
+        if method in ("tdpa", "wave") and gains is None:
+            raise ValueError(f"method {method!r} needs the controller's gains "
+                             "{Kd, Kd_rot, Bd, Bd_rot}")  # fmt: skip
+        if method == "tdpa":
+            from telesar.bilateral import passivity as p
+
+            tdpa = {"alpha_max": p.ALPHA_MAX, "band": p.BAND, "reserve": p.RESERVE,
+                    "stiffness": gains["Kd"], "reference_energy": p.REFERENCE_ENERGY,
+                    "drift_gain": p.DRIFT_GAIN}  # fmt: skip
         if method == "wave":
             from telesar.bilateral.wave import DRIFT_GAIN, WAVE_IMPEDANCE
 
-            if architecture != "force_reflecting" or wave_gains is None:
-                raise ValueError("method 'wave' needs architecture force_reflecting and the "
-                                 "controller's wave_gains {Kd, Kd_rot, Bd, Bd_rot}")  # fmt: skip
-            g = wave_gains
+            if architecture != "force_reflecting":
+                raise ValueError("method 'wave' needs architecture force_reflecting")
+            g = gains
             wave = {"b": WAVE_IMPEDANCE, "K": (g["Kd"], g["Kd_rot"]), "B": (g["Bd"], g["Bd_rot"]),
                     "drift_gain": DRIFT_GAIN, "playout": playout}  # fmt: skip
         self._host.enable_bilateral(
             link.fileno(), stale_after, grace, X_world_master, ENGAGE_TIME, FEEDFORWARD_HZ,
             YAW_FILTER_HZ, sensor_period, X_start, yaw_start, estimator.core,
             None if mapping is None else mapping.core, twist_gain, wrench_gain, link.limits,
-            method == "tdpa", wave,
+            tdpa, wave,
         )  # fmt: skip
 
     @property
