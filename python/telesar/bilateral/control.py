@@ -233,7 +233,7 @@ class Side:
             wrench += self.wave.master_wrench(arm.jacobian(q) @ qd, other, now)
         elif self.architecture == "force_reflecting":
             reflected = self.force_scale * np.asarray(other.F, dtype=float)
-            if self.tdpa is not None:  # scaled down while the port is in deficit
+            if self.tdpa is not None:  # faded as the port's budget runs out
                 reflected = self.tdpa.scaled(reflected, arm.jacobian(q) @ qd)
             wrench += reflected
         if np.any(wrench):

@@ -36,10 +36,11 @@ struct BilateralCoupling {
   // energy that entered sent in the reply); alpha_max: translation [N s/m], rotation [N m s/rad];
   // the observers' band [J] and reserve [J]; once engaged the target's position moved into a
   // contact only as far as the budget pays (telesar/passive_reference.hpp: the slave's Kd
-  // tdpa_stiffness [N/m], reference_energy [J], drift_gain as the wave's).
+  // tdpa_stiffness [N/m], reference_energy [J], reference_drift_gain [1/s]).
   bool tdpa = false;
   Eigen::Vector2d alpha_max = Eigen::Vector2d(300.0, 1.0);
   double band = 1e-4, reserve = 10e-3, tdpa_stiffness = 1500.0, reference_energy = 3e-3;
+  double reference_drift_gain = 5.0;
   // Wave variables on the force-reflecting link (telesar/wave.hpp): once engaged (blend 1) the
   // target pose is moved by the master's waves (its twist the wave's, no target wrench), the
   // slave's impedance wave_K [N/m, N m/rad], wave_B [N s/m, N m s/rad] its local coupling, the
@@ -49,7 +50,6 @@ struct BilateralCoupling {
   Eigen::Vector2d wave_b = Eigen::Vector2d(60.0, 1.0);
   Eigen::Vector2d wave_K = Eigen::Vector2d(300.0, 10.0), wave_B = Eigen::Vector2d(30.0, 1.0);
   double drift_gain = 2.0, playout = 0.003;
-  double reference_drift_gain = 5.0;  // [1/s] TDPA's reference drift given back
 };
 
 class HostTeleop {
