@@ -145,6 +145,23 @@ def test_a_surplus_beyond_the_reserve_is_handed_back():
     assert port.budget == pytest.approx(0.01)
 
 
+def test_a_port_in_deficit_keeps_what_enters_until_it_is_paid():
+    """An output it could not take out (too slow to damp) is paid back first from what enters
+    at the port; only the rest is sent, so the total out stays bounded by the total in."""
+    port = _core.PassivityPort(DT, admittance=True, v_min=1.0)  # nothing can be damped
+    for _ in range(100):  # 10 N along 1 mm/s for 0.1 s: 1 mJ out, none received
+        port.step([10.0, 0, 0], [1e-3, 0, 0], 0.0)
+    assert port.energy_out == pytest.approx(1e-3) and port.budget == pytest.approx(-1e-3)
+    for _ in range(60):  # 0.6 mJ back in: kept for the deficit, nothing sent
+        port.step([-10.0, 0, 0], [1e-3, 0, 0], 0.0)
+    assert port.energy_in == 0.0 and port.credited == pytest.approx(0.6e-3)
+    assert port.budget == pytest.approx(-0.4e-3)
+    for _ in range(60):  # 0.6 mJ more: 0.4 mJ pays the rest, 0.2 mJ is sent
+        port.step([-10.0, 0, 0], [1e-3, 0, 0], 0.0)
+    assert port.credited == pytest.approx(1e-3) and port.energy_in == pytest.approx(0.2e-3)
+    assert port.budget == pytest.approx(0.0, abs=1e-12)
+
+
 def test_a_rendered_force_fades_as_the_budget_runs_out():
     port = _core.PassivityPort(DT, admittance=True, scale_energy=1e-3, scale_tau=0.0)
     F, along, against = np.array([-5.0, 0, 0]), np.array([-0.01, 0, 0]), np.array([0.01, 0, 0])
@@ -177,14 +194,29 @@ def test_the_reference_pushes_only_as_far_as_the_budget_pays():
     assert np.linalg.norm(ref.drift) < 1e-6
 
 
-def test_tdpa_keeps_a_slow_press_into_the_soft_object_passive():
-    """The stability map's worst tdpa cell before the reference's modulation (the stiff follower
-    on 500 N/m through 500 ms: 47 mJ generated with damping alone): passive now, and master and
-    slave meet at the end."""
+def test_a_reference_in_deficit_backs_out_of_the_contact():
+    """A port in deficit: the reference backs out toward the tool at the drift gain by the
+    distance that would pay it (-E_obs / |F|), never past the tool; the push stays held."""
+    K, F = 1500.0, np.array([5.0, 0.0, 0.0])  # [N/m]; [N] the contact's force out of it (+x)
+    p_m, p_s = np.array([-0.02, 0.0, 0.0]), np.array([-0.001, 0.0, 0.0])  # [m]
+    ref = _core.PassiveReference(DT, stiffness=K, energy_ref=1e-3, drift_gain=5.0)
+    ref.step(p_m, np.zeros(3), F, p_s, 1.0)  # started 19 mm into the contact
+    ref.step(p_m, np.zeros(3), F, p_s, -2e-3)  # 2 mJ in deficit: out by 5e-3 * 2e-3 / 5 m
+    assert ref.position[0] == pytest.approx(-0.02 + 5e-3 * 2e-3 / 5.0) and ref.scale == 0.0
+    for _ in range(10000):  # 2 um a tick: past the 19 mm
+        ref.step(p_m, np.zeros(3), F, p_s, -2e-3)
+    assert ref.position[0] == pytest.approx(p_s[0])  # back to the tool, no further
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.3])
+def test_tdpa_keeps_a_slow_press_into_the_soft_object_passive(jitter: float):
+    """The stability map's worst tdpa cells: the stiff follower on 500 N/m through 500 ms (47 mJ
+    generated with damping alone; with 30 % jitter 0.28 mJ before a port in deficit kept what
+    entered and backed its reference out): passive now, and master and slave meet at the end."""
     from telesar.bilateral.stability import ENERGY_FLOOR
     from telesar.experiments.stability_map import run_cell
 
-    row = run_cell({"rtt_s": 0.5, "env_stiffness_n_per_m": 500.0, "jitter_rel": 0.0, "loss": 0.0,
+    row = run_cell({"rtt_s": 0.5, "env_stiffness_n_per_m": 500.0, "jitter_rel": jitter, "loss": 0.0,
                     "method": "tdpa", "architecture": "force_reflecting",
                     "slave_stiffness_n_per_m": 1500.0})  # fmt: skip
     assert row["stable"] and row["energy_generated_j"] <= ENERGY_FLOOR  # [J]

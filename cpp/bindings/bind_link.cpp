@@ -290,6 +290,8 @@ void bind_link_packets(py::module_& m) {
           "0, 1) where it works along V (low-passed), as it is elsewhere; once per tick.")
       .def_property_readonly("scale", &telesar::PassivityPort::scale, "scale_force's last factor.")
       .def_property_readonly("returned", &telesar::PassivityPort::returned)
+      .def_property_readonly("credited", &telesar::PassivityPort::credited,
+                             "[J] entered at this port while in deficit: kept to pay it, not sent.")
       .def_property_readonly("energy_in", &telesar::PassivityPort::energy_in)
       .def_property_readonly("energy_out", &telesar::PassivityPort::energy_out)
       .def_property_readonly("dissipated", &telesar::PassivityPort::dissipated)

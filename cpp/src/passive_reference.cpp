@@ -41,6 +41,8 @@ void PassiveReference::step(const Vector3d& p_m, const Vector3d& v_m, const Vect
     const double push = n.dot(step), push_v = n.dot(v_m);
     if (push < 0.0) step -= (1.0 - s_) * push * n;
     if (push_v < 0.0) v_sd_ -= (1.0 - s_) * push_v * n;
+    // In deficit: backed out toward the tool by what would pay it.
+    if (E_obs < 0.0) step += std::min(give * -E_obs / f, e) * n;
   }
   p_sd_ += step;
   p_prev_ = p_m;

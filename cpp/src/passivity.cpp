@@ -25,7 +25,11 @@ void PassivityPort::account(double P) {
   net_ -= P * dt_;
   const double half = 0.5 * settings_.band;
   if (net_ > anchor_ + half) {
-    E_in_ += net_ - half - anchor_;
+    // What enters pays this side's deficit first (kept), the rest is sent.
+    const double entered = net_ - half - anchor_;
+    const double paid = std::clamp(E_out_ - E_other_ - credit_, 0.0, entered);
+    credit_ += paid;
+    E_in_ += entered - paid;
     anchor_ = net_ - half;
   } else if (net_ < anchor_ - half) {
     E_out_ += anchor_ - half - net_;
@@ -47,7 +51,7 @@ const Vector3d& PassivityPort::step(const Vector3d& F_ch, const Vector3d& V, dou
   if (settings_.admittance || P <= 0.0) {
     // The measured output counted; a deficit damped out of the arm's motion from now on.
     account(P);
-    const double deficit = E_out_ - E_other_;
+    const double deficit = -observed();
     if (settings_.admittance && P > 0.0 && deficit > 0.0 && moving) {
       alpha_ = std::min(deficit / (dt_ * v2), settings_.alpha_max);
       out_ = F_ch - alpha_ * V;
@@ -56,7 +60,7 @@ const Vector3d& PassivityPort::step(const Vector3d& F_ch, const Vector3d& V, dou
     if (settings_.admittance) unbounded_ = std::max(unbounded_, deficit);  // the largest deficit seen
   } else {
     // Impedance causality: an output at most what the other side put in, taken out at once.
-    const double excess = E_out_ + P * dt_ - std::max(E_other_, E_out_);
+    const double excess = E_out_ + P * dt_ - std::max(E_other_ + credit_, E_out_);
     if (excess > 0.0 && moving) {
       alpha_ = std::min(excess / (dt_ * v2), settings_.alpha_max);
       out_ = F_ch - alpha_ * V;
@@ -67,7 +71,7 @@ const Vector3d& PassivityPort::step(const Vector3d& F_ch, const Vector3d& V, dou
     account(out_.dot(V));
   }
   // A surplus beyond the reserve handed back to the other side.
-  const double surplus = E_other_ - E_out_ - settings_.reserve;
+  const double surplus = observed() - settings_.reserve;
   if (surplus > 0.0) E_out_ += surplus, E_in_ += surplus, returned_ += surplus;
   return out_;
 }

@@ -368,6 +368,11 @@ class PassivityPort:
         E_obs [J] after the last step (the largest E_in_other received).
         """
     @property
+    def credited(self) -> float:
+        """
+        [J] entered at this port while in deficit: kept to pay it, not sent.
+        """
+    @property
     def dissipated(self) -> float: ...
     @property
     def energy_in(self) -> float: ...

@@ -8,9 +8,12 @@
 // W_c = e (K e - |F|) (the most a spring K stretched by e does while its force rises from |F|
 // to K e). The lag p_m - p_sd (the position drift) is given back at drift_gain [1/s] by the
 // same rule: freely where it pushes nothing (free space, moving off a contact), from the
-// budget where it pushes. A stiff position follower thus cannot do work on its environment
-// that the master's side has not put in, at a position error instead of a damping (which at a
-// slow press cannot take the energy out). All 3-vectors world frame. No allocation.
+// budget where it pushes. A port in deficit (E_obs < 0: the arm's settling did more work than
+// the estimate) backs the reference out of the contact at drift_gain by the distance that
+// would pay it, -E_obs / |F| (at most back to the tool): the environment then returns the
+// energy, which the port keeps for its deficit (telesar/passivity.hpp). A stiff position follower thus cannot do work
+// on its environment that the master's side has not put in, at a position error instead of a damping (which at a slow
+// press cannot take the energy out). All 3-vectors world frame. No allocation.
 #pragma once
 
 #include "telesar/types.hpp"

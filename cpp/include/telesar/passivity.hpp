@@ -17,7 +17,10 @@
 // alpha_max); below v_min nothing can be dissipated and the excess is counted (unbounded).
 // Beyond `reserve` [J] of unspent budget the surplus is handed back: counted out here and in
 // for the other side (it stays the energy the operator or the environment put in, now the
-// other side's to spend). No allocation.
+// other side's to spend). Energy that enters at this port while its output exceeds what it
+// may spend (a deficit the controller could not take out) first pays that deficit back: it is
+// credited to this side's own budget instead of sent (the total out stays bounded by the total
+// in: each joule that entered is either sent or credited here, never both). No allocation.
 #pragma once
 
 #include <limits>
@@ -63,8 +66,9 @@ class PassivityPort {
   double returned() const { return returned_; }      // [J] of surplus handed back
   double alpha() const { return alpha_; }            // the last tick's damping
   double scale() const { return scale_; }            // scale_force()'s last factor
-  double observed() const { return E_other_ - E_out_; }  // E_obs [J] after the last step
-  double observed(double E_in_other) const { return E_in_other - E_out_; }  // E_obs [J]
+  double credited() const { return credit_; }        // [J] entered here, paying a deficit back
+  double observed() const { return E_other_ + credit_ - E_out_; }  // E_obs [J] after the last step
+  double observed(double E_in_other) const { return E_in_other + credit_ - E_out_; }  // E_obs [J]
 
  private:
   void account(double P);  // the net energy's move by -P dt split into E_in, E_out
@@ -74,6 +78,7 @@ class PassivityPort {
   double E_in_ = 0.0, E_out_ = 0.0, dissipated_ = 0.0, unbounded_ = 0.0, alpha_ = 0.0, returned_ = 0.0;
   double net_ = 0.0, anchor_ = 0.0;  // [J] the net energy, the band's centre
   double E_other_ = 0.0;             // [J] the largest E_in_other received
+  double credit_ = 0.0;              // [J] entered here while in deficit, kept (not sent)
   Vector3d out_ = Vector3d::Zero(), scaled_ = Vector3d::Zero(), V_low_ = Vector3d::Zero();
   double scale_ = 1.0;
 };

@@ -19,7 +19,12 @@ position drift given back where nothing is pushed), and a side that renders the 
 scales that force down as its budget runs out where the force works along its motion
 (``PassivityPort.scale_force``). The observers count the net energy's moves beyond a dead band
 (BAND: sensor noise is not flow both ways), and a side hands back what it holds beyond RESERVE
-(the operator's surplus returns to the master, which needs it to push the hand back).
+(the operator's surplus returns to the master, which needs it to push the hand back). A side
+whose output ran past its budget anyway (an arm's settling after its push was stopped: too slow
+to damp) keeps what next enters at its port to pay that back before it sends any, and a
+following side backs its reference out of the contact until it has (the environment returns
+the energy): otherwise the other side, unaware, spends its own budget on top (measured: 0.28 mJ
+generated on 500 N/m at 500 ms with 30 % jitter).
 """
 
 from __future__ import annotations
