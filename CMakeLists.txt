@@ -66,6 +66,9 @@ python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.
 target_include_directories(_core PRIVATE cpp/sim)
 # The teleoperation tick's bindings and its C++ closed loop.
 target_sources(_core PRIVATE cpp/bindings/bind_teleop.cpp cpp/sim/teleop_rollout.cpp)
+# The bilateral closed loop in C++: both plants, both sides, the operator, the link.
+target_sources(_core PRIVATE cpp/bindings/bind_bilateral.cpp cpp/sim/bilateral_rollout.cpp cpp/sim/bilateral_side.cpp
+  cpp/sim/simulated_operator.cpp)
 target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
 # The live loop (telesar sim, the viewer): steered while it runs.
 target_sources(_core PRIVATE cpp/bindings/bind_live.cpp cpp/sim/live_run.cpp)

@@ -9,22 +9,16 @@
 
 #include "arm.hpp"
 #include "convert.hpp"
+#include "swivel_geometry.hpp"
 #include "teleop_rollout.hpp"
 #include "telesar/teleop.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
 using namespace telesar;
+using cv::Geometry;
 
 namespace {
-
-// A swivel geometry with its own workspace: what one Python object owns.
-struct Geometry {
-  SwivelGeometry g;
-  SwivelData d;
-  explicit Geometry(const SwivelGeometry& geometry) : g(geometry), d(g) {}
-  VectorXq q(const py::handle& obj, const char* name = "q") const { return cv::vector<VectorXq>(obj, g.dof(), name); }
-};
 
 // A 4 x 4 pose read as it is (non-finite entries allowed: the estimator holds on them).
 Pose raw_pose(const py::handle& obj, const char* name) {

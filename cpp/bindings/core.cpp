@@ -259,6 +259,7 @@ void bind_live(py::module_& m);     // bind_live.cpp
 void bind_master(py::module_& m);   // bind_master.cpp
 void bind_link_packets(py::module_& m);  // bind_link.cpp
 void bind_teleop(py::module_& m);   // bind_teleop.cpp
+void bind_bilateral(py::module_& m);  // bind_bilateral.cpp
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "telesar's C++ rigid-body core (no Python or MuJoCo inside).";
@@ -289,5 +290,6 @@ PYBIND11_MODULE(_core, m) {
   bind_master(m);
   bind_link_packets(m);
   bind_teleop(m);
+  bind_bilateral(m);
   guard_uninitialised(m);
 }

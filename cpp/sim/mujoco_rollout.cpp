@@ -113,7 +113,7 @@ void MujocoRollout::physics_step(bool first) {
   time_ += plant_.timestep;
 }
 
-const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
+const SensorReading& MujocoRollout::read() {
   // Read the sensors now (the last torque still applied).
   if (noise_used_ >= plant_.noise_rows && !wrap_noise_) throw std::runtime_error("the noise table is used up");
   mj_.forward(plant_.model, plant_.data);
@@ -128,15 +128,23 @@ const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const 
   const long row = noise_used_ % plant_.noise_rows;
   for (int k = 0; k < 6; ++k) noise[k] = plant_.noise[6 * row + k];
   ++noise_used_;
-  const SensorReading& reading = sensors_.sense(time_, q_, qd_, wrench_S, noise, tau_);
-  reading_ = &reading;
-  const ImpedanceStep& step = controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, target);
-  saturated_ += step.saturated != 0;
+  reading_ = &sensors_.sense(time_, q_, qd_, wrench_S, noise, tau_);
+  return *reading_;
+}
+
+void MujocoRollout::step(const VectorXq& tau) {
   // Hold the torque over the control period.
-  for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = step.tau[i];
+  for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = tau[i];
   for (int s = 0; s < plant_.substeps; ++s) physics_step(s == 0);
   if (pace_ > 0.0) wait_for_pace();
-  return step;
+}
+
+const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
+  const SensorReading& reading = read();
+  const ImpedanceStep& out = controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, target);
+  saturated_ += out.saturated != 0;
+  step(out.tau);
+  return out;
 }
 
 long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end) {

@@ -112,6 +112,11 @@ class MujocoRollout {
 
   // One control tick towards target: read, step_from_sensor, hold the torque over the period.
   const ImpedanceStep& tick(ImpedanceController& controller, const ImpedanceTarget& target);
+  // The tick in two halves, for a loop that acts between them (the bilateral one): read() the
+  // sensors now (mj_forward, a noise row, the SensorModel), then step(tau) holds tau (dof,)
+  // [N m] over the control period (`substeps` physics steps).
+  const SensorReading& read();
+  void step(const VectorXq& tau);
   // The reading the controller saw in the last tick.
   const SensorReading& last_reading() const { return *reading_; }
   const MujocoPlant& plant() const { return plant_; }

@@ -135,17 +135,41 @@ def scene(scenario: str, profile: str, stiffness: float | None, grasp: HandGrasp
     return slave, plan, names, k_env, b_env
 
 
+ENGINES = ("python", "cpp")  # the loop's: the reference in Python, or all of it in C++
+
+
+@dataclass
+class Parts:
+    """One run's set-up, what either engine's loop runs on: the network's two channels, the
+    plants and devices, the two sides' controllers, the slave's teleop tick and swivel
+    geometry, the environment's geom names, the handle's start X0 (4, 4)."""
+
+    to_slave: _core.Channel
+    to_master: _core.Channel
+    master: SimulatedMaster
+    slave: MujocoArm
+    sides: tuple[Side, Side]
+    tick: _core.TeleopTick
+    geometry: object  # telesar.teleop.swivel.ArmGeometry
+    names: list
+    X0: np.ndarray
+
+
 def run(scenario: str, architecture: str, profile: str = "ideal",
         stiffness: float | None = None, grasp: HandGrasp | None = None,
         coupling: Coupling | None = None, control_rate: float = 1000.0,
         duration: float | None = None, network: Network | None = None,
-        method: str = "none", slave_stiffness: float | None = None) -> BilateralLog:  # fmt: skip
+        method: str = "none", slave_stiffness: float | None = None,
+        engine: str = "python") -> BilateralLog:  # fmt: skip
     """One bilateral run; ``stiffness`` [N/m] of the environment (None: the scenario's
     default: wall 50 kN/m, soft 500 N/m), ``duration`` [s] (None: the scenario's), ``network``
     the link's two channels (None: no delay, jitter or loss: each packet read a period late),
     ``method`` the delay's control on both sides (none, tdpa, wave: telesar.bilateral.
     passivity, telesar.bilateral.wave), ``slave_stiffness`` [N/m] a following slave's Kd
-    (telesar.bilateral.control.follower_gains; None: the paper's)."""
+    (telesar.bilateral.control.follower_gains; None: the paper's); ``engine``: "python" (the
+    loop below, the reference) or "cpp" (the same loop in C++, telesar.bilateral.cpp_loop)."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; one of {ENGINES}")
     grasp = HandGrasp() if grasp is None else grasp
     to_slave, to_master = (network or Network()).channels()
     coupling = Coupling() if coupling is None else coupling
@@ -171,16 +195,32 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     end = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end / dt))
     X0 = master.operator.X0  # the handle's start as the master reads it
+    parts = Parts(to_slave, to_master, master, slave, sides, tick, geometry, names, X0)
+    if engine == "cpp":
+        from telesar.bilateral.cpp_loop import run_loop
+
+        log, swivel = run_loop(parts, n)
+    else:
+        log, swivel = _run_loop(parts, n)
+    return bilateral_log(log, swivel, dt, grasp.hand_mass, plan.phases, k_env, b_env)
+
+
+def _run_loop(parts: Parts, n: int) -> tuple[dict, dict]:
+    """The loop of :func:`run` for ``n`` periods (the module docstring's order): the rows (xm,
+    xs, fh (the grasp's force), fe, xi (n, 3)) and the swivels (operator, estimated, slave
+    (n,) [rad])."""
+    master, slave, sides, tick, names = parts.master, parts.slave, parts.sides, parts.tick, parts.names
+    dt = slave.dt
     # Each side's receiving end of the link: the other's packets as datagrams, checked.
-    start = Packet(X0, np.zeros(6), np.zeros(6))
+    start = Packet(parts.X0, np.zeros(6), np.zeros(6))
     at_slave, at_master = LinkEnd(MASTER_TO_SLAVE, start), LinkEnd(SLAVE_TO_MASTER, start)
     log = {k: np.zeros((n, 3)) for k in ("xm", "xs", "fh", "fe", "xi")}
     swivel = {k: np.zeros(n) for k in ("operator", "estimated", "slave")}
     for k in range(n):
         t = k * dt
         # What the network has delivered by now (without delay: the last period's packets).
-        deliver(to_slave, t, at_slave)
-        deliver(to_master, t, at_master)
+        deliver(parts.to_slave, t, at_slave)
+        deliver(parts.to_master, t, at_master)
         rm, rs = master.read(), slave.read()
         # The slave's teleop tick on the master's last packet: the yaw from the elbow.
         from_master = at_slave.latest
@@ -190,8 +230,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate, now=t)
         # This period's packets into the network.
         f_elbow = master.elbow_accel()
-        to_slave.send(encode(MASTER_TO_SLAVE, k, t, _packet(master.arm, rm, sides[0], f_elbow)), t)
-        to_master.send(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])), t)
+        packet = _packet(master.arm, rm, sides[0], f_elbow)
+        parts.to_slave.send(encode(MASTER_TO_SLAVE, k, t, packet), t)
+        parts.to_master.send(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])), t)
         # The master's period (the operator's hand on the handle), then the slave's.
         master.write(tau_m)
         log["xm"][k], log["xs"][k] = master.handle[:3, 3], slave.tool_position()
@@ -199,9 +240,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         log["xi"][k] = master.operator.intended(k)[0][:3, 3]
         log["fe"][k] = contact_force(slave.model, slave.data, names[0]) if names else 0.0
         swivel["operator"][k], swivel["estimated"][k] = master.operator.swivel(k), psi
-        swivel["slave"][k] = geometry.swivel(slave.data.qpos)
+        swivel["slave"][k] = parts.geometry.swivel(slave.data.qpos)
         slave.step(tau_s)
-    return bilateral_log(log, swivel, dt, grasp.hand_mass, plan.phases, k_env, b_env)
+    return log, swivel
 
 
 def bilateral_log(log: dict, swivel: dict, dt: float, hand_mass: float, phases: dict,

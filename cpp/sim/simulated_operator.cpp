@@ -1,0 +1,87 @@
+#include "simulated_operator.hpp"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "telesar/kinematics.hpp"
+#include "telesar/so3.hpp"
+#include "telesar/swivel_ik.hpp"
+
+namespace telesar::sim {
+
+SimulatedOperator::SimulatedOperator(const SwivelGeometry& geometry, const ArmModel& site,
+                                     const OperatorSettings& settings, const OperatorTables& tables,
+                                     const OperatorState& state)
+    : geometry_(geometry),
+      swivel_data_(geometry_),
+      site_(site),
+      site_data_(site_),
+      settings_(settings),
+      tables_(tables),
+      state_(state),
+      q_next_(geometry.dof()) {
+  if (site.dof() != geometry.dof() || state.q.size() != geometry.dof())
+    throw std::invalid_argument("SimulatedOperator: dof mismatch");
+  if (tables.plan < 1 || !tables.x || !tables.v || !tables.swivel)
+    throw std::invalid_argument("SimulatedOperator: the plan is empty");
+  if (!(settings.dt > 0.0 && settings.period > 0.0))
+    throw std::invalid_argument("SimulatedOperator: dt and period must be > 0");
+}
+
+void SimulatedOperator::intended(long k, Pose& X, Vector6d& V) const {
+  const long i = index(k);
+  X = settings_.X0;
+  X.p[0] += tables_.x[i];
+  V.setZero();
+  V[0] = tables_.v[i];
+}
+
+Vector6d SimulatedOperator::wrench(long k, const Pose& X_handle, const Vector6d& V_handle) const {
+  // The grasp's spring and damper toward the intended pose, the torque about the handle point.
+  Pose Xi;
+  Vector6d Vi;
+  intended(k, Xi, Vi);
+  const OperatorSettings& s = settings_;
+  Vector6d out;
+  out.head<3>() = s.K * (Xi.p - X_handle.p) + s.B * (Vi.head<3>() - V_handle.head<3>());
+  const Matrix3d R_error = Xi.R * X_handle.R.transpose();  // rotates the handle onto the intent
+  out.tail<3>() = s.K_rot * rotation_vector(R_error) + s.B_rot * (Vi.tail<3>() - V_handle.tail<3>());
+  out.head<3>() -= s.hand_weight;
+  return out;
+}
+
+const Vector3d& SimulatedOperator::observe(long k, const Pose& X_handle) {
+  if (k != state_.tick + 1) throw std::invalid_argument("SimulatedOperator: ticks are observed in order");
+  // The hand at the handle (operator frame), the elbow at the intended swivel.
+  const Pose X_hand = settings_.X_operator_world * X_handle;
+  if (!solve_swivel_ik(geometry_, swivel_data_, X_hand, swivel(k), state_.q, q_next_)) {
+    char message[240];
+    std::snprintf(message, sizeof message,
+                  "the operator's arm cannot hold the handle at [%.4f %.4f %.4f] m (operator frame) with swivel "
+                  "%.1f deg at t = %.3f s",
+                  X_hand.p[0], X_hand.p[1], X_hand.p[2], swivel(k) * 57.29577951308232, k * settings_.dt);
+    throw std::runtime_error(message);
+  }
+  state_.q = q_next_, state_.tick = k;
+  // The site's poses, newest first.
+  forward_kinematics(site_, site_data_, state_.q);
+  state_.X_site[2] = state_.X_site[1], state_.X_site[1] = state_.X_site[0], state_.X_site[0] = site_data_.X_WT;
+  const double t = k * settings_.dt;
+  if (t >= state_.sampled_at + settings_.period - 1e-9) {
+    // The specific force at the middle tick (k - 1), where the difference is central.
+    if (state_.samples_used >= tables_.samples) throw std::runtime_error("the accelerometer's noise table is used up");
+    const Vector3d& p0 = state_.X_site[0].p;
+    const Vector3d& p1 = state_.X_site[1].p;
+    const Vector3d& p2 = state_.X_site[2].p;
+    const double dt2 = settings_.dt * settings_.dt;
+    const Vector3d accel = (p0 - 2.0 * p1 + p2) / dt2;
+    const Vector3d f_S = state_.X_site[1].R.transpose() * (accel - settings_.gravity);
+    const double* noise = tables_.noise + 3 * state_.samples_used;
+    ++state_.samples_used;
+    state_.sampled_at = t;
+    state_.reading = f_S + settings_.bias + Vector3d(noise[0], noise[1], noise[2]);
+  }
+  return state_.reading;
+}
+
+}  // namespace telesar::sim
