@@ -93,6 +93,12 @@ if(TELESAR_BUILD_BENCHMARKS)
   add_executable(telesar_teleop_alloc tests/cpp/teleop_no_alloc.cpp)
   target_link_libraries(telesar_core_alloc PRIVATE telesar_core)
   target_link_libraries(telesar_teleop_alloc PRIVATE telesar_core)
+  # The bilateral loop's ticks on stand-in plants (no MuJoCo): cpp/sim's sources with it.
+  add_executable(telesar_bilateral_alloc tests/cpp/bilateral_no_alloc.cpp cpp/sim/bilateral_rollout.cpp
+    cpp/sim/bilateral_side.cpp cpp/sim/simulated_operator.cpp cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp
+    cpp/sim/pushing_hand.cpp)
+  target_include_directories(telesar_bilateral_alloc PRIVATE cpp/sim)
+  target_link_libraries(telesar_bilateral_alloc PRIVATE telesar_core)
   add_library(telesar_core_checked STATIC cpp/src/model.cpp cpp/src/kinematics.cpp cpp/src/jacobian.cpp
     cpp/src/rnea.cpp cpp/src/crba.cpp cpp/src/damped_inverse.cpp cpp/src/momentum_observer.cpp
     cpp/src/wrist_sensor.cpp cpp/src/impedance.cpp cpp/src/safety.cpp)
@@ -102,7 +108,7 @@ if(TELESAR_BUILD_BENCHMARKS)
   add_executable(telesar_core_checks tests/cpp/core_checks.cpp)
   target_link_libraries(telesar_core_checks PRIVATE telesar_core_checked)
   set(TELESAR_PROGRAMS telesar_bench telesar_timer_floor telesar_host_alloc telesar_core_alloc
-    telesar_teleop_alloc telesar_core_checks)
+    telesar_teleop_alloc telesar_bilateral_alloc telesar_core_checks)
   foreach(target ${TELESAR_PROGRAMS} telesar_core_checked)
     telesar_warnings(${target})
   endforeach()

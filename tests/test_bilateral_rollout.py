@@ -5,25 +5,30 @@ network, the ideal and the realistic profiles.
 
 The two loops run the same C++ pieces (controllers, ports, waves, teleop tick, link, channels)
 but not the same arithmetic around them (numpy's matrix products and Eigen's, the contact force
-from ``cfrc_ext`` where the Python loop sums ``mj_contactForce``): measured, the positions agree
-to 1e-14 m after 1 s and 1e-12 m after 2.6 s (the press on the wall included), growing on as the
-closed loop amplifies the last bits (1e-10 m at 6 s; a branch such as the contact's or a passivity
-band's then taken a tick apart: 1e-5 m over a full 8.5 s run). Hence short runs and 1e-9 bounds.
+from ``cfrc_ext`` where the Python loop sums ``mj_contactForce``). Measured on these cases: the
+positions agree to 1e-13 m after 1 s in free space and to 6e-11 m after 3 s at the wall (its press
+begun: the contact force to 1.5e-7 N, the hand's force to 2e-8 N), growing on as the closed loop
+amplifies the last bits (on a full 8.5 s tdpa run at the wall: 1e-10 m at 6 s, then a branch (the
+contact's, a passivity band's) taken a tick apart on release, 3e-5 m). Hence short runs, and
+bounds about a hundred times what was measured.
 """
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 import pytest
+from cpp_programs import program
 
 from telesar.bilateral.channel import Network
 from telesar.bilateral.session import run
 
 NETWORK = Network(rtt=0.1, jitter_rel=0.3, loss=0.1)
-TOLERANCE = {  # the largest differences allowed (measured: 1e-12 m, 1e-9 N, 1e-11 rad)
-    "xm": 1e-9, "xs": 1e-9, "x_intended": 0.0,  # [m]
-    "fh": 1e-6, "fe": 1e-6,  # [N]; fh's hand inertia: a second difference of xm / dt^2
-    "operator_swivel": 0.0, "estimated_swivel": 1e-9, "slave_swivel": 1e-9,  # [rad]
+TOLERANCE = {  # the largest differences allowed (measured at most: 6e-11 m, 1.5e-7 N, 2e-11 rad)
+    "xm": 1e-8, "xs": 1e-8, "x_intended": 0.0,  # [m]
+    "fh": 1e-5, "fe": 1e-5,  # [N]; fh's hand inertia: a second difference of xm / dt^2
+    "operator_swivel": 0.0, "estimated_swivel": 1e-8, "slave_swivel": 1e-8,  # [rad]
 }  # fmt: skip
 
 CASES = [  # scenario, profile, architecture, method, network, duration [s]
@@ -77,3 +82,16 @@ def test_bad_input_is_a_value_error_in_either_engine():
 def test_a_zero_length_run_gives_an_empty_log():
     log = run("free", "force_reflecting", duration=0.0, engine="cpp")
     assert log.xm.shape == (0, 3) and log.slave_swivel.shape == (0,)
+
+
+def test_the_loop_does_not_allocate(tmp_path):
+    """telesar_bilateral_alloc (tests/cpp/bilateral_no_alloc.cpp, built with the wheel): the
+    loop's ticks on stand-in plants, TDPA and waves, operator new counted."""
+    from telesar import load_arm
+
+    arm = tmp_path / "arm.txt"
+    load_arm().save(arm)
+    done = subprocess.run([str(program("telesar_bilateral_alloc")), str(arm)],
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "allocations=0 rows=1" in done.stdout

@@ -1706,3 +1706,54 @@ def _run_live(
     """
     Runs the live loop until a command says stop (the GIL released); returns the ticks run.
     """
+
+class _BilateralSide:
+    """
+    Private: one side's controller of the C++ bilateral loop.
+    """
+    def __init__(
+        self,
+        model: ArmModel,
+        sensor: WristSensor,
+        controller: ImpedanceController | None,
+        settings: dict,
+        ports: tuple[PassivityPort, PassivityPort] | None,
+        reference: PassiveReference | None,
+        wave: WaveSide | None,
+    ) -> None: ...
+
+class _SimulatedOperator:
+    """
+    Private: the operator on the handle, for the C++ bilateral loop.
+    """
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        site: ArmModel,
+        settings: dict,
+        x: typing.Any,
+        v: typing.Any,
+        swivel: typing.Any,
+        noise: typing.Any,
+        state: dict,
+    ) -> None: ...
+
+def _run_bilateral(
+    master: _MujocoRollout,
+    slave: _MujocoRollout,
+    master_side: _BilateralSide,
+    slave_side: _BilateralSide,
+    operator: _SimulatedOperator,
+    teleop: TeleopTick,
+    slave_geometry: SwivelGeometry,
+    to_slave: Channel,
+    to_master: Channel,
+    X_start: typing.Any,
+    ticks: typing.SupportsInt | typing.SupportsIndex,
+    contact_body: typing.SupportsInt | typing.SupportsIndex,
+    cfrc_ext: typing.Any,
+    out: dict,
+) -> int:
+    """
+    Private: the bilateral loop in C++ for `ticks` periods; rows into `out` (telesar.bilateral.cpp_loop).
+    """

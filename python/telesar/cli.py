@@ -278,7 +278,8 @@ def stability_map(args: argparse.Namespace) -> int:
     from telesar.experiments.stability_map import GRID, QUICK, run_map
 
     executor = args.scheduler or (None if args.jobs == 1 else args.jobs)
-    rows = run_map(args.out, QUICK if args.quick else GRID, args.architecture, executor, progress)
+    grid = QUICK if args.quick else GRID
+    rows = run_map(args.out, grid, args.architecture, executor, progress, args.engine)
     failed = [r for r in rows if "error" in r]
     keys = ("method", "rtt_s", "env_stiffness_n_per_m", "jitter_rel", "loss", "stable",
             "energy_generated_j", "max_drift_m", "force_error_rel")  # fmt: skip
@@ -385,9 +386,13 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
     sub = commands.add_parser("stability-map", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
-    from telesar.experiments.stability_map import ARCHITECTURE
+    from telesar.bilateral.session import ENGINES
+    from telesar.experiments.stability_map import ARCHITECTURE, ENGINE
 
     sub.add_argument("--quick", action="store_true", help="a small grid (9 cells) for a check")
+    sub.add_argument("--engine", choices=ENGINES, default=ENGINE,
+                     help="the loop of each cell: cpp (the bilateral loop in C++) or python (the "
+                     "reference) [default: %(default)s]")  # fmt: skip
     sub.add_argument("--architecture", choices=ARCHITECTURES, default=ARCHITECTURE,
                      help="the bilateral architecture mapped [default: force_reflecting with a "
                      "stiff following slave]")  # fmt: skip

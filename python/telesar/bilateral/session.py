@@ -209,7 +209,8 @@ def _run_loop(parts: Parts, n: int) -> tuple[dict, dict]:
     """The loop of :func:`run` for ``n`` periods (the module docstring's order): the rows (xm,
     xs, fh (the grasp's force), fe, xi (n, 3)) and the swivels (operator, estimated, slave
     (n,) [rad])."""
-    master, slave, sides, tick, names = parts.master, parts.slave, parts.sides, parts.tick, parts.names
+    master, slave, sides, tick = parts.master, parts.slave, parts.sides, parts.tick
+    names = parts.names
     dt = slave.dt
     # Each side's receiving end of the link: the other's packets as datagrams, checked.
     start = Packet(parts.X0, np.zeros(6), np.zeros(6))

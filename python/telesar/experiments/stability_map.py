@@ -22,6 +22,7 @@ per method (transparency); summary.md, the whole map as a table.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 from collections.abc import Callable
@@ -48,6 +49,9 @@ GRID = {
 QUICK = {"rtt_s": (0.0, 0.1, 0.5), "env_stiffness_n_per_m": (50e3,), "jitter_rel": (0.3,),
          "loss": (0.1,), "method": METHODS}  # fmt: skip
 KEYS = tuple(GRID)
+# The loop's engine (telesar.bilateral.session.ENGINES): the C++ loop, equal to the Python loop
+# to 1e-8 m on 3 s runs (tests/test_bilateral_rollout.py) and about seven times faster.
+ENGINE = "cpp"
 
 
 def cells(grid: dict, architecture: str = ARCHITECTURE) -> list[dict]:
@@ -64,12 +68,13 @@ def cells(grid: dict, architecture: str = ARCHITECTURE) -> list[dict]:
     return [c for c in every if c["method"] != "wave" or architecture == "force_reflecting"]
 
 
-def run_cell(cell: dict) -> dict:
-    """One cell's run and its row."""
+def run_cell(cell: dict, engine: str = ENGINE) -> dict:
+    """One cell's run (on ``engine``'s loop) and its row."""
     network = Network(cell["rtt_s"], cell["jitter_rel"], cell["loss"])
     arch = cell["architecture"]
     log = run(SCENARIO, arch, PROFILE, stiffness=cell["env_stiffness_n_per_m"], network=network,
-              method=cell["method"], slave_stiffness=cell["slave_stiffness_n_per_m"])  # fmt: skip
+              method=cell["method"], slave_stiffness=cell["slave_stiffness_n_per_m"],
+              engine=engine)  # fmt: skip
     m = metrics(log, SCENARIO, arch, PROFILE)
     d = np.linalg.norm(log.xm - log.xs, axis=1)
     return cell | {
@@ -82,12 +87,15 @@ def run_cell(cell: dict) -> dict:
 
 def run_map(out: Path | str, grid: dict = GRID, architecture: str = ARCHITECTURE,
             executor: ExecutorSpec = None,
-            progress: Callable[[int, int, str], None] | None = None) -> list[dict]:  # fmt: skip
-    """The map of ``grid`` into ``out``: stability_map.json, the heat maps, the transparency
-    figure and summary.md; the rows (a failed cell's: its parameters and ``error``)."""
+            progress: Callable[[int, int, str], None] | None = None,
+            engine: str = ENGINE) -> list[dict]:  # fmt: skip
+    """The map of ``grid`` into ``out`` (each cell on ``engine``'s loop): stability_map.json,
+    the heat maps, the transparency figure and summary.md; the rows (a failed cell's: its
+    parameters and ``error``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = run_cells(run_cell, cells(grid, architecture), executor, progress, _label)
+    cell_run = functools.partial(run_cell, engine=engine)
+    results = run_cells(cell_run, cells(grid, architecture), executor, progress, _label)
     rows = [r.value if r.ok else r.cell | {"error": f"{r.error.type}: {r.error.message}"}
             for r in results]  # fmt: skip
     (out / "stability_map.json").write_text(json.dumps({"cells": rows}, indent=1) + "\n")
