@@ -68,6 +68,8 @@ Operator make_operator(const cv::Geometry& geometry, const cv::Arm& site, const 
 
 BilateralSide make_side(const cv::Arm& model, const WristSensor& sensor, ImpedanceController* controller,
                         const py::dict& s, const py::object& ports, PassiveReference* reference, WaveSide* wave) {
+  if (controller && !controller->has_wrist_sensor())
+    throw py::value_error("the impedance side's controller has no wrist sensor: call set_wrist_sensor");
   BilateralSideSettings b;
   const int n = model.model.dof();
   b.reflects = s["reflects"].cast<bool>(), b.force_scale = s["force_scale"].cast<double>();

@@ -60,6 +60,8 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
   SimulatedOperator& op = *parts.op;
   const MujocoPlant& pm = master.plant();
   const MujocoPlant& ps = slave.plant();
+  if (master_side.dof() != pm.nv || slave_side.dof() != ps.nv || parts.slave_geometry->dof() != ps.nv)
+    throw std::invalid_argument("run_bilateral: a side's or the slave geometry's dof is not its plant's");
   SwivelData swivel_data(*parts.slave_geometry);
   // Each side's receiving end of the link; before the first packet, the master at rest at its start.
   LinkReceiver at_slave(LinkSide::kMasterToSlave), at_master(LinkSide::kSlaveToMaster);

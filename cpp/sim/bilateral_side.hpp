@@ -58,6 +58,7 @@ class BilateralSide {
   // The tool's (handle's) pose and twist J qd at q, qd (the packet's, the true handle's).
   void kinematics(const VectorXq& q, const VectorXq& qd, Pose& X, Vector6d& V);
 
+  int dof() const { return model_.dof(); }
   const Vector6d& F_measured() const { return F_measured_; }  // [N; N m] the last torque()'s
   Eigen::Vector2d E_in() const;                               // [J] for the packet
   Vector6d W() const;                                         // the waves' integral, for the packet

@@ -67,6 +67,7 @@ class SimulatedOperator {
   const Vector3d& observe(long k, const Pose& X_handle);
   const Vector3d& reading() const { return state_.reading; }
   const OperatorSettings& settings() const { return settings_; }
+  int dof() const { return geometry_.dof(); }
 
  private:
   long index(long k) const { return k < tables_.plan ? k : tables_.plan - 1; }

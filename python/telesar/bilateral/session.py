@@ -28,6 +28,10 @@ Before the first packet arrives the slave assumes the master at rest at its star
 elbow reading (zeros: the estimator holds). The master's world is the slave's: its kinematics
 are the slave's less the upper-arm yaw, on the same base (telesar.models.master); the operator's
 frame is the robot's master calibration (telesar.models.robots) inverted.
+
+``run(..., engine="cpp")`` runs the same loop in C++ (telesar.bilateral.cpp_loop, cpp/sim/
+bilateral_rollout.hpp) on the same set-up, the GIL released, about seven times faster; this
+module's Python loop stays the reference (tests/test_bilateral_rollout.py: equal to 1e-8 m).
 """
 
 from __future__ import annotations
