@@ -67,17 +67,16 @@ void BilateralSide::receive_wave(const LinkSample& other, bool received, double 
 
 const VectorXq& BilateralSide::render(const VectorXq& q, const VectorXq& qd, const Vector6d& wrench_S,
                                       const LinkSample& other, bool received, double now) {
-  Pose X;
-  Vector6d V;
-  kinematics(q, qd, X, V);
-  const Vector6d extra = damping(V, other);
   // Gravity and the modelled joint friction, smoothed over friction_speed.
   gravity_torques(model_, data_, q);
   const int n = model_.dof();
   for (int i = 0; i < n; ++i)
     tau_[i] = data_.tau[i] + settings_.friction[i] * std::tanh(qd[i] / settings_.friction_speed);
   // J^T of the passivity damping and of the wave's or the reflected wrench.
-  Vector6d wrench = extra;
+  Pose X;
+  Vector6d V;
+  kinematics(q, qd, X, V);
+  Vector6d wrench = damping(V, other);
   if (method_.wave) {
     receive_wave(other, received, now);
     wrench += method_.wave->master(V);
@@ -89,8 +88,6 @@ const VectorXq& BilateralSide::render(const VectorXq& q, const VectorXq& qd, con
     }
     wrench += reflected;
   }
-  forward_kinematics(model_, data_, q);
-  tool_jacobian(model_, data_);
   if ((wrench.array() != 0.0).any()) tau_ += data_.J_WT.transpose() * wrench;
   // The operator's wrench for the packet: the handle sensor less the handle's own mass.
   F_measured_ = estimate_external_wrench(model_, sensor_, data_, qd, VectorXq::Zero(n), wrench_S);
