@@ -104,10 +104,17 @@ void bind_bilateral(py::module_& m) {
       .def(py::init(&make_side), py::arg("model"), py::arg("sensor"), py::arg("controller").none(true),
            py::arg("settings"), py::arg("ports").none(true), py::arg("reference").none(true),
            py::arg("wave").none(true), py::keep_alive<1, 4>(), py::keep_alive<1, 6>(), py::keep_alive<1, 7>(),
-           py::keep_alive<1, 8>());
+           py::keep_alive<1, 8>())
+      .def_property_readonly("dof", &BilateralSide::dof)
+      .def_property_readonly(
+          "F_measured", [](const BilateralSide& s) { return cv::to_numpy(s.F_measured()); },
+          "(6,) [N; N m] the wrench the last tick measured (the packet's)");
   py::class_<Operator>(m, "_SimulatedOperator", "Private: the operator on the handle, for the C++ bilateral loop.")
       .def(py::init(&make_operator), py::arg("geometry"), py::arg("site"), py::arg("settings"), py::arg("x"),
-           py::arg("v"), py::arg("swivel"), py::arg("noise"), py::arg("state"));
+           py::arg("v"), py::arg("swivel"), py::arg("noise"), py::arg("state"))
+      .def_property_readonly(
+          "reading", [](const Operator& o) { return cv::to_numpy(o.op->reading()); },
+          "(3,) [m/s^2] the accelerometer's held reading");
   m.def(
       "_run_bilateral",
       [](MujocoRollout& master, MujocoRollout& slave, BilateralSide& master_side, BilateralSide& slave_side,

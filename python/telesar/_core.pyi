@@ -1721,6 +1721,13 @@ class _BilateralSide:
         reference: PassiveReference | None,
         wave: WaveSide | None,
     ) -> None: ...
+    @property
+    def F_measured(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m] the wrench the last tick measured (the packet's)
+        """
+    @property
+    def dof(self) -> int: ...
 
 class _SimulatedOperator:
     """
@@ -1737,6 +1744,11 @@ class _SimulatedOperator:
         noise: typing.Any,
         state: dict,
     ) -> None: ...
+    @property
+    def reading(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m/s^2] the accelerometer's held reading
+        """
 
 def _run_bilateral(
     master: _MujocoRollout,

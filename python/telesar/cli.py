@@ -212,7 +212,7 @@ def bilateral(args: argparse.Namespace) -> int:
                          "--architecture unilateral or force_reflecting")  # fmt: skip
     rows = run_experiment(args.out, profiles, architectures, pick(args.scenario, SCENARIOS),
                           progress, _executor(args), network, args.method,
-                          args.slave_stiffness)  # fmt: skip
+                          args.slave_stiffness, args.engine)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]
     _print_table("bilateral", labels, [([r["profile"], r["scenario"], r["architecture"]], r)
                                        for r in rows])  # fmt: skip
@@ -382,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--slave-stiffness", type=positive_float, metavar="N_PER_M",
                      help="[N/m] a following slave's Kd (unilateral, force_reflecting) "
                      "[default: the paper's 300]")  # fmt: skip
+    sub.add_argument("--engine", choices=("python", "cpp"), default="python",
+                     help="the loop: python (the reference) or cpp (the same loop in C++) "
+                     "[default: %(default)s]")  # fmt: skip
     sub.set_defaults(func=bilateral)
     help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
     sub = commands.add_parser("stability-map", help=help_text, description=help_text)

@@ -104,13 +104,13 @@ def _plot_swivel(runs: list, path: Path) -> None:
     _save(fig, path)
 
 
-def _run(task: tuple[str, str, str, Network | None, str, float | None]):
-    """One (profile, scenario, architecture, network, method, slave stiffness) run, the wall at
-    WALL_STIFFNESS."""
-    profile, scenario, arch, network, method, slave_stiffness = task
+def _run(task: tuple[str, str, str, Network | None, str, float | None, str]):
+    """One (profile, scenario, architecture, network, method, slave stiffness, engine) run, the
+    wall at WALL_STIFFNESS."""
+    profile, scenario, arch, network, method, slave_stiffness, engine = task
     stiffness = WALL_STIFFNESS if scenario == "wall" else None
     return run(scenario, arch, profile, stiffness=stiffness, network=network, method=method,
-               slave_stiffness=slave_stiffness)  # fmt: skip
+               slave_stiffness=slave_stiffness, engine=engine)  # fmt: skip
 
 
 def _label(task: tuple) -> str:
@@ -127,17 +127,18 @@ def run_experiment(
     network: Network | None = None,
     method: str = "none",
     slave_stiffness: float | None = None,
+    engine: str = "python",
 ) -> list[dict]:
     """Every (profile, scenario, architecture): CSVs, figures, the metrics JSON; the rows.
     The runs on ``executor`` (None: in this process; :mod:`telesar.experiments.sweep`; the
     same numbers anywhere: each run is deterministic and independent); ``network``: the link's
     channels (None: no delay), its round trip, jitter and loss in every row; ``method`` and
-    ``slave_stiffness`` [N/m] (a following slave's Kd; None: the paper's) as in
-    telesar.bilateral.session.run."""
+    ``slave_stiffness`` [N/m] (a following slave's Kd; None: the paper's) and ``engine`` (the
+    loop's: the Python reference, or "cpp") as in telesar.bilateral.session.run."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    todo = [(p, s, a, network, method, slave_stiffness) for p in profiles for s in scenarios
-            for a in architectures]  # fmt: skip
+    todo = [(p, s, a, network, method, slave_stiffness, engine) for p in profiles
+            for s in scenarios for a in architectures]  # fmt: skip
     logs = values(run_cells(_run, todo, executor, progress, _label))
     runs = []
     net = network or Network()
