@@ -1711,3 +1711,66 @@ def _run_live(
     """
     Runs the live loop until a command says stop (the GIL released); returns the ticks run.
     """
+
+class _BilateralSide:
+    """
+    Private: one side's controller of the C++ bilateral loop.
+    """
+    def __init__(
+        self,
+        model: ArmModel,
+        sensor: WristSensor,
+        controller: ImpedanceController | None,
+        settings: dict,
+        ports: tuple[PassivityPort, PassivityPort] | None,
+        reference: PassiveReference | None,
+        wave: WaveSide | None,
+    ) -> None: ...
+    @property
+    def F_measured(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m] the wrench the last tick measured (the packet's)
+        """
+    @property
+    def dof(self) -> int: ...
+
+class _SimulatedOperator:
+    """
+    Private: the operator on the handle, for the C++ bilateral loop.
+    """
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        site: ArmModel,
+        settings: dict,
+        x: typing.Any,
+        v: typing.Any,
+        swivel: typing.Any,
+        noise: typing.Any,
+        state: dict,
+    ) -> None: ...
+    @property
+    def reading(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (3,) [m/s^2] the accelerometer's held reading
+        """
+
+def _run_bilateral(
+    master: _MujocoRollout,
+    slave: _MujocoRollout,
+    master_side: _BilateralSide,
+    slave_side: _BilateralSide,
+    operator: _SimulatedOperator,
+    teleop: TeleopTick,
+    slave_geometry: SwivelGeometry,
+    to_slave: Channel,
+    to_master: Channel,
+    X_start: typing.Any,
+    ticks: typing.SupportsInt | typing.SupportsIndex,
+    contact_body: typing.SupportsInt | typing.SupportsIndex,
+    cfrc_ext: typing.Any,
+    out: dict,
+) -> int:
+    """
+    Private: the bilateral loop in C++ for `ticks` periods; rows into `out` (telesar.bilateral.cpp_loop).
+    """
