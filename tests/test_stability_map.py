@@ -1,7 +1,8 @@
 """`telesar stability-map` (telesar.experiments.stability_map) on its --quick grid: force
 reflection with a stiff following slave against the 50 kN/m wall through 0, 100 and 500 ms round
 trips with 30 % jitter and 10 % loss, methods none / tdpa / wave; the issue's claims on those
-cells, the same row whatever the number of workers, a failed cell kept, the files."""
+cells (and on every tdpa cell at 500 ms), the same row whatever the number of workers, a failed
+cell kept, the files."""
 
 from __future__ import annotations
 
@@ -40,6 +41,18 @@ def test_tdpa_is_stable_passive_and_meets_the_master(mapped):
         row = _row(mapped[1], "tdpa", rtt)
         assert row["stable"] and row["energy_generated_j"] <= ENERGY_FLOOR  # [J]
         assert row["final_drift_m"] <= 5e-3 and row["peak_force_n"] > 5.0  # [m], [N]: pressed
+
+
+def test_tdpa_holds_in_every_cell_at_the_longest_delay():
+    """The full grid's 500 ms cells of tdpa (every wall, jitter and loss; the C++ loop, 0.5 s a
+    cell): stable, passive, master and slave meet at the end."""
+    grid = GRID | {"rtt_s": [0.5], "method": ["tdpa"]}
+    chosen = cells(grid)
+    assert len(chosen) == 12
+    for cell in chosen:
+        row = run_cell(cell)
+        assert row["stable"] and row["energy_generated_j"] <= ENERGY_FLOOR, row  # [J]
+        assert row["final_drift_m"] <= 5e-3 and row["peak_force_n"] > 5.0, row  # [m], [N]
 
 
 def test_wave_is_stable_and_softens_with_delay(mapped):
