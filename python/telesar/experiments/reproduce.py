@@ -194,9 +194,10 @@ def reproduce(
         fig5 = run_fig5(out, PROFILES, progress, executor=pool)
         fig5_observer = run_fig5(out / "fig5_observer", ["realistic"], progress, OBSERVER_GAIN,
                                  executor=pool)  # fmt: skip
-        # Bilateral in the realistic profile only (the targets): `telesar bilateral`
-        # runs both.
-        bilateral = run_bilateral(out, ["realistic"], progress=progress, executor=pool)
+        # Bilateral in the realistic profile only (the targets; `telesar bilateral`
+        # runs both), on the C++ loop (5x faster; the same table as the Python reference's).
+        bilateral = run_bilateral(out, ["realistic"], progress=progress, executor=pool,
+                                  engine="cpp")  # fmt: skip
     fig7 = run_experiment("fig7", out, PROFILES, progress)
     elbow = run_experiment("elbow", out, PROFILES, progress)
     strips = render_strips(out)
