@@ -68,6 +68,11 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
   LinkSample start;
   start.X = parts.X_start;
   VectorXq q_true(pm.nv), qd_true(pm.nv), q_slave(ps.nv), qd_slave(ps.nv);
+  // The handle's true pose and twist, carried from each step to the next period.
+  Pose X_handle;
+  Vector6d V_handle;
+  joints(pm, q_true, qd_true);
+  master_side.kinematics(q_true, qd_true, X_handle, V_handle);
   const double dt = slave.dt();
   for (long k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -85,24 +90,19 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
     const VectorXq& tau_s = slave_side.torque(rs.q, rs.qd, rs.wrench_S, from_master, at_slave.has_sample(),
                                               command.target.q_joint0, command.target.qd_joint0, t);
     check_torque(tau_m, "master"), check_torque(tau_s, "slave");
-    // This period's packets into the network.
-    Pose X;
-    Vector6d V;
-    master_side.kinematics(rm.q, rm.qd, X, V);
-    send(*parts.to_slave, LinkSide::kMasterToSlave, k, t, X, V, master_side, op.reading());
-    slave_side.kinematics(rs.q, rs.qd, X, V);
-    send(*parts.to_master, LinkSide::kSlaveToMaster, k, t, X, V, slave_side, Vector3d::Zero());
-    // The master's period: the operator's wrench from the handle's true state, the step, the arm.
-    Pose X_handle;
-    Vector6d V_handle;
-    joints(pm, q_true, qd_true);
-    master_side.kinematics(q_true, qd_true, X_handle, V_handle);
+    // This period's packets into the network (the poses and twists the torques were computed at).
+    send(*parts.to_slave, LinkSide::kMasterToSlave, k, t, master_side.X(), master_side.V(), master_side, op.reading());
+    send(*parts.to_master, LinkSide::kSlaveToMaster, k, t, slave_side.X(), slave_side.V(), slave_side,
+         Vector3d::Zero());
+    // The master's period: the operator's wrench from the handle's true state, the step, the arm
+    // at the handle's new true state (the next period's).
     const Vector6d wrench = op.wrench(k, X_handle, V_handle);
+    for (int i = 0; i < 3; ++i) out.xm[3 * k + i] = X_handle.p[i];
     push(pm, wrench);
     master.step(tau_m);
     joints(pm, q_true, qd_true);
-    master_side.kinematics(q_true, qd_true, X, V);
-    op.observe(k + 1, X);
+    master_side.kinematics(q_true, qd_true, X_handle, V_handle);
+    op.observe(k + 1, X_handle);
     // The row of this period (the slave before its step).
     Pose X_intended;
     Vector6d V_intended;
@@ -111,7 +111,7 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
     const double* xs = ps.site_xpos + 3 * ps.tool_site;
     const double* fe = parts.contact_body >= 0 ? parts.cfrc_ext + 6 * parts.contact_body + 3 : nullptr;
     for (int i = 0; i < 3; ++i) {
-      out.xm[3 * k + i] = X_handle.p[i], out.xs[3 * k + i] = xs[i], out.fh[3 * k + i] = fh[i];
+      out.xs[3 * k + i] = xs[i], out.fh[3 * k + i] = fh[i];
       out.fe[3 * k + i] = fe ? fe[i] : 0.0, out.xi[3 * k + i] = X_intended.p[i];
     }
     out.operator_swivel[k] = op.swivel(k), out.estimated_swivel[k] = command.estimate.psi;

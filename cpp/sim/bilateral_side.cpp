@@ -73,9 +73,8 @@ const VectorXq& BilateralSide::render(const VectorXq& q, const VectorXq& qd, con
   for (int i = 0; i < n; ++i)
     tau_[i] = data_.tau[i] + settings_.friction[i] * std::tanh(qd[i] / settings_.friction_speed);
   // J^T of the passivity damping and of the wave's or the reflected wrench.
-  Pose X;
-  Vector6d V;
-  kinematics(q, qd, X, V);
+  kinematics(q, qd, X_, V_);
+  const Vector6d& V = V_;
   Vector6d wrench = damping(V, other);
   if (method_.wave) {
     receive_wave(other, received, now);
@@ -102,9 +101,9 @@ const VectorXq& BilateralSide::torque(const VectorXq& q, const VectorXq& qd, con
                                       const LinkSample& other, bool received, double q_joint0, double qd_joint0,
                                       double now) {
   if (!controller_) return render(q, qd, wrench_S, other, received, now);
-  Pose X;
-  Vector6d V;
-  kinematics(q, qd, X, V);
+  kinematics(q, qd, X_, V_);
+  const Pose& X = X_;
+  const Vector6d& V = V_;
   const Vector6d extra = damping(V, other);
   ImpedanceTarget target;
   target.X_WT0 = other.X, target.q_joint0 = q_joint0, target.qd_joint0 = qd_joint0;

@@ -60,6 +60,8 @@ class BilateralSide {
 
   int dof() const { return model_.dof(); }
   const Vector6d& F_measured() const { return F_measured_; }  // [N; N m] the last torque()'s
+  const Pose& X() const { return X_; }        // the tool's pose at the last torque()'s reading
+  const Vector6d& V() const { return V_; }    // [m/s; rad/s] its twist J qd there
   Eigen::Vector2d E_in() const;                               // [J] for the packet
   Vector6d W() const;                                         // the waves' integral, for the packet
 
@@ -77,6 +79,8 @@ class BilateralSide {
   BilateralMethod method_;
   bool wave_started_ = false;
   Vector6d F_measured_ = Vector6d::Zero();
+  Pose X_;
+  Vector6d V_ = Vector6d::Zero();
   VectorXq tau_;
 };
 
