@@ -1,15 +1,16 @@
-"""The sweep engine (telesar.experiments.sweep): the same values in this process, on a local
-Dask cluster of two workers, in a process pool and in a thread pool; failures kept per cell;
-progress; refused executors; the Fig. 5 command on a running cluster."""
+"""The sweep engine (telesar.experiments.sweep): the same values in this process, in the local
+processes that ``executor=2`` starts, on a Dask cluster of two workers, in a process pool and in
+a thread pool; failures kept per cell; progress; refused executors; the Fig. 5 command on a
+running cluster; no Dask needed on one machine."""
 
 from __future__ import annotations
 
 import contextlib
 import io
 import json
+import logging
 import math
 import multiprocessing
-import socket
 import sys
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -19,6 +20,7 @@ import pytest
 from telesar.cli import main
 from telesar.experiments.fig5 import run_cell
 from telesar.experiments.sweep import (
+    LocalProcesses,
     SweepError,
     from_jobs,
     open_executor,
@@ -26,7 +28,7 @@ from telesar.experiments.sweep import (
     values,
 )
 
-EXECUTORS = ["serial", "cluster", "processes", "threads"]
+EXECUTORS = ["serial", "local", "cluster", "processes", "threads"]
 # Two cheap real cases: one per profile (the realistic one draws seeded sensor noise).
 FIG5_CELLS = [dict(axis="x", Bd=30.0, profile="ideal"), dict(axis="z", Bd=7.5, profile="realistic")]
 # The Fig. 5 case's outputs that must agree to the bit (its real-time factor is a timing).
@@ -34,9 +36,28 @@ ARRAYS = ("t", "x_measured", "x_theory", "off_axis")
 
 
 @pytest.fixture(scope="module")
+def local():
+    """The two local processes that ``executor=2`` starts."""
+    with open_executor(2) as pool:
+        yield pool
+
+
+@pytest.fixture(scope="module")
 def cluster():
-    """A local Dask cluster of two workers, as ``executor=2`` starts it (its Client)."""
-    with open_executor(2) as client:
+    """A Client of a running Dask cluster of two workers (as ``dask scheduler`` and two
+    ``dask worker`` would be), quiet: no dashboard, no log lines."""
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address="127.0.0.1:0",
+            scheduler_kwargs={"dashboard": False},
+            silence_logs=logging.ERROR,
+        ) as running,
+        distributed.Client(running, set_as_default=False) as client,
+    ):
         yield client
 
 
@@ -114,12 +135,12 @@ def test_bad_executors_are_refused_by_name():
     assert (from_jobs(1), from_jobs(3), from_jobs(None)) == (None, 3, 0)
 
 
-def test_a_cluster_without_dask_says_how_to_install_it(monkeypatch):
+def test_one_machine_needs_no_dask_a_scheduler_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` fails
-    for executor in (2, "all", "tcp://127.0.0.1:8786"):
-        with pytest.raises(ImportError, match=r"pip install telesar\[dask\]"):
-            run_cells(math.sqrt, [1.0], executor)
-    assert values(run_cells(math.sqrt, [1.0])) == [1.0]  # in this process: no Dask needed
+    with pytest.raises(ImportError, match=r"pip install 'telesar\[dask\]'"):
+        run_cells(math.sqrt, [1.0], "tcp://127.0.0.1:8786")
+    for executor in (None, 2, "all"):  # here, and in local processes
+        assert values(run_cells(math.sqrt, [1.0, 4.0], executor)) == [1.0, 2.0]
 
 
 def test_fig5_runs_on_a_running_cluster_as_here(cluster, serial_fig5, tmp_path):
@@ -144,12 +165,12 @@ def test_the_commands_take_jobs_or_a_scheduler_not_both(capsys):
     assert "drop --jobs and --scheduler" in capsys.readouterr().err
 
 
-def test_a_local_cluster_is_quiet_and_shut_down_afterwards(capfd):
-    # Dask's default HTTP port held (by another cluster): no "Port 8787 is already in use".
-    with contextlib.ExitStack() as held:
-        with contextlib.suppress(OSError):  # held already
-            held.enter_context(socket.create_server(("127.0.0.1", 8787)))
-        with open_executor(1) as client:
-            assert values(run_cells(math.sqrt, [9.0], client)) == [3.0]
-    assert client.status == "closed"
-    assert capfd.readouterr() == ("", "")  # no dashboard, no log lines, no shutdown noise
+def test_local_processes_are_spawned_counted_and_shut_down_afterwards(capfd):
+    with open_executor(1) as pool:
+        assert isinstance(pool, LocalProcesses) and pool.workers == 1
+        calls = []
+        assert values(run_cells(math.sqrt, [9.0], pool, lambda *c: calls.append(c))) == [3.0]
+    assert calls[0] == (0, 1, "1 cells on 1 local processes")
+    with pytest.raises(RuntimeError, match="after shutdown"):
+        pool.submit(math.sqrt, 1.0)
+    assert capfd.readouterr() == ("", "")  # no noise from the workers

@@ -304,11 +304,11 @@ def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
     """--jobs N or --scheduler ADDRESS: where a sweep's ``what`` run (telesar.experiments.sweep)."""
     where = sub.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=positive_int, default=1, metavar="N",
-                       help=f"{what} run in parallel: 1 in this process, N > 1 on a local Dask "
-                       "cluster of N processes")  # fmt: skip
+                       help=f"{what} run in parallel: 1 in this process, N > 1 in N local "
+                       "processes")  # fmt: skip
     where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                        help=f"run the {what} on the Dask cluster of this scheduler "
-                       "(tcp://host:8786; dask scheduler, dask worker)")  # fmt: skip
+                       "(tcp://host:8786; dask scheduler, dask worker; pip install 'telesar[dask]')")  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -401,8 +401,8 @@ def build_parser() -> argparse.ArgumentParser:
                      "stiff following slave]")  # fmt: skip
     where = sub.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
-                       help="cells in parallel on a local Dask cluster of N processes (0: every "
-                       "core; 1: in this process)")  # fmt: skip
+                       help="cells in parallel in N local processes (0: one per core; 1: in "
+                       "this process)")  # fmt: skip
     where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                        help="run the cells on the Dask cluster of this scheduler "
                        "(tcp://host:8786)")  # fmt: skip
@@ -423,7 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     sub.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                      help="run the sweeps on the Dask cluster of this scheduler (tcp://host:8786) "
-                     "[default: a local cluster of one worker per core]")  # fmt: skip
+                     "[default: one local process per core]")  # fmt: skip
     sub.set_defaults(func=reproduce)
     return parser
 

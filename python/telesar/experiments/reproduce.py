@@ -186,8 +186,8 @@ def reproduce(
     executor: ExecutorSpec = 0,
 ) -> Path:
     """Runs everything into ``out``; returns the path of summary.md. The Fig. 5 and bilateral
-    sweeps on ``executor`` (:mod:`telesar.experiments.sweep`; 0: a local cluster of one worker
-    per core, started once for both)."""
+    sweeps on ``executor`` (:mod:`telesar.experiments.sweep`; 0: one local process per core,
+    started once for both)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with open_executor(executor) as pool:

@@ -1,7 +1,7 @@
 """``telesar stability-map``: the bilateral wall (press, hold, release; realistic profile) over
 a grid of round-trip delay x environment stiffness x jitter x loss x method (none, tdpa, wave),
-on the sweep engine (telesar.experiments.sweep: a local Dask cluster, a scheduler's, or any
-executor).
+on the sweep engine (telesar.experiments.sweep: local processes, a Dask scheduler's cluster,
+or any executor).
 
 The default system is force reflection with a stiff following slave (Kd = SLAVE_STIFFNESS,
 telesar.bilateral.control.follower_gains): the position-forward, force-back teleoperator of the

@@ -1,18 +1,20 @@
-"""Sweeps: many independent runs (cells), here, on a Dask cluster or on any Executor.
+"""Sweeps: many independent runs (cells), here, in local processes, on a Dask cluster or on any
+Executor.
 
     from telesar.experiments.sweep import run_cells, values
-    results = run_cells(fn, cells, executor=2, progress=progress)  # a local cluster of 2
+    results = run_cells(fn, cells, executor=2, progress=progress)  # 2 local processes
     rows = values(results)  # the values in the cells' order, or SweepError naming the failures
 
 ``fn`` is a picklable top-level function of one cell (a dict or tuple of parameters); each cell
 builds what it needs (its own MuJoCo plant and controller), so the cells share nothing and
 their results do not depend on where or on how many workers they ran (tested, to the bit).
-``executor``: None runs the cells in this process, one after the other; an int n starts an
-embedded Dask cluster (:class:`distributed.LocalCluster`) of n worker processes of one thread
-each (0 or "all": one per core) and shuts it down afterwards; an address ("tcp://host:8786")
-connects to a running Dask scheduler; a :class:`distributed.Client` or any
+``executor``: None runs the cells in this process, one after the other; an int n starts n
+worker processes on this machine (a :class:`concurrent.futures.ProcessPoolExecutor`, spawned:
+each a fresh interpreter; 0 or "all": one per core) and shuts them down afterwards; an address
+("tcp://host:8786") connects to a running Dask scheduler; a :class:`distributed.Client` or any
 :class:`concurrent.futures.Executor` (process or thread pool) is used as it is and left open.
-Dask is the ``dask`` extra (``pip install telesar[dask]``).
+One machine needs nothing beyond the standard library; Dask, for a cluster of machines, is the
+``dask`` extra (``pip install 'telesar[dask]'``).
 
     from telesar.experiments.sweep import sweep_fig5
     rows = sweep_fig5(Bd=[5, 10, 20, 30, 60], axes=["x", "z"], jobs=2)
@@ -22,13 +24,13 @@ from __future__ import annotations
 
 import contextlib
 import itertools
-import logging
+import multiprocessing
 import os
 import re
 import sys
 import traceback
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeAlias
 
@@ -41,7 +43,7 @@ Progress = Callable[[int, int, str], None]  # (cells done, cells in all, message
 CONNECT_TIMEOUT = 10.0  # [s] to reach a Dask scheduler
 # A scheduler's address: [scheme://]host:port, the host a name, an IPv4 or a bracketed IPv6.
 ADDRESS = re.compile(r"^([a-z]+://)?(\[[0-9a-fA-F:]+\]|[^\s/:\[\]]+):\d{1,5}$")
-INSTALL = "Dask runs the sweeps on a cluster: pip install telesar[dask]"
+INSTALL = "a Dask scheduler needs Dask: pip install 'telesar[dask]'"
 
 
 @dataclass(frozen=True)
@@ -132,8 +134,8 @@ def _is_client(executor: Any) -> bool:
 
 
 def from_jobs(jobs: int | None) -> int | None:
-    """The executor of ``jobs`` processes: None (this process) for 1, a local cluster of
-    ``jobs`` workers above, of one per core for None."""
+    """The executor of ``jobs`` processes: None (this process) for 1, ``jobs`` local processes
+    above, one per core for None."""
     if jobs is None:
         return 0
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -154,28 +156,32 @@ def open_executor(executor: ExecutorSpec) -> Iterator[ExecutorSpec]:
             "executor must be None, a worker count, 'all', a scheduler address, a "
             f"distributed.Client or a concurrent.futures.Executor, got {type(executor).__name__}"
         )
-    address = None if executor == "all" or isinstance(executor, int) else check_address(executor)
-    n = None if address else _workers(executor)
-    distributed = _distributed()
-    if address:
-        try:
-            client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-        except OSError as error:
-            raise OSError(f"no Dask scheduler reached at {address}: {error}") from error
-        with client:
+    if isinstance(executor, str) and executor != "all":
+        with _scheduler(check_address(executor)) as client:
             yield client
         return
-    # Quiet: no dashboard (the scheduler's own HTTP routes on a free local port, not 8787, which
-    # another cluster may hold), distributed's log at ERROR (no lines of workers coming and going).
-    cluster = distributed.LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address="127.0.0.1:0",
-        scheduler_kwargs={"dashboard": False},
-        silence_logs=logging.ERROR,
-    )
-    with cluster, distributed.Client(cluster, set_as_default=False) as client:
+    with LocalProcesses(_workers(executor)) as pool:
+        yield pool
+
+
+class LocalProcesses(ProcessPoolExecutor):
+    """``workers`` processes on this machine, spawned: each a fresh interpreter, with no state
+    forked from this one's threads or MuJoCo."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        super().__init__(workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+@contextlib.contextmanager
+def _scheduler(address: str) -> Iterator[distributed.Client]:
+    """A Client of the running Dask scheduler at ``address``, closed on exit."""
+    distributed = _distributed()
+    try:
+        client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except OSError as error:
+        raise OSError(f"no Dask scheduler reached at {address}: {error}") from error
+    with client:
         yield client
 
 
@@ -185,6 +191,8 @@ def _where(executor: ExecutorSpec) -> str:
         return "in this process"
     if _is_client(executor):
         return f"on {len(executor.nthreads())} Dask workers ({executor.scheduler.address})"
+    if isinstance(executor, LocalProcesses):
+        return f"on {executor.workers} local processes"
     return f"on a {type(executor).__name__}"
 
 
