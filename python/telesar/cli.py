@@ -308,7 +308,8 @@ def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
                        "processes")  # fmt: skip
     where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                        help=f"run the {what} on the Dask cluster of this scheduler "
-                       "(tcp://host:8786; dask scheduler, dask worker; pip install 'telesar[dask]')")  # fmt: skip
+                       "(tcp://host:8786; dask scheduler, dask worker; "
+                       "pip install 'telesar[dask]')")  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
