@@ -58,7 +58,7 @@ def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 def random_state(arm: ArmModel, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
-    """A random state: q (dof,) within the joint limits, else in [-pi, pi] [rad],
+    """A random state: q (dof,) within the joint limits, else in `[-pi, pi]` [rad],
     qd (dof,) [rad/s], qdd (dof,) [rad/s^2] and a wrench F_ext_WT (6,) [N; N m]."""
     lo = np.where(np.isfinite(arm.lower_limits), arm.lower_limits, -np.pi)
     hi = np.where(np.isfinite(arm.upper_limits), arm.upper_limits, np.pi)

@@ -69,7 +69,7 @@ FAULT_MIN = 0x8  # codes from here on are faults [OA MOTOR_ERROR_THRESHOLD]
 
 @dataclass(frozen=True)
 class MotorLimits:
-    """The MIT mapping ranges: position [-p_max, p_max] [rad], velocity [rad/s], torque [N m]."""
+    """The MIT mapping ranges: position `[-p_max, p_max]` [rad], velocity [rad/s], torque [N m]."""
 
     p_max: float
     v_max: float
@@ -152,8 +152,8 @@ def _fields(limits: MotorLimits) -> tuple[tuple[str, float, float, int, str], ..
 
 
 def encode_mit(p: float, v: float, kp: float, kd: float, tau: float, limits: MotorLimits) -> bytes:
-    """The 8 data bytes of a MIT command: p[15:8] p[7:0] v[11:4] v[3:0]|kp[11:8] kp[7:0]
-    kd[11:4] kd[3:0]|t[11:8] t[7:0] [M4310 p.7 "MIT 模式下控制帧"; OA]. A value outside its
+    """The 8 data bytes of a MIT command: `p[15:8] p[7:0] v[11:4] v[3:0]|kp[11:8] kp[7:0]
+    kd[11:4] kd[3:0]|t[11:8] t[7:0]` [M4310 p.7 "MIT 模式下控制帧"; OA]. A value outside its
     range is refused, not clamped: the motor would obey a different command."""
     u = []
     for (name, lo, hi, bits, unit), x in zip(_fields(limits), (p, v, kp, kd, tau), strict=True):
@@ -205,7 +205,7 @@ def decode_mit(data: bytes, limits: MotorLimits) -> MitCommand:
 @dataclass(frozen=True)
 class Feedback:
     """One feedback frame: state code (its meaning in .meaning), p [rad], v [rad/s], tau [N m],
-    t_mos (driver MOSFETs) and t_rotor (coil) [degC] [M4310 p.6-7 "反馈帧"]."""
+    t_mos (driver MOSFETs) and t_rotor (coil) [degC], [M4310 p.6-7 "反馈帧"]."""
 
     motor_id: int  # D[0] low nibble: the CAN id's low 4 bits (ids above 15 alias the state [FW])
     state: int
@@ -296,7 +296,7 @@ def write_register(can_id: int, rid: int, value: int | float) -> bytes:
 
 def save_registers(can_id: int) -> bytes:
     """Data of a save-to-flash request: id L, id H, 0xAA, then 0 [DMP] (0x01 in [JX]; the motor
-    ignores D[3] [FW]). The motor saves only while disabled [FW; DMP disables first]."""
+    ignores `D[3]` [FW]). The motor saves only while disabled [FW; DMP disables first]."""
     return struct.pack("<HBB4x", _can_id(can_id), SAVE, 0)
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy.typing as npt
+
 from telesar import _core
 from telesar.in_use import LoopHeld
 
@@ -23,6 +25,11 @@ class PushingHand(LoopHeld, _core.PushingHand):
     """
 
     def __init__(
-        self, axis, p_rest, distance: float = 0.03, speed: float = 0.05, hold: float = 1.0
+        self,
+        axis: npt.ArrayLike,
+        p_rest: npt.ArrayLike,
+        distance: float = 0.03,
+        speed: float = 0.05,
+        hold: float = 1.0,
     ) -> None:
         super().__init__(axis, p_rest, distance, speed, hold)
