@@ -36,6 +36,7 @@ from telesar.cli_robot import add_robot_options, robot_from_args
 from telesar.mjcf import site_id
 from telesar.model import ArmModel
 from telesar.models import ARM_XML
+from telesar.optional import MissingDependency
 from telesar.validate import compare_with_mujoco
 from telesar.viewer.watch import watching
 
@@ -442,7 +443,7 @@ def main(argv: list[str] | None = None) -> int:
         # with stdout on devnull so that the interpreter's last flush does not fail again.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
-    except (ValueError, OSError, RuntimeError) as error:
+    except (ValueError, OSError, RuntimeError, MissingDependency) as error:
         print(f"telesar {args.command}: {error}", file=sys.stderr)
         return 2
 

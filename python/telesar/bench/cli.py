@@ -79,7 +79,12 @@ def add_parser(commands) -> None:
     )
     sub.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
     sub.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    sub.add_argument("--no-pinocchio", action="store_true", help="skip the Pinocchio C++ build")
+    sub.add_argument(
+        "--no-pinocchio",
+        action="store_true",
+        help="skip the comparison with Pinocchio (its C++ build and its Python tick; the pin "
+        "package need not be installed)",
+    )
     sub.add_argument(
         "--native",
         action="store_true",

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from telesar import _core
+from telesar.optional import require
 
 PACKAGE = Path(_core.__file__).resolve().parent  # where the wheel put _core, bin/, include/, lib/
 PROGRAM = PACKAGE / "bin" / "telesar_bench"
@@ -70,15 +71,10 @@ def pinocchio_program(cxx: str | None = None, optimize: str = "-O3") -> Path:
     (``optimize``: the optimisation flag; a test of its results, not of its speed, may take
     "-O0": Pinocchio's templates then compile in a fraction of the time).
 
-    Raises BenchmarkUnavailable without the ``pin`` package, a C++ compiler or the wheel's
-    headers and static core.
+    Raises MissingDependency without the ``pin`` package, BenchmarkUnavailable without a C++
+    compiler or the wheel's headers and static core.
     """
-    try:
-        import pinocchio
-    except ImportError as error:
-        raise BenchmarkUnavailable(
-            "Pinocchio is not installed (pip install 'telesar[bench]')"
-        ) from error
+    pinocchio = require("pinocchio")
     cxx = cxx or compiler()
     if not cxx:
         raise BenchmarkUnavailable("no C++ compiler found (set CXX)")

@@ -20,6 +20,7 @@ from telesar.bench.references import MujocoTick, PinocchioTick
 from telesar.control import ImpedanceController
 from telesar.model import load_arm
 from telesar.models import keyframe
+from telesar.optional import require
 
 # Targets of the performance issue [ns, ratios ours/theirs, x real time].
 TARGETS = {
@@ -144,7 +145,11 @@ def teleop_rtf() -> dict:
 
 
 def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] = print) -> dict:
-    """Runs the suite; the result dict (see ``telesar bench --help`` for its keys)."""
+    """Runs the suite; the result dict (see ``telesar bench --help`` for its keys). With
+    ``pinocchio`` (the comparison), MissingDependency before anything runs if it is not
+    installed."""
+    if pinocchio:
+        require("pinocchio")
     arm = load_arm()
     controller = ImpedanceController(arm)
     repeat_cpp, repeat_py = (20000, 20) if quick else (200000, 200)
@@ -195,14 +200,12 @@ def run(quick: bool = False, pinocchio: bool = True, log: Callable[[str], None] 
         result["step_python_ns_median"] / result["mujoco_python_ns_median"]
     )
     result["ratio_vs_pinocchio_python"] = None
-    try:
+    if pinocchio:
         pin_tick = PinocchioTick(controller)
         result["pinocchio_python_ns_median"] = per_call_ns(pin_tick.tau, pool, repeat_py)
         result["ratio_vs_pinocchio_python"] = (
             result["step_python_ns_median"] / result["pinocchio_python_ns_median"]
         )
-    except ImportError:
-        result["notes"].append("Pinocchio Python reference skipped: pin is not installed")
     # The closed loop.
     log("closed-loop Fig. 5 simulation ...")
     result["simulation"] = simulation_rtf(quick)

@@ -34,6 +34,8 @@ from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeAlias
 
+from telesar.optional import require
+
 if TYPE_CHECKING:
     import distributed
 
@@ -43,7 +45,6 @@ Progress = Callable[[int, int, str], None]  # (cells done, cells in all, message
 CONNECT_TIMEOUT = 10.0  # [s] to reach a Dask scheduler
 # A scheduler's address: [scheme://]host:port, the host a name, an IPv4 or a bracketed IPv6.
 ADDRESS = re.compile(r"^([a-z]+://)?(\[[0-9a-fA-F:]+\]|[^\s/:\[\]]+):\d{1,5}$")
-INSTALL = "a Dask scheduler needs Dask: pip install 'telesar[dask]'"
 
 
 @dataclass(frozen=True)
@@ -100,15 +101,6 @@ class _Guarded:
 
 def _error(error: BaseException, text: str) -> CellError:
     return CellError(type(error).__name__, str(error), text)
-
-
-def _distributed():
-    """The dask.distributed module, or an ImportError saying how to install it."""
-    try:
-        import distributed
-    except ImportError as error:
-        raise ImportError(INSTALL) from error
-    return distributed
 
 
 def _workers(executor: int | str) -> int:
@@ -176,7 +168,7 @@ class LocalProcesses(ProcessPoolExecutor):
 @contextlib.contextmanager
 def _scheduler(address: str) -> Iterator[distributed.Client]:
     """A Client of the running Dask scheduler at ``address``, closed on exit."""
-    distributed = _distributed()
+    distributed = require("distributed")
     try:
         client = distributed.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except OSError as error:

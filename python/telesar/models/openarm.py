@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from telesar.chain import locked_spec
+from telesar.optional import require
 
 SIDES = ("left", "right")
 FIG4_ELBOW = math.pi / 2  # [rad] joint 4 of the fig4 keyframe (its range is [0, 2.44] rad)
@@ -25,8 +26,7 @@ FIG4_ELBOW = math.pi / 2  # [rad] joint 4 of the fig4 keyframe (its range is [0,
 
 def _published(lifter: float | None) -> tuple[mujoco.MjSpec, str | None, dict]:
     """The published model: the bimanual robot, or the cell with its lifter locked at lifter [m]."""
-    import openarm_mujoco.v2 as published
-
+    published = require("openarm_mujoco.v2")
     if lifter is None:
         return mujoco.MjSpec.from_file(published.openarm_bimanual_xml()), None, {}
     locked = {"openarm_lifter_joint": lifter}

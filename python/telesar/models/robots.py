@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from telesar.models import REDUNDANT_JOINT, SCENE_XML
+from telesar.optional import require
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,7 @@ def resolve(robot: Robot | str) -> Robot:
 def _openarm(side: str) -> Robot:
     from telesar.models.openarm import openarm_spec, redundant_joint
 
+    require("openarm_mujoco")  # here, before a command starts work on a robot it cannot build
     scene = partial(openarm_spec, side)  # picklable: a sweep's worker processes build it too
     return Robot(f"openarm-{side}", scene, redundant_joint(side), side=side)
 
