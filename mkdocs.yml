@@ -1,0 +1,122 @@
+# The documentation site: mkdocs build --strict (pip install ".[docs]"); pages under docs/.
+site_name: telesar
+site_description: >-
+  Impedance control of a 7-DOF anthropomorphic slave arm for teleexistence: C++ core,
+  MuJoCo simulation, CAN hardware.
+repo_name: telesar
+docs_dir: docs
+site_dir: site
+strict: true
+
+# Every broken internal link or anchor is a warning, and --strict makes it an error.
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.indexes
+    - navigation.top
+    - toc.follow
+    - content.code.copy
+    - search.highlight
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.details
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.superfences
+  # docs/models.md and docs/bilateral-models.md include the READMEs kept beside the code.
+  - pymdownx.snippets:
+      base_path: [.]
+      check_paths: true
+      restrict_base_path: true
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocs-jupyter:
+      include: ["notebooks/*.ipynb"]
+      execute: !ENV [TELESAR_DOCS_EXECUTE, false]
+      allow_errors: false
+      include_source: true
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [python]
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            members_order: source
+            heading_level: 2
+            show_if_no_docstring: true
+
+nav:
+  - Home: index.md
+  - Guides:
+      - getting-started.md
+      - method.md
+      - simulation.md
+      - arms.md
+      - Hardware:
+          - hardware.md
+          - realtime.md
+      - Bilateral and delay:
+          - bilateral-guide.md
+          - bilateral.md
+          - bilateral-models.md
+      - cli.md
+      - conventions.md
+      - cpp.md
+      - models.md
+  - Notebooks:
+      - notebooks/01_step_response.ipynb
+      - notebooks/02_master_slave.ipynb
+      - notebooks/03_run_log.ipynb
+      - notebooks/04_bilateral.ipynb
+  - Numbers:
+      - benchmarks.md
+      - metrics.md
+  - API reference:
+      - api/index.md
+      - api/telesar.md
+      - api/core.md
+      - api/sim.md
+      - api/teleop.md
+      - api/bilateral.md
+      - api/experiments.md
+      - api/hw.md
+      - api/hw-sim.md
+      - api/hw-damiao.md
+      - api/logs.md
+      - api/viewer.md
+      - api/models.md
+      - api/bench.md
+      - api/tools.md
