@@ -7,6 +7,8 @@ repo_name: telesar
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  /_griffe/
 
 # Every broken internal link or anchor is a warning, and --strict makes it an error.
 validation:
@@ -67,6 +69,8 @@ plugins:
         python:
           paths: [python]
           options:
+            extensions:
+              - docs/_griffe/sphinx_roles.py:SphinxRoles
             docstring_style: google
             show_source: false
             show_root_heading: true
