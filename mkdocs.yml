@@ -60,6 +60,7 @@ plugins:
   - search
   - mkdocs-jupyter:
       include: ["notebooks/*.ipynb"]
+      # The notebooks are stored without outputs; TELESAR_DOCS_EXECUTE=true runs them (~20 s).
       execute: !ENV [TELESAR_DOCS_EXECUTE, false]
       allow_errors: false
       include_source: true
