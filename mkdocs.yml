@@ -3,7 +3,6 @@ site_name: telesar
 site_description: >-
   Impedance control of a 7-DOF anthropomorphic slave arm for teleexistence: C++ core,
   MuJoCo simulation, CAN hardware.
-repo_name: telesar
 docs_dir: docs
 site_dir: site
 strict: true
@@ -12,10 +11,10 @@ exclude_docs: |
 
 # Every broken internal link or anchor is a warning, and --strict makes it an error.
 validation:
-  omitted_files: warn
-  absolute_links: warn
-  unrecognized_links: warn
-  anchors: warn
+  nav:
+    omitted_files: warn
+    not_found: warn
+    absolute_links: warn
   links:
     not_found: warn
     anchors: warn
@@ -82,6 +81,10 @@ plugins:
             members_order: source
             heading_level: 2
             show_if_no_docstring: true
+            merge_init_into_class: true
+            # Private members out, and the dunder methods but __call__ (pybind11's __getstate__,
+            # __eq__, ...); __init__'s parameters are the class's signature.
+            filters: ["!^_[^_]", "!^__(?!call__)"]
 
 nav:
   - Home: index.md
