@@ -5,8 +5,15 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# The Python module (off for the tests' C++ programs alone, tests/cpp_programs.py).
+option(TELESAR_PYTHON "Build the Python module telesar._core" ON)
+if(TELESAR_PYTHON)
+  find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+else()
+  find_package(Python REQUIRED COMPONENTS Interpreter)
+endif()
+
 # Eigen 3.4: the cmeel-eigen wheel (a build requirement), else a system Eigen.
-find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
   OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
@@ -19,6 +26,17 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 option(TELESAR_WERROR "Treat compiler warnings as errors" OFF)
 function(telesar_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TELESAR_WERROR}>:-Werror>)
+endfunction()
+
+# Unity builds: each library compiled as a few translation units of BATCH sources, so that Eigen's
+# and pybind11's headers and templates are compiled once a unit, not once a file (the wheel's build
+# 3.3 -> 1.2 CPU-minutes; docs/benchmarks.md). Off (-DTELESAR_UNITY=OFF) for a quick rebuild of one
+# file while developing.
+option(TELESAR_UNITY "Compile each library in a few unity batches" ON)
+function(telesar_unity target batch)
+  if(TELESAR_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${batch})
+  endif()
 endfunction()
 
 # The core: no Python, no MuJoCo.
@@ -56,28 +74,34 @@ target_sources(telesar_core PRIVATE cpp/src/target_impedance.cpp)
 # The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
 target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp
   cpp/src/host/host_teleop.cpp)
+telesar_unity(telesar_core 14)
 
-# The Python module telesar._core.
-find_package(pybind11 CONFIG REQUIRED)
-python_add_library(_core MODULE cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
-  cpp/bindings/bind_safety.cpp cpp/bindings/bind_master.cpp cpp/bindings/bind_link.cpp cpp/bindings/bind_sim.cpp cpp/sim/pushing_hand.cpp
-  cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp WITH_SOABI)
-# cpp/sim: the MuJoCo loop, reaching MuJoCo by function pointers (no MuJoCo headers).
-target_include_directories(_core PRIVATE cpp/sim)
-# The teleoperation tick's bindings and its C++ closed loop.
-target_sources(_core PRIVATE cpp/bindings/bind_teleop.cpp cpp/sim/teleop_rollout.cpp)
-# The bilateral closed loop in C++: both plants, both sides, the operator, the link.
-target_sources(_core PRIVATE cpp/bindings/bind_bilateral.cpp cpp/sim/bilateral_rollout.cpp cpp/sim/bilateral_side.cpp
-  cpp/sim/simulated_operator.cpp)
-target_sources(_core PRIVATE cpp/bindings/bind_host.cpp)
-# The live loop (telesar sim, the viewer): steered while it runs.
-target_sources(_core PRIVATE cpp/bindings/bind_live.cpp cpp/sim/live_run.cpp)
-target_link_libraries(_core PRIVATE telesar_core pybind11::headers)
-telesar_warnings(_core)
-install(TARGETS _core DESTINATION telesar)
+# cpp/sim: the C++ closed loops on MuJoCo, reaching it by function pointers (no MuJoCo headers, no
+# Python): Fig. 5's hand, the sensor model, the teleop, bilateral and live loops.
+add_library(telesar_sim STATIC cpp/sim/pushing_hand.cpp cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp
+  cpp/sim/teleop_rollout.cpp cpp/sim/bilateral_rollout.cpp cpp/sim/bilateral_side.cpp cpp/sim/simulated_operator.cpp
+  cpp/sim/live_run.cpp)
+target_include_directories(telesar_sim PUBLIC cpp/sim)
+target_link_libraries(telesar_sim PUBLIC telesar_core)
+telesar_warnings(telesar_sim)
+telesar_unity(telesar_sim 4)
 
-# The C++ benchmark (no Python): telesar_bench MODEL; shipped in the wheel, run by `telesar bench`.
-option(TELESAR_BUILD_BENCHMARKS "Build the C++ benchmark program telesar_bench" OFF)
+# The Python module telesar._core: the bindings, one file a topic.
+if(TELESAR_PYTHON)
+  find_package(pybind11 CONFIG REQUIRED)
+  python_add_library(_core MODULE WITH_SOABI cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
+    cpp/bindings/bind_safety.cpp cpp/bindings/bind_master.cpp cpp/bindings/bind_link.cpp cpp/bindings/bind_sim.cpp
+    cpp/bindings/bind_teleop.cpp cpp/bindings/bind_bilateral.cpp cpp/bindings/bind_host.cpp cpp/bindings/bind_live.cpp)
+  target_link_libraries(_core PRIVATE telesar_sim pybind11::headers)
+  # Only PyInit__core exported: smaller, and no clash with another module's inline symbols.
+  set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  telesar_warnings(_core)
+  telesar_unity(_core 5)
+  install(TARGETS _core DESTINATION telesar)
+endif()
+
+# The programs `telesar bench` and `telesar hw bench` run (no Python): shipped in the wheel.
+option(TELESAR_BUILD_BENCHMARKS "Build the benchmark programs telesar_bench, telesar_timer_floor, telesar_host_alloc" OFF)
 if(TELESAR_BUILD_BENCHMARKS)
   add_executable(telesar_bench cpp/bench/telesar_bench.cpp)
   target_link_libraries(telesar_bench PRIVATE telesar_core)
@@ -85,36 +109,42 @@ if(TELESAR_BUILD_BENCHMARKS)
   add_executable(telesar_timer_floor cpp/bench/timer_floor.cpp)
   target_link_libraries(telesar_timer_floor PRIVATE pthread)
   # The C++ host's tick over a socketpair, heap allocations counted (`telesar hw bench`, tests).
-  add_executable(telesar_host_alloc tests/cpp/host_no_alloc.cpp)
+  add_executable(telesar_host_alloc cpp/bench/host_alloc.cpp)
   target_link_libraries(telesar_host_alloc PRIVATE telesar_core pthread)
-  # The tests' programs: the control and teleop ticks' allocations, the core's argument checks
-  # (a copy of the core with -DTELESAR_CHECKS).
+  set(TELESAR_BENCHMARKS telesar_bench telesar_timer_floor telesar_host_alloc)
+  foreach(target ${TELESAR_BENCHMARKS})
+    telesar_warnings(${target})
+  endforeach()
+  if(SKBUILD)
+    install(TARGETS ${TELESAR_BENCHMARKS} DESTINATION telesar/bin)
+  endif()
+endif()
+
+# The tests' C++ programs, built by the tests (tests/cpp_programs.py), never installed: the
+# control, teleop and bilateral ticks' allocations, the core's argument checks.
+option(TELESAR_BUILD_TESTS "Build the C++ test programs" OFF)
+if(TELESAR_BUILD_TESTS)
   add_executable(telesar_core_alloc tests/cpp/no_alloc.cpp)
   add_executable(telesar_teleop_alloc tests/cpp/teleop_no_alloc.cpp)
   target_link_libraries(telesar_core_alloc PRIVATE telesar_core)
   target_link_libraries(telesar_teleop_alloc PRIVATE telesar_core)
   # The bilateral loop's ticks on stand-in plants (no MuJoCo): cpp/sim's sources with it.
-  add_executable(telesar_bilateral_alloc tests/cpp/bilateral_no_alloc.cpp cpp/sim/bilateral_rollout.cpp
-    cpp/sim/bilateral_side.cpp cpp/sim/simulated_operator.cpp cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp
-    cpp/sim/pushing_hand.cpp)
-  target_include_directories(telesar_bilateral_alloc PRIVATE cpp/sim)
-  target_link_libraries(telesar_bilateral_alloc PRIVATE telesar_core)
+  add_executable(telesar_bilateral_alloc tests/cpp/bilateral_no_alloc.cpp)
+  target_link_libraries(telesar_bilateral_alloc PRIVATE telesar_sim)
+  # A copy of the core with its argument checks armed (-DTELESAR_CHECKS).
   add_library(telesar_core_checked STATIC cpp/src/model.cpp cpp/src/kinematics.cpp cpp/src/jacobian.cpp
     cpp/src/rnea.cpp cpp/src/crba.cpp cpp/src/damped_inverse.cpp cpp/src/momentum_observer.cpp
     cpp/src/wrist_sensor.cpp cpp/src/impedance.cpp cpp/src/safety.cpp)
   target_include_directories(telesar_core_checked PUBLIC cpp/include)
   target_link_libraries(telesar_core_checked PUBLIC Eigen3::Eigen)
   target_compile_definitions(telesar_core_checked PUBLIC TELESAR_CHECKS)
+  telesar_unity(telesar_core_checked 10)
   add_executable(telesar_core_checks tests/cpp/core_checks.cpp)
   target_link_libraries(telesar_core_checks PRIVATE telesar_core_checked)
-  set(TELESAR_PROGRAMS telesar_bench telesar_timer_floor telesar_host_alloc telesar_core_alloc
-    telesar_teleop_alloc telesar_bilateral_alloc telesar_core_checks)
-  foreach(target ${TELESAR_PROGRAMS} telesar_core_checked)
+  foreach(target telesar_core_alloc telesar_teleop_alloc telesar_bilateral_alloc telesar_core_checked
+      telesar_core_checks)
     telesar_warnings(${target})
   endforeach()
-  if(SKBUILD)
-    install(TARGETS ${TELESAR_PROGRAMS} DESTINATION telesar/bin)
-  endif()
 endif()
 
 # Headers, static core and benchmark sources in the wheel: C++ programs (and the

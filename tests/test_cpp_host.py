@@ -243,7 +243,7 @@ def test_open_socketcan_is_refused_clearly_here():
 
 
 def test_tick_does_not_allocate():
-    """telesar_host_alloc (tests/cpp/host_no_alloc.cpp, built with the wheel): operator new
+    """telesar_host_alloc (cpp/bench/host_alloc.cpp, built with the wheel): operator new
     counted over 1000 ticks of each controller and a gains change."""
     run = subprocess.run([str(program("telesar_host_alloc"))], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout + run.stderr

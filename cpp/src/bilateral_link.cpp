@@ -1,4 +1,5 @@
 #include "telesar/bilateral_link.hpp"
+#include "telesar/detail/bytes.hpp"
 
 #include <sys/socket.h>
 
@@ -12,20 +13,12 @@
 namespace telesar {
 namespace {
 
-constexpr char kMagic[4] = {'T', 'S', 'B', 'L'};
-constexpr std::uint16_t kVersion = 4;
-constexpr int kCrcAt = kLinkPacketSize - 4;
+using detail::load;
+using detail::store;
 
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);  // little-endian hosts (x86-64, aarch64)
-  return v;
-}
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
+constexpr char kLinkMagic[4] = {'T', 'S', 'B', 'L'};
+constexpr std::uint16_t kLinkVersion = 4;
+constexpr int kCrcAt = kLinkPacketSize - 4;
 
 // (w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method).
 Eigen::Vector4d quaternion_of(const Matrix3d& R) {
@@ -39,8 +32,8 @@ Eigen::Vector4d quaternion_of(const Matrix3d& R) {
 void encode_link_packet(LinkSide side, std::uint32_t seq, double timestamp, const Pose& X, const Vector6d& V,
                         const Vector6d& F, const Vector3d& f_elbow, const Eigen::Vector2d& E_in, const Vector6d& W,
                         std::uint8_t* out) {
-  std::memcpy(out, kMagic, 4);
-  store<std::uint16_t>(out + 4, kVersion);
+  std::memcpy(out, kLinkMagic, 4);
+  store<std::uint16_t>(out + 4, kLinkVersion);
   store<std::uint16_t>(out + 6, static_cast<std::uint16_t>(side));
   store<std::uint32_t>(out + 8, seq);
   store<double>(out + 12, timestamp);
@@ -68,7 +61,7 @@ LinkReceiver::LinkReceiver(LinkSide expected, const LinkLimits& limits)
 bool LinkReceiver::consider(const std::uint8_t* p, int size, double now) {
   // The frame, its integrity, its values, its direction, then its place in the sequence.
   int reason = -1;
-  if (size != kLinkPacketSize || std::memcmp(p, kMagic, 4) != 0 || load<std::uint16_t>(p + 4) != kVersion ||
+  if (size != kLinkPacketSize || std::memcmp(p, kLinkMagic, 4) != 0 || load<std::uint16_t>(p + 4) != kLinkVersion ||
       load<std::uint16_t>(p + 6) > 1) {
     reason = kLinkMalformed;
   } else if (load<std::uint32_t>(p + kCrcAt) != crc32(p, kCrcAt)) {

@@ -25,7 +25,7 @@ constexpr double kMaxGainEntry = 1e9;      // |entry| of any gain matrix
 constexpr double kMinMassEigenvalue = 1e-6;  // [kg], [kg m^2]
 constexpr double kMaxMassCondition = 1e8;  // largest / smallest eigenvalue
 
-std::string num(double x) {
+std::string short_num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", x);
   return buf;
@@ -35,8 +35,8 @@ std::string num(double x) {
 void require_bounded(const Matrix3d& G, const char* name) {
   const double largest = G.cwiseAbs().maxCoeff();
   if (!(largest <= kMaxGainEntry))
-    throw std::invalid_argument(std::string(name) + " entries must be at most " + num(kMaxGainEntry) +
-                                " in magnitude (largest |entry| " + num(largest) + ")");
+    throw std::invalid_argument(std::string(name) + " entries must be at most " + short_num(kMaxGainEntry) +
+                                " in magnitude (largest |entry| " + short_num(largest) + ")");
 }
 
 // A symmetric positive definite mass matrix whose inverse is well conditioned.
@@ -46,10 +46,10 @@ void require_invertible_mass(const Matrix3d& M, const char* name) {
   const bool small = !(smallest >= kMinMassEigenvalue), ill = !(largest <= kMaxMassCondition * smallest);
   if (!small && !ill) return;  // the message is built only on failure: a tick may set gains
   const std::string rule = std::string(name) +
-                           " must be symmetric positive definite with eigenvalues >= " + num(kMinMassEigenvalue) +
-                           " and condition number <= " + num(kMaxMassCondition);
-  throw std::invalid_argument(small ? rule + " (smallest eigenvalue " + num(smallest) + ")"
-                                    : rule + " (condition number " + num(largest / smallest) + ")");
+                           " must be symmetric positive definite with eigenvalues >= " + short_num(kMinMassEigenvalue) +
+                           " and condition number <= " + short_num(kMaxMassCondition);
+  throw std::invalid_argument(small ? rule + " (smallest eigenvalue " + short_num(smallest) + ")"
+                                    : rule + " (condition number " + short_num(largest / smallest) + ")");
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
 #include "telesar/master_stream.hpp"
+#include "telesar/detail/bytes.hpp"
 
 #include <sys/socket.h>
 
@@ -9,6 +10,9 @@
 
 namespace telesar {
 namespace {
+
+using detail::load;
+using detail::store;
 
 // The CRC-32 table, built once at compile time.
 constexpr std::array<std::uint32_t, 256> crc_table() {
@@ -21,18 +25,6 @@ constexpr std::array<std::uint32_t, 256> crc_table() {
   return t;
 }
 constexpr std::array<std::uint32_t, 256> kCrcTable = crc_table();
-
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));  // little endian host (x86-64, aarch64)
-  return v;
-}
-
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof(T));
-}
 
 }  // namespace
 

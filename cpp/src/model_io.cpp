@@ -11,11 +11,11 @@
 namespace telesar {
 namespace {
 
-constexpr const char* kMagic = "telesar_arm";
-constexpr int kVersion = 1;
+constexpr const char* kArmFileMagic = "telesar_arm";
+constexpr int kArmFileVersion = 1;
 
 // Numbers with 17 significant digits: the exact double back on reading.
-std::string num(double v) {
+std::string exact(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
@@ -24,8 +24,8 @@ std::string num(double v) {
 void put(std::ostream& out, const char* key, const Matrix3d& R, const Vector3d& p) {
   out << key;
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) out << ' ' << num(R(r, c));
-  for (int k = 0; k < 3; ++k) out << ' ' << num(p[k]);
+    for (int c = 0; c < 3; ++c) out << ' ' << exact(R(r, c));
+  for (int k = 0; k < 3; ++k) out << ' ' << exact(p[k]);
   out << '\n';
 }
 
@@ -103,31 +103,31 @@ void write_arm_model(std::ostream& out, const ArmModel& model) {
   for (const Link& l : model.links())
     if (l.joint_name.empty() || l.joint_name.find_first_of(" \t\r\n") != std::string::npos)
       throw std::invalid_argument("joint name '" + l.joint_name + "' cannot be written: it must be one word");
-  out << kMagic << ' ' << kVersion << '\n';
+  out << kArmFileMagic << ' ' << kArmFileVersion << '\n';
   out << "dof " << model.dof() << '\n' << "tool_link " << model.tool_link() << '\n';
   put(out, "X_BT", model.X_BT().R, model.X_BT().p);
   const Vector3d& g = model.gravity_W();
-  out << "gravity_W " << num(g[0]) << ' ' << num(g[1]) << ' ' << num(g[2]) << '\n';
+  out << "gravity_W " << exact(g[0]) << ' ' << exact(g[1]) << ' ' << exact(g[2]) << '\n';
   for (const Link& l : model.links()) {
     out << "link " << l.joint_name << '\n';
     put(out, "X_PB", l.X_PB.R, l.X_PB.p);
-    out << "axis_B " << num(l.axis_B[0]) << ' ' << num(l.axis_B[1]) << ' ' << num(l.axis_B[2]) << '\n';
-    out << "anchor_B " << num(l.anchor_B[0]) << ' ' << num(l.anchor_B[1]) << ' ' << num(l.anchor_B[2]) << '\n';
-    out << "q_ref " << num(l.q_ref) << '\n' << "mass " << num(l.mass) << '\n';
-    out << "com_B " << num(l.com_B[0]) << ' ' << num(l.com_B[1]) << ' ' << num(l.com_B[2]) << '\n';
+    out << "axis_B " << exact(l.axis_B[0]) << ' ' << exact(l.axis_B[1]) << ' ' << exact(l.axis_B[2]) << '\n';
+    out << "anchor_B " << exact(l.anchor_B[0]) << ' ' << exact(l.anchor_B[1]) << ' ' << exact(l.anchor_B[2]) << '\n';
+    out << "q_ref " << exact(l.q_ref) << '\n' << "mass " << exact(l.mass) << '\n';
+    out << "com_B " << exact(l.com_B[0]) << ' ' << exact(l.com_B[1]) << ' ' << exact(l.com_B[2]) << '\n';
     out << "I_com_B";
-    for (int k = 0; k < 9; ++k) out << ' ' << num(l.I_com_B(k / 3, k % 3));
+    for (int k = 0; k < 9; ++k) out << ' ' << exact(l.I_com_B(k / 3, k % 3));
     out << '\n';
-    out << "armature " << num(l.armature) << '\n' << "damping " << num(l.damping) << '\n';
-    out << "friction_loss " << num(l.friction_loss) << '\n';
-    out << "q_min " << num(l.q_min) << '\n' << "q_max " << num(l.q_max) << '\n';
-    out << "tau_max " << num(l.tau_max) << '\n';
+    out << "armature " << exact(l.armature) << '\n' << "damping " << exact(l.damping) << '\n';
+    out << "friction_loss " << exact(l.friction_loss) << '\n';
+    out << "q_min " << exact(l.q_min) << '\n' << "q_max " << exact(l.q_max) << '\n';
+    out << "tau_max " << exact(l.tau_max) << '\n';
   }
 }
 
 ArmModel read_arm_model(std::istream& in) {
   Reader r(in);
-  if (r.integer(kMagic) != kVersion) r.fail("unsupported format version (this library reads version 1)");
+  if (r.integer(kArmFileMagic) != kArmFileVersion) r.fail("unsupported format version (this library reads version 1)");
   const int dof = r.integer("dof");
   if (dof < 1 || dof > kMaxDof) r.fail("dof must be in [1, " + std::to_string(kMaxDof) + "]");
   const int tool_link = r.integer("tool_link");

@@ -27,7 +27,7 @@ int ticks_of(double time, double dt, const char* name) {
 }
 
 // A number for a message ("1e-320", "0.5", "inf").
-std::string num(double x) {
+std::string message_num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
@@ -67,13 +67,13 @@ void validate_safety_limits(const SafetyLimits& limits, const ArmModel& model) {
     const Link& link = model.link(i);
     const double lo = limits.q_min[i], hi = limits.q_max[i];
     const std::string joint = " of joint " + std::to_string(i) + " (" + link.joint_name + ")";
-    require(!std::isnan(lo) && lo < inf, "q_min" + joint + " must be a number < inf, got " + num(lo));
-    require(!std::isnan(hi) && hi > -inf, "q_max" + joint + " must be a number > -inf, got " + num(hi));
-    require(lo < hi, "q_min" + joint + " must be < q_max, got " + num(lo) + " >= " + num(hi));
+    require(!std::isnan(lo) && lo < inf, "q_min" + joint + " must be a number < inf, got " + message_num(lo));
+    require(!std::isnan(hi) && hi > -inf, "q_max" + joint + " must be a number > -inf, got " + message_num(hi));
+    require(lo < hi, "q_min" + joint + " must be < q_max, got " + message_num(lo) + " >= " + message_num(hi));
     require(lo >= link.q_min,
-            "q_min" + joint + " must be >= the model's limit " + num(link.q_min) + ", got " + num(lo));
+            "q_min" + joint + " must be >= the model's limit " + message_num(link.q_min) + ", got " + message_num(lo));
     require(hi <= link.q_max,
-            "q_max" + joint + " must be <= the model's limit " + num(link.q_max) + ", got " + num(hi));
+            "q_max" + joint + " must be <= the model's limit " + message_num(link.q_max) + ", got " + message_num(hi));
     require(std::isfinite(link.tau_max), "every joint needs a finite torque limit for the supervisor");
   }
   require(limits.qd_max.size() == n && limits.qd_max.allFinite() && (limits.qd_max.array() > 0.0).all(),
@@ -82,12 +82,12 @@ void validate_safety_limits(const SafetyLimits& limits, const ArmModel& model) {
       limits.stop_damping.size() == n && limits.stop_damping.allFinite() && (limits.stop_damping.array() >= 0.0).all(),
       "stop_damping must hold " + per_joint + ", each finite and >= 0");
   require(positive(limits.torque_rate_max),
-          "torque_rate_max must be finite and > 0, got " + num(limits.torque_rate_max));
+          "torque_rate_max must be finite and > 0, got " + message_num(limits.torque_rate_max));
   require(positive(limits.force_transient),
-          "force_transient must be finite and > 0, got " + num(limits.force_transient));
+          "force_transient must be finite and > 0, got " + message_num(limits.force_transient));
   require(positive(limits.force_quasi_static) && limits.force_quasi_static <= limits.force_transient,
           "force_quasi_static must be finite with 0 < force_quasi_static <= force_transient, got " +
-              num(limits.force_quasi_static) + " and " + num(limits.force_transient));
+              message_num(limits.force_quasi_static) + " and " + message_num(limits.force_transient));
   // Times [s].
   const std::pair<const char*, double> times[] = {{"quasi_static_time", limits.quasi_static_time},
                                                   {"stale_time", limits.stale_time},
@@ -95,7 +95,7 @@ void validate_safety_limits(const SafetyLimits& limits, const ArmModel& model) {
                                                   {"stop_time", limits.stop_time},
                                                   {"overrun_time", limits.overrun_time}};
   for (const auto& [name, t] : times)
-    require(positive(t), std::string(name) + " must be finite and > 0, got " + num(t));
+    require(positive(t), std::string(name) + " must be finite and > 0, got " + message_num(t));
 }
 
 SafetySupervisor::SafetySupervisor(const ArmModel& model, const SafetyLimits& limits, double dt)

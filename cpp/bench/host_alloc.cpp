@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "../../cpp/bench/count_allocations.hpp"
+#include "count_allocations.hpp"
 #include "telesar/host/can_host.hpp"
 
 using namespace telesar;
