@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import inspect
+import re
 from pathlib import Path
 
 import mujoco
@@ -320,3 +322,54 @@ def test_type_stub_parameter_names_are_the_bindings():
                 assert names in signatures, f"{node.name}.{name}{names}: module has {signatures}"
                 checked += 1
     assert checked > 50
+
+
+# A pybind11 signature line of a docstring ("name(a: T) -> R", "1. name(...)") and its header.
+_SIGNATURE = re.compile(r"^(\d+\. )?\w+\(.*\)( -> .*)?$")
+
+
+def _words(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _bound_doc(obj) -> str:
+    """What a binding's docstring says, without pybind11's signature lines."""
+    text = inspect.cleandoc(getattr(obj, "__doc__", None) or "")
+    kept = [line for line in text.splitlines() if not _SIGNATURE.match(line.strip())]
+    return _words("\n".join(line for line in kept if line.strip() != "Overloaded function."))
+
+
+def _stub_docs() -> dict[str, str | None]:
+    """Every stubbed class, function and method by dotted name, with its docstring."""
+    docs: dict[str, str | None] = {}
+    for node in ast.parse(STUB.read_text()).body:
+        if isinstance(node, (ast.ClassDef, ast.FunctionDef)):
+            docs[node.name] = ast.get_docstring(node)
+        for member in node.body if isinstance(node, ast.ClassDef) else []:
+            if isinstance(member, ast.FunctionDef):
+                name = f"{node.name}.{member.name}"
+                docs[name] = docs.get(name) or ast.get_docstring(member)  # a property's getter
+    return docs
+
+
+def test_type_stub_docstrings_are_the_bindings():
+    # The API reference (docs/api/core.md) is rendered from the stub: every docstring in it is the
+    # binding's own, word for word, and no binding's docstring is left out of it.
+    stub = _stub_docs()
+    for name, doc in stub.items():
+        owner, _, member = name.rpartition(".")
+        obj = (
+            inspect.getattr_static(getattr(_core, owner), member) if owner else getattr(_core, name)
+        )
+        if doc is not None:
+            assert _words(doc) in _bound_doc(obj), name
+    for name in (n for n in dir(_core) if not n.startswith("_")):
+        obj = getattr(_core, name)
+        if not (inspect.isclass(obj) or inspect.isbuiltin(obj)):
+            continue  # a constant: its type's docstring
+        members = vars(obj).items() if inspect.isclass(obj) else []
+        assert stub.get(name) or not _bound_doc(obj), name
+        for member, attr in members:
+            documented = callable(attr) or isinstance(attr, property)  # not an enum's values
+            if not member.startswith("_") and documented and _bound_doc(attr):
+                assert stub.get(f"{name}.{member}"), f"{name}.{member}"
