@@ -28,10 +28,16 @@ function(telesar_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TELESAR_WERROR}>:-Werror>)
 endfunction()
 
+# ccache where present: a rebuild of unchanged sources in the same build tree is a cache hit.
+find_program(TELESAR_CCACHE ccache)
+if(TELESAR_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${TELESAR_CCACHE}")
+endif()
+
 # Unity builds: each library compiled as a few translation units of BATCH sources, so that Eigen's
-# and pybind11's headers and templates are compiled once a unit, not once a file (the wheel's build
-# 3.3 -> 1.2 CPU-minutes; docs/benchmarks.md). Off (-DTELESAR_UNITY=OFF) for a quick rebuild of one
-# file while developing.
+# and pybind11's headers and templates are parsed and instantiated once a unit, not once a file
+# (half the compile time: docs/benchmarks.md, "The build"). Off (-DTELESAR_UNITY=OFF) for a quick
+# rebuild of one file while developing.
 option(TELESAR_UNITY "Compile each library in a few unity batches" ON)
 function(telesar_unity target batch)
   if(TELESAR_UNITY)
