@@ -17,7 +17,7 @@ from telesar.experiments.stability_map import GRID, KEYS, QUICK, cells, run_cell
 @pytest.fixture(scope="module")
 def mapped(tmp_path_factory):
     out = tmp_path_factory.mktemp("map")
-    return out, run_map(out, QUICK, executor=2)  # a local Dask cluster of two workers
+    return out, run_map(out, QUICK, executor=2)  # two local processes
 
 
 def _row(rows, method, rtt):
