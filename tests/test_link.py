@@ -167,3 +167,32 @@ def test_the_link_over_udp_between_two_processes_sockets():
         np.testing.assert_array_equal(master.end.latest.V, sent[0].V)
     with pytest.raises(ValueError, match="side must be"):
         UdpLink(5, start)
+
+
+def test_nothing_sent_before_the_link_is_connected_is_taken():
+    """Datagrams queued between bind and connect, from anyone (a second master, an injector
+    with a valid packet and F = 1e5 N), are dropped at connect; only the peer's come after."""
+    import socket
+    import time
+
+    from telesar.bilateral.link import UdpLink
+
+    start = _packet(3)
+    forged = Packet(start.X, np.zeros(6), np.array([1e5, 0, 0, 0, 0, 0]))
+    with UdpLink(SLAVE_TO_MASTER, start) as slave, UdpLink(MASTER_TO_SLAVE, start) as master:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as stranger:
+            for seq in range(1, 39):
+                stranger.sendto(encode(MASTER_TO_SLAVE, seq, 0.0, forged), slave.address)
+        master.remote = slave.address
+        master.send(0.0, _packet(4))  # the peer's too, before the connection: not yet its peer
+        # Loopback delivers within sendto: all 39 are queued now, before the connection.
+        slave.connect(master.address)
+        assert slave.strangers == 39
+        assert slave.poll() is slave.end.latest and slave.end.accepted == 0
+        sent = _packet(5)
+        master.send(0.001, sent)
+        deadline = time.monotonic() + 2.0
+        while slave.end.accepted < 1:
+            slave.poll()
+            assert time.monotonic() < deadline
+        np.testing.assert_array_equal(slave.end.latest.F, sent.F)

@@ -143,15 +143,29 @@ class UdpLink:
             raise OSError(f"cannot open the bilateral link on {where}: {error}") from error
         self._socket.setblocking(False)
         self.address = self._socket.getsockname()
+        self.strangers = 0  # datagrams dropped that came before the socket was connected
+        if connect:
+            self._drop_strangers()
 
     def connect(self, remote: tuple[str, int]) -> None:
         """From now on the socket talks to ``remote`` (host, port) only (sends to it, receives
-        only its datagrams)."""
+        only its datagrams); what anyone sent before is dropped, unread."""
         try:
             self._socket.connect(remote)
         except OSError as error:
             raise OSError(f"cannot connect the bilateral link to {remote}: {error}") from error
         self.remote = remote
+        self._drop_strangers()
+
+    def _drop_strangers(self) -> None:
+        """Empties the socket's queue: a connected socket filters what comes from now on, but
+        what came between bind and connect, from any sender, is still queued."""
+        while True:
+            try:
+                self._socket.recv(2048)
+            except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+                return
+            self.strangers += 1
 
     def send(self, timestamp: float, packet: Packet) -> int:
         """This period's packet to the remote side (the sequence numbered from 1), at
