@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import socket
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,3 +228,61 @@ def test_wave_variables_through_the_cpp_host_hold_the_stiff_wall_over_a_bad_netw
     assert np.linalg.norm(log.xm[-1] - log.xs[-1]) < 2e-3  # [m]
     # Reordered by the jitter: what came behind a newer packet was refused, nothing else.
     assert set(counts["rejected"]) == {"out_of_order"} and counts["accepted"] > 1000
+
+
+def _free_ports(n: int) -> list[int]:
+    with contextlib.ExitStack() as held:
+        sockets = [held.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+                   for _ in range(n)]  # fmt: skip
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+
+
+def test_a_run_that_never_hears_its_master_fails_and_says_so(tmp_path, capsys):
+    (dead,) = _free_ports(1)  # nobody sends from there
+    argv = _teleop(tmp_path, "--duration", "0.3", "--bilateral", "force_reflecting", "--master",
+                   f"127.0.0.1:{dead}")  # fmt: skip
+    argv[argv.index("--sim") + 1 : argv.index("--sim") + 1] = ["wallclock"]
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    assert "bilateral link: master packets accepted 0" in out
+    assert "no packet of the master's came in the whole run (the bilateral link)" in out
+
+
+def test_a_simulated_slave_takes_a_master_process_at_master(tmp_path, capsys):
+    """The two-process set-up without hardware: `hw teleop --sim wallclock --master` talks to
+    `telesar hw master --sim` in its own process (not to a simulated master of its own)."""
+    import subprocess
+    import sys
+
+    # Lockstep has no clock that a master process could follow.
+    assert main([*_teleop(tmp_path, "--bilateral", "--master", "127.0.0.1:9")]) == 2
+    assert "--sim wallclock" in capsys.readouterr().err
+    slave_port, master_port = _free_ports(2)
+    master = subprocess.Popen(
+        [sys.executable, "-m", "telesar", "hw", "master", "--sim", "--architecture",
+         "force_reflecting", "--slave", f"127.0.0.1:{slave_port}", "--port", str(master_port),
+         "--duration", "3"], stdout=subprocess.PIPE, text=True)  # fmt: skip
+    _wait_bound(master_port, master)  # its link is open: it ticks from now on
+    argv = _teleop(tmp_path, "--duration", "1", "--bilateral", "force_reflecting", "--master",
+                   f"127.0.0.1:{master_port}")  # fmt: skip
+    argv[argv.index("--sim") + 1 : argv.index("--sim") + 1] = ["wallclock"]
+    argv[argv.index("--port") + 1] = str(slave_port)
+    main(argv)  # its supervisor may stop it on a loaded machine: the link is what is tested
+    out, _ = master.communicate(timeout=60)
+    accepted = int(capsys.readouterr().out.split("master packets accepted ")[1].split(",")[0])
+    assert accepted > 0  # the master process's packets reached the simulated slave
+    assert master.returncode == 0, out  # and the slave's reached it ("accepted 0": exit 1)
+
+
+def _wait_bound(port: int, process, timeout: float = 60.0) -> None:
+    """Returns once a socket is bound to UDP ``port`` (Linux's /proc/net/udp: looked at, not
+    probed by a bind that could take the port from ``process``)."""
+    deadline = time.monotonic() + timeout
+    while process.poll() is None and time.monotonic() < deadline:
+        rows = Path("/proc/net/udp").read_text().splitlines()[1:]
+        if any(int(row.split()[1].split(":")[1], 16) == port for row in rows):
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"the master process never opened port {port}")

@@ -75,8 +75,10 @@ def add_parser(commands) -> None:
                            "the slave's sent back (C++ host; docs/bilateral.md) [alone: "
                            f"impedance_bilateral; one of {', '.join(ARCHITECTURES)}]")  # fmt: skip
             p.add_argument("--master", type=arg.address, metavar="HOST:PORT",
-                           help="the force-feedback master's link address (--bilateral; with "
-                           "--sim a simulated master is run)")  # fmt: skip
+                           help="the force-feedback master's link address (--bilateral): a "
+                           "master arm, or `telesar hw master --sim` in another process (with "
+                           "--sim wallclock) [default with --sim: a simulated master in this "
+                           "process]")  # fmt: skip
             add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
             p.add_argument(
                 "--method",
@@ -297,13 +299,16 @@ def _bilateral_link(args, stack: contextlib.ExitStack):
     if args.master is None and not args.sim:
         raise ValueError("--bilateral needs the master's link address: --master HOST:PORT")
     network = Network(args.delay, args.jitter, args.loss)
-    if not args.sim and not network.ideal:
+    if (not args.sim or args.master is not None) and not network.ideal:
         raise ValueError("--delay/--jitter/--loss are the simulated master's: with a real one, "
                          "emulate the network at it (telesar hw master --delay ...) and give "
                          "this side --grace")  # fmt: skip
+    if args.master is not None and args.sim == "lockstep":
+        raise ValueError("a master process at --master runs on the wall clock: --sim wallclock "
+                         "(or leave out --master for the simulated one, lockstep)")  # fmt: skip
     link = UdpLink(SLAVE_TO_MASTER, start_packet(), (args.bind, args.port), limits=LINK_LIMITS)
     stack.callback(link.close)
-    if not args.sim:
+    if args.master is not None:  # a real master, or `telesar hw master --sim` in its own process
         link.connect(args.master)
         return link, None
     end = simulated_master(args.bilateral, link.address, network=network, method=args.method,

@@ -224,4 +224,14 @@ def _summary(args, host: CppHost, watch: _Watch, receiver) -> int:
     )
     print_master(host.master)
     print_link(host.link)
-    return 0 if state == "running" else 1
+    unheard = _unheard(host)
+    if unheard:
+        print(f"{args.hw_command}: no packet of the master's came in the whole run ({unheard}): "
+              "nothing was teleoperated")  # fmt: skip
+    return 0 if state == "running" and not unheard else 1
+
+
+def _unheard(host: CppHost) -> str:
+    """The master's channels the run had and that never delivered a packet ("" if none)."""
+    channels = (("the master stream", host.master), ("the bilateral link", host.link))
+    return ", ".join(name for name, counts in channels if counts and counts["accepted"] == 0)
