@@ -286,3 +286,50 @@ def _wait_bound(port: int, process, timeout: float = 60.0) -> None:
             return
         time.sleep(0.01)
     raise AssertionError(f"the master process never opened port {port}")
+
+
+def _master_against(schedule, duration: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """The simulated master (impedance_bilateral: coupled to the slave's pose) against a
+    stand-in slave whose packet at t is ``schedule(t, X_start)`` (None: silent), lockstep over
+    loopback: (torques (n, dof) [N m], handle positions (n, 3) [m], engagements)."""
+    from telesar.bilateral.control import Packet
+    from telesar.bilateral.master_end import simulated_master
+
+    with UdpLink(SLAVE_TO_MASTER, start_packet()) as slave:
+        end = simulated_master("impedance_bilateral", slave.address)
+        slave.connect(end.address)
+        taus, hands = [], []
+        with end:
+            for k in range(round(duration / end.dt)):
+                t = k * end.dt
+                X = schedule(t, end.X_start)
+                if X is not None:
+                    slave.send(t, Packet(X, np.zeros(6), np.zeros(6)))
+                taus.append(end.tick(t))
+                hands.append(end.device.arm.tool_pose(end.device.read().q)[:3, 3])
+        return np.array(taus), np.array(hands), end.engagements
+
+
+def _offset(X: np.ndarray, dy: float) -> np.ndarray:
+    X = X.copy()
+    X[1, 3] += dy
+    return X
+
+
+def test_a_slave_that_starts_late_or_comes_back_is_blended_in_at_the_master():
+    """The slave's pose 5 cm off the handle, first seen 1.5 s into the master's run (longer than
+    the engagement), lost for 0.3 s at 2.5 s and back 5 cm further: each time the coupling is
+    blended in from the handle's own pose (before: the full coupling at once, 22 N m and the
+    operator's hand pulled 31 mm in 300 ms)."""
+
+    def schedule(t, X_start):
+        if t < 1.5 or 2.5 <= t < 2.8:
+            return None
+        return _offset(X_start, 0.05 if t < 2.5 else 0.10)
+
+    taus, hands, engagements = _master_against(schedule, 3.2)
+    assert engagements == 2
+    for start in (1.5, 2.8):  # lost once stale (0.1 s of silence), engaged at the next packet
+        i = round(start / 1e-3)
+        assert np.abs(taus[i : i + 300] - taus[i - 1]).max() < 6.0  # [N m]
+        assert np.linalg.norm(hands[i + 300] - hands[i - 1]) < 0.010  # [m] in 300 ms

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from cpp_programs import program
 
+from telesar import _core
 from telesar.render import render_strip
 from telesar.teleop import session
 from telesar.teleop.operator import scripted
@@ -186,3 +187,43 @@ def test_teleop_tick_does_not_allocate(tmp_path):
                          text=True)  # fmt: skip
     assert run.returncode == 0, run.stderr
     assert "allocations=0 finite=1" in run.stdout
+
+
+def _tick_without_yaw() -> tuple[_core.TeleopTick, np.ndarray]:
+    """A teleop tick of the pseudo-inverse (no yaw mapping), its start pose X_start."""
+    from telesar.teleop.elbow_sensor import SwivelEstimator
+    from telesar.teleop.operator import operator_geometry
+
+    X_start = np.eye(4)
+    X_start[:3, 3] = [0.3, -0.2, 0.9]
+    estimator = SwivelEstimator(operator_geometry("right"))
+    tick = _core.TeleopTick(1e-3, session.ENGAGE_TIME, session.FEEDFORWARD_HZ,
+                            session.YAW_FILTER_HZ, 0.01, X_start, 0.0, np.eye(4), 1.0,
+                            estimator.core, None)  # fmt: skip
+    return tick, X_start
+
+
+def test_a_late_master_is_blended_in_from_its_first_tick_and_again_after_a_loss():
+    tick, X_start = _tick_without_yaw()
+    X_M = X_start.copy()
+    X_M[:3, 3] += [0.1, 0.0, 0.0]  # the master's hand 10 cm away
+    q = np.zeros(7)
+    assert not tick.engaged
+    # First seen 2.5 s into the run (longer than the engagement): no jump, the blend starts.
+    first = tick.tick(2.5, X_M, None, q)[0]
+    assert tick.engaged
+    np.testing.assert_allclose(first, X_start, atol=1e-12)
+    half = tick.tick(2.5 + session.ENGAGE_TIME / 2, X_M, None, q)[0]
+    assert half[0, 3] == pytest.approx(X_start[0, 3] + 0.05)  # minimum jerk: half way at half time
+    held = tick.tick(2.5 + session.ENGAGE_TIME, X_M, None, q)[0]
+    np.testing.assert_allclose(held, X_M, atol=1e-12)
+    # Lost, then back 20 cm further: blended again from where the target was.
+    tick.disengage()
+    assert not tick.engaged
+    X_back = X_M.copy()
+    X_back[:3, 3] += [0.2, 0.0, 0.0]
+    again = tick.tick(5.0, X_back, None, q)[0]
+    np.testing.assert_allclose(again, X_M, atol=1e-12)
+    assert tick.tick(5.0 + session.ENGAGE_TIME, X_back, None, q)[0][0, 3] == pytest.approx(
+        X_back[0, 3]
+    )

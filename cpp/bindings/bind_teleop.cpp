@@ -226,6 +226,10 @@ void bind_tick(py::module_& m) {
            py::arg("master_scale"), py::arg("estimator"), py::arg("mapping").none(true), py::keep_alive<1, 11>(),
            py::keep_alive<1, 12>())
       .def("sensor_due", &TeleopTick::sensor_due, py::arg("t"), "True if the tick at t [s] reads the sensor.")
+      .def("disengage", &TeleopTick::disengage,
+           "The master was lost: the next tick engages again, blending from the target as it is now.")
+      .def_property_readonly("engaged", &TeleopTick::engaged,
+                             "Whether a tick engaged the master (the blend runs from that tick's time).")
       .def(
           "tick",
           [](TeleopTick& tt, double t, const py::handle& X_M, const py::handle& f_S, const py::handle& q) {

@@ -26,14 +26,27 @@ TeleopTick::TeleopTick(const TeleopSettings& settings, SwivelEstimator& estimato
   out_.yaw_wish = s.yaw_start;
   out_.target.X_WT0 = s.X_start;
   out_.target.q_joint0 = s.yaw_start;
+  X_from_ = s.X_start;
+  yaw_from_ = s.yaw_start;
+}
+
+void TeleopTick::disengage() {
+  if (!engaged_) return;
+  engaged_ = false;
+  X_from_ = out_.target.X_WT0;
+  yaw_from_ = out_.yaw_wish;
 }
 
 const TeleopCommand& TeleopTick::tick(double t, const Pose& X_M, const Vector3d& f_S, const VectorXq& q_measured) {
   const TeleopSettings& s = settings_;
-  // Engagement blend towards the master.
-  const double blend = minimum_jerk(t / s.engage_time);
+  // Engagement blend towards the master, from the first tick (after a disengage: again).
+  if (!engaged_) {
+    engaged_ = true;
+    t_engaged_ = t;
+  }
+  const double blend = minimum_jerk((t - t_engaged_) / s.engage_time);
   out_.blend = blend;
-  out_.target.X_WT0 = slerp_blend(s.X_start, X_M, blend);
+  out_.target.X_WT0 = slerp_blend(X_from_, X_M, blend);
   // Feed-forward: the target's velocity and acceleration, filtered.
   target_.update(out_.target.X_WT0.p);
   out_.target.V_WT0.head<3>() = target_.rate();
@@ -48,7 +61,7 @@ const TeleopCommand& TeleopTick::tick(double t, const Pose& X_M, const Vector3d&
     out_.estimate = estimator_.update(X_hand, f_S, s.sensor_period);
     if (mapping_) {
       const double wish = mapping_->yaw(out_.estimate.psi, out_.target.X_WT0, q_measured);
-      out_.yaw_wish = (1 - blend) * s.yaw_start + blend * wish;
+      out_.yaw_wish = (1 - blend) * yaw_from_ + blend * wish;
     }
     next_sensor_ = t + s.sensor_period;
   }

@@ -1495,6 +1495,15 @@ class TeleopTick:
         estimator: SwivelEstimator,
         mapping: YawMapping,
     ) -> None: ...
+    def disengage(self) -> None:
+        """
+        The master was lost: the next tick engages again, blending from the target as it is now.
+        """
+    @property
+    def engaged(self) -> bool:
+        """
+        Whether a tick engaged the master (the blend runs from that tick's time).
+        """
     def sensor_due(self, t: typing.SupportsFloat | typing.SupportsIndex) -> bool:
         """
         True if the tick at t [s] reads the sensor.

@@ -1,6 +1,9 @@
 // The slave side of one teleoperation tick, between the master's sample and the
 // impedance controller (what telesar.teleop.session runs each control period):
-//   s = minimum_jerk(t / engage_time), X_WT0 = slerp_blend(X_start, X_M, s);
+//   s = minimum_jerk((t - t_engaged) / engage_time), X_WT0 = slerp_blend(X_from, X_M, s),
+//   engaged at the first tick, from X_start (and again at the first tick after disengage(),
+//   from where the target was: a master that comes late or comes back is blended in, never
+//   coupled at full strength at once);
 //   a TrackingFilter of X_WT0's position gives the feed-forward V_WT0, A_WT0;
 //   at the sensor's period: the master's pose back in the operator's frame,
 //   the SwivelEstimator's update from the accelerometer, the YawMapping to the
@@ -51,6 +54,11 @@ class TeleopTick {
   // reading f_S [m/s^2] (used only if sensor_due(t)), the slave's measured joints q [rad].
   const TeleopCommand& tick(double t, const Pose& X_M, const Vector3d& f_S, const VectorXq& q_measured);
 
+  // The master was lost (stale): the next tick engages again, blending from the target as it
+  // is now (its pose and yaw wish) to the master's over engage_time.
+  void disengage();
+  bool engaged() const { return engaged_; }
+
   const TeleopCommand& last() const { return out_; }
   const TeleopSettings& settings() const { return settings_; }
   const TrackingFilter& target_filter() const { return target_; }
@@ -63,6 +71,11 @@ class TeleopTick {
   TrackingFilter target_, yaw_;
   double next_sensor_ = 0.0;
   TeleopCommand out_;
+  // The engagement: since when [s], and the blend's start (pose, yaw).
+  bool engaged_ = false;
+  double t_engaged_ = 0.0;
+  Pose X_from_;
+  double yaw_from_ = 0.0;
 };
 
 }  // namespace telesar

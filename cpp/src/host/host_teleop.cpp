@@ -81,6 +81,16 @@ std::int64_t since_ns(const timespec& a) {
 
 }  // namespace
 
+// No fresh master (none yet, or lost within the grace period): the target holds its pose, with
+// no feed-forward and no reflected wrench, and the next fresh sample engages again from there.
+void HostTeleop::hold(ImpedanceTarget& target) {
+  tick_->disengage();
+  target.V_WT0.setZero();
+  target.A_WT0.setZero();
+  target.F_WT0.setZero();
+  target.qd_joint0 = 0.0;
+}
+
 std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
                                bool& has_target) {
   if (bilateral_) return step_link(t, t_teleop, q, target, has_target);
@@ -89,9 +99,14 @@ std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, Imp
   master_.poll(fd_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
-  if (t_teleop > grace_ && master_.stale(t, stale_after_)) faults |= kMasterStale;
+  const bool stale = master_.stale(t, stale_after_);
+  if (t_teleop > grace_ && stale) faults |= kMasterStale;
+  if (stale) {
+    hold(target);
+    return faults;
+  }
   // The master's pose in the slave's world, then the slave side of the teleop tick.
-  if (master_.has_sample() && q.allFinite()) {
+  if (q.allFinite()) {
     const MasterSample& s = master_.latest();
     Pose X;
     X.R = Eigen::Quaterniond(s.quaternion[0], s.quaternion[1], s.quaternion[2], s.quaternion[3]).toRotationMatrix();
@@ -110,10 +125,15 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
   link_.poll(fd_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
-  if (t_teleop > grace_ && link_.stale(t, stale_after_)) faults |= kMasterStale;
+  const bool stale = link_.stale(t, stale_after_);
+  if (t_teleop > grace_ && stale) faults |= kMasterStale;
+  if (stale) {
+    hold(target);
+    return faults;
+  }
   // The teleop tick on the master's pose (already in the slave's world) and elbow reading;
   // then the packet's twist and wrench, scaled by the coupling and the engagement blend.
-  if (link_.has_sample() && q.allFinite()) {
+  if (q.allFinite()) {
     const LinkSample& s = link_.latest();
     const TeleopCommand& c = tick_->tick(t_teleop, s.X, s.f_elbow, q);
     target = c.target;

@@ -4,8 +4,10 @@ slave (the C++ host, ``telesar hw teleop --bilateral``).
 
 Each tick: the device's reading; the slave's newest packet (or, while there is none or it is
 stale, the master's own pose at rest: the master alone, rendering nothing); the slave's pose,
-twist and wrench blended in from the master's start over ``ENGAGE_TIME`` (minimum jerk, as
-the slave's target: nothing jumps when the two arms start apart); the torque to the device;
+twist and wrench blended in over ``ENGAGE_TIME`` from the first fresh packet after any stale
+period (minimum jerk, as the slave's target, from the master's own pose then: nothing jumps
+when the two arms start apart, when the slave starts late or when it comes back); the torque
+to the device;
 this tick's packet (pose, twist, the operator's wrench on the handle, the elbow accelerometer)
 to the slave. Run it lockstep from a loop (:meth:`MasterEnd.tick`) or in real time
 (:meth:`MasterEnd.run`, a Python loop: it holds 1 kHz only as far as this machine lets it).
@@ -66,6 +68,10 @@ class MasterEnd:
         self.sent = 0  # datagrams the last tick put on the wire
         self.ticks = 0
         self.stale_ticks = 0  # ticks rendered without a fresh slave packet
+        # The engagement: since when [s] (None: not engaged) and the blend's start pose.
+        self.engaged_at: float | None = None
+        self.engagements = 0  # how many times the slave was blended in
+        self._X_from = self.X_start
 
     @property
     def address(self) -> tuple[str, int]:
@@ -78,9 +84,13 @@ class MasterEnd:
         waves = {"E_in": latest.E_in, "W": latest.W, "timestamp": latest.timestamp}
         if self.link.end.stale(t, STALE_AFTER):
             self.stale_ticks += 1
+            self.engaged_at = None
             return Packet(X_W, np.zeros(6), np.zeros(6), **waves)
-        s = float(minimum_jerk(np.array(min(t / ENGAGE_TIME, 1.0))))
-        X = _core.slerp_blend(self.X_start, latest.X, s)
+        if self.engaged_at is None:  # fresh after none or a stale period: blend in from here
+            self.engaged_at, self._X_from = t, X_W
+            self.engagements += 1
+        s = float(minimum_jerk(np.array(min((t - self.engaged_at) / ENGAGE_TIME, 1.0))))
+        X = _core.slerp_blend(self._X_from, latest.X, s)
         return Packet(X, s * latest.V, s * latest.F, **waves)
 
     def tick(self, t: float) -> np.ndarray:
