@@ -333,3 +333,33 @@ def test_a_slave_that_starts_late_or_comes_back_is_blended_in_at_the_master():
         i = round(start / 1e-3)
         assert np.abs(taus[i : i + 300] - taus[i - 1]).max() < 6.0  # [N m]
         assert np.linalg.norm(hands[i + 300] - hands[i - 1]) < 0.010  # [m] in 300 ms
+
+
+def test_an_implausible_slave_wrench_stops_the_master_which_holds_then_brakes(capsys):
+    """A slave packet with a valid CRC and F = 1e5 N: the master's supervisor latches
+    force_transient (the bound of what a slave, whose own supervisor stops at it, can report),
+    the torque stays within the rate limit, and the handle is held, then braked."""
+    from telesar.bilateral.control import Packet
+    from telesar.bilateral.master_end import simulated_master
+
+    with UdpLink(SLAVE_TO_MASTER, start_packet()) as slave:
+        end = simulated_master("force_reflecting", slave.address)
+        slave.connect(end.address)
+        limits = end.supervisor.limits
+        with end:
+            taus, states = [], []
+            for k in range(1500):
+                t = k * end.dt
+                F = np.array([1e5 if t >= 0.5 else 1.0, 0, 0, 0, 0, 0])
+                slave.send(t, Packet(end.X_start, np.zeros(6), F))
+                taus.append(end.tick(t))
+                states.append(end.supervisor.state)
+    taus = np.array(taus)
+    i = states.index("controlled_stop")
+    assert 500 <= i <= 502 and end.supervisor.events[0]["fault"] == "force_transient"
+    assert states[-1] == "disabled"
+    # Never the rendered 1e5 N: every step within the rate bound, from before the packet.
+    steps = np.abs(np.diff(taus[: i + 1], axis=0)).max()
+    assert steps <= limits.torque_rate_max * end.dt + 1e-9
+    event = end.supervisor.events[0]
+    assert event["value"] == 1e5 and event["limit"] == limits.force_transient

@@ -7,7 +7,10 @@ stale, the master's own pose at rest: the master alone, rendering nothing); the 
 twist and wrench blended in over ``ENGAGE_TIME`` from the first fresh packet after any stale
 period (minimum jerk, as the slave's target, from the master's own pose then: nothing jumps
 when the two arms start apart, when the slave starts late or when it comes back); the torque
-to the device;
+through the master's own safety supervisor (:class:`telesar._core.SafetySupervisor` on the
+device's model: its joint limits, a bound on the torque's rate, and the slave's wrench checked
+against ``force_transient``, so that a packet with an implausible force stops the master, which
+holds and then brakes, as the slave's supervisor does) to the device;
 this tick's packet (pose, twist, the operator's wrench on the handle, the elbow accelerometer)
 to the slave. Run it lockstep from a loop (:meth:`MasterEnd.tick`) or in real time
 (:meth:`MasterEnd.run`, a Python loop: it holds 1 kHz only as far as this machine lets it).
@@ -48,14 +51,18 @@ class MasterEnd:
     device model's); ``delay_ticks``: its readings' delay (the disturbance observer's);
     ``network``: emulated at this end (telesar.bilateral.link.UdpLink); ``method``: the passivity
     control at the master's port (none, tdpa, wave; the slave's host its own); ``playout`` [s]
-    the wave method's jitter margin (None: telesar.bilateral.wave.playout of ``network``)."""
+    the wave method's jitter margin (None: telesar.bilateral.wave.playout of ``network``);
+    ``limits``: the master's :class:`telesar._core.SafetyLimits` (None: the device model's
+    defaults, whose ``force_transient`` bounds the slave's wrench it renders)."""
 
     def __init__(self, device, architecture: str, slave: tuple[str, int],
                  local: tuple[str, int] = ("127.0.0.1", 0), coupling: Coupling | None = None,
                  friction: np.ndarray | None = None, delay_ticks: int = 0,
                  network: Network | None = None, method: str = "none",
-                 playout: float | None = None) -> None:  # fmt: skip
+                 playout: float | None = None,
+                 limits: _core.SafetyLimits | None = None) -> None:  # fmt: skip
         self.device, self.dt = device, float(device.dt)
+        self.supervisor = _core.SafetySupervisor(device.arm, self.dt, limits)
         margin = wave_playout(network) if playout is None else playout
         self.side = Side(device.arm, device.wrist_sensor, "pseudo_inverse", "master", architecture,
                          coupling or Coupling(), dt=self.dt, delay_ticks=delay_ticks,
@@ -72,6 +79,7 @@ class MasterEnd:
         self.engaged_at: float | None = None
         self.engagements = 0  # how many times the slave was blended in
         self._X_from = self.X_start
+        self._F_slave = np.zeros(6)  # the slave's wrench this tick renders (zero when stale)
 
     @property
     def address(self) -> tuple[str, int]:
@@ -85,7 +93,9 @@ class MasterEnd:
         if self.link.end.stale(t, STALE_AFTER):
             self.stale_ticks += 1
             self.engaged_at = None
+            self._F_slave = np.zeros(6)
             return Packet(X_W, np.zeros(6), np.zeros(6), **waves)
+        self._F_slave = latest.F
         if self.engaged_at is None:  # fresh after none or a stale period: blend in from here
             self.engaged_at, self._X_from = t, X_W
             self.engagements += 1
@@ -99,10 +109,12 @@ class MasterEnd:
         X_W = self.device.arm.tool_pose(r.q)
         other = self._slave(t, X_W)
         tau = self.side.torque(r.q, r.qd, r.wrench_S, other, now=t)
-        if not np.all(np.isfinite(tau)):  # a non-finite reading: never a torque, brake
+        # The supervisor: finite, bounded, rate-limited, or the stop's (no F/T staleness here).
+        tau = self.supervisor.check(r.q, r.qd, tau, self._F_slave, sensor_age=-1)
+        if self.supervisor.state == "disabled":  # stopped: the brakes hold, never zero torque
             self.device.brake()
-            raise RuntimeError(f"the master's controller gave a non-finite torque at t = {t:.3f} s")
-        self.device.write(tau)
+        else:
+            self.device.write(tau)
         V = self.device.arm.jacobian(r.q) @ r.qd
         elbow = np.asarray(self.device.elbow_accel(), dtype=float)
         packet = Packet(X_W, V, self.side.F_measured, elbow, self.side.E_in, self.side.W)

@@ -95,5 +95,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"master ({args.architecture}): {end.ticks} ticks, {end.stale_ticks} without a "
               f"fresh slave packet; slave packets accepted {counts.accepted}, rejected "
               f"{rejections(counts.rejected)}, resynchronised {counts.resyncs}; sent "
-              f"{end.link.seq}")  # fmt: skip
-    return 0 if counts.accepted else 1
+              f"{end.link.seq}; supervisor {end.supervisor.state}, faults "
+              f"{end.supervisor.latched or 'none'}")  # fmt: skip
+    for event in end.supervisor.events:
+        print(f"  {event['fault']} at {event['time']:.3f} s: {event['value']:.4g} (limit "
+              f"{event['limit']:.4g})")  # fmt: skip
+    return 0 if counts.accepted and end.supervisor.state == "running" else 1
