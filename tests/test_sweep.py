@@ -11,6 +11,8 @@ import json
 import logging
 import math
 import multiprocessing
+import os
+import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -174,3 +176,30 @@ def test_local_processes_are_spawned_counted_and_shut_down_afterwards(capfd):
     with pytest.raises(RuntimeError, match="after shutdown"):
         pool.submit(math.sqrt, 1.0)
     assert capfd.readouterr() == ("", "")  # no noise from the workers
+
+
+@pytest.mark.parametrize("guarded", [False, True])
+def test_a_sweep_at_a_scripts_top_level_runs_once(tmp_path, guarded):
+    """Without ``if __name__ == "__main__":`` the spawned workers do not run the script again
+    (which would start a sweep in each, and fail); a function of the script's own still runs in
+    them under the guard, as Python asks."""
+    head = "import math\nfrom telesar.experiments.sweep import run_cells, values\n"
+    if guarded:
+        body = head + ("def root(x):\n    return math.sqrt(x)\n"
+                       "if __name__ == '__main__':\n"
+                       "    print(values(run_cells(root, [1.0, 4.0], 2)))\n")  # fmt: skip
+    else:
+        body = head + "print(values(run_cells(math.sqrt, [1.0, 4.0], 2)))\n"
+    script = tmp_path / "script.py"
+    script.write_text(body)
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=120, cwd=tmp_path)  # fmt: skip
+    assert (run.returncode, run.stdout, run.stderr) == (0, "[1.0, 2.0]\n", "")
+
+
+def test_more_workers_than_cores_are_capped_at_the_cores_with_a_warning():
+    cores = os.cpu_count() or 1
+    with pytest.warns(RuntimeWarning, match=f"1000 worker processes asked for on {cores} cores"):
+        with open_executor(1000) as pool:
+            assert pool.workers == cores
+            assert values(run_cells(math.sqrt, [4.0], pool)) == [2.0]

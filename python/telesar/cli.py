@@ -14,6 +14,7 @@ import argparse
 import os
 import sys
 import textwrap
+import warnings
 from importlib import metadata
 from typing import TextIO
 
@@ -434,6 +435,8 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the command line; its exit code: 0 done, 1 failed (a check, a stop), 2 an error
     (a bad argument or input, reported in one line on stderr, no traceback)."""
     args = build_parser().parse_args(argv)
+    # A warning as one line on stderr ("telesar: warning: ..."), not Python's source line.
+    warnings.formatwarning = lambda message, *_: f"telesar: warning: {message}\n"
     try:
         code = args.func(args)
         sys.stdout.flush()  # here, where a closed pipe can still be caught

@@ -29,6 +29,7 @@ import os
 import re
 import sys
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -104,12 +105,17 @@ def _error(error: BaseException, text: str) -> CellError:
 
 
 def _workers(executor: int | str) -> int:
-    """The worker count an int or "all" asks for (0 and "all": one per core)."""
+    """The worker count an int or "all" asks for (0 and "all": one per core), at most one per
+    core (more only share the cores, each with its own interpreter and models: a warning)."""
+    cores = os.cpu_count() or 1
     if executor == "all" or executor == 0:
-        return os.cpu_count() or 1
+        return cores
     if executor < 0:
         raise ValueError(f"executor must be a worker count >= 0, got {executor}")
-    return executor
+    if executor > cores:
+        warnings.warn(f"{executor} worker processes asked for on {cores} cores: {cores} started",
+                      RuntimeWarning, stacklevel=2)  # fmt: skip
+    return min(executor, cores)
 
 
 def check_address(text: str) -> str:
@@ -158,11 +164,39 @@ def open_executor(executor: ExecutorSpec) -> Iterator[ExecutorSpec]:
 
 class LocalProcesses(ProcessPoolExecutor):
     """``workers`` processes on this machine, spawned: each a fresh interpreter, with no state
-    forked from this one's threads or MuJoCo."""
+    forked from this one's threads or MuJoCo. A worker does not run the calling script again
+    unless the function it is given is the script's own, so a sweep at a script's top level
+    (no ``if __name__ == "__main__":``) runs once, as written."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         super().__init__(workers, mp_context=multiprocessing.get_context("spawn"))
+
+    def submit(self, fn, /, *args, **kwargs):
+        # Workers start here (in submit): spawn's preparation reads __main__.__file__ now.
+        with _script_hidden(fn):
+            return super().submit(fn, *args, **kwargs)
+
+
+@contextlib.contextmanager
+def _script_hidden(fn: Callable) -> Iterator[None]:
+    """The calling script's path hidden from the workers that start meanwhile (spawn would run
+    the script again in each one to rebuild ``__main__``), unless ``fn`` is defined in it."""
+    main = sys.modules.get("__main__")
+    module = getattr(getattr(fn, "fn", fn), "__module__", None)  # a _Guarded's function
+    # A script's path, or the module `python -m` ran: what a worker would run again.
+    saved = {k: getattr(main, k) for k in ("__file__", "__spec__") if getattr(main, k, None)}
+    if not saved or module == "__main__":
+        yield
+        return
+    main.__spec__ = None
+    if "__file__" in saved:
+        del main.__file__
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            setattr(main, name, value)
 
 
 @contextlib.contextmanager
