@@ -17,6 +17,7 @@ import struct
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -200,3 +201,46 @@ def _host_main(fds: dict[str, int]) -> None:
 
 if __name__ == "__main__":
     _host_main(json.loads(sys.argv[1]))
+
+
+# A parent that starts the simulated drives in a forked process, prints that process's pid
+# and waits: SIGKILLed, it can close nothing.
+_PARENT = """
+import sys, time
+from telesar.hw.config import ROBOT_TOML, load_config
+from telesar.hw.drive_process import DriveProcess
+from telesar.hw.rig import simulated_sockets
+from telesar.sim import MujocoArm
+plant = MujocoArm("ideal")
+with simulated_sockets(load_config(ROBOT_TOML, plant.arm), plant, "wallclock") as (arm, drives, _):
+    print(drives.process.pid, flush=True)
+    time.sleep(60)
+"""
+
+
+def _gone(pid: int) -> bool:
+    """The process has exited (a zombie, not yet reaped by its new parent, counts as gone)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "\nState:\tZ" in status
+
+
+def test_the_drives_process_dies_with_its_parent_killed():
+    """SIGKILL of a `--sim wallclock` host: its simulated drives' process sees the stop pipe's
+    end of file and exits (it spun at 40-60 % CPU forever before)."""
+    parent = subprocess.Popen([sys.executable, "-c", _PARENT], stdout=subprocess.PIPE, text=True)
+    try:
+        child = int(parent.stdout.readline())
+        assert not _gone(child)
+        parent.kill()
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        while not _gone(child):
+            assert time.monotonic() < deadline, "the drives' process outlived its parent"
+            time.sleep(0.01)
+    finally:
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()

@@ -37,6 +37,7 @@ import numpy as np
 from telesar.hw import damiao as dm
 from telesar.hw.config import RobotConfig
 from telesar.hw.damiao_sim import SimulatedDamiaoMotor
+from telesar.hw.drive_process import orphan_watch
 from telesar.hw.fdbus import FdBus, pack_fd_frame, pack_frame, unpack_fd_frame, unpack_frame
 from telesar.sim.plant import MujocoArm
 
@@ -203,9 +204,10 @@ class DamiaoRig:
         return count
 
     def _child(self, wall) -> None:
-        """The forked motors: :meth:`_run` until the parent writes to the stop pipe."""
+        """The forked motors: :meth:`_run` until the parent writes to the stop pipe or dies."""
+        stop_fd = orphan_watch(self._stop_r, self._stop_w)
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops us (Ctrl-C is its own)
-        self._run(wall, self._stop_r)
+        self._run(wall, stop_fd)
 
     def _run(self, wall, stop_fd: int | None = None) -> None:
         """Wallclock: frames as they come, the plant stepped every period on the wall."""

@@ -65,6 +65,14 @@ def serve(drives: SocketDrives, stop_fd: int, poll: bool = False) -> None:
         drives._flush()
 
 
+def orphan_watch(read_fd: int, write_fd: int) -> int:
+    """In a forked child: closes its copy of the parent's end of the stop pipe and returns the
+    end to watch, which then reads as readable (end of file) when the parent writes to it or
+    dies, even by SIGKILL: the child never outlives it."""
+    os.close(write_fd)
+    return read_fd
+
+
 def _fifo(priority: int) -> bool:
     """SCHED_FIFO at ``priority`` (> 0) for the calling thread; False if refused (the drives
     then run at normal priority: their timing is noisier)."""
@@ -78,10 +86,12 @@ def _fifo(priority: int) -> bool:
 
 
 def _serve(
-    config: RobotConfig, plant: MujocoArm, fds: dict[str, int], stop_fd: int, priority: int,
-    cpu: int,
+    config: RobotConfig, plant: MujocoArm, fds: dict[str, int], stop: tuple[int, int],
+    priority: int, cpu: int,
 ) -> None:  # fmt: skip
-    """The drive process: :func:`serve` at SCHED_FIFO ``priority``, on ``cpu``, if given."""
+    """The drive process: :func:`serve` at SCHED_FIFO ``priority``, on ``cpu``, if given, until
+    the parent writes to the ``stop`` pipe (read end, write end) or dies."""
+    stop_fd = orphan_watch(*stop)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops us (Ctrl-C is its own)
     # Real drives do not share the host's CPU: the simulated ones may ask for their own.
     if cpu >= 0:
@@ -100,7 +110,7 @@ class DriveProcess:
     ) -> None:  # fmt: skip
         self._stop_r, self._stop_w = os.pipe()
         ctx = multiprocessing.get_context("fork")
-        args = (config, plant, fds, self._stop_r, priority, cpu)
+        args = (config, plant, fds, (self._stop_r, self._stop_w), priority, cpu)
         self.process = ctx.Process(target=_serve, args=args, daemon=True)
 
     def start(self) -> DriveProcess:
