@@ -322,3 +322,10 @@ def test_overloaded_bus_is_refused_with_advice(tmp_path, arm):
     # At the advised rate (the heartbeats included), the same wiring is accepted.
     path.write_text(text.replace(TOP, "control_rate = 308.0"))
     assert load_config(path, arm).buses["can0"].load < 0.8
+
+
+def test_two_bus_tables_on_one_channel_are_refused(tmp_path, arm):
+    path = _edited(tmp_path, 'channel = "can1"', 'channel = "can0"')
+    with pytest.raises(ValueError, match=r"buses.can1: channel 'can0' \(socketcan\) is "
+                       r"buses.can0's too"):  # fmt: skip
+        load_config(path, arm)

@@ -218,3 +218,15 @@ def test_teleop_drives_the_openarm_through_the_cpp_host(tmp_path, capsys):
     engaged = data["t"] >= 1.5
     assert np.linalg.norm(p - p0, axis=1)[engaged].max() < 2e-3  # [m]
     assert p[:, 0].max() - p[:, 0].min() > 0.045  # the first 5 cm move
+
+
+def test_two_bus_tables_on_one_channel_are_refused(tmp_path, arm):
+    """Two [buses.*] on one wire would each pass the id and load checks alone (three of the
+    motors moved to a second table on can0)."""
+    second = TEXT.replace("[buses.can0]", '[buses.again]\nprotocol = "damiao"\ninterface = '
+                          '"socketcan"\nchannel = "can0"\nbitrate = 1000000\nfd = true\n'
+                          "data_bitrate = 5000000\n\n[buses.can0]", 1)  # fmt: skip
+    second = second.replace('bus = "can0"', 'bus = "again"', 3)
+    with pytest.raises(ValueError, match=r"buses.can0: channel 'can0' \(socketcan\) is "
+                       r"buses.again's too: one table per channel"):  # fmt: skip
+        load(tmp_path, arm, second)

@@ -245,6 +245,21 @@ def robot_name(path: Path | str) -> str:
                what=f"one of {list(ROBOTS)}")  # fmt: skip
 
 
+def _one_table_per_channel(bus_fields: dict[str, dict]) -> None:
+    """One [buses.*] table per physical channel (interface, channel): the node and CAN id checks
+    and the bus load are per table, so two tables on one wire would escape them."""
+    seen: dict[tuple[str, str], str] = {}
+    for name, b in bus_fields.items():
+        wire = (b["interface"], b["channel"])
+        if wire in seen:
+            raise ValueError(
+                f"buses.{name}: channel {b['channel']!r} ({b['interface']}) is buses."
+                f"{seen[wire]}'s too: one table per channel (its joints under one [buses.*], "
+                "where their ids and the bus load are checked together)"
+            )
+        seen[wire] = name
+
+
 def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
     """Reads and validates a robot configuration for ``arm`` (its joints, in order)."""
     doc = read_toml(path)
@@ -299,6 +314,7 @@ def load_config(path: Path | str, arm: ArmModel) -> RobotConfig:
     bus_fields = {
         name: _bus(name, get(buses, name, "buses", dict, what="a table")) for name in buses
     }
+    _one_table_per_channel(bus_fields)
     if len({b["protocol"] for b in bus_fields.values()}) > 1:
         raise ValueError("buses: every bus of a robot must speak the same protocol (a host "
                          "drives either CiA 402 drives or Damiao motors)")  # fmt: skip
