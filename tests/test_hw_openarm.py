@@ -230,3 +230,11 @@ def test_two_bus_tables_on_one_channel_are_refused(tmp_path, arm):
     with pytest.raises(ValueError, match=r"buses.can0: channel 'can0' \(socketcan\) is "
                        r"buses.again's too: one table per channel"):  # fmt: skip
         load(tmp_path, arm, second)
+
+
+@pytest.mark.parametrize("value", ["100.0", "1e9", "0.021"])
+def test_a_motor_timeout_beyond_a_few_periods_is_refused_by_name(tmp_path, arm, value):
+    text = TEXT.replace("timeout = 0.01 ", f"timeout = {value} ", 1)
+    with pytest.raises(ValueError, match=r"joints\[0\] \(openarm_left_joint1\).timeout: must be at "
+                       r"most 0.02 s \(a silent host leaves each motor's last torque"):  # fmt: skip
+        load(tmp_path, arm, text)

@@ -22,6 +22,10 @@ from telesar.model import ArmModel
 
 DAMIAO_MAX_LOAD = 1.0  # default bound: one command and its answer per motor and cycle must fit
 TIMEOUT_PERIODS = 2.0  # the motor's timeout is at least this many control periods
+# [s] and at most this: once the host falls silent, each motor keeps applying its last torque
+# until the timeout, on an arm without brakes (tau / I x T^2 / 2 of a joint's travel: 20 N m
+# on 0.5 kg m^2 for 20 ms turns it 8 mrad, for 1 s 20 rad).
+TIMEOUT_MAX = 0.02
 CAN_ID_MAX = 0xFF  # the motor takes every id whose low byte is its ESC_ID [FW]
 MASTER_ID_MAX = 0x7FE  # 0x7FF is the register id
 FD_BITRATE = 1_000_000  # [bit/s] the arbitration rate of a CAN FD bus (OpenArm's 1/5 Mbit/s)
@@ -127,7 +131,12 @@ def damiao_joint(t: dict, i: int, where: str, bus: str, arm: ArmModel, rate: flo
             f"{where}.zero_offset: the limits reach {reach:.3f} rad from the motor's zero, "
             f"beyond the feedback's +-{L.p_max:g} rad (P_MAX)"
         )
-    # The watchdog: at least two control periods, a whole number of 50 us ticks.
+    # The watchdog: at least two control periods, at most TIMEOUT_MAX, a whole number of ticks.
+    if timeout > TIMEOUT_MAX:
+        raise ValueError(
+            f"{where}.timeout: must be at most {TIMEOUT_MAX:g} s (a silent host leaves each "
+            f"motor's last torque on the arm that long), got {timeout:g}"
+        )
     ticks = timeout / dm.TIMEOUT_TICK
     if timeout * rate < TIMEOUT_PERIODS * (1 - 1e-9) or abs(ticks - round(ticks)) > TICK_TOLERANCE:
         raise ValueError(
