@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import select
 import signal
 import socket
@@ -244,3 +245,40 @@ def test_the_drives_process_dies_with_its_parent_killed():
         parent.kill()
         parent.wait()
         parent.stdout.close()
+
+
+def test_a_stop_on_the_wall_clock_names_the_drive_and_its_emcy_code(capsys):
+    """On the arm (the host's thread, drives on their own clock), as in lockstep: the fault's
+    report names the joint whose drive sent the EMCY and its code, from the tick's record."""
+    from telesar.hw.run_cpp import _Watch
+
+    plant = MujocoArm("ideal")
+    plant.reset(FIG4_Q)
+    config = load_config(ROBOT_TOML, plant.arm)
+    pairs = {n: socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET) for n in config.buses}
+    try:
+        with DriveThread(config, plant, {n: p[1].fileno() for n, p in pairs.items()}) as drives:
+            buses = {n: FdBus(p[0].fileno(), n) for n, p in pairs.items()}
+            arm = CanArm(config, plant.arm, plant.wrist_sensor, buses=buses)
+            arm.enable()
+            arm.read()
+            host = _holding(arm, {n: p[0].fileno() for n, p in pairs.items()})
+            watch = _Watch(host, arm, None)
+            host.start()
+            time.sleep(0.05)
+            drives.drives.emergency("elbow")
+            deadline = time.monotonic() + 5.0
+            while watch.latched == 0:  # the watch reads the records while the thread runs
+                assert time.monotonic() < deadline, "no fault latched"
+                time.sleep(0.01)
+                watch.take()
+            host.stop()
+            arm.close()
+    finally:
+        for a, b in pairs.values():
+            a.close()
+            b.close()
+    out = capsys.readouterr().out
+    assert re.search(r"tick \d+ \([\d.]+ s\): emergency\n  elbow: EMCY 0x2310 \(Current\)", out), (
+        out
+    )

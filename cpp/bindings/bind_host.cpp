@@ -102,6 +102,10 @@ py::dict pop_records(CanHost& host) {
   c.column("sensor_age", [](const Record& r) { return r.sensor_age; });
   c.column("rx_frames", [](const Record& r) { return r.rx_frames; });
   c.column("malformed", [](const Record& r) { return r.malformed; });
+  c.rows("statusword", [](const Record& r) { return r.statusword; }, n);
+  c.rows("emergency_code", [](const Record& r) { return r.emergency_code; }, n);
+  c.rows("nmt", [](const Record& r) { return r.nmt; }, n);
+  c.rows("emergency", [](const Record& r) { return r.emergency; }, n);
   return c.dict();
 }
 

@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <type_traits>
 #include <vector>
 
 #include "telesar/host/record_ring.hpp"
@@ -27,10 +28,11 @@ class __attribute__((visibility("hidden"))) Columns {
     out_[name] = a;
   }
 
-  // name: (records, width) of the first width entries of get(record), an array of doubles.
+  // name: (records, width) of the first width entries of get(record), an array of numbers.
   template <class Get>
   void rows(const char* name, Get get, int width) {
-    py::array_t<double> a({size(), static_cast<py::ssize_t>(width)});
+    using T = std::decay_t<decltype(get(got_[0])[0])>;
+    py::array_t<T> a({size(), static_cast<py::ssize_t>(width)});
     for (py::ssize_t k = 0; k < size(); ++k)
       for (int i = 0; i < width; ++i)
         a.mutable_data()[k * width + i] = get(got_[static_cast<size_t>(k)])[static_cast<size_t>(i)];

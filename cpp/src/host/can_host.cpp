@@ -236,6 +236,8 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     r->io = static_cast<double>(io_ns) * 1e-9;
     for (int i = 0; i < dof_; ++i) {
       r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
+      r->statusword[i] = status_[i], r->emergency_code[i] = emcy_code_[i];
+      r->nmt[i] = nmt_[i], r->emergency[i] = emcy_[i];
     }
     for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->F_ext_WT[k] = F_ext_WT_[k];
     for (int k = 0; k < 3; ++k) r->p_WT0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;

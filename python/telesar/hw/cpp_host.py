@@ -39,6 +39,8 @@ def record_dtype(dof: int) -> np.dtype:
         ("p_WT0", "f8", (3,)), ("yaw_target", "f8"), ("swivel_estimate", "f8"),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
+        ("statusword", "u2", (dof,)), ("emergency_code", "u2", (dof,)), ("nmt", "i4", (dof,)),
+        ("emergency", "u1", (dof,)),
     ])  # fmt: skip
 
 

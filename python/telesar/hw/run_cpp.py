@@ -29,8 +29,8 @@ LINK_STALE = 0.1  # [s] without a valid packet of the bilateral master: master_s
 class _Watch:
     """Prints faults as they latch (tick, time, what the drives report) and logs rows."""
 
-    def __init__(self, host: CppHost, arm, log, lockstep: bool) -> None:
-        self.host, self.arm, self.log, self.lockstep = host, arm, log, lockstep
+    def __init__(self, host: CppHost, arm, log) -> None:
+        self.host, self.arm, self.log = host, arm, log
         self.latched, self.last = 0, None
         self.all_lateness: list[np.ndarray] = []  # [s] per tick, thread mode
         self.all_work: list[np.ndarray] = []  # [s] per tick
@@ -42,7 +42,7 @@ class _Watch:
             new = int(r["latched"]) & ~self.latched
             if new:
                 self.latched |= new
-                lines = self._details() if self.lockstep else ()
+                lines = self._details(r)
                 for name in fault_names(new):
                     print_fault(int(r["tick"]), float(r["t"]), name, lines=lines)
                     lines = ()
@@ -59,17 +59,20 @@ class _Watch:
             self.all_lateness.append(records["lateness"])
             self.all_work.append(records["work"])
 
-    def _details(self) -> list[str]:
+    def _details(self, record) -> list[str]:
+        """What each drive reported at ``record``'s tick (an EMCY, a fault state, a node not
+        operational), from the record itself: on the arm as in lockstep."""
         from telesar.hw.cia402 import state
         from telesar.hw.drive_setup import emcy_text
 
         out = []
-        for j, d in zip(self.arm.joints, self.host.drives(), strict=True):
-            if d["emergency"]:
-                out.append(f"{j.name}: EMCY {emcy_text(d['emergency_code'])}")
-            s = state(d["statusword"])
-            if "FAULT" in s or d["nmt"] != 5:
-                out.append(f"{j.name}: {s} (0x{d['statusword']:04X}), NMT state {d['nmt']}")
+        for i, j in enumerate(self.arm.joints):
+            word, nmt = int(record["statusword"][i]), int(record["nmt"][i])
+            if record["emergency"][i]:
+                out.append(f"{j.name}: EMCY {emcy_text(int(record['emergency_code'][i]))}")
+            s = state(word)
+            if "FAULT" in s or nmt != 5:
+                out.append(f"{j.name}: {s} (0x{word:04X}), NMT state {nmt}")
         return out
 
 
@@ -149,7 +152,7 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
         else:
             host.enable_teleop(receiver, **start, **teleop)
     lockstep = _lockstep(rig)
-    watch = _Watch(host, arm, log, lockstep)
+    watch = _Watch(host, arm, log)
     stop = {"asked": 0}
     ticks = config.ticks(args.duration)
     previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))

@@ -32,6 +32,11 @@ struct Record {
   std::int32_t feedback_age = 0, sensor_age = 0;  // [ticks]
   std::int32_t rx_frames = 0;        // frames read this tick
   std::int64_t malformed = 0;        // malformed frames since start (all ports)
+  // Per drive, as the host last read it: what a fault's report names (in any mode).
+  std::array<std::uint16_t, kMaxDof> statusword{};      // CiA 402 statusword (Damiao: the state code)
+  std::array<std::uint16_t, kMaxDof> emergency_code{};  // the last EMCY error code
+  std::array<std::int32_t, kMaxDof> nmt{};              // NMT state (5: operational)
+  std::array<std::uint8_t, kMaxDof> emergency{};        // an EMCY is active
 };
 
 // The ring of any trivially copyable record type R (the host's Record, the live simulation's).
