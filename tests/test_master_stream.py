@@ -160,3 +160,19 @@ def test_wait_returns_once_the_datagram_is_queued_and_times_out_clearly(link):
         raw.sendto(encode(seq, 0.001 * seq, P, Q1, A), receiver.address)
         receiver.wait()
         assert receiver.poll().seq == seq
+
+
+def test_the_sender_refuses_a_pose_of_another_shape_or_not_finite():
+    sender = MasterSender(("127.0.0.1", 9))
+    try:
+        with pytest.raises(ValueError, match=r"X_hand must have shape \(4, 4\), got \(3, 3\)"):
+            sender.send(np.eye(3), np.zeros(3))
+        X = np.eye(4)
+        X[0, 3] = np.nan
+        with pytest.raises(ValueError, match="X_hand must be finite, got nan at flat index 3"):
+            sender.send(X, np.zeros(3))
+        with pytest.raises(ValueError, match=r"elbow_accel must have shape \(3,\)"):
+            sender.send(np.eye(4), np.zeros(2))
+        assert sender.seq == 0  # nothing sent
+    finally:
+        sender.close()

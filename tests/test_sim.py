@@ -252,3 +252,26 @@ def test_arm_interface_of_the_simulated_arm():
     np.testing.assert_allclose(plant.data.ctrl, g)
     with pytest.raises(ValueError, match=r"engaged must have shape \(7,\)"):
         plant.set_brakes(np.ones(3, dtype=bool))
+
+
+@pytest.mark.parametrize(
+    ("tau", "error", "message"),
+    [
+        (np.zeros(7, complex), TypeError, "tau must be an array of real numbers .* complex128"),
+        (np.array(["0.5"] * 7), TypeError, "tau must be an array of real numbers .* <U3"),
+        (np.array([np.datetime64("2026-01-01")] * 7), TypeError, "got dtype datetime64"),
+        (np.zeros(7, dtype=[("a", float)]), TypeError, "tau must be an array of real numbers"),
+        (np.ma.masked_array(np.zeros(7), mask=[1, 0, 0, 0, 0, 0, 0]), ValueError, "masked"),
+        (np.zeros(3), ValueError, r"tau must have shape \(7,\), got \(3,\)"),
+        ([0.0] * 6 + [np.inf], ValueError, "tau must be finite, got inf at flat index 6"),
+        (None, ValueError, "tau must be an array of floats, got None"),
+    ],
+)  # fmt: skip
+def test_the_plant_takes_real_torques_only_and_sends_nothing_else(tau, error, message):
+    plant = MujocoArm("ideal")
+    with pytest.raises(error, match=message):
+        plant.step(tau)
+    assert plant.time == 0.0  # nothing applied, no time passed
+    plant.step(np.ma.masked_array(np.zeros(7), mask=False))  # unmasked: its data
+    plant.step([0] * 7)  # integers are real numbers
+    assert plant.time == pytest.approx(2 * plant.dt)

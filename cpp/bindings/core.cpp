@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -273,6 +274,25 @@ PYBIND11_MODULE(_core, m) {
         return cv::to_numpy(telesar::rotation_vector(M));
       },
       py::arg("R"), "Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).");
+  m.def(
+      "real_array",
+      [](const py::handle& value, const std::string& name, const std::optional<std::vector<py::ssize_t>>& shape,
+         bool finite) {
+        const cv::Array a = cv::as_array(value, name.c_str());
+        if (shape) {
+          const std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
+          if (got != *shape) {
+            cv::Array want(*shape);
+            throw py::value_error(name + " must have shape " + cv::shape_str(want) + ", got " + cv::shape_str(a));
+          }
+        }
+        if (finite) cv::check_finite(a, name.c_str());
+        return py::array_t<double>(a.request());  // a copy: the caller's data stays its own
+      },
+      py::arg("value"), py::arg("name"), py::arg("shape") = py::none(), py::arg("finite") = true,
+      "value as a float64 array, checked as every argument of the core is: TypeError for a dtype that is not a\n"
+      "real number (complex, str, datetime, structured, object), ValueError for None, masked entries, another\n"
+      "shape than shape (a tuple; None: any) or, with finite, a non-finite entry; each message names name.");
   bind_link(m);
   bind_arm(m);
   m.def(

@@ -48,6 +48,7 @@ __all__: list[str] = [
     "minimum_jerk",
     "open_socketcan",
     "read_arm_file",
+    "real_array",
     "rotation_vector",
     "run_teleop",
     "slerp_blend",
@@ -1575,6 +1576,18 @@ def open_socketcan(ifname: str, fd_frames: bool = False) -> int:
     """
     A raw SocketCAN socket bound to ifname (non-blocking, error frames on); returns the fd.
     RuntimeError saying which call failed (e.g. no AF_CAN in the kernel).
+    """
+
+def real_array(
+    value: typing.Any,
+    name: str,
+    shape: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] | None = None,
+    finite: bool = True,
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    value as a float64 array, checked as every argument of the core is: TypeError for a dtype that is not a
+    real number (complex, str, datetime, structured, object), ValueError for None, masked entries, another
+    shape than shape (a tuple; None: any) or, with finite, a non-finite entry; each message names name.
     """
 
 def read_arm_file(

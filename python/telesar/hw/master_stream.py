@@ -77,11 +77,14 @@ class MasterSender:
     def send(
         self, X_hand: np.ndarray, elbow_accel: np.ndarray, timestamp: float | None = None
     ) -> None:
-        """Sends a hand pose (4, 4) and an accelerometer reading (3,) [m/s^2]."""
+        """Sends a hand pose (4, 4) and an accelerometer reading (3,) [m/s^2]: ValueError for
+        another shape or a non-finite entry (nothing is sent)."""
         import mujoco
 
+        X_hand = _core.real_array(X_hand, "X_hand", (4, 4))
+        elbow_accel = _core.real_array(elbow_accel, "elbow_accel", (3,))
         quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, np.asarray(X_hand, dtype=float)[:3, :3].reshape(9))
+        mujoco.mju_mat2Quat(quat, X_hand[:3, :3].reshape(9))
         self.seq += 1
         t = time.monotonic() if timestamp is None else timestamp
         self._socket.sendto(encode(self.seq, t, X_hand[:3, 3], quat, elbow_accel), self.address)

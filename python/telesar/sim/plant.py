@@ -207,15 +207,13 @@ class MujocoArm:
     def step(self, tau: np.ndarray) -> None:
         """Applies joint torques tau (dof,) [N m] for one control period.
 
-        Raises ValueError, sending nothing, if tau is not finite or exceeds the torque limits;
+        Raises TypeError for a dtype that is not a real number, ValueError (sending nothing) if
+        tau is masked, of another shape, not finite or beyond the torque limits;
         RuntimeError if the simulation diverges (where MuJoCo warns and resets its mjData,
         which it is left in: time goes back to 0), and from then on until :meth:`reset`.
         """
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.arm.dof,):
-            raise ValueError(f"tau must have shape ({self.arm.dof},), got {tau.shape}")
-        if not np.all(np.isfinite(tau)):
-            raise ValueError("tau must be finite")
+        # The core's boundary rule: real numbers only, unmasked, of the shape, finite.
+        tau = _core.real_array(tau, "tau", (self.arm.dof,))
         if np.any(np.abs(tau) > self.arm.torque_limits * (1 + 1e-12)):
             raise ValueError("tau exceeds the torque limits")
         with Turn(self, "step"):
