@@ -119,3 +119,18 @@ def test_openarm_pushed_offscreen(tmp_path):
     assert np.abs(e - theory).max() < 0.05 * np.abs(e).max()
     frame = np.asarray(Image.open(png).convert("L"), dtype=float)
     assert frame.std() > 10  # the arm against the background, not an empty frame
+
+
+@pytest.mark.parametrize(
+    ("body", "why"),
+    [("nobody", "is not in the scene"), ("world", "is not a body of the arm that a joint moves"),
+     ("base", "is not a body of the arm that a joint moves")],
+)  # fmt: skip
+def test_a_pull_on_a_body_it_cannot_move_is_refused_by_name(capsys, body, why):
+    from telesar.cli import main
+
+    argv = ["sim", "--headless", "--lockstep", "--duration", "0.1", "--pull", f"{body}:0,1,0@0-0.1"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--pull: body '{body}' {why}: pull one of [" in err
+    assert "'hand'" in err

@@ -149,6 +149,21 @@ class ArmScene:
         mujoco.mjv_applyPerturbForce(self.model, self.data, pert)
         mujoco.mj_kinematics(self.model, self.data)  # the marker drawn where it was dragged
 
+    def pullable(self) -> list[str]:
+        """The bodies of the arm a pull can move: those a joint moves (not the marker)."""
+        m = self.model
+        return [m.body(b).name for b in range(1, self._marker_body) if m.body_weldid[b] != 0]
+
+    def check_pull(self, body: str) -> None:
+        """ValueError unless ``body`` is one a pull moves (:meth:`pullable`), naming those."""
+        if body not in self.pullable():
+            known = body in self._names()
+            why = "is not a body of the arm that a joint moves" if known else "is not in the scene"
+            raise ValueError(f"--pull: body {body!r} {why}: pull one of {self.pullable()}")
+
+    def _names(self) -> list[str]:
+        return [self.model.body(b).name for b in range(self.model.nbody)]
+
     def drag(self, pert: mujoco.MjvPerturb, body: str, delta_W: np.ndarray) -> None:
         """Scripts a Ctrl+right-drag into ``pert``: selects ``body`` at its origin (as a
         double-click, mjv_initPerturb seen from the scene's :func:`default_camera`) and moves

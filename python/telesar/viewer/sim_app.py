@@ -78,6 +78,8 @@ class SimApp:
         keys: tuple[tuple[float, str], ...] = (),
         echo: Callable[[str], None] | None = print,
     ) -> None:
+        for pull in pulls:
+            scene.check_pull(pull.body)
         self.scene, self.view, self.run, self.lockstep = scene, view, run, lockstep
         self.pulls, self.echo = pulls, echo
         self.keys = sorted(keys)  # (time [s], key name) scripted presses

@@ -106,8 +106,10 @@ def command(args: argparse.Namespace) -> int:
     plant = chosen.plant(args.profile)
     controller = ImpedanceController(plant.arm, args.strategy, chosen.redundant_joint)
     controller.set_impedance(Md=args.Md, Bd=args.Bd, Kd=args.Kd)
-    log = _log(args.log, plant, args) if args.log else None
     scene = ArmScene(plant.xml, chosen.tool_site, lite=args.lite)
+    for pull in args.pull:  # before anything opens: a window, a renderer, the log
+        scene.check_pull(pull.body)
+    log = _log(args.log, plant, args) if args.log else None
     scene.set_state(chosen.q0(plant))  # the camera frames the arm as it starts
     observer = OBSERVER_GAIN if args.observer else 0.0
     run = LiveRun(plant, controller, pace=args.pace, until=0.0 if args.lockstep else math.inf,
