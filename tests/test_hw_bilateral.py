@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import telesar
 from telesar.bilateral.link import MASTER_TO_SLAVE, SLAVE_TO_MASTER, UdpLink, encode
 from telesar.bilateral.master_end import start_packet
 from telesar.cli import main
@@ -363,3 +364,36 @@ def test_an_implausible_slave_wrench_stops_the_master_which_holds_then_brakes(ca
     assert steps <= limits.torque_rate_max * end.dt + 1e-9
     event = end.supervisor.events[0]
     assert event["value"] == 1e5 and event["limit"] == limits.force_transient
+
+
+class _Armless:
+    """Every member a MasterDevice has, but the model: None (a device not set up)."""
+
+    arm, wrist_sensor, side, dt = None, None, "right", 1e-3
+
+    def read(self): ...
+    def write(self, tau): ...
+    def enable(self): ...
+    def brake(self): ...
+    def elbow_accel(self): ...
+
+
+class _Periodless(_Armless):
+    arm, dt = telesar.load_arm(), float("nan")
+
+
+def armless_master() -> _Armless:
+    return _Armless()
+
+
+def periodless_master() -> _Periodless:
+    return _Periodless()
+
+
+def test_a_device_without_a_model_or_period_is_refused_by_name(capsys):
+    argv = ["hw", "master", "--slave", "127.0.0.1:47999", "--port", "0", "--device"]
+    assert main([*argv, "test_hw_bilateral:armless_master"]) == 2
+    err = capsys.readouterr().err
+    assert "its arm is a NoneType, not an ArmModel" in err and "Traceback" not in err
+    assert main([*argv, "test_hw_bilateral:periodless_master"]) == 2
+    assert "its dt must be a control period > 0 s, got nan" in capsys.readouterr().err

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 
 from telesar import cli_args as arg
 from telesar.bilateral.control import ARCHITECTURES
@@ -71,6 +72,19 @@ def _device(spec: str):
         raise ValueError(f"--device {spec} gave a {type(device).__name__}, not a MasterDevice "
                          "(read, write, enable, brake, elbow_accel, arm, dt, wrist_sensor, "
                          "side)")  # fmt: skip
+    return _checked(spec, device)
+
+
+def _checked(spec: str, device):
+    """``device`` if its model and period are usable (ValueError naming what is not)."""
+    from telesar.model import ArmModel
+
+    if not isinstance(device.arm, ArmModel):
+        raise ValueError(f"--device {spec}: its arm is a {type(device.arm).__name__}, not an "
+                         "ArmModel (the handle's model, in the slave's world)")  # fmt: skip
+    dt = device.dt
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0 < dt < math.inf:
+        raise ValueError(f"--device {spec}: its dt must be a control period > 0 s, got {dt!r}")
     return device
 
 
