@@ -24,10 +24,12 @@ import numpy as np
 from telesar.chain import find_chain
 from telesar.cli_args import (
     Parser,
+    check_outputs,
     existing_file,
     new_file,
     nonnegative_float,
     nonnegative_int,
+    outputs,
     positive_float,
     positive_int,
     probability,
@@ -270,6 +272,7 @@ def _experiment_options(sub: argparse.ArgumentParser) -> None:
     from telesar.viewer.watch import add_options
 
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    outputs(sub, folders=("out",))
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
                      help="physics profile(s) to run")  # fmt: skip
     add_options(sub)
@@ -333,6 +336,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.choices["export-arm"].add_argument(
         "--out", required=True, type=new_file, metavar="FILE", help="arm file to write"
     )
+    outputs(commands.choices["export-arm"], files=("out",), inputs=("model",))
     check = commands.choices["validate"]
     check.add_argument("--states", type=positive_int, default=1000, help="random states compared")
     check.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the states")
@@ -359,6 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "bilateral teleoperation: the operator feels what the slave touches"
     sub = commands.add_parser("bilateral", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    outputs(sub, folders=("out",))
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
                      help="physics profile(s) to run")  # fmt: skip
     from telesar.bilateral.control import ARCHITECTURES
@@ -392,6 +397,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
     sub = commands.add_parser("stability-map", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    outputs(sub, folders=("out",))
     from telesar.bilateral.session import ENGINES
     from telesar.experiments.stability_map import ARCHITECTURE, ENGINE
 
@@ -424,6 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
     help_text = "every experiment of the paper and summary.md"
     sub = commands.add_parser("reproduce", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
+    outputs(sub, folders=("out",))
     sub.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                      help="run the sweeps on the Dask cluster of this scheduler (tcp://host:8786) "
                      "[default: one local process per core]")  # fmt: skip
@@ -435,6 +442,11 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the command line; its exit code: 0 done, 1 failed (a check, a stop), 2 an error
     (a bad argument or input, reported in one line on stderr, no traceback)."""
     args = build_parser().parse_args(argv)
+    try:
+        check_outputs(args)
+    except ValueError as error:
+        print(f"telesar {args.command}: {error}", file=sys.stderr)
+        return 2
     # A warning as one line on stderr ("telesar: warning: ..."), not Python's source line.
     warnings.formatwarning = lambda message, *_: f"telesar: warning: {message}\n"
     try:

@@ -145,3 +145,41 @@ def new_file(text: str) -> Path:
             f"expected a file in an existing folder, got {text!r} (no folder {str(path.parent)!r})"
         )
     return path
+
+
+def outputs(p: argparse.ArgumentParser, files: tuple[str, ...] = (),
+            folders: tuple[str, ...] = (), inputs: tuple[str, ...] = ()) -> None:  # fmt: skip
+    """Declares the options of ``p`` (by dest) that name what the command writes: ``files``
+    and ``folders``; and the ``inputs`` it reads. :func:`check_outputs` applies the rule of
+    every command: an existing file, or a folder with something in it, is refused unless
+    ``--overwrite`` (which this adds) is given, and an input is never written onto."""
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace existing outputs [default: refuse them]")  # fmt: skip
+    p.set_defaults(output_files=files, output_folders=folders, input_files=inputs)
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule."""
+    written = {}
+    for dest in getattr(args, "output_files", ()):
+        if (path := getattr(args, dest, None)) is not None:
+            written[_option(dest)] = Path(path)
+            if Path(path).exists() and not args.overwrite:
+                raise ValueError(f"{_option(dest)} {path} exists: choose another or --overwrite")
+    for dest in getattr(args, "output_folders", ()):
+        path = getattr(args, dest, None)
+        if path is not None and Path(path).is_dir() and any(Path(path).iterdir()):
+            if not args.overwrite:
+                raise ValueError(f"{_option(dest)} {path} holds files already: choose an "
+                                 "empty or new folder, or --overwrite")  # fmt: skip
+    for dest in getattr(args, "input_files", ()):
+        source = getattr(args, dest, None)
+        for option, path in written.items():
+            if source is not None and path.resolve() == Path(source).resolve():
+                raise ValueError(f"{option} {path} is the input {_option(dest)}: never written "
+                                 "onto, even with --overwrite")  # fmt: skip
+
+
+def _option(dest: str) -> str:
+    """How the user wrote the option of ``dest`` ("--json"; a positional as its name)."""
+    return dest.upper() if dest == "run" else "--" + dest.replace("_", "-")

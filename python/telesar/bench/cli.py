@@ -11,7 +11,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from telesar.cli_args import existing_file, int_range, new_file
+from telesar.cli_args import existing_file, int_range, new_file, outputs
 
 NATIVE_REPEAT = 200000  # calls per case of `telesar bench --native` (the program's default)
 QUICK_REPEAT = 20000  # with --quick (the program needs at least 10000)
@@ -78,6 +78,7 @@ def add_parser(commands) -> None:
         "machine, and every C++ part under 'cpp'. With --native: the C++ program's own report.",
     )
     sub.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
+    outputs(sub, files=("json",), inputs=("arm",))
     sub.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     sub.add_argument(
         "--no-pinocchio",

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar import _core
-from telesar.cli_args import cpu, existing_file, new_file, positive_float, priority
+from telesar.cli_args import cpu, existing_file, new_file, outputs, positive_float, priority
 from telesar.hw.config import ROBOT_TOML, load_config, robot_name
 from telesar.hw.runlog import load_log
 
@@ -47,6 +47,7 @@ def add_parser(sub) -> None:
     p.add_argument("--cpu", type=cpu, default=1 if (os.cpu_count() or 1) > 1 else 0,
                    help="CPU of the loops (the drives get another)")  # fmt: skip
     p.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
+    outputs(p, files=("json",), inputs=("config",))
     p.set_defaults(func=run)
 
 

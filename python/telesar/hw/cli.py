@@ -152,7 +152,7 @@ def _control_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cpu", type=arg.cpu, default=-1, help="CPU to pin the C++ loop to, -1: none")
     p.add_argument("--lock-memory", action="store_true", help="mlockall (C++ host)")
     p.add_argument("--log", type=arg.new_file, metavar="CSV", help="run log to write")
-    p.add_argument("--overwrite", action="store_true", help="let --log replace a file")
+    arg.outputs(p, files=("log",), inputs=("config",))
 
 
 def run(args: argparse.Namespace, drill=None) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from telesar.cli_args import existing_file, new_file
+from telesar.cli_args import existing_file, new_file, outputs
 
 
 def summary(args: argparse.Namespace) -> int:
@@ -59,6 +59,8 @@ def add_parser(commands) -> None:
     sub.choices["plot"].add_argument(
         "--out", required=True, type=Path, metavar="DIR", help="folder of the PNGs (created)"
     )
+    outputs(sub.choices["plot"], folders=("out",), inputs=("run",))
     sub.choices["export"].add_argument(
         "--mcap", required=True, type=new_file, metavar="FILE", help="MCAP file to write"
     )
+    outputs(sub.choices["export"], files=("mcap",), inputs=("run",))

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar._core import FAULTS
-from telesar.cli_args import existing_file, new_file, positive_float
+from telesar.cli_args import existing_file, new_file, outputs, positive_float
 from telesar.logs import STATES, open_log
 from telesar.viewer.scene import ArmScene
 from telesar.viewer.window import open_view
@@ -147,6 +147,7 @@ def add_parser(commands) -> None:
         "--headless", action="store_true", help="render offscreen (no window; MUJOCO_GL=egl)"
     )
     parser.add_argument("--screenshot", type=new_file, metavar="PNG", help="last frame to write")
+    outputs(parser, files=("screenshot",))
     parser.add_argument("--max-seconds", type=positive_float, metavar="S", help="wall time cap")
     parser.add_argument("--lite", action="store_true", help="no shadows nor reflections")
     parser.set_defaults(func=command)

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 import telesar
-from telesar.cli_args import finite_float, new_file, positive_float
+from telesar.cli_args import finite_float, new_file, outputs, positive_float
 from telesar.cli_robot import add_robot_options, robot_from_args
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, STRATEGIES, ImpedanceController
 from telesar.hw.report import log_columns
@@ -175,6 +175,6 @@ def add_parser(commands) -> None:
     p.add_argument("--screenshot-at", type=finite_float, default=math.inf, metavar="S",
                    help="[s] simulated time of that frame [default: the last]")  # fmt: skip
     p.add_argument("--log", type=new_file, metavar="CSV", help="run log of every tick")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
+    outputs(p, files=("log", "screenshot"))
     p.add_argument("--lite", action="store_true", help="no shadows nor reflections")
     p.set_defaults(func=command)
