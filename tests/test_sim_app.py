@@ -95,7 +95,7 @@ def test_a_scripted_push_in_a_window_under_xvfb(tmp_path, virtual_display):  # n
 def test_the_arguments_are_checked():
     args = _parse(["sim", "--pull", "hand:0.01,0,0@0.5-1", "--key", "2:Up"])
     assert args.pull[0].body == "hand" and args.pull[0].end == 1.0
-    assert args.key == [(2.0, "Up")] and args.profile == "ideal" and args.pace == 1.0
+    assert args.key == [(2.0, "Up")] and args.profile == "ideal" and args.pace is None
     bad_pulls = (["--pull", "hand:0.01,0@0.5-1"], ["--pull", "hand:0.01,0,0@1-0.5"])
     bad_others = (["--key", "1:F13"], ["--key", "x:Up"], ["--Bd", "-1"], ["--pace", "0"])
     for bad in bad_pulls + bad_others:
@@ -134,3 +134,10 @@ def test_a_pull_on_a_body_it_cannot_move_is_refused_by_name(capsys, body, why):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"--pull: body '{body}' {why}: pull one of [" in err
     assert "'hand'" in err
+
+
+def test_lockstep_is_never_paced_and_refuses_a_pace(capsys):
+    from telesar.cli import main
+
+    assert main(["sim", "--headless", "--lockstep", "--pace", "1e-9", "--duration", "0.1"]) == 2
+    assert "--pace paces a run on the wall clock; --lockstep gates it" in capsys.readouterr().err

@@ -102,6 +102,9 @@ def _write(log: RunLog, records: dict, columns: list[str]) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """``telesar sim``: the live run until the window closes, --duration or Ctrl+C."""
+    if args.lockstep and args.pace is not None:
+        raise ValueError("--pace paces a run on the wall clock; --lockstep gates it frame by "
+                         "frame, as fast as it can: give one of them")  # fmt: skip
     chosen = robot_from_args(args)
     plant = chosen.plant(args.profile)
     controller = ImpedanceController(plant.arm, args.strategy, chosen.redundant_joint)
@@ -112,7 +115,9 @@ def command(args: argparse.Namespace) -> int:
     log = _log(args.log, plant, args) if args.log else None
     scene.set_state(chosen.q0(plant))  # the camera frames the arm as it starts
     observer = OBSERVER_GAIN if args.observer else 0.0
-    run = LiveRun(plant, controller, pace=args.pace, until=0.0 if args.lockstep else math.inf,
+    # Lockstep: gated frame by frame, never paced (a slow pace must not throttle it).
+    pace = 0.0 if args.lockstep else (1.0 if args.pace is None else args.pace)
+    run = LiveRun(plant, controller, pace=pace, until=0.0 if args.lockstep else math.inf,
                   observer_gain=observer)  # fmt: skip
     app: SimApp | None = None
     shot = None
@@ -120,7 +125,8 @@ def command(args: argparse.Namespace) -> int:
                    key_callback=lambda code: app and app.on_key(code)) as view:  # fmt: skip
         app = SimApp(scene, view, run, lockstep=args.lockstep, pulls=tuple(args.pull),
                      keys=tuple(args.key))  # fmt: skip
-        print(f"telesar sim: {view.kind}, profile {args.profile}, pace {args.pace:g}; keys: "
+        timing = "lockstep" if args.lockstep else f"pace {pace:g}"
+        print(f"telesar sim: {view.kind}, profile {args.profile}, {timing}; keys: "
               + ", ".join(f"{k} {w}" for k, w in KEYS.values()))  # fmt: skip
         run.start()
         try:
@@ -162,7 +168,9 @@ def add_parser(commands) -> None:
         p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
                        help=f"[{unit}] target {gain} (translation)")  # fmt: skip
     p.add_argument("--observer", action="store_true", help="the momentum observer on")
-    p.add_argument("--pace", type=positive_float, default=1.0, help="simulated s per wall s")
+    p.add_argument("--pace", type=positive_float, metavar="X",
+                   help="simulated s per wall s, on the wall clock [default: 1; --lockstep runs "
+                   "as fast as it can]")  # fmt: skip
     p.add_argument("--lockstep", action="store_true",
                    help="each frame exactly 1/60 s of simulation (reproducible runs)")  # fmt: skip
     p.add_argument("--duration", type=finite_float, metavar="S", help="[s] simulated, then stop")
