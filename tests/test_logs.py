@@ -11,6 +11,7 @@ from mcap.reader import make_reader
 from telesar.cli import build_parser, main
 from telesar.hw import cli as hw_cli
 from telesar.hw.runlog import load_log
+from telesar.logs import open_log
 
 TOPICS = {
     "/joint_state": "telesar.JointState", "/tool_pose": "telesar.ToolPose",
@@ -168,3 +169,16 @@ def test_unknown_and_torn_files_are_refused(run_log, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["log", "summary", str(tmp_path / "missing.csv")])
     assert exit_info.value.code == 2
+
+
+def test_a_device_or_a_pipe_is_refused_not_read_without_end(tmp_path):
+    import os
+
+    with pytest.raises(ValueError, match="'/dev/zero' is not a regular file"):
+        open_log("/dev/zero")
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="is not a regular file"):
+        open_log(fifo)  # opening a FIFO for reading would block until a writer came
+    with pytest.raises(ValueError, match="does not exist"):
+        open_log(tmp_path / "none.csv")

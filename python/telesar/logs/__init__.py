@@ -77,6 +77,9 @@ def open_log(path: Path | str) -> Log:
     """Reads a run log or an experiment CSV; ValueError for a file that is neither (its header
     named), has no header or a broken data line (:func:`telesar.hw.runlog.load_log`)."""
     path = Path(path)
+    if not path.is_file():  # a device or a pipe (/dev/zero) would be read without end
+        what = "does not exist" if not path.exists() else "is not a regular file"
+        raise ValueError(f"'{path}' {what}: a run log or an experiment's CSV is a file")
     try:
         data = load_log(path)
         with open(path) as f:
