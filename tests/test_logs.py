@@ -182,3 +182,43 @@ def test_a_device_or_a_pipe_is_refused_not_read_without_end(tmp_path):
         open_log(fifo)  # opening a FIFO for reading would block until a writer came
     with pytest.raises(ValueError, match="does not exist"):
         open_log(tmp_path / "none.csv")
+
+
+def _edited_log(run_log, tmp_path, edit) -> str:
+    lines = run_log.read_text().splitlines(keepends=True)
+    path = tmp_path / "edited.csv"
+    path.write_text("".join(edit(lines)))
+    return str(path)
+
+
+def test_a_state_out_of_range_or_a_bad_rate_is_refused_by_name(run_log, tmp_path, capsys):
+    header = next(ln for ln in run_log.read_text().splitlines() if not ln.startswith("#"))
+    column = header.split(",").index("state")
+
+    def state_minus_one(lines):
+        data = [k for k, ln in enumerate(lines) if not ln.startswith("#")][1:]
+        fields = lines[data[5]].split(",")
+        fields[column] = "-1"
+        lines[data[5]] = ",".join(fields)
+        return lines
+
+    bad_state = _edited_log(run_log, tmp_path, state_minus_one)
+    for command in (["summary", bad_state], ["export", bad_state, "--mcap", str(tmp_path / "x")]):
+        assert main(["log", *command]) == 2
+        err = capsys.readouterr().err
+        assert "column state is -1 at data line 6: a supervisor state is 0" in err, err
+    bad_rate = _edited_log(run_log, tmp_path, lambda lines: [
+        ln.replace("control_rate 1000 Hz", "control_rate -1000 Hz") for ln in lines])  # fmt: skip
+    assert main(["log", "summary", bad_rate]) == 2
+    assert "its control_rate comment is -1000.0: a rate is > 0 Hz" in capsys.readouterr().err
+
+
+def test_the_duration_is_the_span_of_the_log_not_rows_times_period(run_log, tmp_path, capsys):
+    # Rows lost (as a full ring drops records): the span is still the run's.
+    def drop_rows(lines):
+        data = [k for k, ln in enumerate(lines) if not ln.startswith("#")][1:]
+        dropped = set(data[100:150])
+        return [ln for k, ln in enumerate(lines) if k not in dropped]
+
+    summary = _summary(capsys, _edited_log(run_log, tmp_path, drop_rows))
+    assert summary["ticks"] == 250 and summary["duration_s"] == pytest.approx(0.3)

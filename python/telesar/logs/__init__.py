@@ -8,6 +8,7 @@ file is refused with a ValueError naming what was expected.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,6 +74,20 @@ def parse_comments(lines: list[str]) -> dict:
     return meta
 
 
+def _check_run(path: Path, data: np.ndarray, meta: dict) -> None:
+    """ValueError where a run log says what no run writes: a supervisor state other than
+    0, 1, 2 (running, controlled stop, disabled) or a control rate that is not > 0."""
+    bad = np.flatnonzero(~np.isin(data["state"], (0, 1, 2)))
+    if bad.size:
+        k = int(bad[0])
+        raise ValueError(f"'{path}': column state is {data['state'][k]:g} at data line {k + 1}: "
+                         "a supervisor state is 0 (running), 1 (controlled stop) or 2 "
+                         "(disabled)")  # fmt: skip
+    rate = meta.get("control_rate")
+    if rate is not None and not (isinstance(rate, (int, float)) and 0 < rate < math.inf):
+        raise ValueError(f"'{path}': its control_rate comment is {rate!r}: a rate is > 0 Hz")
+
+
 def open_log(path: Path | str) -> Log:
     """Reads a run log or an experiment CSV; ValueError for a file that is neither (its header
     named), has no header or a broken data line (:func:`telesar.hw.runlog.load_log`)."""
@@ -91,8 +106,12 @@ def open_log(path: Path | str) -> Log:
     kind = kind or next((k for k, columns in KINDS.items() if names == columns), None)
     if kind is not None and len(data) == 0:
         raise ValueError(f"'{path}' has a header line but no data line")
+    if kind == "run":
+        meta = parse_comments(comments)
+        _check_run(path, data, meta)
+        return Log(path, kind, data, meta)
     if kind is not None:
-        return Log(path, kind, data, parse_comments(comments) if kind == "run" else {})
+        return Log(path, kind, data, {})
     header = ",".join(names)
     header = header if len(header) <= 80 else header[:77] + "..."
     raise ValueError(

@@ -56,7 +56,10 @@ def _run(log: Log) -> dict:
         period = float(np.median(np.diff(t))) if len(t) > 1 else math.nan
     tool = log.stack("p_WT_", "xyz") - log.stack("p_WT0_", "xyz")
     out = {"command": log.meta.get("command", "unknown"), "ticks": len(d)}
-    out |= {"duration_s": float(len(d) * period), "state_final": STATES[int(d["state"][-1])]}
+    # The time the log spans, its last tick's period included (rows x period would miss the
+    # records a full ring dropped).
+    span = float(t[-1] - t[0]) + (period if math.isfinite(period) else 0.0)
+    out |= {"duration_s": span, "state_final": STATES[int(d["state"][-1])]}
     out["faults"] = _faults(log)
     out |= {f"tracking_{k}": v for k, v in _stats_mm(tool).items()}
     out |= _percentiles_us(d["lateness"], "lateness") | _percentiles_us(d["work"], "work")
