@@ -197,6 +197,18 @@ def elbow(args: argparse.Namespace) -> int:
     return _teleop("elbow", args)
 
 
+def _check_delay(delay: float, scenarios: tuple[str, ...]) -> None:
+    """ValueError for a round trip that no run of ``scenarios`` outlasts (nothing would come
+    back: its metrics would say nothing, its stability trivially)."""
+    from telesar.bilateral.scenarios import intention
+
+    for scenario in scenarios:
+        duration = intention(scenario, 1e-3).duration
+        if delay >= duration:
+            raise ValueError(f"--delay {delay:g} s is not shorter than the {scenario} run "
+                             f"({duration:g} s): nothing would come back within it")  # fmt: skip
+
+
 def bilateral(args: argparse.Namespace) -> int:
     """Bilateral teleoperation: every scenario and architecture; figures, CSVs, metrics."""
     from telesar.experiments.bilateral import run_experiment
@@ -210,11 +222,13 @@ def bilateral(args: argparse.Namespace) -> int:
     network = Network(args.delay, args.jitter, args.loss)
     architectures = pick(args.architecture, ARCHITECTURES)
     if args.method == "wave" and architectures != ("force_reflecting",):
-        raise SystemExit("telesar bilateral: --method wave needs --architecture force_reflecting")
+        raise ValueError("--method wave needs --architecture force_reflecting")
     if args.slave_stiffness is not None and "impedance_bilateral" in architectures:
-        raise SystemExit("telesar bilateral: --slave-stiffness is a following slave's: choose "
-                         "--architecture unilateral or force_reflecting")  # fmt: skip
-    rows = run_experiment(args.out, profiles, architectures, pick(args.scenario, SCENARIOS),
+        raise ValueError("--slave-stiffness is a following slave's: choose --architecture "
+                         "unilateral or force_reflecting")  # fmt: skip
+    scenarios = pick(args.scenario, SCENARIOS)
+    _check_delay(args.delay, scenarios)
+    rows = run_experiment(args.out, profiles, architectures, scenarios,
                           progress, _executor(args), network, args.method,
                           args.slave_stiffness, args.engine)  # fmt: skip
     labels = ["profile", "scenario", "architecture"]

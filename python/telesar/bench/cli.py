@@ -5,12 +5,12 @@ program alone (``telesar_bench``, installed in ``telesar/bin``), on the bundled 
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+from telesar import jsonio
 from telesar.cli_args import existing_file, int_range, new_file, outputs
 
 NATIVE_REPEAT = 200000  # calls per case of `telesar bench --native` (the program's default)
@@ -61,7 +61,7 @@ def bench(args: argparse.Namespace) -> int:
     )
     print(format_table(result))
     if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        jsonio.write(args.json, result)
         print(f"wrote {args.json}")
     return 0
 

@@ -15,12 +15,12 @@ the operator applies to the handle and the environment to the tool [N], world fr
 from __future__ import annotations
 
 import csv
-import json
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from telesar import jsonio
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
@@ -154,7 +154,7 @@ def run_experiment(
     if "elbow" in scenarios:
         _plot_swivel(runs, out / "bilateral_elbow_swivel.png")
     rows = [r[4] for r in runs]
-    (out / "bilateral_metrics.json").write_text(json.dumps({"runs": rows}, indent=2) + "\n")
+    jsonio.write(out / "bilateral_metrics.json", {"runs": rows})
     return rows
 
 

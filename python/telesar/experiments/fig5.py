@@ -12,7 +12,6 @@ from the measured state at t = 0.
 from __future__ import annotations
 
 import csv
-import json
 import time
 import warnings
 from collections.abc import Callable
@@ -21,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import analysis
+from telesar import analysis, jsonio
 from telesar.control import DEFAULT_GAINS, ImpedanceController
 from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 from telesar.hw.rig import hil_backend
@@ -291,7 +290,7 @@ def run_fig5(
         "cases": [c.metrics for c in results],
         "real_time_factor": float(np.mean([c.real_time_factor for c in results])),
     }
-    (out / "fig5_metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    jsonio.write(out / "fig5_metrics.json", metrics)
     return results
 
 

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import functools
 import itertools
-import json
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from telesar import jsonio
 from telesar.bilateral.channel import Network
 from telesar.bilateral.metrics import metrics
 from telesar.bilateral.passivity import METHODS
@@ -98,7 +98,7 @@ def run_map(out: Path | str, grid: dict = GRID, architecture: str = ARCHITECTURE
     results = run_cells(cell_run, cells(grid, architecture), executor, progress, _label)
     rows = [r.value if r.ok else r.cell | {"error": f"{r.error.type}: {r.error.message}"}
             for r in results]  # fmt: skip
-    (out / "stability_map.json").write_text(json.dumps({"cells": rows}, indent=1) + "\n")
+    jsonio.write(out / "stability_map.json", {"cells": rows}, indent=1)
     methods = [m for m in grid["method"] if any(r["method"] == m for r in rows)]
     for method in methods:
         chosen = [r for r in rows if r["method"] == method]

@@ -10,13 +10,13 @@ and Bd = 30 N s/m (damping ratio 0.71: the Fig. 5 setting without visible oversh
 from __future__ import annotations
 
 import csv
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from telesar import jsonio
 from telesar.control import OBSERVER_GAIN
 from telesar.models.robots import Robot, resolve
 from telesar.teleop.operator import dwells, scripted
@@ -177,9 +177,7 @@ def run_experiment(
     if progress:
         progress(len(todo), len(todo), "done")
     (plot_fig7 if kind == "fig7" else plot_elbow)(runs, out / f"{kind}.png")
-    (out / f"{kind}_metrics.json").write_text(
-        json.dumps({"runs": [r.metrics for r in runs]}, indent=2) + "\n"
-    )
+    (out / f"{kind}_metrics.json").write_text(jsonio.dumps({"runs": [r.metrics for r in runs]}))
     return runs
 
 

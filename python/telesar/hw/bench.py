@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import _core
+from telesar import _core, jsonio
 from telesar.cli_args import cpu, existing_file, new_file, outputs, positive_float, priority
 from telesar.hw.config import ROBOT_TOML, load_config, robot_name
 from telesar.hw.runlog import load_log
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     out["allocations_in_loop"] = _allocations()
     _print(out)
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        jsonio.write(args.json, out)
     return 0
 
 

@@ -6,11 +6,11 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 
+from telesar import jsonio
 from telesar._core import FAULTS
 from telesar.logs import STATES, Log
 
@@ -92,9 +92,7 @@ LABELS = {  # key: (label, unit) of the table
 def print_summary(log: Log, summary: dict, as_json: bool = False) -> None:
     """The summary as a table of label, value, unit (or as one JSON object)."""
     if as_json:
-        finite = {k: None if isinstance(v, float) and not np.isfinite(v) else v
-                  for k, v in summary.items()}  # fmt: skip
-        print(json.dumps(finite | {"path": str(log.path)}, indent=2, allow_nan=False))
+        print(jsonio.dumps(summary | {"path": str(log.path)}), end="")
         return
     what = {"run": "run log", "fig5": "Fig. 5 case", "fig7": "Fig. 7 run"}[log.kind]
     print(f"{log.path}: {what}")
