@@ -197,3 +197,13 @@ def test_the_state_before_the_first_tick_is_the_plants(arm):
         assert at_gate.ticks == 0
         np.testing.assert_array_equal(at_gate.q, snap.q)
         np.testing.assert_array_equal(at_gate.X_WT, snap.X_WT)
+
+
+def test_before_its_first_tick_the_theory_is_at_the_target(arm):
+    """What a viewer shows before the loop ticks: the tool and the theory on the target (the
+    theory was the origin, a status line of (-360, +200, -1100) mm)."""
+    plant, controller = arm
+    with LiveRun(plant, controller, pace=0.0, until=0.0) as run:
+        s = run.state()
+        np.testing.assert_array_equal(s.p_theory, s.X_WT0[:3, 3])
+        np.testing.assert_array_equal(s.X_WT[:3, 3], s.X_WT0[:3, 3])

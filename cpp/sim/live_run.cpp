@@ -20,6 +20,7 @@ void copy(std::array<double, N>& out, const double* in, int n) {
 LiveChannel::LiveChannel(const LiveCommand& first, int dof, int ring_capacity) : staged_(first), ring_(ring_capacity) {
   state_.q = VectorXq::Zero(dof), state_.qd = VectorXq::Zero(dof), state_.tau = VectorXq::Zero(dof);
   state_.X_WT0 = state_.X_WT = first.target.X_WT0;  // until the loop publishes the plant's
+  state_.p_theory = first.target.X_WT0.p;             // at rest on the target: the theory's too
   post();
 }
 

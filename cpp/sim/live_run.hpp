@@ -49,7 +49,7 @@ struct LiveState {
   Pose X_WT, X_WT0;        // the tool's true pose, the target
   Vector6d F_ext_WT = Vector6d::Zero();  // [N; N m] the controller's measured external wrench, world
   Vector6d error_WT = Vector6d::Zero();  // [m; rad] the controller's pose error
-  Vector3d p_theory = Vector3d::Zero();  // [m] p_WT0 + the target impedance's error (TargetImpedance)
+  Vector3d p_theory = Vector3d::Zero();  // [m] p_WT0 + the target impedance's error (TargetImpedance); p_WT0 at first
   ImpedanceGains gains;                  // in force
   Redundancy redundancy = Redundancy::kJointPd;
   bool observer = false;
