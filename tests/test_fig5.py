@@ -131,3 +131,17 @@ def test_papers_gains_run_without_a_warning():
         metrics = run_case("x", 30.0).metrics
     assert metrics["renderable"] is True and metrics["diverged"] is False
     assert metrics["peak_displacement_m"] <= metrics["energy_bound_m"] + 1e-9
+
+
+def test_a_bad_model_is_refused_once_before_any_case_runs(tmp_path, capsys):
+    from telesar.cli import main
+
+    model = tmp_path / "arm.xml"
+    model.write_text('<mujoco><custom><text name="telesar_redundant_joint" data="j"/></custom>'
+                     '<worldbody><body name="b"><joint name="j" type="hinge"/><geom size="0.1"/>'
+                     "</body></worldbody></mujoco>")  # fmt: skip
+    out = tmp_path / "out"
+    assert main(["fig5", "--model", str(model), "--out", str(out), "--profile", "ideal"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == "telesar fig5: unknown site 'tool'; the model has []\n"
+    assert "cells" not in captured.err and not out.exists()

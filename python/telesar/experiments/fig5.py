@@ -276,6 +276,13 @@ def run_fig5(
     A failed case: the others' CSVs written, then :class:`~telesar.experiments.sweep.SweepError`."""
     from telesar.plots import plot_fig5
 
+    # The arm's model checked here first, once (a bad one: one error, not one a case); what it
+    # warns of, the cases say.
+    chosen = robots.resolve(robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = chosen.plant(profiles[0]).arm
+    ImpedanceController(arm, "shoulder_yaw_pd", chosen.redundant_joint)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cells = [dict(axis=axis, Bd=Bd, profile=profile, observer_gain=observer_gain, robot=robot)
