@@ -203,3 +203,10 @@ def test_more_workers_than_cores_are_capped_at_the_cores_with_a_warning():
         with open_executor(1000) as pool:
             assert pool.workers == cores
             assert values(run_cells(math.sqrt, [4.0], pool)) == [2.0]
+
+
+def test_cells_failing_alike_are_reported_in_one_line():
+    results = run_cells(math.sqrt, [-1.0, 4.0, -9.0])
+    with pytest.raises(SweepError) as raised:
+        values(results)
+    assert str(raised.value) == "2 of 3 cells failed, every one with ValueError: math domain error"

@@ -76,8 +76,14 @@ class SweepError(RuntimeError):
     def __init__(self, results: list[CellResult]) -> None:
         self.results = results
         failed = [r for r in results if not r.ok]
+        errors = {(r.error.type, r.error.message) for r in failed}
+        head = f"{len(failed)} of {len(results)} cells failed"
+        if len(failed) > 1 and len(errors) == 1:  # one cause (a bad model, an option): once
+            ((kind, message),) = errors
+            super().__init__(f"{head}, every one with {kind}: {message}")
+            return
         lines = [f"{r.cell!r}: {r.error.type}: {r.error.message}" for r in failed]
-        super().__init__(f"{len(failed)} of {len(results)} cells failed:\n" + "\n".join(lines))
+        super().__init__(f"{head}:\n" + "\n".join(lines))
 
 
 def values(results: list[CellResult]) -> list:
