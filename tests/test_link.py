@@ -196,3 +196,14 @@ def test_nothing_sent_before_the_link_is_connected_is_taken():
             slave.poll()
             assert time.monotonic() < deadline
         np.testing.assert_array_equal(slave.end.latest.F, sent.F)
+
+
+def test_the_link_api_refuses_by_name_and_takes_any_bytes_like():
+    for seq in (-1, 2**32, 1.5, True):
+        with pytest.raises(ValueError, match=r"seq must be an integer in \[0, 2\*\*32\)"):
+            encode(MASTER_TO_SLAVE, seq, 0.0, _packet())
+    end = LinkEnd(MASTER_TO_SLAVE, _packet())
+    assert end.receive(memoryview(encode(MASTER_TO_SLAVE, 1, 0.0, _packet(1))))
+    assert end.receive(bytearray(encode(MASTER_TO_SLAVE, 2, 0.001, _packet(2))), 0.001)
+    with pytest.raises(TypeError, match="datagram must be bytes-like, got int"):
+        end.receive(5)

@@ -50,7 +50,12 @@ MASTER_TO_SLAVE, SLAVE_TO_MASTER = 0, 1
 
 
 def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
-    """One datagram of ``packet`` from ``side`` (MASTER_TO_SLAVE or SLAVE_TO_MASTER)."""
+    """One datagram of ``packet`` from ``side`` (MASTER_TO_SLAVE or SLAVE_TO_MASTER), its
+    sequence number ``seq`` in [0, 2**32) (ValueError otherwise, naming it)."""
+    if side not in (MASTER_TO_SLAVE, SLAVE_TO_MASTER):
+        raise ValueError(f"side must be {MASTER_TO_SLAVE} or {SLAVE_TO_MASTER}, got {side!r}")
+    if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**32:
+        raise ValueError(f"seq must be an integer in [0, 2**32), got {seq!r}")
     return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F,
                                     packet.f_elbow, packet.E_in, packet.W)  # fmt: skip
 
@@ -69,7 +74,14 @@ class LinkEnd:
 
     def receive(self, datagram: bytes, now: float = 0.0) -> bool:
         """True if the datagram (received at ``now`` [s]) was accepted (then :attr:`latest` is
-        its packet)."""
+        its packet); any bytes-like ``datagram`` (bytes, bytearray, memoryview)."""
+        if not isinstance(datagram, bytes):
+            try:
+                datagram = bytes(memoryview(datagram))
+            except TypeError:
+                raise TypeError(
+                    f"datagram must be bytes-like, got {type(datagram).__name__}"
+                ) from None
         if not self._receiver.consider(datagram, now):
             return False
         _, sent, X, V, F, f_elbow, E_in, W = self._receiver.latest
