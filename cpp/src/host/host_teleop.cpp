@@ -81,14 +81,18 @@ std::int64_t since_ns(const timespec& a) {
 
 }  // namespace
 
-// No fresh master (none yet, or lost within the grace period): the target holds its pose, with
-// no feed-forward and no reflected wrench, and the next fresh sample engages again from there.
-void HostTeleop::hold(ImpedanceTarget& target) {
+// No fresh master (none yet, or lost): master_stale once the grace period is over; meanwhile the
+// target holds its pose, with no feed-forward and no reflected wrench, and the next fresh sample
+// engages again from there.
+bool HostTeleop::fresh(bool stale, double t_teleop, ImpedanceTarget& target, std::uint32_t& faults) {
+  if (!stale) return true;
+  if (t_teleop > grace_) faults |= kMasterStale;
   tick_->disengage();
   target.V_WT0.setZero();
   target.A_WT0.setZero();
   target.F_WT0.setZero();
   target.qd_joint0 = 0.0;
+  return false;
 }
 
 std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
@@ -99,12 +103,7 @@ std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, Imp
   master_.poll(fd_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
-  const bool stale = master_.stale(t, stale_after_);
-  if (t_teleop > grace_ && stale) faults |= kMasterStale;
-  if (stale) {
-    hold(target);
-    return faults;
-  }
+  if (!fresh(master_.stale(t, stale_after_), t_teleop, target, faults)) return faults;
   // The master's pose in the slave's world, then the slave side of the teleop tick.
   if (q.allFinite()) {
     const MasterSample& s = master_.latest();
@@ -125,12 +124,7 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
   link_.poll(fd_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
-  const bool stale = link_.stale(t, stale_after_);
-  if (t_teleop > grace_ && stale) faults |= kMasterStale;
-  if (stale) {
-    hold(target);
-    return faults;
-  }
+  if (!fresh(link_.stale(t, stale_after_), t_teleop, target, faults)) return faults;
   // The teleop tick on the master's pose (already in the slave's world) and elbow reading;
   // then the packet's twist and wrench, scaled by the coupling and the engagement blend.
   if (q.allFinite()) {

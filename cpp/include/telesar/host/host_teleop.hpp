@@ -86,7 +86,7 @@ class HostTeleop {
 
  private:
   std::uint32_t step_link(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
-  void hold(ImpedanceTarget& target);
+  bool fresh(bool stale, double t_teleop, ImpedanceTarget& target, std::uint32_t& faults);
 
   int fd_;
   bool bilateral_ = false;
