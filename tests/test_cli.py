@@ -52,10 +52,11 @@ BAD_OPTIONS = [
 
 def test_bilateral_refuses_a_method_or_stiffness_its_architecture_has_not(tmp_path, capsys):
     base = ["bilateral", "--out", str(tmp_path), "--scenario", "wall"]
-    with pytest.raises(SystemExit, match="force_reflecting"):
-        main([*base, "--method", "wave"])  # every architecture: wave is force reflection's
-    with pytest.raises(SystemExit, match="following slave"):
-        main([*base, "--architecture", "impedance_bilateral", "--slave-stiffness", "1500"])
+    assert main([*base, "--method", "wave"]) == 2  # every architecture: wave is force reflection's
+    assert "needs --architecture force_reflecting" in capsys.readouterr().err
+    argv = [*base, "--architecture", "impedance_bilateral", "--slave-stiffness", "1500"]
+    assert main(argv) == 2
+    assert "following slave" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())  # refused before anything ran
 
 
