@@ -50,6 +50,7 @@ def test_a_folder_with_files_is_refused_without_overwrite(tmp_path, capsys, comm
     assert (tmp_path / "kept.csv").read_text() == "keep me"
     plot = ["log", "plot", str(tmp_path / "kept.csv"), "--out", str(tmp_path)]
     assert main(plot) == 2
+    assert f"--out {tmp_path} holds files already" in capsys.readouterr().err
 
 
 def test_an_input_is_never_written_onto_even_with_overwrite(tmp_path, capsys):

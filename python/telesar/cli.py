@@ -456,14 +456,10 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the command line; its exit code: 0 done, 1 failed (a check, a stop), 2 an error
     (a bad argument or input, reported in one line on stderr, no traceback)."""
     args = build_parser().parse_args(argv)
-    try:
-        check_outputs(args)
-    except ValueError as error:
-        print(f"telesar {args.command}: {error}", file=sys.stderr)
-        return 2
     # A warning as one line on stderr ("telesar: warning: ..."), not Python's source line.
     warnings.formatwarning = lambda message, *_: f"telesar: warning: {message}\n"
     try:
+        check_outputs(args)  # before anything runs: nothing replaced unasked
         code = args.func(args)
         sys.stdout.flush()  # here, where a closed pipe can still be caught
         return code

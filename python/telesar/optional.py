@@ -17,7 +17,7 @@ from types import ModuleType
 
 
 @dataclass(frozen=True)
-class Optional:
+class OptionalDependency:
     """An optional dependency: the distribution that provides it and the extra that installs it."""
 
     distribution: str  # on PyPI
@@ -27,11 +27,13 @@ class Optional:
 
 # Every optional module telesar imports, by its import name.
 OPTIONAL = {
-    "distributed": Optional("dask[distributed]", "dask", "a Dask scheduler (--scheduler)"),
-    "pinocchio": Optional(
+    "distributed": OptionalDependency(
+        "dask[distributed]", "dask", "a Dask scheduler (--scheduler)"
+    ),
+    "pinocchio": OptionalDependency(
         "pin", "bench", "the comparison with Pinocchio (--no-pinocchio skips it)"
     ),
-    "openarm_mujoco": Optional(
+    "openarm_mujoco": OptionalDependency(
         "openarm-mujoco", "openarm", "OpenArm (its published MuJoCo models)"
     ),
 }
@@ -58,12 +60,3 @@ def require(module: str) -> ModuleType:
         return importlib.import_module(module)
     except ImportError as error:
         raise MissingDependency(install_hint(module)) from error
-
-
-def available(module: str) -> bool:
-    """Whether ``module`` (of :data:`OPTIONAL`) can be imported."""
-    try:
-        require(module)
-    except MissingDependency:
-        return False
-    return True
