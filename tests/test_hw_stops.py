@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import telesar
+from telesar import _core
 from telesar.cli import build_parser
 from telesar.hw import cli
 from telesar.hw.config import ROBOT_TOML
@@ -64,21 +65,22 @@ def _at(action):
 
 
 class _NaN:
-    """The controller from the fault on: non-finite torques (as absurd gains would give)."""
+    """The loop's tick from the fault on: the controller's torque non-finite (as a failed
+    controller would give), handed to the loop's own supervisor with the wrench it measured."""
 
-    def __init__(self, controller) -> None:
-        self.controller = controller
-        self.last = controller.last
-        self.has_wrist_sensor = True
+    def __init__(self, loop) -> None:
+        self.controller = loop.controller
+        self.tick = _core.ControlTick(loop.supervisor)
 
-    def step_from_sensor(self, *args):
-        self.controller.step_from_sensor(*args)
-        self.last = self.controller.last
-        return np.full(7, np.nan)
+    def step(self, q, qd, wrench_S, *target, **ages):
+        impedance = isinstance(self.controller, telesar.ImpedanceController)
+        self.controller.step_from_sensor(q, qd, wrench_S, *(target if impedance else ()))
+        nan = np.full(len(q), np.nan)
+        return self.tick.supervise(q, qd, nan, self.controller.last.F_ext_WT, **ages)
 
 
 def _nan_controller(arm, rig, loop):
-    loop.controller = _NaN(loop.controller)
+    loop.control_tick = _NaN(loop)
 
 
 def _nan_reading(arm, rig, loop):

@@ -118,11 +118,12 @@ void bind_bilateral(py::module_& m) {
   m.def(
       "_run_bilateral",
       [](MujocoRollout& master, MujocoRollout& slave, BilateralSide& master_side, BilateralSide& slave_side,
-         Operator& op, TeleopTick& teleop, const cv::Geometry& slave_geometry, Channel& to_slave, Channel& to_master,
+         ControlTick& master_tick, ControlTick& slave_tick, Operator& op, TeleopTick& teleop, const cv::Geometry& slave_geometry, Channel& to_slave, Channel& to_master,
          const py::handle& X_start, long ticks, int contact_body, const py::handle& cfrc_ext, const py::dict& out) {
         if (ticks < 0) throw py::value_error("ticks must be >= 0");
         BilateralParts p{&master,           &slave,
                          &master_side,      &slave_side,
+                         &master_tick,      &slave_tick,
                          op.op.get(),       &teleop,
                          &slave_geometry.g, &to_slave,
                          &to_master,        cv::pose(X_start, "X_start"),
@@ -141,7 +142,8 @@ void bind_bilateral(py::module_& m) {
         py::gil_scoped_release release;
         return run_bilateral(p, ticks, o);
       },
-      py::arg("master"), py::arg("slave"), py::arg("master_side"), py::arg("slave_side"), py::arg("operator"),
+      py::arg("master"), py::arg("slave"), py::arg("master_side"), py::arg("slave_side"), py::arg("master_tick"),
+      py::arg("slave_tick"), py::arg("operator"),
       py::arg("teleop"), py::arg("slave_geometry"), py::arg("to_slave"), py::arg("to_master"), py::arg("X_start"),
       py::arg("ticks"), py::arg("contact_body"), py::arg("cfrc_ext").none(true), py::arg("out"),
       "Private: the bilateral loop in C++ for `ticks` periods; rows into `out` (telesar.bilateral.cpp_loop).");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "arm.hpp"
+#include "command.hpp"
 #include "convert.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/kinematics.hpp"
@@ -35,22 +36,6 @@ Matrix3d gain(const py::handle& obj, const char* name) {
   if (a.ndim() == 1 && a.shape(0) == 3) return cv::vector<telesar::Vector3d>(obj, 3, name).asDiagonal();
   if (a.ndim() == 2) return cv::matrix<Matrix3d>(obj, 3, 3, name);
   throw py::value_error(std::string(name) + " must be a scalar, shape (3,) or shape (3, 3), got " + cv::shape_str(a));
-}
-
-// The target of one tick from Python arguments.
-ImpedanceTarget target(const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
-                       double qd_joint0, const py::handle& F_WT0) {
-  ImpedanceTarget t;
-  if (!F_WT0.is_none()) t.F_WT0 = cv::vector<Vector6d>(F_WT0, 6, "F_WT0");
-  t.X_WT0 = cv::pose(X_WT0, "X_WT0");
-  if (!telesar::is_rotation(t.X_WT0.R)) throw py::value_error("X_WT0 must hold a rotation matrix");
-  if (!V_WT0.is_none()) t.V_WT0 = cv::vector<Vector6d>(V_WT0, 6, "V_WT0");
-  if (!A_WT0.is_none()) t.A_WT0 = cv::vector<Vector6d>(A_WT0, 6, "A_WT0");
-  if (!std::isfinite(q_joint0) || !std::isfinite(qd_joint0))
-    throw py::value_error("q_joint0 and qd_joint0 must be finite");
-  t.q_joint0 = q_joint0;
-  t.qd_joint0 = qd_joint0;
-  return t;
 }
 
 py::array_t<bool> saturated(const ImpedanceStep& s, int n) {
@@ -192,7 +177,7 @@ void bind_impedance(py::module_& m) {
             const int n = c.model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q"), qdv = cv::vector<VectorXq>(qd, n, "qd");
             const Vector6d F = F_ext_WT.is_none() ? Vector6d::Zero() : cv::vector<Vector6d>(F_ext_WT, 6, "F_ext_WT");
-            return cv::to_numpy(c.step(qv, qdv, F, target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0, F_WT0)).tau);
+            return cv::to_numpy(c.step(qv, qdv, F, cv::target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0, F_WT0)).tau);
           },
           py::arg("q"), py::arg("qd"), py::arg("F_ext_WT"), py::arg("X_WT0"), py::arg("V_WT0") = py::none(),
           py::arg("A_WT0") = py::none(), py::arg("q_joint0") = 0.0, py::arg("qd_joint0") = 0.0,
@@ -212,7 +197,7 @@ void bind_impedance(py::module_& m) {
             const int n = c.model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q"), qdv = cv::vector<VectorXq>(qd, n, "qd");
             const Vector6d w = cv::vector<Vector6d>(wrench_S, 6, "wrench_S");
-            const ImpedanceTarget t = target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0, F_WT0);
+            const ImpedanceTarget t = cv::target(X_WT0, V_WT0, A_WT0, q_joint0, qd_joint0, F_WT0);
             return cv::to_numpy(c.step_from_sensor(qv, qdv, w, t).tau);
           },
           py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("X_WT0"), py::arg("V_WT0") = py::none(),

@@ -11,6 +11,7 @@
 #include "arm.hpp"
 #include "command.hpp"
 #include "convert.hpp"
+#include "faults.hpp"
 #include "records.hpp"
 #include "telesar/host/can_host.hpp"
 #include "telesar/host/host_teleop.hpp"
@@ -360,11 +361,7 @@ void bind_host(py::module_& m) {
       .def_property_readonly("state",
                              [](const PyHost& h) {
                                not_running(h, "state");
-                               switch (h.host->supervisor().state()) {
-                                 case telesar::SafetyState::kRunning: return "running";
-                                 case telesar::SafetyState::kControlledStop: return "controlled_stop";
-                                 default: return "disabled";
-                               }
+                               return cv::state_name(h.host->supervisor().state());
                              })
       .def_property_readonly("latched_bits",
                              [](const PyHost& h) {

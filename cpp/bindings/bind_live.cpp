@@ -1,6 +1,7 @@
 // Bindings of the live closed loop (cpp/sim/live_run): telesar.sim.live.LiveRun uses them.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <cmath>
 #include <limits>
@@ -10,6 +11,7 @@
 
 #include "command.hpp"
 #include "convert.hpp"
+#include "faults.hpp"
 #include "live_run.hpp"
 #include "records.hpp"
 
@@ -57,6 +59,9 @@ py::dict pop_records(PyLive& live) {
   c.column("redundancy", [](const LiveRecord& r) { return r.redundancy; });
   c.column("observer", [](const LiveRecord& r) { return r.observer; });
   c.column("saturated", [](const LiveRecord& r) { return r.saturated; });
+  c.column("state", [](const LiveRecord& r) { return r.state; });
+  c.column("active", [](const LiveRecord& r) { return r.active; });
+  c.column("latched", [](const LiveRecord& r) { return r.latched; });
   c.dict()["dropped"] = ring.drops();
   return c.dict();
 }
@@ -74,6 +79,8 @@ py::dict state_dict(const LiveState& s) {
   g["Md_rot"] = cv::to_numpy_2d(s.gains.Md_rot), g["Bd_rot"] = cv::to_numpy_2d(s.gains.Bd_rot);
   g["Kd_rot"] = cv::to_numpy_2d(s.gains.Kd_rot);
   d["gains"] = g, d["redundancy"] = s.redundancy, d["observer"] = s.observer, d["saturated"] = s.saturated;
+  d["state"] = cv::state_name(static_cast<telesar::SafetyState>(s.state));
+  d["active"] = cv::names(s.active), d["latched"] = cv::names(s.latched);
   return d;
 }
 
@@ -164,10 +171,10 @@ void bind_live(py::module_& m) {
           "Every tick's record since the last call, as columns {name: array}, and 'dropped'.");
   m.def(
       "_run_live",
-      [](telesar::sim::MujocoRollout& loop, ImpedanceController& controller, PyLive& live) {
+      [](telesar::sim::MujocoRollout& loop, telesar::ControlTick& tick, PyLive& live) {
         py::gil_scoped_release release;
-        return telesar::sim::run_live(loop, controller, *live.channel, live.nbody);
+        return telesar::sim::run_live(loop, tick, *live.channel, live.nbody);
       },
-      py::arg("rollout"), py::arg("controller"), py::arg("channel"),
+      py::arg("rollout"), py::arg("tick"), py::arg("channel"),
       "Runs the live loop until a command says stop (the GIL released); returns the ticks run.");
 }

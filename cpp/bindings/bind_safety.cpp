@@ -9,56 +9,21 @@
 
 #include "arm.hpp"
 #include "convert.hpp"
+#include "faults.hpp"
 #include "telesar/safety.hpp"
 
 namespace py = pybind11;
 namespace cv = telesar::py_convert;
 using cv::Arm;
+using cv::bits_of;
+using cv::kFaultNames;
+using cv::names;
 using telesar::SafetyLimits;
-using telesar::SafetyState;
 using telesar::SafetySupervisor;
 using telesar::Vector6d;
 using telesar::VectorXq;
 
 namespace {
-
-const std::vector<std::pair<const char*, std::uint32_t>> kFaultNames = {
-    {"non_finite_input", telesar::kNonFiniteInput},
-    {"non_finite_torque", telesar::kNonFiniteTorque},
-    {"position_limit", telesar::kPositionLimit},
-    {"velocity_limit", telesar::kVelocityLimit},
-    {"force_transient", telesar::kForceTransient},
-    {"force_quasi_static", telesar::kForceQuasiStatic},
-    {"heartbeat_lost", telesar::kHeartbeatLost},
-    {"emergency", telesar::kEmergency},
-    {"drive_fault", telesar::kDriveFault},
-    {"feedback_stale", telesar::kFeedbackStale},
-    {"master_stale", telesar::kMasterStale},
-    {"overrun", telesar::kOverrun},
-    {"ft_stale", telesar::kSensorStale},
-    {"node_state", telesar::kNodeState},
-    {"stop_requested", telesar::kStopRequested},
-    {"torque_clamped", telesar::kTorqueClamped},
-    {"torque_rate_limited", telesar::kTorqueRateLimited},
-};
-
-std::vector<std::string> names(std::uint32_t bits) {
-  std::vector<std::string> out;
-  for (const auto& [name, bit] : kFaultNames)
-    if (bits & bit) out.emplace_back(name);
-  return out;
-}
-
-std::uint32_t bits_of(const std::vector<std::string>& faults) {
-  std::uint32_t bits = 0;
-  for (const std::string& f : faults) {
-    bool found = false;
-    for (const auto& [name, bit] : kFaultNames)
-      if (f == name && (bit & telesar::kExternalFaults)) bits |= bit, found = true;
-    if (!found) throw py::value_error("unknown external fault '" + f + "'");
-  }
-  return bits;
-}
 
 // The limits with the number of joints they are for (the vectors' size).
 struct Limits {
@@ -225,14 +190,7 @@ void bind_safety(py::module_& m) {
             s.set_reference(cv::vector<VectorXq>(tau, static_cast<int>(s.torque().size()), "tau"));
           },
           py::arg("tau"), "The torque (dof,) [N m] the rate limit starts from (brakes holding it).")
-      .def_property_readonly("state",
-                             [](const SafetySupervisor& s) {
-                               switch (s.state()) {
-                                 case SafetyState::kRunning: return "running";
-                                 case SafetyState::kControlledStop: return "controlled_stop";
-                                 default: return "disabled";
-                               }
-                             })
+      .def_property_readonly("state", [](const SafetySupervisor& s) { return cv::state_name(s.state()); })
       .def_property_readonly("latched", [](const SafetySupervisor& s) { return names(s.latched()); })
       .def_property_readonly("active", [](const SafetySupervisor& s) { return names(s.active()); })
       .def_property_readonly(

@@ -79,7 +79,7 @@ F function(const py::dict& table, const char* name) {
 // the views come from the mujoco package itself (telesar.sim.rollout), never from the caller.
 std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::object& data, const py::handle& noise,
                                             int substeps, int tool_site, int hand_body, int force_adr, int torque_adr,
-                                            SensorModel& sensors) {
+                                            SensorModel& sensors, const py::handle& brakes) {
   check_mujoco(model, "MjModel", "model");
   check_mujoco(data, "MjData", "data");
   if (!data.attr("model").attr("_address").equal(model.attr("_address")))
@@ -123,6 +123,12 @@ std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::o
   const py::ssize_t rows = py::reinterpret_borrow<py::array>(noise).shape(0);
   p.noise = buffer(noise, 6 * rows, "noise", false);
   p.noise_rows = static_cast<long>(rows);
+  // The brakes: the model's arrays, and their rows with every brake gripping (MujocoArm.brake_rows).
+  p.dof_frictionloss = buffer(model.attr("dof_frictionloss"), nv, "model.dof_frictionloss");
+  p.dof_solref = buffer(model.attr("dof_solref"), MujocoPlant::kSolref * nv, "model.dof_solref");
+  p.dof_solimp = buffer(model.attr("dof_solimp"), MujocoPlant::kSolimp * nv, "model.dof_solimp");
+  const double* engaged = buffer(brakes, MujocoPlant::kBrakeRow * nv, "brakes", false);
+  p.brakes_engaged.assign(engaged, engaged + MujocoPlant::kBrakeRow * nv);
   return std::make_unique<MujocoRollout>(mj, p, sensors, data.attr("time").cast<double>());
 }
 
@@ -204,7 +210,7 @@ void bind_sim(py::module_& m) {
                             "Private: the closed loop in C++ on one mjData (use telesar.sim.rollout).")
       .def(py::init(&make_rollout), py::arg("model"), py::arg("data"), py::arg("noise"), py::arg("substeps"),
            py::arg("tool_site"), py::arg("hand_body"), py::arg("force_adr"), py::arg("torque_adr"), py::arg("sensors"),
-           py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(), py::keep_alive<1, 10>())
+           py::arg("brakes"), py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 4>(), py::keep_alive<1, 10>())
       .def_property_readonly("noise_used", [](const MujocoRollout& r) { return idle(r, "noise_used").noise_used(); })
       .def_property(
           "time", [](const MujocoRollout& r) { return idle(r, "time").time(); },
@@ -239,15 +245,15 @@ void bind_sim(py::module_& m) {
           "{t [s], ticks, q (nv,) [rad], qd (nv,) [rad/s], X_WT (4, 4)}: the state at the last tick's read.")
       .def(
           "run_until",
-          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, double t_end) {
+          [](MujocoRollout& r, telesar::ControlTick& c, const py::handle& X_WT0, double t_end) {
             const telesar::ImpedanceTarget target = target_pose(X_WT0);
             py::gil_scoped_release release;
             return r.run_until(c, target, t_end);
           },
-          py::arg("controller"), py::arg("X_WT0"), py::arg("t_end"))
+          py::arg("tick"), py::arg("X_WT0"), py::arg("t_end"))
       .def(
           "push",
-          [](MujocoRollout& r, telesar::ImpedanceController& c, const py::handle& X_WT0, PushingHand& hand,
+          [](MujocoRollout& r, telesar::ControlTick& c, const py::handle& X_WT0, PushingHand& hand,
              double record, double timeout) {
             const telesar::ImpedanceTarget target = target_pose(X_WT0);
             telesar::sim::PushRecord out;
@@ -266,5 +272,8 @@ void bind_sim(py::module_& m) {
             d["saturated_ticks"] = out.saturated_ticks, d["timed_out"] = out.timed_out;
             return d;
           },
-          py::arg("controller"), py::arg("X_WT0"), py::arg("hand"), py::arg("record"), py::arg("timeout"));
+          py::arg("tick"), py::arg("X_WT0"), py::arg("hand"), py::arg("record"), py::arg("timeout"))
+      .def_property_readonly(
+          "braked", [](const MujocoRollout& r) { return idle(r, "braked").braked(); },
+          "The supervisor braked the arm in a run (its brakes grip from then on).");
 }

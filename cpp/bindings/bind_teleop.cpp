@@ -246,7 +246,7 @@ void bind_tick(py::module_& m) {
 void bind_run(py::module_& m) {
   m.def(
       "run_teleop",
-      [](sim::MujocoRollout& loop, ImpedanceController& controller, TeleopTick& teleop, const Geometry& slave,
+      [](sim::MujocoRollout& loop, telesar::ControlTick& control, TeleopTick& teleop, const Geometry& slave,
          const py::handle& site_xmat, double end, const py::handle& q0, const py::handle& X_M, const py::handle& f_S,
          const py::dict& out) {
         const int n = slave.g.dof();
@@ -268,13 +268,13 @@ void bind_run(py::module_& m) {
         sim::TeleopRunResult r;
         {
           py::gil_scoped_release release;
-          r = sim::run_teleop(loop, controller, teleop, slave.g, xmat.data(), end, q_start, in, o);
+          r = sim::run_teleop(loop, control, teleop, slave.g, xmat.data(), end, q_start, in, o);
         }
         py::dict d;
         d["ticks"] = r.ticks, d["samples_used"] = r.samples_used, d["saturated_ticks"] = r.saturated_ticks;
         return d;
       },
-      py::arg("rollout"), py::arg("controller"), py::arg("teleop"), py::arg("slave"), py::arg("site_xmat"),
+      py::arg("rollout"), py::arg("tick"), py::arg("teleop"), py::arg("slave"), py::arg("site_xmat"),
       py::arg("end"), py::arg("q0"), py::arg("X_M"), py::arg("f_S"), py::arg("out"),
       "The teleoperation loop in C++ while the time < end [s]; rows into `out` (see rollout.teleop).");
 }

@@ -23,6 +23,22 @@ inline Matrix3d gain(const py::handle& obj, const char* name) {
   return matrix<Matrix3d>(obj, 3, 3, name);
 }
 
+// The target of one tick from Python arguments.
+inline ImpedanceTarget target(const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
+                       double qd_joint0, const py::handle& F_WT0) {
+  ImpedanceTarget t;
+  if (!F_WT0.is_none()) t.F_WT0 = vector<Vector6d>(F_WT0, 6, "F_WT0");
+  t.X_WT0 = pose(X_WT0, "X_WT0");
+  if (!is_rotation(t.X_WT0.R)) throw py::value_error("X_WT0 must hold a rotation matrix");
+  if (!V_WT0.is_none()) t.V_WT0 = vector<Vector6d>(V_WT0, 6, "V_WT0");
+  if (!A_WT0.is_none()) t.A_WT0 = vector<Vector6d>(A_WT0, 6, "A_WT0");
+  if (!std::isfinite(q_joint0) || !std::isfinite(qd_joint0))
+    throw py::value_error("q_joint0 and qd_joint0 must be finite");
+  t.q_joint0 = q_joint0;
+  t.qd_joint0 = qd_joint0;
+  return t;
+}
+
 // target with what is given (not None): pose X_WT0 (4, 4), twist V_WT0 (6,), acceleration
 // A_WT0 (6,), q_joint0, qd_joint0. Returns true if the pose was given.
 inline bool update_target(ImpedanceTarget& target, const py::object& X_WT0, const py::object& V_WT0,

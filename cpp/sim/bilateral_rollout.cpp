@@ -37,8 +37,10 @@ void push(const MujocoPlant& p, const Vector6d& wrench) {
   for (int k = 0; k < 3; ++k) xfrc[k] = f[k], xfrc[3 + k] = torque[k];
 }
 
-void check_torque(const VectorXq& tau, const char* side) {
-  if (!tau.allFinite()) throw std::runtime_error(std::string("the ") + side + "'s torque is not finite");
+// A side's period: the supervisor's torque, or the brakes once it is disabled.
+void period(MujocoRollout& plant, const TickResult& r) {
+  if (r.brake) plant.brake();
+  else plant.step(r.tau);
 }
 
 void joints(const MujocoPlant& p, VectorXq& q, VectorXq& qd) {
@@ -48,7 +50,8 @@ void joints(const MujocoPlant& p, VectorXq& q, VectorXq& qd) {
 }  // namespace
 
 long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutputs& out) {
-  if (!parts.master || !parts.slave || !parts.master_side || !parts.slave_side || !parts.op || !parts.teleop ||
+  if (!parts.master || !parts.slave || !parts.master_side || !parts.slave_side || !parts.master_tick ||
+      !parts.slave_tick || !parts.op || !parts.teleop ||
       !parts.slave_geometry || !parts.to_slave || !parts.to_master || (parts.contact_body >= 0 && !parts.cfrc_ext))
     throw std::invalid_argument("run_bilateral: a part is missing");
   MujocoRollout& master = *parts.master;
@@ -89,7 +92,9 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
         master_side.torque(rm.q, rm.qd, rm.wrench_S, from_slave, at_master.has_sample(), 0.0, 0.0, t);
     const VectorXq& tau_s = slave_side.torque(rs.q, rs.qd, rs.wrench_S, from_master, at_slave.has_sample(),
                                               command.target.q_joint0, command.target.qd_joint0, t);
-    check_torque(tau_m, "master"), check_torque(tau_s, "slave");
+    // The simulated arms report no bus faults; their readings are fresh.
+    const TickResult& cm = parts.master_tick->supervise(rm.q, rm.qd, tau_m, master_side.F_measured(), 0u, 0, 0);
+    const TickResult& cs = parts.slave_tick->supervise(rs.q, rs.qd, tau_s, slave_side.F_measured(), 0u, 0, 0);
     // This period's packets into the network (the poses and twists the torques were computed at).
     send(*parts.to_slave, LinkSide::kMasterToSlave, k, t, master_side.X(), master_side.V(), master_side, op.reading());
     send(*parts.to_master, LinkSide::kSlaveToMaster, k, t, slave_side.X(), slave_side.V(), slave_side,
@@ -99,7 +104,7 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
     const Vector6d wrench = op.wrench(k, X_handle, V_handle);
     for (int i = 0; i < 3; ++i) out.xm[3 * k + i] = X_handle.p[i];
     push(pm, wrench);
-    master.step(tau_m);
+    period(master, cm);
     joints(pm, q_true, qd_true);
     master_side.kinematics(q_true, qd_true, X_handle, V_handle);
     op.observe(k + 1, X_handle);
@@ -117,7 +122,7 @@ long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutpu
     out.operator_swivel[k] = op.swivel(k), out.estimated_swivel[k] = command.estimate.psi;
     joints(ps, q_slave, qd_slave);
     out.slave_swivel[k] = swivel(*parts.slave_geometry, swivel_data, q_slave);
-    slave.step(tau_s);
+    period(slave, cs);
   }
   return ticks;
 }

@@ -6,7 +6,8 @@
 // its Channel delivered by t; both plants read their sensors (MujocoRollout::read); the
 // slave's TeleopTick on the master's last packet (its pose, its elbow reading when the sensor
 // is due) gives the redundant joint's target and rate; each side's BilateralSide computes its
-// torque from its reading and the other side's last packet; each side's packet (pose and twist
+// torque from its reading and the other side's last packet, which its ControlTick supervises
+// (the supervisor's torque, or the brakes once it is disabled); each side's packet (pose and twist
 // from its reading, its measured wrench, the master's elbow reading, the method's energy and
 // waves) into its channel; the operator's wrench on the master's handle (xfrc_applied), the
 // master's period, the operator's arm at the new state; the row of the log; the slave's period.
@@ -26,6 +27,8 @@ struct BilateralParts {
   MujocoRollout* slave = nullptr;   // the slave plant in its environment
   BilateralSide* master_side = nullptr;
   BilateralSide* slave_side = nullptr;
+  ControlTick* master_tick = nullptr;  // each side's supervision (no controller: supervise())
+  ControlTick* slave_tick = nullptr;
   SimulatedOperator* op = nullptr;
   TeleopTick* teleop = nullptr;
   const SwivelGeometry* slave_geometry = nullptr;  // for the slave's own swivel

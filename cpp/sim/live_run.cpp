@@ -35,11 +35,14 @@ LiveState LiveChannel::state() const {
   return state_;
 }
 
-long run_live(MujocoRollout& loop, ImpedanceController& controller, LiveChannel& channel, int nbody) {
+long run_live(MujocoRollout& loop, ControlTick& control, LiveChannel& channel, int nbody) {
+  if (!control.impedance()) throw std::invalid_argument("run_live: the tick needs an impedance controller");
+  ImpedanceController& controller = *control.impedance();
   const MujocoRollout::Running running(loop, "live");
   loop.set_noise_wrap(true);
   const MujocoPlant& plant = loop.plant();
   const int n = plant.nv;
+  const VectorXq zeros = VectorXq::Zero(n);  // the torque of a braked tick
   LiveCommand command;  // in force
   TargetImpedance theory;
   std::uint64_t refused = 0;
@@ -110,7 +113,10 @@ long run_live(MujocoRollout& loop, ImpedanceController& controller, LiveChannel&
     if (body >= 0) {
       for (int k = 0; k < 6; ++k) plant.xfrc_applied[6 * body + k] = command.perturb_wrench[k];
     }
-    const ImpedanceStep& step = loop.tick(controller, command.target);
+    const TickResult& result = loop.tick(control, command.target);
+    const ImpedanceStep& step = controller.last();
+    const VectorXq& sent = result.brake ? zeros : result.tau;
+    const SafetySupervisor& supervisor = control.supervisor();
     const RolloutSnapshot read = loop.snapshot();  // the true state the tick read
     ++ticks;
 
@@ -128,16 +134,20 @@ long run_live(MujocoRollout& loop, ImpedanceController& controller, LiveChannel&
       copy(r->v_WT, step.V_WT.data(), 3), copy(r->F_ext_WT, step.F_ext_WT.data(), 6);
       const ImpedanceGains& g = controller.gains();
       for (int k = 0; k < 3; ++k) r->Md[k] = g.Md(k, k), r->Bd[k] = g.Bd(k, k), r->Kd[k] = g.Kd(k, k);
-      copy(r->q, read.q.data(), n), copy(r->qd, read.qd.data(), n), copy(r->tau, step.tau.data(), n);
+      copy(r->q, read.q.data(), n), copy(r->qd, read.qd.data(), n), copy(r->tau, sent.data(), n);
       r->redundancy = static_cast<std::int32_t>(controller.redundancy());
       r->observer = controller.has_disturbance_observer();
       r->saturated = step.saturated;
+      r->state = static_cast<std::int32_t>(supervisor.state());
+      r->active = supervisor.active(), r->latched = supervisor.latched();
       channel.ring_.commit();
     }
     const std::lock_guard<std::mutex> lock(channel.state_mutex_);
     LiveState& s = channel.state_;
     s.t = read.t, s.ticks = ticks, s.waiting = false, s.serial = command.serial, s.gains_refused = refused;
-    s.q = read.q, s.qd = read.qd, s.tau = step.tau;
+    s.q = read.q, s.qd = read.qd, s.tau = sent;
+    s.state = static_cast<std::int32_t>(supervisor.state());
+    s.active = supervisor.active(), s.latched = supervisor.latched();
     s.X_WT.p = read.p_WT, s.X_WT.R = read.R_WT, s.X_WT0 = command.target.X_WT0;
     s.F_ext_WT = step.F_ext_WT, s.error_WT = step.error_WT, s.p_theory = p_theory;
     s.gains = controller.gains(), s.redundancy = controller.redundancy();

@@ -1,4 +1,4 @@
-// The live closed loop: the impedance controller on the MuJoCo plant until told to stop,
+// The live closed loop: the ControlTick (impedance control, the supervisor) on the MuJoCo plant until told to stop,
 // steered from another thread while it runs (telesar sim, the viewer, scripted tests).
 //
 // Python -> loop: a Mailbox of LiveCommand (the real-time host's triple buffer), applied at
@@ -54,6 +54,8 @@ struct LiveState {
   Redundancy redundancy = Redundancy::kJointPd;
   bool observer = false;
   std::uint32_t saturated = 0;           // joints at their torque limit (bits)
+  std::int32_t state = 0;                // the supervisor's SafetyState
+  std::uint32_t active = 0, latched = 0;  // its faults (bits)
 };
 
 // One tick's record.
@@ -68,6 +70,8 @@ struct LiveRecord {
   std::int32_t redundancy = 0;                    // Redundancy's value
   bool observer = false;
   std::uint32_t saturated = 0;
+  std::int32_t state = 0;                 // the supervisor's SafetyState
+  std::uint32_t active = 0, latched = 0;  // its faults (bits)
 };
 
 class LiveChannel {
@@ -82,7 +86,7 @@ class LiveChannel {
   host::Ring<LiveRecord>& records() { return ring_; }
 
  private:
-  friend long run_live(MujocoRollout& loop, ImpedanceController& controller, LiveChannel& channel, int nbody);
+  friend long run_live(MujocoRollout& loop, ControlTick& control, LiveChannel& channel, int nbody);
   LiveCommand staged_;
   host::Mailbox<LiveCommand> mailbox_;
   mutable std::mutex state_mutex_;
@@ -92,6 +96,6 @@ class LiveChannel {
 
 // Runs until a command says stop; returns the ticks run. The rollout's plant must have
 // nbody bodies (for perturb_body, checked by the caller). Throws as MujocoRollout::tick.
-long run_live(MujocoRollout& loop, ImpedanceController& controller, LiveChannel& channel, int nbody);
+long run_live(MujocoRollout& loop, ControlTick& control, LiveChannel& channel, int nbody);
 
 }  // namespace telesar::sim

@@ -73,12 +73,16 @@ MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant
       q_(plant.nv),
       qd_(plant.nv),
       tau_(plant.nv),
+      zeros_(VectorXq::Zero(plant.nv)),
       jacp_(static_cast<size_t>(3 * plant.nv)) {
   if (!mj.forward || !mj.jac_site || !mj.forward_skip || !(mj.integrate || mj.runge_kutta))
     throw std::invalid_argument("MuJoCo functions missing");
   if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
       !(plant.timestep > 0.0))
     throw std::invalid_argument("invalid MuJoCo plant");
+  if (!plant.dof_frictionloss || !plant.dof_solref || !plant.dof_solimp ||
+      plant.brakes_engaged.size() != static_cast<size_t>(MujocoPlant::kBrakeRow * plant.nv))
+    throw std::invalid_argument("the MuJoCo plant's brakes are missing");
   if (sensors.settings().dof != plant.nv) throw std::invalid_argument("the sensor model has another dof");
   snapshot_.q.resize(plant.nv), snapshot_.qd.resize(plant.nv);
   publish();
@@ -132,32 +136,54 @@ const SensorReading& MujocoRollout::read() {
   return *reading_;
 }
 
-void MujocoRollout::step(const VectorXq& tau) {
+void MujocoRollout::step(const VectorXq& tau) { hold(tau, true); }
+
+void MujocoRollout::hold(const VectorXq& tau, bool reuse_forward) {
   // Hold the torque over the control period.
   for (int i = 0; i < plant_.nv; ++i) plant_.ctrl[i] = tau[i];
-  for (int s = 0; s < plant_.substeps; ++s) physics_step(s == 0);
+  for (int s = 0; s < plant_.substeps; ++s) physics_step(reuse_forward && s == 0);
   if (pace_ > 0.0) wait_for_pace();
 }
 
-const ImpedanceStep& MujocoRollout::tick(ImpedanceController& controller, const ImpedanceTarget& target) {
+void MujocoRollout::brake() {
+  // The brakes engaged (they stay until Python's MujocoArm.enable()), then a period of zero torque.
+  {
+    const int row = MujocoPlant::kBrakeRow;
+    for (int i = 0; i < plant_.nv; ++i) {
+      const double* engaged = plant_.brakes_engaged.data() + static_cast<size_t>(row * i);
+      plant_.dof_frictionloss[i] = engaged[0];
+      for (int k = 0; k < MujocoPlant::kSolref; ++k) plant_.dof_solref[MujocoPlant::kSolref * i + k] = engaged[1 + k];
+      for (int k = 0; k < MujocoPlant::kSolimp; ++k)
+        plant_.dof_solimp[MujocoPlant::kSolimp * i + k] = engaged[1 + MujocoPlant::kSolref + k];
+    }
+    braked_ = true;
+  }
+  // The brakes' constraints differ from those of the read's mj_forward: every stage recomputed.
+  hold(zeros_, false);
+}
+
+const TickResult& MujocoRollout::tick(ControlTick& control, const ImpedanceTarget& target) {
   const SensorReading& reading = read();
-  const ImpedanceStep& out = controller.step_from_sensor(reading.q, reading.qd, reading.wrench_S, target);
-  saturated_ += out.saturated != 0;
-  step(out.tau);
+  // The simulated arm reports no bus faults, and its readings are fresh (ages 0).
+  const TickResult& out = control.step(reading.q, reading.qd, reading.wrench_S, target, 0u, 0, 0);
+  if (const ImpedanceController* c = control.impedance()) saturated_ += c->last().saturated != 0;
+  if (const GravityCompensation* c = control.gravity()) saturated_ += c->last().saturated != 0;
+  if (out.brake) brake();
+  else step(out.tau);
   return out;
 }
 
-long MujocoRollout::run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end) {
+long MujocoRollout::run_until(ControlTick& control, const ImpedanceTarget& target, double t_end) {
   const Running running(*this, "run_until");
   long ticks = 0;
   while (time_ < t_end - 0.5 * dt()) {
-    tick(controller, target);
+    tick(control, target);
     ++ticks;
   }
   return ticks;
 }
 
-PushRecord MujocoRollout::push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand,
+PushRecord MujocoRollout::push(ControlTick& control, const ImpedanceTarget& target, PushingHand& hand,
                                double record, double timeout) {
   const Running running(*this, "push");
   PushRecord out;
@@ -185,7 +211,7 @@ PushRecord MujocoRollout::push(ImpedanceController& controller, const ImpedanceT
       out.t.push_back(time_ - hand.release_time());
       out.p_WT.push_back(p);
     }
-    tick(controller, target);
+    tick(control, target);
     ++out.ticks;
   }
   out.saturated_ticks = saturated_;

@@ -6,8 +6,9 @@
 // stays free of MuJoCo. Each tick does what telesar.sim.ClosedLoop does with a
 // MujocoArm: mj_forward, a reading through the plant's SensorModel (encoders,
 // velocity filter, F/T noise from a sample table, delay),
-// ImpedanceController::step_from_sensor, then the torque held over `substeps`
-// physics steps.
+// the ControlTick (the controller, then the safety supervisor), then the torque held over
+// `substeps` physics steps, or, once the supervisor is disabled, the joint brakes engaged (as
+// MujocoArm.brake() engages them) and zero torque.
 //
 // Threads: the loop runs with the GIL released. One run at a time per rollout
 // (a second one throws); while it runs, the state it publishes each tick
@@ -21,7 +22,7 @@
 
 #include "pushing_hand.hpp"
 #include "sensor_model.hpp"
-#include "telesar/impedance.hpp"
+#include "telesar/control_tick.hpp"
 
 namespace telesar::sim {
 
@@ -62,6 +63,12 @@ struct MujocoPlant {
   const double* actuator_force = nullptr;  // (nv,)
   const double* noise = nullptr;      // (noise_rows, 6) F/T noise samples, one row per tick
   long noise_rows = 0;
+  // The joint brakes: the model's per-dof arrays, and their values with every brake gripping.
+  double* dof_frictionloss = nullptr;  // (nv,) mjModel
+  double* dof_solref = nullptr;        // (nv, kSolref)
+  double* dof_solimp = nullptr;        // (nv, kSolimp)
+  static constexpr int kSolref = 2, kSolimp = 5, kBrakeRow = 1 + kSolref + kSolimp;
+  std::vector<double> brakes_engaged;  // (nv, kBrakeRow): frictionloss, solref, solimp (MujocoArm.brake_rows)
 };
 
 // What the push recorded after the release (t = 0 at the release).
@@ -103,20 +110,24 @@ class MujocoRollout {
   MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant, SensorModel& sensors, double time);
 
   // Ticks towards target until the time reaches t_end (within half a period). Returns ticks run.
-  long run_until(ImpedanceController& controller, const ImpedanceTarget& target, double t_end);
+  long run_until(ControlTick& control, const ImpedanceTarget& target, double t_end);
 
   // The push: the hand's force from the true tool state, then a tick, until `record` [s]
   // after the release (or until time > timeout [s]).
-  PushRecord push(ImpedanceController& controller, const ImpedanceTarget& target, PushingHand& hand, double record,
+  PushRecord push(ControlTick& control, const ImpedanceTarget& target, PushingHand& hand, double record,
                   double timeout);
 
-  // One control tick towards target: read, step_from_sensor, hold the torque over the period.
-  const ImpedanceStep& tick(ImpedanceController& controller, const ImpedanceTarget& target);
+  // One control tick towards target: read, the ControlTick, then its torque held over the
+  // period or the brakes.
+  const TickResult& tick(ControlTick& control, const ImpedanceTarget& target);
   // The tick in two halves, for a loop that acts between them (the bilateral one): read() the
   // sensors now (mj_forward, a noise row, the SensorModel), then step(tau) holds tau (dof,)
   // [N m] over the control period (`substeps` physics steps).
   const SensorReading& read();
   void step(const VectorXq& tau);
+  // The supervisor's brake: every joint brake gripping (from then on), zero torque for one period.
+  void brake();
+  bool braked() const { return braked_; }
   // The reading the controller saw in the last tick.
   const SensorReading& last_reading() const { return *reading_; }
   const MujocoPlant& plant() const { return plant_; }
@@ -144,6 +155,7 @@ class MujocoRollout {
  private:
   void publish();                    // the state now into the snapshot
   void physics_step(bool first);     // one mj_step's worth, MuJoCo's checks throwing
+  void hold(const VectorXq& tau, bool reuse_forward);  // tau over the period's physics steps
   void restart_clock();              // the pace's clock from now and time_
   void wait_for_pace();              // sleeps until the wall clock catches up with time_
 
@@ -154,11 +166,12 @@ class MujocoRollout {
   long noise_used_ = 0;
   long saturated_ = 0;
   bool wrap_noise_ = false;
+  bool braked_ = false;
   double pace_ = 0.0;                // simulated seconds per wall second (0: unpaced)
   std::int64_t clock_ns_ = 0;        // [ns] CLOCK_MONOTONIC when the pace's clock started
   double clock_t_ = 0.0;             // [s] the plant's time then
   const SensorReading* reading_ = nullptr;
-  VectorXq q_, qd_, tau_;
+  VectorXq q_, qd_, tau_, zeros_;
   std::vector<double> jacp_;  // (3, nv) row-major
   std::atomic<const char*> running_{nullptr};
   mutable std::mutex snapshot_mutex_;

@@ -4,7 +4,7 @@
 
 namespace telesar::sim {
 
-TeleopRunResult run_teleop(MujocoRollout& loop, ImpedanceController& controller, TeleopTick& teleop,
+TeleopRunResult run_teleop(MujocoRollout& loop, ControlTick& control, TeleopTick& teleop,
                            const SwivelGeometry& slave, const double* site_xmat, double end,
                            const VectorXq& q_measured0, const TeleopInputs& in, const TeleopOutputs& out) {
   const MujocoRollout::Running running(loop, "run_teleop");
@@ -35,7 +35,7 @@ TeleopRunResult run_teleop(MujocoRollout& loop, ImpedanceController& controller,
       ++result.samples_used;
     }
     const TeleopCommand& command = teleop.tick(t, X_M, f_S, q_measured);
-    const ImpedanceStep& step = loop.tick(controller, command.target);
+    const TickResult& step = loop.tick(control, command.target);
     q_measured = loop.last_reading().q;
     // The row of this tick.
     for (int i = 0; i < n; ++i) q_true[i] = p.qpos[i];
@@ -49,7 +49,7 @@ TeleopRunResult run_teleop(MujocoRollout& loop, ImpedanceController& controller,
     out.slave_swivel[k] = swivel(slave, swivel_data, q_true);
     out.yaw_target[k] = command.target.q_joint0;
     for (int i = 0; i < n; ++i) {
-      out.tau[n * k + i] = step.tau[i];
+      out.tau[n * k + i] = step.brake ? 0.0 : step.tau[i];
       out.q[n * k + i] = q_true[i];
     }
     result.ticks = k + 1;

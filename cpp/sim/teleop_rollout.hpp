@@ -5,7 +5,7 @@
 // master's pose X_M for every tick and the elbow accelerometer's readings in
 // the order the sensor is read. Each tick: TeleopTick (blend, feed-forward,
 // swivel estimate, yaw mapping, yaw filter), MujocoRollout::tick (reading
-// through the plant's SensorModel, step_from_sensor, MuJoCo steps), then a row
+// through the plant's SensorModel, the ControlTick, MuJoCo steps or the brakes), then a row
 // of what telesar.teleop.session.TeleopLog records.
 #pragma once
 
@@ -30,7 +30,7 @@ struct TeleopOutputs {
   double* estimated_swivel = nullptr;  // (ticks,) [rad]
   double* slave_swivel = nullptr;      // (ticks,) [rad] of the true joints
   double* yaw_target = nullptr;        // (ticks,) [rad]
-  double* tau = nullptr;               // (ticks, dof) [N m]
+  double* tau = nullptr;               // (ticks, dof) [N m] the torque sent (0 braked)
   double* q = nullptr;                 // (ticks, dof) [rad] the true joints after the tick
 };
 
@@ -44,7 +44,7 @@ struct TeleopRunResult {
 // mapping starts from. slave: the slave's swivel geometry (for slave_swivel).
 // site_xmat: the mjData's (nsite, 9) site orientations (for slave_R).
 // Throws std::runtime_error if a table is used up or the simulation diverges.
-TeleopRunResult run_teleop(MujocoRollout& loop, ImpedanceController& controller, TeleopTick& teleop,
+TeleopRunResult run_teleop(MujocoRollout& loop, ControlTick& control, TeleopTick& teleop,
                            const SwivelGeometry& slave, const double* site_xmat, double end,
                            const VectorXq& q_measured0, const TeleopInputs& in, const TeleopOutputs& out);
 

@@ -264,6 +264,7 @@ void SafetySupervisor::set_reference(const VectorXq& tau) {
     const double limit = model_.link(i).tau_max;
     tau_[i] = std::isfinite(tau[i]) ? std::clamp(tau[i], -limit, limit) : 0.0;
   }
+  referenced_ = true;
 }
 
 }  // namespace telesar

@@ -19,7 +19,10 @@ __all__: list[str] = [
     "ArmModel",
     "CanHost",
     "Channel",
+    "ControlTick",
     "FAULTS",
+    "GravityCompensation",
+    "GravityStep",
     "ImpedanceController",
     "ImpedanceStep",
     "Link",
@@ -38,6 +41,7 @@ __all__: list[str] = [
     "SwivelGeometry",
     "SwivelMapping",
     "TeleopTick",
+    "TickResult",
     "TrackingFilter",
     "WavePort",
     "WaveSide",
@@ -54,6 +58,145 @@ __all__: list[str] = [
     "slerp_blend",
     "swivel_angle",
 ]
+
+class ControlTick:
+    """
+    One control tick, the same in every loop: the reading -> the controller -> the
+    SafetySupervisor -> the torque to send, or None: brake the arm (the supervisor is
+    disabled; zero torque is never sent into an enabled drive). A non-finite reading
+    never reaches the controller. The first tick's rate limit starts from the gravity
+    torque at the first finite reading unless the supervisor has a reference. The
+    controller and supervisor are referenced (kept alive), not copied.
+    """
+    @typing.overload
+    def __init__(self, controller: ImpedanceController, supervisor: SafetySupervisor) -> None: ...
+    @typing.overload
+    def __init__(self, controller: GravityCompensation, supervisor: SafetySupervisor) -> None: ...
+    @typing.overload
+    def __init__(self, supervisor: SafetySupervisor) -> None:
+        """
+        No controller: supervise() only (a torque computed elsewhere).
+        """
+    def restart(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        wrench_S: typing.Any,
+        *,
+        external: collections.abc.Sequence[str] = [],
+        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+    ) -> bool:
+        """
+        After a stop, the arm enabled again: the reading checked, the supervisor reset if it
+        shows no fault, the rate limit started from the gravity torque at q. False while a
+        stopping fault is active (nothing reset); True at once if there was no stop.
+        """
+    def set_reference(self, tau: typing.Any) -> None:
+        """
+        The torque (dof,) [N m] the rate limit starts from (the brakes holding it).
+        """
+    def step(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        wrench_S: typing.Any,
+        X_WT0: typing.Any = None,
+        V_WT0: typing.Any = None,
+        A_WT0: typing.Any = None,
+        q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        *,
+        external: collections.abc.Sequence[str] = [],
+        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+    ) -> numpy.typing.NDArray[numpy.float64] | None:
+        """
+        One tick from the reading q, qd (dof,) [rad, rad/s], wrench_S (6,) [N; N m] (sensor axes)
+        towards the target (as ImpedanceController.step_from_sensor; ignored by gravity
+        compensation). external: fault names from the bus or loop; feedback_age, sensor_age as
+        in SafetySupervisor.check. Returns the torque (dof,) [N m] to send, or None: brake.
+        """
+    def supervise(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        tau: typing.Any,
+        F_ext_WT: typing.Any,
+        *,
+        external: collections.abc.Sequence[str] = [],
+        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+    ) -> numpy.typing.NDArray[numpy.float64] | None:
+        """
+        The tick's second half for a torque tau (dof,) [N m] computed elsewhere, with the
+        wrench F_ext_WT (6,) [N; N m] (W) it measured: the torque to send, or None: brake.
+        """
+    @property
+    def last(self) -> TickResult: ...
+    @property
+    def ticks(self) -> int:
+        """
+        step() and supervise() calls since construction.
+        """
+    @property
+    def rate_limited_ticks(self) -> int:
+        """
+        Ticks whose command the supervisor rate-limited (torque_rate_max).
+        """
+    @property
+    def clamped_ticks(self) -> int:
+        """
+        Ticks whose command the supervisor clamped to the torque limits.
+        """
+
+class GravityCompensation:
+    """
+    Hand guiding: gravity torques less joint damping, clamped to the torque limits;
+    the wrist sensor's external wrench (hand removed) for the supervisor.
+    """
+    def __init__(self, arm: ArmModel, damping: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        damping [N m s/rad]: finite and >= 0 (ValueError otherwise).
+        """
+    def set_wrist_sensor(self, sensor: WristSensor) -> None: ...
+    def step_from_sensor(
+        self, q: typing.Any, qd: typing.Any, wrench_S: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau (dof,) [N m] from q, qd (dof,) and the raw wrist reading wrench_S (6,) [N; N m].
+        """
+    @property
+    def damping(self) -> float:
+        """
+        [N m s/rad]
+        """
+    @property
+    def has_wrist_sensor(self) -> bool: ...
+    @property
+    def last(self) -> GravityStep: ...
+
+class GravityStep:
+    """
+    What one gravity-compensation tick computed (a copy).
+    """
+    @property
+    def F_ext_WT(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m about the tool] in W: the measured external wrench (zero without a sensor)
+        """
+    @property
+    def finite(self) -> bool: ...
+    @property
+    def saturated(self) -> numpy.typing.NDArray[numpy.bool]:
+        """
+        (dof,) bool: clamped to the torque limit
+        """
+    @property
+    def tau(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (dof,) [N m]
+        """
 
 class Link:
     """
@@ -388,6 +531,30 @@ class PassivityPort:
         """
     @property
     def unbounded(self) -> float: ...
+
+class TickResult:
+    """
+    What one ControlTick decided (a copy).
+    """
+    @property
+    def F_ext_WT(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m] in W: the wrench the supervisor checked (NaN for a non-finite reading)
+        """
+    @property
+    def brake(self) -> bool:
+        """
+        The supervisor is disabled: the arm is braked.
+        """
+    @property
+    def command_finite(self) -> bool: ...
+    @property
+    def reading_finite(self) -> bool: ...
+    @property
+    def tau(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (dof,) [N m] the supervisor's torque (finite, within the limits; not sent when brake)
+        """
 
 class WavePort:
     """
@@ -1209,10 +1376,11 @@ class _MujocoRollout:
         force_adr: typing.SupportsInt | typing.SupportsIndex,
         torque_adr: typing.SupportsInt | typing.SupportsIndex,
         sensors: SensorModel,
+        brakes: typing.Any,
     ) -> None: ...
     def push(
         self,
-        controller: ImpedanceController,
+        tick: ControlTick,
         X_WT0: typing.Any,
         hand: PushingHand,
         record: typing.SupportsFloat | typing.SupportsIndex,
@@ -1220,13 +1388,18 @@ class _MujocoRollout:
     ) -> dict: ...
     def run_until(
         self,
-        controller: ImpedanceController,
+        tick: ControlTick,
         X_WT0: typing.Any,
         t_end: typing.SupportsFloat | typing.SupportsIndex,
     ) -> int: ...
     def snapshot(self) -> dict:
         """
         {t [s], ticks, q (nv,) [rad], qd (nv,) [rad/s], X_WT (4, 4)}: the state at the last tick's read.
+        """
+    @property
+    def braked(self) -> bool:
+        """
+        The supervisor braked the arm in a run (its brakes grip from then on).
         """
     @property
     def noise_used(self) -> int: ...
@@ -1238,7 +1411,7 @@ class _MujocoRollout:
     @pace.setter
     def pace(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
     @property
-    def running(self) -> str | None: ...
+    def running(self) -> typing.Any: ...
     @property
     def time(self) -> float:
         """
@@ -1609,7 +1782,7 @@ def rotation_vector(R: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
 
 def run_teleop(
     rollout: _MujocoRollout,
-    controller: ImpedanceController,
+    tick: ControlTick,
     teleop: TeleopTick,
     slave: SwivelGeometry,
     site_xmat: typing.Any,
@@ -1727,9 +1900,7 @@ class _LiveChannel:
         The state after the last tick (see telesar.sim.LiveState).
         """
 
-def _run_live(
-    rollout: _MujocoRollout, controller: ImpedanceController, channel: _LiveChannel
-) -> int:
+def _run_live(rollout: _MujocoRollout, tick: ControlTick, channel: _LiveChannel) -> int:
     """
     Runs the live loop until a command says stop (the GIL released); returns the ticks run.
     """
@@ -1782,6 +1953,8 @@ def _run_bilateral(
     slave: _MujocoRollout,
     master_side: _BilateralSide,
     slave_side: _BilateralSide,
+    master_tick: ControlTick,
+    slave_tick: ControlTick,
     operator: _SimulatedOperator,
     teleop: TeleopTick,
     slave_geometry: SwivelGeometry,

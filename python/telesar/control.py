@@ -9,10 +9,6 @@ R_WT R_WT0^T in world axes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import numpy as np
-
 from telesar import _core
 from telesar.in_use import LoopHeld
 from telesar.model import ArmModel
@@ -86,48 +82,19 @@ class ImpedanceController(LoopHeld, _core.ImpedanceController):
         return f"ImpedanceController(strategy='{self.strategy}')"
 
 
-@dataclass(frozen=True)
-class GravityStep:
-    """What one :class:`GravityCompensation` tick did (the fields ClosedLoop reads)."""
-
-    tau: np.ndarray  # (dof,) [N m]
-    F_ext_WT: np.ndarray  # (6,) [N; N m] measured external wrench on the tool, world frame
-    finite: bool
-    saturated: np.ndarray  # (dof,) bool: clamped to the torque limit
-
-
-class GravityCompensation:
-    """Hand guiding: gravity torques and joint damping ``damping`` [N m s/rad], and the
-    wrist sensor's external wrench (the hand's weight and inertia removed) for the
-    supervisor. The controller interface of :class:`telesar.sim.ClosedLoop`."""
+class GravityCompensation(LoopHeld, _core.GravityCompensation):
+    """Hand guiding (C++ core): gravity torques less joint damping ``damping`` [N m s/rad],
+    clamped to the torque limits, and the wrist sensor's external wrench (the hand's weight
+    and inertia removed) for the supervisor. A controller of :class:`telesar.sim.ClosedLoop`
+    and of the C++ host's gravity mode."""
 
     def __init__(
         self, arm: ArmModel, damping: float, wrist_sensor: _core.WristSensor | None = None
     ) -> None:
-        if not (np.isfinite(damping) and damping >= 0):
-            raise ValueError(f"damping must be finite and >= 0 N m s/rad, got {damping}")
-        self.arm, self.damping, self.wrist_sensor = arm, float(damping), wrist_sensor
-        zeros = np.zeros(arm.dof)
-        self.last = GravityStep(zeros, np.zeros(6), True, zeros.astype(bool))
+        super().__init__(arm, damping)
+        self.arm = arm
+        if wrist_sensor is not None:
+            self.set_wrist_sensor(wrist_sensor)
 
-    @property
-    def has_wrist_sensor(self) -> bool:
-        return self.wrist_sensor is not None
-
-    def set_wrist_sensor(self, sensor: _core.WristSensor) -> None:
-        self.wrist_sensor = sensor
-
-    def step_from_sensor(self, q, qd, wrench_S, *target) -> np.ndarray:
-        """tau (dof,) [N m] from q, qd (dof,) and the raw wrist reading wrench_S (6,); the
-        target arguments of the impedance controller are accepted and ignored."""
-        tau = self.arm.gravity_torques(q) - self.damping * np.asarray(qd, dtype=float)
-        F_ext_WT = (
-            self.wrist_sensor.external_wrench(self.arm, q, qd, np.zeros(self.arm.dof), wrench_S)
-            if self.wrist_sensor is not None
-            else np.zeros(6)
-        )
-        limits = self.arm.torque_limits
-        saturated = np.abs(tau) > limits
-        finite = bool(np.all(np.isfinite(tau)) and np.all(np.isfinite(F_ext_WT)))
-        self.last = GravityStep(np.clip(tau, -limits, limits), F_ext_WT, finite, saturated)
-        return self.last.tau
+    def __repr__(self) -> str:
+        return f"GravityCompensation(damping={self.damping})"

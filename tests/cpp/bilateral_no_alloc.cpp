@@ -30,6 +30,9 @@ struct FakeData {
   std::array<double, 6> sensordata{};
   std::array<double, 3> site_xpos{};
   std::array<double, 9> site_xmat{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::array<double, kDof> frictionloss{};
+  std::array<double, 2 * kDof> solref{};
+  std::array<double, 5 * kDof> solimp{};
 };
 
 void nothing(const void*, void*) {}
@@ -48,6 +51,8 @@ MujocoPlant plant(FakeData& d, const std::vector<double>& noise) {
   p.site_xpos = d.site_xpos.data(), p.site_xmat = d.site_xmat.data(), p.xipos = d.xipos.data();
   p.actuator_force = d.actuator_force.data(), p.noise = noise.data();
   p.noise_rows = static_cast<long>(noise.size() / 6);
+  p.dof_frictionloss = d.frictionloss.data(), p.dof_solref = d.solref.data(), p.dof_solimp = d.solimp.data();
+  p.brakes_engaged.assign(static_cast<size_t>(MujocoPlant::kBrakeRow * kDof), 1.0);
   return p;
 }
 
@@ -113,14 +118,21 @@ int main(int, char** argv) {
     ChannelSettings cs;
     cs.delay = 0.05, cs.jitter = 0.015, cs.loss = 0.1;
     Channel to_slave(cs), to_master(cs);
-    const BilateralParts parts{&master,   &slave,     &master_side, &slave_side,        &op, &teleop, &g,
-                               &to_slave, &to_master, da.X_WT,      ds.cfrc_ext.data(), 1};
+    // Each side supervised (limits wide enough for the stand-in plants' drift).
+    SafetyLimits limits = default_safety_limits(arm);
+    limits.torque_rate_max = 1e6;
+    SafetySupervisor master_supervisor(arm, limits, 1e-3), slave_supervisor(arm, limits, 1e-3);
+    ControlTick master_tick(master_supervisor), slave_tick(slave_supervisor);
+    const BilateralParts parts{&master,      &slave,      &master_side, &slave_side, &master_tick,      &slave_tick,
+                               &op,          &teleop,     &g,           &to_slave,   &to_master,        da.X_WT,
+                               ds.cfrc_ext.data(), 1};
     std::vector<double> xyz(3 * kTicks * 5, NAN), one(kTicks * 3, NAN);
     const BilateralOutputs out{&xyz[0],           &xyz[3 * kTicks], &xyz[6 * kTicks], &xyz[9 * kTicks],
                                &xyz[12 * kTicks], &one[0],          &one[kTicks],     &one[2 * kTicks]};
     const long before = telesar_bench::allocations();
     rows = rows && run_bilateral(parts, kTicks, out) == kTicks;
     allocations += telesar_bench::allocations() - before;
+    rows = rows && master_supervisor.state() == SafetyState::kRunning && slave_supervisor.state() == SafetyState::kRunning;
     for (const double v : xyz) rows = rows && std::isfinite(v);
     for (const double v : one) rows = rows && std::isfinite(v);
   }

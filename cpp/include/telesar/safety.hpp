@@ -122,12 +122,14 @@ class SafetySupervisor {
   // the brakes before they open); clamped to the limits, non-finite entries 0.
   // Throws std::invalid_argument unless tau has size dof.
   void set_reference(const VectorXq& tau);
+  bool has_reference() const { return referenced_; }  // set_reference() was called
 
   SafetyState state() const { return state_; }
   std::uint32_t latched() const { return latched_; }  // faults since the last reset
   std::uint32_t active() const { return active_; }    // faults and warnings of the last tick
   const VectorXq& torque() const { return tau_; }
   const SafetyLimits& limits() const { return limits_; }
+  const ArmModel& model() const { return model_; }
   double dt() const { return dt_; }                                // [s]
   double stop_elapsed() const { return stop_ticks_done_ * dt_; }   // [s] in the current stop
   std::int64_t ticks() const { return ticks_; }                    // check() calls since construction
@@ -157,6 +159,7 @@ class SafetySupervisor {
   // This tick's detail of each detected fault (indexed by bit), and the events.
   std::array<FaultEvent, kStoppingFaultCount> detail_{}, events_{};
   int event_count_ = 0;
+  bool referenced_ = false;
   VectorXq tau_, target_;
 };
 

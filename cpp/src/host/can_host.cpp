@@ -90,9 +90,7 @@ CanHost::CanHost(const HostConfig& config, const ArmModel& model, const SafetyLi
     lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.force_id] = kFtForce << 8;
     lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.torque_id] = kFtTorque << 8;
   }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  q_ = qd_ = tau_measured_ = tau_sent_ = command_ = zeros_ = out_ = q_hold_ = VectorXq::Zero(dof_);
-  nan_ = VectorXq::Constant(dof_, nan);
+  q_ = qd_ = tau_measured_ = tau_sent_ = out_ = q_hold_ = VectorXq::Zero(dof_);
   nmt_.fill(kNmtOperational);  // CanArm.enable() left every drive operational
   cycle_ = enabled_at_ = config_.first_cycle;
   sensor_age_ = config_.ft.port >= 0 ? 0 : -1;
@@ -101,11 +99,9 @@ CanHost::CanHost(const HostConfig& config, const ArmModel& model, const SafetyLi
 CanHost::CanHost(const HostConfig& config, const ArmModel& model, const WristSensor& sensor, double damping,
                  const SafetyLimits& limits)
     : CanHost(config, model, limits) {
-  check_wrist_sensor(sensor);
-  if (!std::isfinite(damping) || damping < 0)
-    throw std::invalid_argument("damping must be finite and >= 0 N m s/rad, got " + std::to_string(damping));
-  sensor_ = sensor;
-  damping_ = damping;
+  gravity_ = std::make_unique<GravityCompensation>(model_, damping);
+  gravity_->set_wrist_sensor(sensor);
+  tick_ = std::make_unique<ControlTick>(*gravity_, supervisor_);
 }
 
 CanHost::CanHost(const HostConfig& config, const ImpedanceController& controller, const SafetyLimits& limits)
@@ -113,6 +109,7 @@ CanHost::CanHost(const HostConfig& config, const ImpedanceController& controller
   if (!controller.has_wrist_sensor())
     throw std::invalid_argument("the impedance controller has no wrist sensor: call set_wrist_sensor first");
   controller_ = std::make_unique<ImpedanceController>(controller);
+  tick_ = std::make_unique<ControlTick>(*controller_, supervisor_);
   impedance_ = true;
   staged_.gains = controller.gains();
 }
@@ -192,7 +189,8 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     io_ns += teleop_->poll_ns();
   }
   const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);
-  control();
+  control(external);
+  const VectorXq& tau = tick_->last().tau;
   // Bilateral: this tick's pose, twist and measured wrench back to the master (the controller's
   // kinematics of this tick; a non-finite reading leaves F_ext_WT_ NaN: not sent).
   if (teleop_ && teleop_->bilateral()) {
@@ -200,7 +198,6 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
     teleop_->reply(t, controller_->X_WT(), controller_->last().V_WT, F_ext_WT_);
     io_ns += now_ns() - r0;
   }
-  const VectorXq& tau = supervisor_.check(q_, qd_, command_, F_ext_WT_, external, feedback_age_, sensor_age_);
   // Disabled: out of "operation enabled" (brakes), never zero torque into an enabled drive.
   if (monitor_) {
     hold_brakeless(true);  // a Damiao motor found enabled is held, never given zero torque
@@ -366,36 +363,15 @@ std::uint32_t CanHost::bus_faults() const {
   return bits;
 }
 
-// The controller: command_ (NaN if not finite) and F_ext_WT_ (NaN if the reading is not).
-void CanHost::control() {
-  const bool finite = q_.allFinite() && qd_.allFinite() && wrench_S_.allFinite();
-  command_ = nan_;
-  if (!finite) {
-    F_ext_WT_.setConstant(std::numeric_limits<double>::quiet_NaN());
-    return;
-  }
-  if (!has_target_) {  // nothing posted yet: hold the tool where it is
+// The ControlTick (controller and supervisor) on this tick's reading; F_ext_WT_ the wrench it
+// checked (NaN if the reading is not finite). With nothing posted yet, the tool is held where it is.
+void CanHost::control(std::uint32_t external) {
+  if (!has_target_ && q_.allFinite()) {
     forward_kinematics(model_, data_, q_);
     target_.X_WT0 = data_.X_WT;
     has_target_ = true;
   }
-  if (controller_) {
-    const ImpedanceStep& s = controller_->step_from_sensor(q_, qd_, wrench_S_, target_);
-    if (s.finite) command_ = s.tau;
-    F_ext_WT_ = s.F_ext_WT;
-    return;
-  }
-  // Gravity compensation with joint damping (telesar.control.GravityCompensation).
-  gravity_torques(model_, data_, q_);
-  VectorXq tau = data_.tau - damping_ * qd_;
-  forward_kinematics(model_, data_, q_);
-  F_ext_WT_ = estimate_external_wrench(model_, sensor_, data_, qd_, zeros_, wrench_S_);
-  if (tau.allFinite() && F_ext_WT_.allFinite()) {
-    for (int i = 0; i < dof_; ++i) {
-      const double limit = model_.link(i).tau_max;
-      command_[i] = std::min(std::max(tau[i], -limit), limit);
-    }
-  }
+  F_ext_WT_ = tick_->step(q_, qd_, wrench_S_, target_, external, feedback_age_, sensor_age_).F_ext_WT;
 }
 
 // Every RPDO1, the host heartbeat when due, SYNC on every port (CanArm._cycle).

@@ -157,6 +157,7 @@ class Parts:
     geometry: object  # telesar.teleop.swivel.ArmGeometry
     names: list
     X0: np.ndarray
+    ticks: tuple[_core.ControlTick, _core.ControlTick]  # each side's supervision (master, slave)
 
 
 def run(scenario: str, architecture: str, profile: str = "ideal",
@@ -199,7 +200,10 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     end = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end / dt))
     X0 = master.operator.X0  # the handle's start as the master reads it
-    parts = Parts(to_slave, to_master, master, slave, sides, tick, geometry, names, X0)
+    # Each arm's torque passes its supervisor (the core's limits for its model).
+    supervisors = (_core.SafetySupervisor(master.arm, dt), _core.SafetySupervisor(slave.arm, dt))
+    ticks = tuple(_core.ControlTick(s) for s in supervisors)
+    parts = Parts(to_slave, to_master, master, slave, sides, tick, geometry, names, X0, ticks)
     if engine == "cpp":
         from telesar.bilateral.cpp_loop import run_loop
 
@@ -233,20 +237,29 @@ def _run_loop(parts: Parts, n: int) -> tuple[dict, dict]:
         _, _, _, yaw, yaw_rate, psi, _ = tick.tick(t, from_master.X, f_S, rs.q)
         tau_m = sides[0].torque(rm.q, rm.qd, rm.wrench_S, at_master.latest, now=t)
         tau_s = sides[1].torque(rs.q, rs.qd, rs.wrench_S, from_master, yaw, yaw_rate, now=t)
+        # Each side's supervisor: its torque, or None: the brakes.
+        tau_m = parts.ticks[0].supervise(rm.q, rm.qd, tau_m, sides[0].F_measured)
+        tau_s = parts.ticks[1].supervise(rs.q, rs.qd, tau_s, sides[1].F_measured)
         # This period's packets into the network.
         f_elbow = master.elbow_accel()
         packet = _packet(master.arm, rm, sides[0], f_elbow)
         parts.to_slave.send(encode(MASTER_TO_SLAVE, k, t, packet), t)
         parts.to_master.send(encode(SLAVE_TO_MASTER, k, t, _packet(slave.arm, rs, sides[1])), t)
         # The master's period (the operator's hand on the handle), then the slave's.
-        master.write(tau_m)
+        if tau_m is None:
+            master.brake()
+        else:
+            master.write(tau_m)
         log["xm"][k], log["xs"][k] = master.handle[:3, 3], slave.tool_position()
         log["fh"][k] = master.wrench[:3] + master.operator.hand_weight
         log["xi"][k] = master.operator.intended(k)[0][:3, 3]
         log["fe"][k] = contact_force(slave.model, slave.data, names[0]) if names else 0.0
         swivel["operator"][k], swivel["estimated"][k] = master.operator.swivel(k), psi
         swivel["slave"][k] = parts.geometry.swivel(slave.data.qpos)
-        slave.step(tau_s)
+        if tau_s is None:
+            slave.brake()
+        else:
+            slave.step(tau_s)
     return log, swivel
 
 

@@ -118,10 +118,9 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     """Settle, push, hold, let go and record; the metrics against theory."""
     X_WT0 = plant.arm.tool_pose(q0)
     u = np.asarray(AXES[axis])
-    direct = loop.plant is plant and getattr(loop, "supervisor", None) is None
-    direct = direct and rollout.supports(plant)
+    direct = isinstance(loop, ClosedLoop) and loop.plant is plant and rollout.supports(plant)
     if engine == "cpp" and not direct:
-        raise ValueError("the C++ loop needs the MuJoCo plant directly and no supervisor")
+        raise ValueError("the C++ loop needs the MuJoCo plant directly")
     direct = direct and engine != "python"
     # Gains the control rate cannot render: said before the run, flagged in its metrics.
     rendering = analysis.renderability(Md, Bd, Kd, plant.dt, plant.profile.delay_ticks)
@@ -219,7 +218,7 @@ def _simulate_python(plant, loop, X_WT0, u, axis):
 
 def _simulate_cpp(plant, loop, X_WT0, u, axis):
     """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
-    loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2)
+    loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2, loop.supervisor)
     with rollout.without_profiling_timer():  # MuJoCo's profiling clock: no number depends on it
         start = time.perf_counter()
         ticks = loop_cpp.run_until(loop.controller, X_WT0, SETTLE)

@@ -40,7 +40,9 @@ class LiveState:
     ``error_WT`` (6,) [m; rad] the controller's pose error; ``p_theory`` (3,) [m] where the
     target impedance (eq. 2) driven by the measured force puts the tool; ``gains`` {Md, Bd, Kd,
     Md_rot, Bd_rot, Kd_rot: (3, 3)} in force; ``strategy``; ``observer`` on; ``saturated`` bits
-    of the joints at their torque limit; ``gains_refused`` by the controller (0 when validated).
+    of the joints at their torque limit; ``gains_refused`` by the controller (0 when validated);
+    ``state`` ("running", "controlled_stop", "disabled"), ``active`` and ``latched`` (fault
+    names) of the safety supervisor every tick passes.
     """
 
     t: float
@@ -60,6 +62,9 @@ class LiveState:
     observer: bool
     saturated: int
     gains_refused: int
+    state: str
+    active: list[str]
+    latched: list[str]
 
 
 class LiveRun:
@@ -73,6 +78,8 @@ class LiveRun:
         ring_seconds: [s] of records kept between two :meth:`pop_records` (older ones dropped,
             counted).
         noise_seconds: [s] of F/T noise drawn beforehand, read cyclically.
+        supervisor: the :class:`telesar.SafetySupervisor` every tick passes (default: the
+            core's limits for the arm); its state, active and latched faults are in each record.
 
     While it runs the plant and the controller are the loop's (their methods raise
     RuntimeError); :meth:`state` and ``plant.snapshot()`` read it from any thread.
@@ -89,6 +96,7 @@ class LiveRun:
         observer_gain: float = 0.0,
         ring_seconds: float = 60.0,
         noise_seconds: float = 60.0,
+        supervisor: _core.SafetySupervisor | None = None,
     ) -> None:
         if not isinstance(controller, ImpedanceController):
             raise TypeError("controller must be a telesar.ImpedanceController")
@@ -99,7 +107,9 @@ class LiveRun:
                 raise ValueError(f"{name} must be finite and at least two control periods [s]")
         self.plant, self.controller = plant, controller
         self.pd_joint = controller.joint  # the PD joint's index (read here: the run holds it)
-        self._loop = Rollout(plant, max(2, round(noise_seconds / plant.dt)))
+        self._loop = Rollout(plant, max(2, round(noise_seconds / plant.dt)), supervisor)
+        self.supervisor = self._loop.supervisor  # every tick passes it (the core's limits by default)
+        self._tick = self._loop.control_tick(controller)
         X_WT0 = plant.snapshot().X_WT if X_WT0 is None else X_WT0
         self.X_WT0_start = np.array(X_WT0, dtype=float)  # (4, 4) the first target
         self._channel = _core._LiveChannel(
@@ -121,8 +131,9 @@ class LiveRun:
     def _run(self) -> None:
         try:
             self.ticks = self._loop._run(
-                "live", _core._run_live, self._loop._loop, self.controller, self._channel
-            )
+                "live", _core._run_live, self._loop._loop, self._tick, self._channel,
+                held=(self.controller,),
+            )  # fmt: skip
         except BaseException as error:  # kept for the caller's thread: state(), stop()
             self._error = error
 
@@ -188,7 +199,8 @@ class LiveRun:
         """Every tick's record since the last call, as columns: t [s], serial, p_WT, p_WT0,
         p_theory (n, 3) [m], v_WT (n, 3) [m/s], F_ext_WT (n, 6) [N; N m], Md, Bd, Kd (n, 3) the
         gains' diagonals, q, qd, tau (n, dof) [rad, rad/s, N m], redundancy, observer,
-        saturated; and 'dropped'."""
+        saturated, the supervisor's state (0 running, 1 controlled stop, 2 disabled), active
+        and latched (telesar.FAULTS bits); and 'dropped'."""
         return self._channel.pop_records()
 
     def wait(self, serial: int, timeout: float = 30.0) -> LiveState:

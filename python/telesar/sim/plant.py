@@ -256,12 +256,22 @@ class MujocoArm:
         dofs = np.array(self._dofs[: self.arm.dof])
         m = self.model
         with Turn(self, "set_brakes"):
-            m.dof_frictionloss[dofs] = np.where(
-                engaged, np.maximum(self.brake_torque, self._friction[dofs]), self._friction[dofs]
-            )
-            # A gripping brake is a stiff constraint (creep < 0.1 mm in 3 s at the tool).
-            m.dof_solref[dofs] = np.where(engaged[:, None], BRAKE_SOLREF, self._solref[dofs])
-            m.dof_solimp[dofs] = np.where(engaged[:, None], BRAKE_SOLIMP, self._solimp[dofs])
+            rows = self.brake_rows(engaged)
+            m.dof_frictionloss[dofs] = rows[:, 0]
+            m.dof_solref[dofs] = rows[:, 1:3]
+            m.dof_solimp[dofs] = rows[:, 3:]
+
+    def brake_rows(self, engaged: np.ndarray) -> np.ndarray:
+        """(dof, 8): each joint's frictionloss, solref (2) and solimp (5) with its brake
+        ``engaged`` (dof,) or released; the C++ loop engages the brakes with these rows."""
+        dofs = np.array(self._dofs[: self.arm.dof])
+        friction = self._friction[dofs]
+        # A gripping brake is a stiff constraint (creep < 0.1 mm in 3 s at the tool).
+        return np.column_stack([
+            np.where(engaged, np.maximum(self.brake_torque, friction), friction),
+            np.where(engaged[:, None], BRAKE_SOLREF, self._solref[dofs]),
+            np.where(engaged[:, None], BRAKE_SOLIMP, self._solimp[dofs]),
+        ])  # fmt: skip
 
     @property
     def brakes(self) -> np.ndarray:

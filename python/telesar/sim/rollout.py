@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from telesar import _core
-from telesar.in_use import held
+from telesar.in_use import held as hold
 from telesar.sim.guard import Snapshot
 from telesar.sim.plant import MujocoArm
 
@@ -106,13 +106,18 @@ class Rollout:
     RuntimeError, as :meth:`MujocoArm.step` does, and the plant refuses to go on until reset.
     """
 
-    def __init__(self, plant: MujocoArm, max_ticks: int) -> None:
+    def __init__(
+        self, plant: MujocoArm, max_ticks: int, supervisor: _core.SafetySupervisor | None = None
+    ) -> None:
         if not supports(plant):
             raise ValueError("the C++ loop needs one motor per joint and the drives enabled")
         if max_ticks < 1:
             raise ValueError(f"max_ticks must be >= 1, got {max_ticks}")
         self.plant = plant
         self.running: str | None = None  # the run under way: "run_until", "push" or "teleop"
+        # Every tick passes the supervisor: the given one, else the core's limits for the arm.
+        self.supervisor = supervisor or _core.SafetySupervisor(plant.arm, plant.dt)
+        self._ticks: dict[int, tuple[object, _core.ControlTick]] = {}
         noise = np.ascontiguousarray(plant.draw_noise(max_ticks))
         self._loop = _core._MujocoRollout(
             plant.model,
@@ -124,7 +129,15 @@ class Rollout:
             plant._force.start,
             plant._torque.start,
             plant.sensors,
+            np.ascontiguousarray(plant.brake_rows(np.ones(plant.arm.dof, dtype=bool))),
         )
+
+    def control_tick(self, controller) -> _core.ControlTick:
+        """The ControlTick of ``controller`` with this rollout's supervisor (one per controller)."""
+        held = self._ticks.get(id(controller))
+        if held is None or held[0] is not controller:
+            held = self._ticks[id(controller)] = (controller, _core.ControlTick(controller, self.supervisor))
+        return held[1]
 
     @property
     def time(self) -> float:
@@ -145,7 +158,8 @@ class Rollout:
     ) -> int:
         """Ticks towards the target pose X_WT0 (4, 4) until the time reaches t_end [s] (within
         half a period). Returns the ticks run."""
-        return self._run("run_until", self._loop.run_until, controller, X_WT0, t_end)
+        tick = self.control_tick(controller)
+        return self._run("run_until", self._loop.run_until, tick, X_WT0, t_end, held=(controller,))
 
     def push(
         self,
@@ -158,10 +172,18 @@ class Rollout:
         """The push of ``hand`` against the target pose X_WT0 (4, 4) until ``record`` [s] after
         its release (or time > ``timeout`` [s]): {t, p_tool, v0, ticks, saturated_ticks,
         timed_out}."""
-        return self._run("push", self._loop.push, controller, X_WT0, hand, record, timeout)
+        tick = self.control_tick(controller)
+        args = (tick, X_WT0, hand, record, timeout)
+        return self._run("push", self._loop.push, *args, held=(controller, hand))
 
-    def _run(self, what: str, run: Callable[..., T], *args: object) -> T:
-        """run(*args) with the plant claimed for it (RuntimeError if it is in use)."""
+    @property
+    def braked(self) -> bool:
+        """The supervisor braked the arm in a run (RuntimeError while a run goes on)."""
+        return self._loop.braked
+
+    def _run(self, what: str, run: Callable[..., T], *args: object, held: tuple = ()) -> T:
+        """run(*args) with the plant claimed for it (RuntimeError if it is in use), and the
+        ``held`` objects (the controller, the hand) refused to Python meanwhile."""
         plant = self.plant
         with plant._lock:  # waits for a plant method of another thread to return
             if plant._loop is not None:
@@ -171,11 +193,13 @@ class Rollout:
                 )
             if plant._diverged is not None:
                 raise RuntimeError(f"Rollout.{what}: {plant._diverged}; reset() the plant")
+            if not plant.enabled:
+                raise RuntimeError(f"Rollout.{what}: the plant is braked; enable() it first")
             plant._loop, self.running = self, what
             self._loop.time = float(plant._data.time)  # if Python or another run advanced it
             self._loop.pace = plant.pace
         try:
-            with held(what, args):  # the controller and the hand: refused to Python meanwhile
+            with hold(what, held):
                 return run(*args)
         except RuntimeError as error:
             if str(error).startswith("the simulation diverged"):
@@ -184,11 +208,15 @@ class Rollout:
         finally:
             with plant._lock:
                 plant._loop, self.running = None, None
+                if self._loop.braked:  # the supervisor's brakes grip (engaged in C++)
+                    plant.enabled = False
 
 
-def rollout(plant: MujocoArm, max_ticks: int) -> Rollout:
+def rollout(
+    plant: MujocoArm, max_ticks: int, supervisor: _core.SafetySupervisor | None = None
+) -> Rollout:
     """The C++ loop on ``plant`` for at most ``max_ticks`` ticks (see :class:`Rollout`)."""
-    return Rollout(plant, max_ticks)
+    return Rollout(plant, max_ticks, supervisor)
 
 
 def teleop(
@@ -200,6 +228,7 @@ def teleop(
     q0: np.ndarray,
     X_M: np.ndarray,
     f_S: np.ndarray,
+    supervisor: _core.SafetySupervisor | None = None,
 ) -> tuple[dict[str, np.ndarray], dict]:
     """The teleoperation loop in C++ on ``plant`` while its time is < ``end`` [s].
 
@@ -210,7 +239,7 @@ def teleop(
     q; one per tick run) and {"ticks", "samples_used", "saturated_ticks", "wall_time"}, the
     wall time [s] being that of the ticks alone (the set-up excluded, as for the push)."""
     n, dof = len(X_M), plant.arm.dof
-    loop = Rollout(plant, max(n, 1))
+    loop = Rollout(plant, max(n, 1), supervisor)
     site_xmat = plant.data.site_xmat
     shapes = {
         "t": (n,),
@@ -235,13 +264,14 @@ def teleop(
             "teleop",
             _core.run_teleop,
             loop._loop,
-            controller,
+            loop.control_tick(controller),
             tick,
             slave,
             site_xmat,
             end,
             *args,
             out,
+            held=(controller,),
         )
         result["wall_time"] = time.perf_counter() - start
     return {k: v[: result["ticks"]] for k, v in out.items()}, result

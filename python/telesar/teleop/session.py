@@ -229,7 +229,7 @@ def _run(motion, plant, loop, geometry, master, sensor, tick, end, q0) -> Teleop
         log.estimated_swivel.append(psi)
         log.slave_swivel.append(geometry.swivel(q_true))
         log.yaw_target.append(yaw)
-        log.tau.append(step.tau)
+        log.tau.append(np.zeros(plant.arm.dof) if loop.last_command is None else loop.last_command)
         log.q.append(q_true.copy())
     return log
 
@@ -239,7 +239,7 @@ def _run_cpp(motion, plant, loop, geometry, tick, end, q0, calibration) -> Teleo
     step, seed = plant.model.opt.timestep, plant.profile.seed
     side = master_side(motion, end, step, plant.substeps, seed, calibration)
     rows, result = rollout.teleop(
-        plant, loop.controller, tick, geometry.core, end, q0, side.X_M, side.f_S
+        plant, loop.controller, tick, geometry.core, end, q0, side.X_M, side.f_S, loop.supervisor
     )
     loop.wall_time += result["wall_time"]
     loop.ticks += result["ticks"]

@@ -205,6 +205,7 @@ class SimApp:
             f"t {s.t:7.2f} s  tool-target [mm] {_vec(e)}  theory {_vec(theory)}  "
             f"F_ext [N] {_vec(s.F_ext_WT[:3])}  Bd {s.gains['Bd'][0, 0]:.3g}  "
             f"Kd {s.gains['Kd'][0, 0]:.3g}  {s.strategy}{' observer' if s.observer else ''}"
+            + ("" if s.state == "running" else f"  {s.state.upper()}: {', '.join(s.latched)}")
         )
 
 

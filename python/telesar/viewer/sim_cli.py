@@ -93,9 +93,10 @@ def _write(log: RunLog, records: dict, columns: list[str]) -> None:
     for gain in ("Md", "Bd", "Kd"):
         values[gain] = records[gain][:, 0]
     values["strategy"], values["observer"] = records["redundancy"], records["observer"]
-    zeros = np.zeros(n)
-    for name in ("state", "active", "latched", "feedback_age", "sensor_age"):
-        values[name] = zeros
+    # The supervisor every tick passed; the simulated arm's readings are always fresh.
+    for name in ("state", "active", "latched"):
+        values[name] = records[name]
+    values["feedback_age"] = values["sensor_age"] = np.zeros(n)
     for row in np.column_stack([values[c] for c in columns]):
         log.append(*row)
 

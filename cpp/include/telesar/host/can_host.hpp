@@ -9,8 +9,8 @@
 //      faults: kHeartbeatLost, kNodeState, kEmergency, kDriveFault (statusword
 //      fault bit, or not "operation enabled" once enabled and answered, or a
 //      port in bus-off), kOverrun (thread mode), kStopRequested (mailbox);
-//   3. controller (gravity compensation + joint damping, or impedance) and
-//      the SafetySupervisor; a non-finite controller output reaches it as NaN;
+//   3. the ControlTick: the controller (gravity compensation + joint damping,
+//      or impedance) and the SafetySupervisor, as in every other loop;
 //   4. every RPDO1: enable operation (0x000F) with the supervisor's torque, or
 //      once it is disabled: disable operation (0x0007) with 0 (the drives
 //      brake; zero torque never goes into an enabled drive); the host heartbeat
@@ -34,6 +34,8 @@
 #include "telesar/host/host_teleop.hpp"
 #include "telesar/host/mailbox.hpp"
 #include "telesar/host/record_ring.hpp"
+#include "telesar/control_tick.hpp"
+#include "telesar/gravity_compensation.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/safety.hpp"
 #include "telesar/wrist_sensor.hpp"
@@ -132,6 +134,7 @@ class CanHost {
   // Safe only while not running.
   const SafetySupervisor& supervisor() const { return supervisor_; }
   const ImpedanceController* controller() const { return controller_.get(); }
+  const ControlTick& control_tick() const { return *tick_; }
   std::uint16_t statusword(int i) const { return status_[static_cast<size_t>(i)]; }
   int nmt_state(int i) const { return nmt_[static_cast<size_t>(i)]; }
   bool emergency(int i) const { return emcy_[static_cast<size_t>(i)]; }
@@ -146,7 +149,7 @@ class CanHost {
   void drain();
   void handle(int port, const Frame& f);
   std::uint32_t bus_faults() const;
-  void control();
+  void control(std::uint32_t external);
   void send_cycle(std::uint16_t controlword, const VectorXq& tau);
   void hold_brakeless(bool only_enabled);
   void send(int port, std::uint32_t id, const std::uint8_t* data, int len);
@@ -157,11 +160,11 @@ class CanHost {
   int dof_;
   ArmModel model_;
   ArmData data_;
-  WristSensor sensor_;
-  double damping_ = 0.0;
   bool impedance_ = false;
   std::unique_ptr<ImpedanceController> controller_;
+  std::unique_ptr<GravityCompensation> gravity_;
   SafetySupervisor supervisor_;
+  std::unique_ptr<ControlTick> tick_;  // over controller_ or gravity_, and supervisor_
   std::vector<CanPort> ports_;
   // Per port, what each 11-bit id is: kind << 8 | index, or 0 (see can_host.cpp).
   std::vector<std::array<std::int32_t, 2048>> lookup_;
@@ -169,7 +172,7 @@ class CanHost {
   bool damiao_ = false;            // some joint is a Damiao motor
 
   // Bus state (SI after decoding).
-  VectorXq q_, qd_, tau_measured_, tau_sent_, command_, zeros_, nan_, out_, q_hold_;
+  VectorXq q_, qd_, tau_measured_, tau_sent_, out_, q_hold_;
   bool holding_ = false;  // brakeless joints held (q_hold_ latched)
   Vector6d wrench_S_ = Vector6d::Zero(), F_ext_WT_ = Vector6d::Zero();
   std::array<std::uint16_t, kMaxDof> status_{}, emcy_code_{};
