@@ -177,9 +177,31 @@ def test_gravity_compensation_against_mujoco():
         tau = controller.step_from_sensor(q, qd, np.zeros(6))
         np.testing.assert_allclose(tau, expected, atol=1e-6)
         assert controller.last.finite
-        np.testing.assert_array_equal(controller.last.saturated, np.abs(data.qfrc_bias - 0.5 * qd) > limits)
+        saturated = np.abs(data.qfrc_bias - 0.5 * qd) > limits
+        np.testing.assert_array_equal(controller.last.saturated, saturated)
     q[0] = np.inf
     with pytest.raises(ValueError, match="q must be finite"):
         controller.step_from_sensor(q, qd, np.zeros(6))
     with pytest.raises(ValueError, match="damping"):
         GravityCompensation(plant.arm, -1.0)
+
+
+def test_the_live_loop_logs_the_supervisor_that_stops_it():
+    """`telesar sim`'s loop: a drag far past the limits (the issue's 949 N before) is stopped,
+    then braked; the state, active and latched faults are in its records and its state."""
+    from telesar.sim.live import LiveRun
+
+    plant, q0, controller = _fig4()
+    r = plant.data.site_xpos[plant._tool] - plant.data.xipos[plant._hand]
+    wrench = np.concatenate([FORCE, np.cross(r, FORCE)])
+    with LiveRun(plant, controller, pace=0.0, until=0.0) as run:
+        run.advance(0.1)
+        state = run.advance(1.0, perturbation=(plant._hand, wrench))
+        records = run.pop_records()
+    assert state.state == "disabled" and "velocity_limit" in state.latched
+    codes = records["state"]
+    assert codes[0] == 0 and codes[-1] == 2 and (codes == 1).any()  # running, stop, disabled
+    assert records["latched"][-1] & telesar.FAULTS["velocity_limit"]
+    braked = codes == 2
+    np.testing.assert_array_equal(records["tau"][braked], 0.0)  # no torque: the brakes hold
+    assert plant.brakes.all() and not plant.enabled

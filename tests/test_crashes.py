@@ -134,7 +134,7 @@ def test_two_rollouts_on_one_plant_take_turns():
         print(error(b.run_until, ctrl, X0, 200.0))
         hand = _core.PushingHand(np.array([1.0, 0, 0]), X0[:3, 3])
         print(error(b.push, ctrl, X0, hand, 0.1, 1.0))
-        print(error(a._loop.run_until, ctrl, X0, 300.0))  # the private object guards itself
+        print(error(a._loop.run_until, a.control_tick(ctrl), X0, 300.0))  # it guards itself
         thread.join()
         print(b.run_until(ctrl, X0, 200.5), round(plant.time, 6))
     """)
@@ -172,18 +172,20 @@ def test_the_raw_rollout_is_private_and_checks_every_argument():
         m, d, sensors = plant.model, plant.data, plant.sensors
         other = mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>"))
         noise = np.zeros((10, 6))
+        brakes = plant.brake_rows(np.ones(plant.arm.dof, dtype=bool))
         for args in [
-            (m._address, d, noise, 1, 0, 1, 0, 3, sensors),
-            (m, d._address, noise, 1, 0, 1, 0, 3, sensors),
-            (m, other, noise, 1, 0, 1, 0, 3, sensors),
-            (m, d, [[0.0] * 6], 1, 0, 1, 0, 3, sensors),
-            (m, d, np.zeros((10, 5)), 1, 0, 1, 0, 3, sensors),
-            (m, d, np.zeros((10, 6), dtype=np.float32), 1, 0, 1, 0, 3, sensors),
-            (m, d, noise, 0, 0, 1, 0, 3, sensors),
-            (m, d, noise, 1, 99, 1, 0, 3, sensors),
-            (m, d, noise, 1, 0, -1, 0, 3, sensors),
-            (m, d, noise, 1, 0, 1, 0, 10_000, sensors),
-            (m, d, noise, 1, 0, 1, 0, 3, None),
+            (m._address, d, noise, 1, 0, 1, 0, 3, sensors, brakes),
+            (m, d._address, noise, 1, 0, 1, 0, 3, sensors, brakes),
+            (m, other, noise, 1, 0, 1, 0, 3, sensors, brakes),
+            (m, d, [[0.0] * 6], 1, 0, 1, 0, 3, sensors, brakes),
+            (m, d, np.zeros((10, 5)), 1, 0, 1, 0, 3, sensors, brakes),
+            (m, d, np.zeros((10, 6), dtype=np.float32), 1, 0, 1, 0, 3, sensors, brakes),
+            (m, d, noise, 0, 0, 1, 0, 3, sensors, brakes),
+            (m, d, noise, 1, 99, 1, 0, 3, sensors, brakes),
+            (m, d, noise, 1, 0, -1, 0, 3, sensors, brakes),
+            (m, d, noise, 1, 0, 1, 0, 10_000, sensors, brakes),
+            (m, d, noise, 1, 0, 1, 0, 3, None, brakes),
+            (m, d, noise, 1, 0, 1, 0, 3, sensors, brakes[:3]),
         ]:
             print(error(R, *args))
     """)
@@ -201,6 +203,7 @@ def test_the_raw_rollout_is_private_and_checks_every_argument():
     assert lines[9].startswith("ValueError: hand_body must be in [0, nbody = ")
     assert lines[10].startswith("ValueError: force_adr and torque_adr must address 3 entries")
     assert lines[11].startswith("TypeError: __init__(): incompatible constructor arguments")
+    assert lines[-1] == "ValueError: brakes must have 56 entries, got 24"
 
 
 def test_every_core_class_refuses_use_before_init():

@@ -6,6 +6,7 @@ import contextlib
 import csv
 import io
 import json
+import re
 
 import numpy as np
 import pytest
@@ -102,23 +103,30 @@ def test_sweep_results_do_not_depend_on_the_number_of_processes():
 
 
 @pytest.mark.parametrize(
-    ("gains", "problem"),
+    ("gains", "problem", "settles"),
     [
-        ({"Kd": 1e5, "Bd": 1.0}, "omega_n*dt = sqrt(Kd/Md)*dt = 0.258 exceeds 0.2"),
-        ({"Md": 1e-3, "Bd": 30.0}, "Bd/Md*dt = 30 exceeds 0.25"),
-        ({"Kd": 1e4, "Bd": 1.0}, "rendered damping ratio -0.0163 <= 0"),
+        ({"Kd": 1e5, "Bd": 1.0}, "omega_n*dt = sqrt(Kd/Md)*dt = 0.258 exceeds 0.2", False),
+        ({"Md": 1e-3, "Bd": 30.0}, "Bd/Md*dt = 30 exceeds 0.25", False),
+        ({"Kd": 1e4, "Bd": 1.0}, "rendered damping ratio -0.0163 <= 0", True),
     ],
 )
-def test_gains_the_control_rate_cannot_render_warn_and_flag(gains, problem):
-    from telesar.analysis import DivergedRunWarning, UnrenderableImpedanceWarning
+def test_gains_the_control_rate_cannot_render_warn_and_are_stopped(gains, problem, settles):
+    """The run goes unstable; the supervisor stops it as it would stop the real arm, and says
+    so: before the push (no case to measure: an error) or during it (flagged metrics)."""
+    from telesar.analysis import SupervisorStopWarning, UnrenderableImpedanceWarning
     from telesar.experiments.fig5 import run_case
 
-    with pytest.warns(UnrenderableImpedanceWarning, match="cannot be rendered at dt=0.001 s"):
-        with pytest.warns(DivergedRunWarning, match="the push along x diverged"):
+    with pytest.warns(UnrenderableImpedanceWarning, match=re.escape(problem)):
+        if not settles:
+            with pytest.raises(RuntimeError, match="supervisor stopped the arm while it settled"):
+                run_case("x", **gains)
+            return
+        with pytest.warns(SupervisorStopWarning, match="the push along x was stopped by the "
+                          "safety supervisor"):  # fmt: skip
             metrics = run_case("x", **gains).metrics
-    assert metrics["renderable"] is False and metrics["diverged"] is True
+    assert metrics["renderable"] is False and metrics["stopped_by"] is not None
+    assert metrics["safety"]["state"] == "disabled" and metrics["safety"]["latched"]
     assert any(problem in p for p in metrics["problems"])
-    assert metrics["peak_displacement_m"] > 2 * metrics["energy_bound_m"]
 
 
 def test_papers_gains_run_without_a_warning():

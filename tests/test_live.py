@@ -13,6 +13,7 @@ import time
 import numpy as np
 import pytest
 
+from telesar import SafetySupervisor
 from telesar.control import ImpedanceController
 from telesar.models import keyframe
 from telesar.sim import MujocoArm
@@ -56,7 +57,10 @@ def test_bd_changed_every_100_ms_each_segment_follows_the_theory_of_its_gains(ar
     plant, controller = arm
     # The push changes side at every segment, so that each starts far from its rest (66 mm).
     pushes = [push_at_tool(plant, np.array([(-1) ** k * FORCE, 0.0, 0.0])) for k in range(2)]
-    with LiveRun(plant, controller, pace=0.0, until=0.0) as run:
+    # The target impedance's response to force steps: without the supervisor's torque rate
+    # limit, which ramps each step's torque over some ticks as on the arm (test_control_tick).
+    unlimited = SafetySupervisor(plant.arm, plant.dt, torque_rate_max=1e9)
+    with LiveRun(plant, controller, pace=0.0, until=0.0, supervisor=unlimited) as run:
         run.advance(0.0, gains={"Md": MD, "Kd": KD, "Bd": BD_SCHEDULE[0]})
         for k, Bd in enumerate(BD_SCHEDULE):
             run.advance((k + 1) * SEGMENT, gains={"Bd": Bd}, perturbation=pushes[k % 2])

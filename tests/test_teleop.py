@@ -84,13 +84,18 @@ def test_slave_follows_the_operators_elbow(reproduced, profile):
 
 
 def test_engagement_has_no_torque_jump(monkeypatch):
+    """The blend keeps the torque within the supervisor's rate limit without it acting; a jump
+    straight to the master's pose would need the limit (which then holds it to 1 N m a tick)."""
     motion = scripted("fig7")
-    log, _ = session.run(motion, "ideal", observer_gain=50.0, duration=1.2)
+    log, loop = session.run(motion, "ideal", observer_gain=50.0, duration=1.2)
     smooth = np.abs(np.diff(np.array(log.tau), axis=0)).max()
-    assert smooth < 1.0  # [N m] per 1 ms tick
+    assert smooth < 0.5  # [N m] per 1 ms tick
+    assert loop.safety["rate_limited_ticks"] == 0 and loop.safety["state"] == "running"
     monkeypatch.setattr(session, "ENGAGE_TIME", 1e-3)  # jump straight to the master's pose
-    log, _ = session.run(motion, "ideal", observer_gain=50.0, duration=0.2)
-    assert np.abs(np.diff(np.array(log.tau), axis=0)).max() > 3 * smooth
+    log, loop = session.run(motion, "ideal", observer_gain=50.0, duration=0.2)
+    assert loop.safety["rate_limited_ticks"] > 10
+    step = loop.supervisor.limits.torque_rate_max * 1e-3
+    assert np.abs(np.diff(np.array(log.tau), axis=0)).max() == pytest.approx(step)
 
 
 def test_render_skips_cleanly_without_opengl(tmp_path, monkeypatch):

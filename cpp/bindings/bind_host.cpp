@@ -368,6 +368,13 @@ void bind_host(py::module_& m) {
                                not_running(h, "latched");
                                return h.host->supervisor().latched();
                              })
+      .def(
+          "safety",
+          [](const PyHost& h) {
+            not_running(h, "safety");
+            return cv::safety_summary(h.host->control_tick());
+          },
+          "What the supervisor did (as ControlTick.summary()); not while the thread runs.")
       .def_property_readonly("braked", [](const PyHost& h) { return h.host->braked(); })
       .def(
           "monitor_only", [](PyHost& h) { h.host->monitor_only(); },

@@ -60,18 +60,6 @@ void set_scalar(Limits& l, const char* name, double value) {
     if (std::string(field) == name) l.limits.*member = value;
 }
 
-py::dict event_dict(const telesar::FaultEvent& e, double dt) {
-  py::dict d;
-  for (const auto& [name, bit] : kFaultNames)
-    if (bit == e.fault) d["fault"] = name;
-  d["tick"] = e.tick;
-  d["time"] = static_cast<double>(e.tick) * dt;
-  d["joint"] = e.joint < 0 ? py::object(py::none()) : py::object(py::int_(e.joint));
-  d["value"] = e.value;
-  d["limit"] = e.limit;
-  return d;
-}
-
 // The class docstring, with the defaults of the C++ core (written nowhere else).
 std::string limits_doc() {
   const SafetyLimits d;
@@ -200,7 +188,7 @@ void bind_safety(py::module_& m) {
           "events",
           [](const SafetySupervisor& s) {
             std::vector<py::dict> out;
-            for (int k = 0; k < s.event_count(); ++k) out.push_back(event_dict(s.event(k), s.dt()));
+            for (int k = 0; k < s.event_count(); ++k) out.push_back(cv::event_dict(s.event(k), s.dt()));
             return out;
           },
           "The first latch of each stopping fault since construction or reset(), in latch order: dicts\n"

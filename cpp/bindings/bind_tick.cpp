@@ -172,6 +172,9 @@ void bind_control_tick(py::module_& m) {
           },
           py::arg("tau"), "The torque (dof,) [N m] the rate limit starts from (the brakes holding it).")
       .def_property_readonly("last", [](const ControlTick& t) { return t.last(); })
+      .def("summary", &cv::safety_summary,
+           "What the supervisor did: {state, latched (fault names), events (the first latch of\n"
+           "each, as SafetySupervisor.events), rate_limited_ticks, clamped_ticks}.")
       .def_property_readonly("ticks", &ControlTick::ticks, "step() and supervise() calls since construction.")
       .def_property_readonly("rate_limited_ticks", &ControlTick::rate_limited_ticks,
                              "Ticks whose command the supervisor rate-limited (torque_rate_max).")

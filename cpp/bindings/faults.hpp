@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "telesar/control_tick.hpp"
 #include "telesar/safety.hpp"
 
 namespace telesar::py_convert {
@@ -60,6 +61,33 @@ inline const char* state_name(SafetyState state) {
     case SafetyState::kControlledStop: return "controlled_stop";
     default: return "disabled";
   }
+}
+
+inline py::dict event_dict(const telesar::FaultEvent& e, double dt) {
+  py::dict d;
+  for (const auto& [name, bit] : kFaultNames)
+    if (bit == e.fault) d["fault"] = name;
+  d["tick"] = e.tick;
+  d["time"] = static_cast<double>(e.tick) * dt;
+  d["joint"] = e.joint < 0 ? py::object(py::none()) : py::object(py::int_(e.joint));
+  d["value"] = e.value;
+  d["limit"] = e.limit;
+  return d;
+}
+
+// What a run's tick and supervisor did, JSON-ready: the state, the latched faults, their first
+// events, the ticks whose command was rate-limited or clamped.
+inline py::dict safety_summary(const ControlTick& tick) {
+  const SafetySupervisor& s = tick.supervisor();
+  py::list events;
+  for (int k = 0; k < s.event_count(); ++k) events.append(event_dict(s.event(k), s.dt()));
+  py::dict d;
+  d["state"] = state_name(s.state());
+  d["latched"] = names(s.latched());
+  d["events"] = events;
+  d["rate_limited_ticks"] = tick.rate_limited_ticks();
+  d["clamped_ticks"] = tick.clamped_ticks();
+  return d;
 }
 
 }  // namespace telesar::py_convert

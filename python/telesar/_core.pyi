@@ -117,6 +117,11 @@ class ControlTick:
         compensation). external: fault names from the bus or loop; feedback_age, sensor_age as
         in SafetySupervisor.check. Returns the torque (dof,) [N m] to send, or None: brake.
         """
+    def summary(self) -> dict:
+        """
+        What the supervisor did: {state, latched (fault names), events (the first latch of
+        each, as SafetySupervisor.events), rate_limited_ticks, clamped_ticks}.
+        """
     def supervise(
         self,
         q: typing.Any,
@@ -133,21 +138,21 @@ class ControlTick:
         wrench F_ext_WT (6,) [N; N m] (W) it measured: the torque to send, or None: brake.
         """
     @property
-    def last(self) -> TickResult: ...
+    def clamped_ticks(self) -> int:
+        """
+        Ticks whose command the supervisor clamped to the torque limits.
+        """
     @property
-    def ticks(self) -> int:
-        """
-        step() and supervise() calls since construction.
-        """
+    def last(self) -> TickResult: ...
     @property
     def rate_limited_ticks(self) -> int:
         """
         Ticks whose command the supervisor rate-limited (torque_rate_max).
         """
     @property
-    def clamped_ticks(self) -> int:
+    def ticks(self) -> int:
         """
-        Ticks whose command the supervisor clamped to the torque limits.
+        step() and supervise() calls since construction.
         """
 
 class GravityCompensation:
@@ -1209,9 +1214,13 @@ class CanHost:
         limits: dict = {},
     ) -> None:
         """
-        Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking
-        socket)
+        Teleoperation: each tick reads the master's UDP stream on udp_fd (a bound non-blocking socket)
         and sets the target through the C++ teleop tick (impedance control only).
+        """
+    def monitor_only(self) -> None:
+        """
+        Every cycle keeps the drives switched on (controlword 0x0007, zero torque, brakes
+        closed) while the host reads them (telesar hw check). Not while running; no way back.
         """
     def pop_records(self) -> dict:
         """
@@ -1233,6 +1242,10 @@ class CanHost:
         gains {name: (3, 3) or scalar}, stop (sticky). What is not given keeps its last posted
         value. ValueError: nothing posted.
         """
+    def safety(self) -> dict:
+        """
+        What the supervisor did (as ControlTick.summary()); not while the thread runs.
+        """
     def seed(self, q: typing.Any, qd: typing.Any) -> None:
         """
         The joint state measured before the host took over.
@@ -1248,11 +1261,6 @@ class CanHost:
         cpu: typing.SupportsInt | typing.SupportsIndex = -1,
         lock_memory: bool = False,
     ) -> None: ...
-    def monitor_only(self) -> None:
-        """
-        Every cycle keeps the drives switched on (controlword 0x0007, zero torque, brakes
-        closed) while the host reads them (telesar hw check). Not while running; no way back.
-        """
     def stats(self) -> dict: ...
     def stop(self) -> None: ...
     def tick(self) -> None:
@@ -1264,8 +1272,6 @@ class CanHost:
     @property
     def cycle(self) -> int: ...
     @property
-    def monitoring(self) -> bool: ...
-    @property
     def impedance(self) -> bool: ...
     @property
     def latched_bits(self) -> int: ...
@@ -1273,6 +1279,8 @@ class CanHost:
     def link(self) -> typing.Any: ...
     @property
     def master(self) -> typing.Any: ...
+    @property
+    def monitoring(self) -> bool: ...
     @property
     def realtime(self) -> dict:
         """

@@ -20,6 +20,11 @@ class DivergedRunWarning(UserWarning):
     """A run's response grew past what its target impedance allows: its metrics are void."""
 
 
+class SupervisorStopWarning(UserWarning):
+    """The safety supervisor stopped a run (as it stops the real arm): its metrics compare a
+    stopped, then braked, arm with the theory."""
+
+
 @dataclass(frozen=True)
 class Renderability:
     """How the sampled loop renders Md xdd + Bd xd + Kd x = F at the period dt (closed form).

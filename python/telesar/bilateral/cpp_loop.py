@@ -89,9 +89,10 @@ def run_loop(parts, n: int) -> tuple[dict, dict]:
     body = int(slave.model.geom(TOOL_GEOM).bodyid[0]) if parts.names else -1
     log = {k: np.zeros((n, 3)) for k in ROWS}
     swivel = {k: np.zeros(n) for k in SWIVELS}
-    args = (loops[0]._loop, loops[1]._loop, *sides, *parts.ticks, operator, parts.tick, parts.geometry.core,
-            parts.to_slave, parts.to_master, np.asarray(parts.X0, dtype=float), n, body,
-            slave.data.cfrc_ext, log | swivel)  # fmt: skip
+    args = (loops[0]._loop, loops[1]._loop, *sides, *parts.ticks, operator, parts.tick,
+            parts.geometry.core, parts.to_slave, parts.to_master,
+            np.asarray(parts.X0, dtype=float), n, body, slave.data.cfrc_ext,
+            log | swivel)  # fmt: skip
     with without_profiling_timer():
         # Both plants claimed for the run (their methods refused meanwhile).
         loops[0]._run("run_bilateral", loops[1]._run, "run_bilateral", _core._run_bilateral, *args)

@@ -16,6 +16,7 @@ import numpy as np
 
 from telesar.bilateral.control import GAINS
 from telesar.bilateral.stability import stable
+from telesar.sim.loop import stopped
 from telesar.teleop.operator import DWELL
 from telesar.teleop.session import ENGAGE_TIME
 
@@ -72,6 +73,12 @@ def _db(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return 20.0 * np.log10(a / b)
 
 
+def _stopped_by(safety: dict) -> str | None:
+    """'side: fault at t s' for each side whose supervisor stopped the run, or None."""
+    stops = [f"{side}: {what}" for side, summary in safety.items() if (what := stopped(summary))]
+    return "; ".join(stops) or None
+
+
 def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
     """The row of ``bilateral_metrics.json`` for one run."""
     d = np.linalg.norm(log.xm - log.xs, axis=1)
@@ -88,6 +95,8 @@ def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
         "transparency_db_max_dev_env_1hz": None,
         "swivel_error_rms_deg": float(np.degrees(np.sqrt(np.mean(swivel_error**2)))),
         "stable": None, "energy_generated_j": None,
+        # The supervisors every torque passed: a run they stopped compares a braked arm.
+        "stopped_by": _stopped_by(log.safety),
     }  # fmt: skip
     # Stability and passivity (telesar.bilateral.stability), judged where the operator holds
     # still: the hold, the pressed second before the sweep, the last dwell.
@@ -113,8 +122,9 @@ def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
     touching = np.abs(fe) > CONTACT_FORCE
     if scenario in ("wall", "soft"):
         held = _window(log, "hold", SETTLED)
-        row["force_error_steady_rel"] = float(abs(fh[held].mean() + fe[held].mean())
-                                              / abs(fe[held].mean()))  # fmt: skip
+        pressed = abs(fe[held].mean())  # [N] zero where the slave never reached the wall
+        row["force_error_steady_rel"] = (float(abs(fh[held].mean() + fe[held].mean()) / pressed)
+                                         if pressed > 0 else None)  # fmt: skip
         pressing = _window(log, "press") & touching
         row["perceived_stiffness_n_per_m"] = _slope(log.xm[pressing, 0], fh[pressing])
         # Losses: contact ending after the first touch, before the release begins.

@@ -36,7 +36,7 @@ module's Python loop stays the reference (tests/test_bilateral_rollout.py: equal
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -88,6 +88,8 @@ class BilateralLog:
     operator_swivel: np.ndarray  # (n,) [rad]
     estimated_swivel: np.ndarray  # (n,) [rad]
     slave_swivel: np.ndarray  # (n,) [rad]
+    # What each side's supervisor did ({"master": ..., "slave": ...}: ControlTick.summary()).
+    safety: dict = field(default_factory=dict)
 
 
 def _twist(arm, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -210,7 +212,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
         log, swivel = run_loop(parts, n)
     else:
         log, swivel = _run_loop(parts, n)
-    return bilateral_log(log, swivel, dt, grasp.hand_mass, plan.phases, k_env, b_env)
+    result = bilateral_log(log, swivel, dt, grasp.hand_mass, plan.phases, k_env, b_env)
+    result.safety = {side: t.summary() for side, t in zip(("master", "slave"), ticks, strict=True)}
+    return result
 
 
 def _run_loop(parts: Parts, n: int) -> tuple[dict, dict]:

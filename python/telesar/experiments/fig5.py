@@ -26,6 +26,7 @@ from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 from telesar.hw.rig import hil_backend
 from telesar.models import robots
 from telesar.sim import ClosedLoop, PushingHand, rollout
+from telesar.sim.loop import stopped
 
 # The paper's cases [SI units].
 MD = DEFAULT_GAINS["Md"]  # [kg] the paper's (the core's default)
@@ -132,7 +133,15 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
             stacklevel=3,
         )
     simulate = _simulate_cpp if direct else _simulate_python
-    t, d, v0, p_rest, real_time_factor, saturated = simulate(plant, loop, X_WT0, u, axis)
+    t, d, v0, p_rest, real_time_factor, saturated, safety = simulate(plant, loop, X_WT0, u, axis)
+    stop = stopped(safety)
+    if stop is not None:
+        warnings.warn(
+            f"the push along {axis} was stopped by the safety supervisor ({stop}), as it stops "
+            "the real arm: the metrics compare a stopped, then braked, arm",
+            analysis.SupervisorStopWarning,
+            stacklevel=3,
+        )
     if not (np.all(np.isfinite(d)) and np.isfinite(v0)):
         raise RuntimeError(f"the push along {axis} diverged: non-finite tool position")
     x = d @ u
@@ -140,7 +149,7 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     peak = float(np.linalg.norm(d, axis=1).max())
     bound = analysis.free_response_bound(Md, Bd, Kd, float(x[0]), v0)
     diverged = peak > DIVERGED * bound
-    if diverged:
+    if diverged and stop is None:
         warnings.warn(
             f"the push along {axis} diverged: the tool went {peak:.3g} m from rest, past "
             f"{DIVERGED:g} x {bound:.3g} m that the target impedance allows from its state at "
@@ -171,6 +180,8 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
         "compensation": "momentum_observer" if loop.controller.has_disturbance_observer else "none",
         "backend": ("mujoco_cpp" if direct else "mujoco") if loop.plant is plant else "can",
         "diverged": diverged,
+        "stopped_by": stop,
+        "safety": safety,
         "peak_displacement_m": peak,
         "energy_bound_m": bound,
         **rendering.as_metrics(),
@@ -190,6 +201,16 @@ def _push(axis, Bd, Md, Kd, plant, loop, q0, engine="auto") -> Fig5Case:
     )
 
 
+def _check_settled(safety: dict, axis: str) -> None:
+    """RuntimeError if the supervisor stopped the arm before the push: nothing to measure."""
+    stop = stopped(safety)
+    if stop is not None:
+        raise RuntimeError(
+            f"the push along {axis}: the safety supervisor stopped the arm while it settled "
+            f"({stop}), as it would stop the real one: no push"
+        )
+
+
 def _simulate_python(plant, loop, X_WT0, u, axis):
     """The push through ``loop`` (any arm interface), one Python tick at a time."""
     times, positions = [], []
@@ -199,6 +220,7 @@ def _simulate_python(plant, loop, X_WT0, u, axis):
         loop.tick(X_WT0)
     else:  # e.g. CAN drives that faulted: the plant no longer advances
         raise RuntimeError(f"the arm stopped advancing at t = {plant.time:.3f} s")
+    _check_settled(loop.safety, axis)
     p_rest = plant.tool_position()
     hand = PushingHand(u, p_rest, PUSH_DISTANCE)
     while hand.release_time is None or plant.time < hand.release_time + RECORD + 0.5 * plant.dt:
@@ -213,15 +235,16 @@ def _simulate_python(plant, loop, X_WT0, u, axis):
             positions.append(p_tool - p_rest)
         loop.tick(X_WT0)
     t, d = np.array(times), np.array(positions)
-    return t, d, v0, p_rest, loop.real_time_factor, loop.saturated_ticks
+    return t, d, v0, p_rest, loop.real_time_factor, loop.saturated_ticks, loop.safety
 
 
 def _simulate_cpp(plant, loop, X_WT0, u, axis):
     """The same push in C++ on the MuJoCo plant (no Python in the ticks, GIL released)."""
-    loop_cpp = rollout.rollout(plant, int(TIMEOUT / plant.dt) + 2, loop.supervisor)
+    loop_cpp = rollout.Rollout.for_loop(loop, int(TIMEOUT / plant.dt) + 2)
     with rollout.without_profiling_timer():  # MuJoCo's profiling clock: no number depends on it
         start = time.perf_counter()
         ticks = loop_cpp.run_until(loop.controller, X_WT0, SETTLE)
+        _check_settled(loop.safety, axis)
         p_rest = plant.tool_position()
         hand = PushingHand(u, p_rest, PUSH_DISTANCE)
         record = loop_cpp.push(loop.controller, X_WT0, hand, RECORD, TIMEOUT)
@@ -237,6 +260,7 @@ def _simulate_cpp(plant, loop, X_WT0, u, axis):
         p_rest,
         real_time_factor,
         record["saturated_ticks"],
+        loop.safety,
     )
 
 

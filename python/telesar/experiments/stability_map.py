@@ -82,6 +82,7 @@ def run_cell(cell: dict, engine: str = ENGINE) -> dict:
         "max_drift_m": float(d.max()), "final_drift_m": float(d[-1]),
         "force_error_rel": m["force_error_steady_rel"], "peak_force_n": m["peak_contact_force_n"],
         "perceived_stiffness_n_per_m": m["perceived_stiffness_n_per_m"],
+        "stopped_by": m["stopped_by"],
     }  # fmt: skip
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from telesar import jsonio
 from telesar.control import OBSERVER_GAIN
 from telesar.models.robots import Robot, resolve
+from telesar.sim.loop import stopped
 from telesar.teleop.operator import dwells, scripted
 from telesar.teleop.session import BD, KD, MD, run
 
@@ -60,6 +61,9 @@ def _common(variant: str, profile: str, loop, robot: str) -> dict:
         "Kd": KD,
         "real_time_factor": loop.real_time_factor,
         "saturated_ticks": loop.saturated_ticks,
+        # The supervisor every torque passed (a stopped run compares a braked arm).
+        "safety": loop.safety,
+        "stopped_by": stopped(loop.safety),
     }
 
 

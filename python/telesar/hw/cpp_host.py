@@ -308,6 +308,11 @@ class CppHost:
     def latched(self) -> list[str]:
         return fault_names(self._host.latched_bits)
 
+    def safety(self) -> dict:
+        """What the supervisor did (:meth:`telesar.ControlTick.summary`); not while the thread
+        runs."""
+        return self._host.safety()
+
     @property
     def braked(self) -> bool:
         return self._host.braked
@@ -353,6 +358,11 @@ class LockstepLoop:
         limits = self.host.arm.arm.torque_limits * (1 - 1e-12)
         self.saturated_ticks += int(np.any(np.abs(records["tau_command"]) >= limits, axis=1).sum())
         return records
+
+    @property
+    def safety(self) -> dict:
+        """What the host's supervisor did (:meth:`CppHost.safety`)."""
+        return self.host.safety()
 
 
 __all__ = ["STATES", "CppHost", "LockstepLoop", "fault_names", "record_dtype"]

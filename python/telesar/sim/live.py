@@ -108,7 +108,7 @@ class LiveRun:
         self.plant, self.controller = plant, controller
         self.pd_joint = controller.joint  # the PD joint's index (read here: the run holds it)
         self._loop = Rollout(plant, max(2, round(noise_seconds / plant.dt)), supervisor)
-        self.supervisor = self._loop.supervisor  # every tick passes it (the core's limits by default)
+        self.supervisor = self._loop.supervisor  # every tick passes it (default: the core's limits)
         self._tick = self._loop.control_tick(controller)
         X_WT0 = plant.snapshot().X_WT if X_WT0 is None else X_WT0
         self.X_WT0_start = np.array(X_WT0, dtype=float)  # (4, 4) the first target

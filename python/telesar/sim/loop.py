@@ -85,6 +85,20 @@ class ClosedLoop:
         )  # fmt: skip
 
     @property
+    def safety(self) -> dict:
+        """What the supervisor did so far (:meth:`telesar.ControlTick.summary`)."""
+        return self.control_tick.summary()
+
+    @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second spent in the loop."""
         return self.ticks * self.plant.dt / self.wall_time if self.wall_time > 0 else float("nan")
+
+
+def stopped(summary: dict) -> str | None:
+    """None if the run's supervisor never stopped it, else what stopped it first (from a
+    :meth:`telesar.ControlTick.summary`)."""
+    if not summary["events"]:
+        return None
+    e = summary["events"][0]
+    return f"{e['fault']} at {e['time']:.3f} s"

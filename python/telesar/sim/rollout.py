@@ -132,11 +132,20 @@ class Rollout:
             np.ascontiguousarray(plant.brake_rows(np.ones(plant.arm.dof, dtype=bool))),
         )
 
+    @classmethod
+    def for_loop(cls, loop, max_ticks: int) -> Rollout:
+        """The C++ loop on ``loop``'s plant (a :class:`telesar.sim.ClosedLoop` on a MujocoArm)
+        running ``loop``'s own ControlTick: its supervisor, its counters."""
+        made = cls(loop.plant, max_ticks, loop.supervisor)
+        made._ticks[id(loop.controller)] = (loop.controller, loop.control_tick)
+        return made
+
     def control_tick(self, controller) -> _core.ControlTick:
         """The ControlTick of ``controller`` with this rollout's supervisor (one per controller)."""
         held = self._ticks.get(id(controller))
         if held is None or held[0] is not controller:
-            held = self._ticks[id(controller)] = (controller, _core.ControlTick(controller, self.supervisor))
+            tick = _core.ControlTick(controller, self.supervisor)
+            held = self._ticks[id(controller)] = (controller, tick)
         return held[1]
 
     @property
@@ -228,7 +237,7 @@ def teleop(
     q0: np.ndarray,
     X_M: np.ndarray,
     f_S: np.ndarray,
-    supervisor: _core.SafetySupervisor | None = None,
+    closed=None,
 ) -> tuple[dict[str, np.ndarray], dict]:
     """The teleoperation loop in C++ on ``plant`` while its time is < ``end`` [s].
 
@@ -237,9 +246,12 @@ def teleop(
     them; ``q0`` (dof,) [rad]: the joints the mapping starts from. Returns the rows (t,
     target, slave, slave_R (ticks, 3, 3), estimated_swivel, slave_swivel, yaw_target, tau,
     q; one per tick run) and {"ticks", "samples_used", "saturated_ticks", "wall_time"}, the
-    wall time [s] being that of the ticks alone (the set-up excluded, as for the push)."""
+    wall time [s] being that of the ticks alone (the set-up excluded, as for the push).
+    ``closed``: the :class:`telesar.sim.ClosedLoop` whose ControlTick runs (default: one with
+    the core's limits)."""
     n, dof = len(X_M), plant.arm.dof
-    loop = Rollout(plant, max(n, 1), supervisor)
+    ticks = max(n, 1)
+    loop = Rollout(plant, ticks) if closed is None else Rollout.for_loop(closed, ticks)
     site_xmat = plant.data.site_xmat
     shapes = {
         "t": (n,),

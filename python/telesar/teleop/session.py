@@ -217,7 +217,7 @@ def _run(motion, plant, loop, geometry, master, sensor, tick, end, q0) -> Teleop
         X_M = master.sample(t, hand.tool_pose(motion.at(t)))
         f_S = sensor.sample(t) if tick.sensor_due(t) else None
         X_WT0, V_WT0, A_WT0, yaw, yaw_rate, psi, _ = tick.tick(t, X_M, f_S, q_measured)
-        step = loop.tick(X_WT0, V_WT0, A_WT0, yaw, yaw_rate)
+        loop.tick(X_WT0, V_WT0, A_WT0, yaw, yaw_rate)
         q_measured = loop.last_reading.q
         q_true = plant.data.qpos
         log.t.append(t)
@@ -239,7 +239,7 @@ def _run_cpp(motion, plant, loop, geometry, tick, end, q0, calibration) -> Teleo
     step, seed = plant.model.opt.timestep, plant.profile.seed
     side = master_side(motion, end, step, plant.substeps, seed, calibration)
     rows, result = rollout.teleop(
-        plant, loop.controller, tick, geometry.core, end, q0, side.X_M, side.f_S, loop.supervisor
+        plant, loop.controller, tick, geometry.core, end, q0, side.X_M, side.f_S, loop
     )
     loop.wall_time += result["wall_time"]
     loop.ticks += result["ticks"]
