@@ -60,6 +60,8 @@ add_library(telesar_core STATIC
   cpp/src/safety.cpp
   cpp/src/gravity_compensation.cpp
   cpp/src/control_tick.cpp
+  cpp/src/protocol/cia402.cpp
+  cpp/src/protocol/damiao.cpp
   cpp/src/master_stream.cpp
   cpp/src/bilateral_link.cpp
   cpp/src/link_channel.cpp
@@ -98,7 +100,7 @@ telesar_unity(telesar_sim 4)
 if(TELESAR_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   python_add_library(_core MODULE WITH_SOABI cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
-    cpp/bindings/bind_safety.cpp cpp/bindings/bind_tick.cpp cpp/bindings/bind_master.cpp cpp/bindings/bind_link.cpp cpp/bindings/bind_sim.cpp
+    cpp/bindings/bind_safety.cpp cpp/bindings/bind_tick.cpp cpp/bindings/bind_protocol.cpp cpp/bindings/bind_master.cpp cpp/bindings/bind_link.cpp cpp/bindings/bind_sim.cpp
     cpp/bindings/bind_teleop.cpp cpp/bindings/bind_bilateral.cpp cpp/bindings/bind_host.cpp cpp/bindings/bind_live.cpp)
   target_link_libraries(_core PRIVATE telesar_sim pybind11::headers)
   # Only PyInit__core exported: smaller, and no clash with another module's inline symbols.

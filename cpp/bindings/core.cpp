@@ -255,6 +255,7 @@ void guard_uninitialised(py::module_& m) {
 void bind_control(py::module_& m);  // bind_control.cpp
 void bind_safety(py::module_& m);   // bind_safety.cpp
 void bind_control_tick(py::module_& m);  // bind_tick.cpp
+void bind_protocol(py::module_& m);  // bind_protocol.cpp
 void bind_host(py::module_& m);     // bind_host.cpp
 void bind_sim(py::module_& m);      // bind_sim.cpp
 void bind_live(py::module_& m);     // bind_live.cpp
@@ -306,6 +307,7 @@ PYBIND11_MODULE(_core, m) {
   bind_control(m);
   bind_safety(m);
   bind_control_tick(m);
+  bind_protocol(m);
   bind_host(m);
   bind_sim(m);
   bind_live(m);

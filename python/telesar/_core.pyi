@@ -59,6 +59,49 @@ __all__: list[str] = [
     "swivel_angle",
 ]
 
+def cia402_encode_tpdo1(
+    statusword: typing.SupportsInt | typing.SupportsIndex,
+    per_mille: typing.SupportsInt | typing.SupportsIndex,
+) -> bytes:
+    """
+    A drive's TPDO1: statusword, torque actual [per mille].
+    """
+
+def cia402_encode_tpdo2(
+    position: typing.SupportsInt | typing.SupportsIndex,
+    velocity: typing.SupportsInt | typing.SupportsIndex,
+) -> bytes:
+    """
+    A drive's TPDO2: position and velocity actual [counts].
+    """
+
+def cia402_rpdo1(
+    controlword: typing.SupportsInt | typing.SupportsIndex,
+    tau: typing.SupportsFloat | typing.SupportsIndex,
+    nm_per_mille: typing.SupportsFloat | typing.SupportsIndex,
+) -> bytes:
+    """
+    RPDO1's 4 bytes: the controlword and the target torque tau [N m] in per mille of
+    nm_per_mille (rounded half to even, saturated to int16).
+    """
+
+def cia402_tpdo1(
+    data: bytes, nm_per_mille: typing.SupportsFloat | typing.SupportsIndex
+) -> tuple[int, float]:
+    """
+    (statusword, measured torque [N m]) of a TPDO1.
+    """
+
+def cia402_tpdo2(
+    data: bytes,
+    rad_per_count: typing.SupportsFloat | typing.SupportsIndex,
+    rad_s_per_unit: typing.SupportsFloat | typing.SupportsIndex,
+    zero_offset: typing.SupportsFloat | typing.SupportsIndex,
+) -> tuple[float, float]:
+    """
+    (q [rad], qd [rad/s]) of a TPDO2.
+    """
+
 class ControlTick:
     """
     One control tick, the same in every loop: the reading -> the controller -> the
@@ -154,6 +197,94 @@ class ControlTick:
         """
         step() and supervise() calls since construction.
         """
+
+def damiao_decode_feedback(
+    data: bytes,
+    p_max: typing.SupportsFloat | typing.SupportsIndex,
+    v_max: typing.SupportsFloat | typing.SupportsIndex,
+    t_max: typing.SupportsFloat | typing.SupportsIndex,
+) -> tuple[int, int, float, float, float, int, int]:
+    """
+    (motor_id, state, p [rad], v [rad/s], tau [N m], t_mos, t_rotor [degC]) of a feedback frame.
+    """
+
+def damiao_decode_mit(
+    data: bytes,
+    p_max: typing.SupportsFloat | typing.SupportsIndex,
+    v_max: typing.SupportsFloat | typing.SupportsIndex,
+    t_max: typing.SupportsFloat | typing.SupportsIndex,
+) -> tuple[float, float, float, float, float]:
+    """
+    (p [rad], v [rad/s], kp, kd, tau [N m]) of a MIT command as the motor reads it.
+    """
+
+def damiao_encode_mit(
+    p: typing.SupportsFloat | typing.SupportsIndex,
+    v: typing.SupportsFloat | typing.SupportsIndex,
+    kp: typing.SupportsFloat | typing.SupportsIndex,
+    kd: typing.SupportsFloat | typing.SupportsIndex,
+    tau: typing.SupportsFloat | typing.SupportsIndex,
+    p_max: typing.SupportsFloat | typing.SupportsIndex,
+    v_max: typing.SupportsFloat | typing.SupportsIndex,
+    t_max: typing.SupportsFloat | typing.SupportsIndex,
+) -> bytes:
+    """
+    A MIT command's 8 bytes (each value clamped to its range and truncated).
+    """
+
+def damiao_encode_torque(
+    tau: typing.SupportsFloat | typing.SupportsIndex,
+    p_max: typing.SupportsFloat | typing.SupportsIndex,
+    v_max: typing.SupportsFloat | typing.SupportsIndex,
+    t_max: typing.SupportsFloat | typing.SupportsIndex,
+) -> bytes:
+    """
+    A pure-torque MIT command: p = v = kp = kd = 0, t_ff the grid point nearest tau [N m].
+    """
+
+def damiao_float_to_uint(
+    x: typing.SupportsFloat | typing.SupportsIndex,
+    x_min: typing.SupportsFloat | typing.SupportsIndex,
+    x_max: typing.SupportsFloat | typing.SupportsIndex,
+    bits: typing.SupportsInt | typing.SupportsIndex,
+) -> int:
+    """
+    The host's map: x clamped to [x_min, x_max], scaled to 2^bits - 1, truncated.
+    """
+
+def damiao_torque_code(
+    tau: typing.SupportsFloat | typing.SupportsIndex,
+    p_max: typing.SupportsFloat | typing.SupportsIndex,
+    v_max: typing.SupportsFloat | typing.SupportsIndex,
+    t_max: typing.SupportsFloat | typing.SupportsIndex,
+) -> int:
+    """
+    The 12-bit code of the torque grid point nearest tau [N m] (clamped to +-t_max).
+    """
+
+def damiao_uint_to_float(
+    u: typing.SupportsInt | typing.SupportsIndex,
+    x_min: typing.SupportsFloat | typing.SupportsIndex,
+    x_max: typing.SupportsFloat | typing.SupportsIndex,
+    bits: typing.SupportsInt | typing.SupportsIndex,
+) -> float:
+    """
+    The inverse map: u / (2^bits - 1) of the range.
+    """
+
+def encode_ft_frame(
+    counts: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], big_endian: bool
+) -> bytes:
+    """
+    An F/T frame of 3 int16 counts.
+    """
+
+def ft_frame(
+    data: bytes, scale: typing.SupportsFloat | typing.SupportsIndex, big_endian: bool
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (3,) the frame's 3 int16 counts times scale [N or N m per count].
+    """
 
 class GravityCompensation:
     """
@@ -1820,6 +1951,9 @@ def swivel_angle(
     (psi [rad], sin of the shoulder-wrist axis's angle to the vertical) of S, E, W (3,) [m].
     """
 
+DAMIAO_BITS: tuple = (16, 12, 12, 12, 12)
+DAMIAO_KD_MAX: float = 5.0
+DAMIAO_KP_MAX: float = 500.0
 FAULTS: dict = {
     "non_finite_input": 1,
     "non_finite_torque": 2,

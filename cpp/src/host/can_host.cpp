@@ -13,6 +13,8 @@
 #include <stdexcept>
 
 #include "telesar/kinematics.hpp"
+#include "telesar/protocol/cia402.hpp"
+#include "telesar/protocol/damiao.hpp"
 #include "telesar/rnea.hpp"
 
 namespace telesar::host {
@@ -25,15 +27,10 @@ constexpr std::uint32_t kSdoRx = 0x600, kHeartbeat = 0x700;
 constexpr int kNmtOperational = 0x05;
 // What an id is on a port (lookup table entries: kind << 8 | index).
 enum Kind : std::int32_t { kNone = 0, kTpdo1Of, kTpdo2Of, kEmcyOf, kHeartbeatOf, kFtForce, kFtTorque, kDamiaoOf };
-// Damiao MIT mode (telesar.hw.damiao): state codes and field widths.
-constexpr int kDamiaoEnabled = 0x1, kDamiaoFaultMin = 0x8;
-constexpr double kP16 = 65535.0, kU12 = 4095.0;
+constexpr int kDamiaoEnabled = damiao::kEnabled, kDamiaoFaultMin = damiao::kFaultMin;
 
-// The motor's map of x in [-range, range] onto bits (telesar.hw.damiao.float_to_uint: truncated).
-std::uint32_t to_uint(double x, double range, double full) {
-  return static_cast<std::uint32_t>((std::min(std::max(x, -range), range) + range) / (2 * range) * full);
-}
-double from_uint(std::uint32_t u, double range, double full) { return u / full * 2 * range - range; }
+damiao::MotorLimits motor_limits(const DriveConfig& d) { return {d.p_max, d.v_max, d.t_max}; }
+cia402::Units units(const DriveConfig& d) { return {d.rad_per_count, d.rad_s_per_unit, d.nm_per_mille, d.zero_offset}; }
 
 std::int64_t now_ns() {
   timespec ts;
@@ -42,11 +39,6 @@ std::int64_t now_ns() {
 }
 
 std::uint16_t u16(const std::uint8_t* d) { return static_cast<std::uint16_t>(d[0] | d[1] << 8); }
-std::int16_t i16(const std::uint8_t* d) { return static_cast<std::int16_t>(u16(d)); }
-std::int32_t i32(const std::uint8_t* d) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(d[0]) | static_cast<std::uint32_t>(d[1]) << 8 |
-                                   static_cast<std::uint32_t>(d[2]) << 16 | static_cast<std::uint32_t>(d[3]) << 24);
-}
 
 const HostConfig& checked(const HostConfig& c, const ArmModel& model) {
   validate_host_config(c, model.dof());
@@ -281,28 +273,21 @@ void CanHost::handle(int port, const Frame& f) {
   switch (kind) {
     case kFtForce:
     case kFtTorque: {
-      if (f.len != 6) break;
+      if (f.len != cia402::kFtSize) break;
       const FtConfig& ft = config_.ft;
-      const int o = kind == kFtForce ? 0 : 3;
-      const double scale = kind == kFtForce ? ft.force_scale : ft.torque_scale;
-      for (int k = 0; k < 3; ++k) {
-        const std::uint8_t* c = d + 2 * k;
-        const std::int16_t counts = ft.big_endian ? static_cast<std::int16_t>(c[0] << 8 | c[1]) : i16(c);
-        wrench_S_[o + k] = static_cast<double>(counts) * scale;
-      }
-      ft_fresh_[kind == kFtForce ? 0 : 1] = true;
+      const bool force = kind == kFtForce;
+      wrench_S_.segment<3>(force ? 0 : 3) = cia402::decode_ft(d, force ? ft.force_scale : ft.torque_scale, ft.big_endian);
+      ft_fresh_[force ? 0 : 1] = true;
       return;
     }
     case kTpdo1Of:
-      if (f.len != 4) break;
-      status_[i] = u16(d);
-      tau_measured_[i] = static_cast<double>(i16(d + 2)) * config_.drives[i].nm_per_mille;
+      if (f.len != cia402::kTpdo1Size) break;
+      cia402::decode_tpdo1(d, config_.drives[i].nm_per_mille, status_[i], tau_measured_[i]);
       fresh1_[i] = true;
       return;
     case kTpdo2Of:
-      if (f.len != 8) break;
-      q_[i] = static_cast<double>(i32(d)) * config_.drives[i].rad_per_count + config_.drives[i].zero_offset;
-      qd_[i] = static_cast<double>(i32(d + 4)) * config_.drives[i].rad_s_per_unit;
+      if (f.len != cia402::kTpdo2Size) break;
+      cia402::decode_tpdo2(d, units(config_.drives[i]), q_[i], qd_[i]);
       fresh2_[i] = true;
       return;
     case kEmcyOf:
@@ -313,14 +298,12 @@ void CanHost::handle(int port, const Frame& f) {
       return;
     case kDamiaoOf: {
       const DriveConfig& m = config_.drives[i];
-      if (f.len != 8 || (d[0] & 0x0F) != (m.can_id & 0x0F)) break;
-      status_[i] = d[0] >> 4;  // the motor's state code
-      const double p = from_uint(static_cast<std::uint32_t>(d[1] << 8 | d[2]), m.p_max, kP16);
-      const double v = from_uint(static_cast<std::uint32_t>(d[3] << 4 | d[4] >> 4), m.v_max, kU12);
-      const double t = from_uint(static_cast<std::uint32_t>((d[4] & 0x0F) << 8 | d[5]), m.t_max, kU12);
-      q_[i] = m.direction * p + m.zero_offset;
-      qd_[i] = m.direction * v;
-      tau_measured_[i] = m.direction * t;
+      if (f.len != damiao::kFrameSize || (d[0] & 0x0F) != static_cast<int>(m.can_id & 0x0F)) break;
+      const damiao::Feedback fb = damiao::decode_feedback(d, motor_limits(m));
+      status_[i] = static_cast<std::uint16_t>(fb.state);  // the motor's state code
+      q_[i] = m.direction * fb.p + m.zero_offset;
+      qd_[i] = m.direction * fb.v;
+      tau_measured_[i] = m.direction * fb.tau;
       fresh1_[i] = fresh2_[i] = true;
       return;
     }
@@ -379,30 +362,16 @@ void CanHost::send_cycle(std::uint16_t controlword, const VectorXq& tau) {
   for (int i = 0; i < dof_; ++i) {
     const DriveConfig& d = config_.drives[i];
     if (d.protocol == Protocol::kDamiao) {
-      // p = v = 0 (truncated codes), kp = kd = 0, t_ff the grid point nearest the torque.
-      const std::uint32_t pu = to_uint(0.0, d.p_max, kP16), vu = to_uint(0.0, d.v_max, kU12);
-      const double x = std::min(std::max(d.direction * tau[i], -d.t_max), d.t_max);
-      const auto tu = static_cast<std::uint32_t>(std::nearbyint((x + d.t_max) / (2 * d.t_max) * kU12));
-      const std::uint8_t mit[8] = {static_cast<std::uint8_t>(pu >> 8),
-                                   static_cast<std::uint8_t>(pu & 0xFF),
-                                   static_cast<std::uint8_t>(vu >> 4),
-                                   static_cast<std::uint8_t>((vu & 0xF) << 4),
-                                   0,
-                                   0,
-                                   static_cast<std::uint8_t>(tu >> 8),
-                                   static_cast<std::uint8_t>(tu & 0xFF)};
-      Frame frame = make_frame(d.can_id, mit, 8);
+      std::uint8_t mit[damiao::kFrameSize];
+      damiao::encode_torque(d.direction * tau[i], motor_limits(d), mit);
+      Frame frame = make_frame(d.can_id, mit, damiao::kFrameSize);
       if (config_.ports[static_cast<size_t>(d.port)].fd_frames) frame.flags = CANFD_FDF | CANFD_BRS;
       ports_[static_cast<size_t>(d.port)].queue(frame);
       continue;
     }
-    const double per_mille = std::nearbyint(tau[i] / d.nm_per_mille);  // half to even, as numpy
-    const auto value = static_cast<std::int16_t>(std::min(std::max(per_mille, -32768.0), 32767.0));
-    const auto raw = static_cast<std::uint16_t>(value);
-    const std::uint8_t data[4] = {static_cast<std::uint8_t>(controlword & 0xFF),
-                                  static_cast<std::uint8_t>(controlword >> 8), static_cast<std::uint8_t>(raw & 0xFF),
-                                  static_cast<std::uint8_t>(raw >> 8)};
-    send(d.port, kRpdo1 + d.node_id, data, 4);
+    std::uint8_t rpdo[cia402::kRpdo1Size];
+    cia402::encode_rpdo1(controlword, tau[i], d.nm_per_mille, rpdo);
+    send(d.port, kRpdo1 + d.node_id, rpdo, cia402::kRpdo1Size);
   }
   if (cycle_ % config_.heartbeat_every == 0) {
     const std::uint8_t operational = kNmtOperational;

@@ -25,6 +25,7 @@ import can
 import canopen
 import numpy as np
 
+from telesar import _core
 from telesar.arm import ArmReading
 from telesar.hw import cia402 as co
 from telesar.hw.config import RobotConfig
@@ -156,24 +157,26 @@ class CanArm:
             if len(data) != 6:
                 self.malformed += 1
                 return
-            order = "<" if ft.byte_order == "little" else ">"
-            counts = np.array(struct.unpack(order + "3h", data), dtype=float)
+            big = ft.byte_order != "little"
             if cid == ft.force_id:
-                self.wrench_S[:3], self._ft_fresh[0] = counts * ft.force_scale, True
+                self.wrench_S[:3] = _core.ft_frame(data, ft.force_scale, big)
+                self._ft_fresh[0] = True
             else:
-                self.wrench_S[3:], self._ft_fresh[1] = counts * ft.torque_scale, True
+                self.wrench_S[3:] = _core.ft_frame(data, ft.torque_scale, big)
+                self._ft_fresh[1] = True
         elif tpdo is not None:
             i, k = tpdo
             frame, units = (co.TPDO1 if k == 1 else co.TPDO2), self.units[i]
             if len(data) != frame.size or units is None:
                 self.malformed += len(data) != frame.size
                 return
-            a, b = frame.unpack(data)
+            # The core's codec (telesar/protocol/cia402.hpp), as the C++ host decodes it.
             if k == 1:
-                self.status[i], self.tau[i] = a, b * units.nm_per_mille
+                self.status[i], self.tau[i] = _core.cia402_tpdo1(data, units.nm_per_mille)
             else:
-                self.q[i] = a * units.rad_per_count + self.joints[i].zero_offset
-                self.qd[i] = b * units.rad_s_per_unit
+                self.q[i], self.qd[i] = _core.cia402_tpdo2(
+                    data, units.rad_per_count, units.rad_s_per_unit, self.joints[i].zero_offset
+                )
             self._fresh[i, k - 1] = True
         elif (cid & 0x780 == co.EMCY_BASE and cid != co.SYNC_ID and len(data) != 8) or (
             cid & 0x780 == co.HEARTBEAT_BASE and len(data) != 1
@@ -224,8 +227,8 @@ class CanArm:
     # The cycle.
     def _cycle(self, controlword: int, tau: np.ndarray) -> None:
         for i, j in enumerate(self.joints):
-            per_mille = int(np.clip(np.round(tau[i] / self.units[i].nm_per_mille), -32768, 32767))
-            self._send(j.bus, co.RPDO1_BASE + j.node_id, co.RPDO1.pack(controlword, per_mille))
+            rpdo = _core.cia402_rpdo1(controlword, float(tau[i]), self.units[i].nm_per_mille)
+            self._send(j.bus, co.RPDO1_BASE + j.node_id, rpdo)
         if self.cycle % self._beat_every == 0:
             for name in self.buses:
                 self._send(name, co.HEARTBEAT_BASE + self.config.host_node_id, b"\x05")

@@ -25,12 +25,14 @@ import numbers
 import struct
 from dataclasses import dataclass
 
+from telesar import _core
 from telesar.hw.bus_load import frame_bits
 
 # MIT command ranges and bit widths: p 16 bits, v/kp/kd/tau 12 bits, kp [0, 500], kd [0, 5]
 # [M4310 p.7 "Kp 的范围为[0,500]，Kd 的范围为[0,5]"; OA pack_mit_control_data; FW can_protocol.c].
-KP_MAX, KD_MAX = 500.0, 5.0  # [N m/rad], [N m s/rad]
-P_BITS, V_BITS, KP_BITS, KD_BITS, T_BITS = 16, 12, 12, 12, 12
+# (The core's constants, telesar/protocol/damiao.hpp, which the C++ host uses.)
+KP_MAX, KD_MAX = _core.DAMIAO_KP_MAX, _core.DAMIAO_KD_MAX  # [N m/rad], [N m s/rad]
+P_BITS, V_BITS, KP_BITS, KD_BITS, T_BITS = _core.DAMIAO_BITS
 
 # Special frames: seven 0xFF then the command byte, on the motor's CAN id [DMP; OA; FW
 # can_protocol.c is_special_command]. Clear error 0xFB: [OA clear_error_commands.cpp; JX; FW].
@@ -109,18 +111,18 @@ def _check_map(x_min: float, x_max: float, bits: int) -> int:
 
 def float_to_uint(x: float, x_min: float, x_max: float, bits: int) -> int:
     """The host's map: clamp to [x_min, x_max], scale to 2^bits - 1, truncate [OA
-    double_to_uint]. ([DMP]'s LIMIT_MIN_MAX does not clamp: a Python no-op.)"""
-    full = _check_map(x_min, x_max, bits)
-    x = min(max(_finite("x", x), x_min), x_max)
-    return int((x - x_min) / (x_max - x_min) * full)
+    double_to_uint]. ([DMP]'s LIMIT_MIN_MAX does not clamp: a Python no-op.) The core's
+    (telesar/protocol/damiao.hpp), which the C++ host runs."""
+    _check_map(x_min, x_max, bits)
+    return _core.damiao_float_to_uint(_finite("x", x), x_min, x_max, bits)
 
 
 def uint_to_float(u: int, x_min: float, x_max: float, bits: int) -> float:
     """The inverse map: u / (2^bits - 1) of the range above x_min [OA; DMP; FW]."""
     full = _check_map(x_min, x_max, bits)
-    if not isinstance(u, int) or not 0 <= u <= full:
+    if not isinstance(u, int) or isinstance(u, bool) or not 0 <= u <= full:
         raise ValueError(f"u must be an integer in [0, {full}], got {u!r}")
-    return u / full * (x_max - x_min) + x_min
+    return _core.damiao_uint_to_float(u, x_min, x_max, bits)
 
 
 def step(x_min: float, x_max: float, bits: int) -> float:
@@ -155,19 +157,21 @@ def encode_mit(p: float, v: float, kp: float, kd: float, tau: float, limits: Mot
     """The 8 data bytes of a MIT command: `p[15:8] p[7:0] v[11:4] v[3:0]|kp[11:8] kp[7:0]
     kd[11:4] kd[3:0]|t[11:8] t[7:0]` [M4310 p.7 "MIT 模式下控制帧"; OA]. A value outside its
     range is refused, not clamped: the motor would obey a different command."""
-    u = []
-    for (name, lo, hi, bits, unit), x in zip(_fields(limits), (p, v, kp, kd, tau), strict=True):
+    values = []
+    for (name, lo, hi, _, unit), x in zip(_fields(limits), (p, v, kp, kd, tau), strict=True):
         x = _finite(name, x)
         if not lo <= x <= hi:
             raise ValueError(f"{name} = {x} {unit} is outside [{lo}, {hi}] ({limits.name})")
-        u.append(float_to_uint(x, lo, hi, bits))
-    return _pack(*u)
+        values.append(x)
+    return _checked(_core.damiao_encode_mit(*values, *_ranges(limits)))
 
 
-def _pack(pu: int, vu: int, kpu: int, kdu: int, tu: int) -> bytes:
-    """The MIT layout of five codes (p 16 bits, the others 12)."""
-    data = bytes((pu >> 8, pu & 0xFF, vu >> 4, (vu & 0xF) << 4 | kpu >> 8, kpu & 0xFF,
-                  kdu >> 4, (kdu & 0xF) << 4 | tu >> 8, tu & 0xFF))  # fmt: skip
+def _ranges(limits: MotorLimits) -> tuple[float, float, float]:
+    return limits.p_max, limits.v_max, limits.t_max
+
+
+def _checked(data: bytes) -> bytes:
+    """A MIT command's bytes, refused if they are a special frame's."""
     # The motor tests for a special frame first [FW decode_command]: this would not be a command.
     if special_command(data) is not None:
         raise ValueError(f"these bytes are the {special_command(data)} frame, not a MIT command")
@@ -177,29 +181,27 @@ def _pack(pu: int, vu: int, kpu: int, kdu: int, tu: int) -> bytes:
 def torque_code(tau: float, limits: MotorLimits) -> int:
     """The 12-bit code of the grid point nearest tau [N m] (within +-T_MAX, finite, else
     ValueError): half a step at most from tau, where float_to_uint's truncation is a step."""
+    return _core.damiao_torque_code(_in_range(tau, limits), *_ranges(limits))
+
+
+def _in_range(tau: float, limits: MotorLimits) -> float:
     x = _finite("tau", tau)
     if not -limits.t_max <= x <= limits.t_max:
         raise ValueError(f"tau = {x} N m is outside +-{limits.t_max} N m ({limits.name})")
-    return round((x + limits.t_max) / (2.0 * limits.t_max) * ((1 << T_BITS) - 1))
+    return x
 
 
 def encode_torque(tau: float, limits: MotorLimits) -> bytes:
     """A pure-torque MIT command: kp = kd = 0, p = v = 0 (no effect without gains), t_ff the
-    grid point nearest tau [N m] (:func:`torque_code`)."""
-    pu = float_to_uint(0.0, -limits.p_max, limits.p_max, P_BITS)
-    vu = float_to_uint(0.0, -limits.v_max, limits.v_max, V_BITS)
-    return _pack(pu, vu, 0, 0, torque_code(tau, limits))
+    grid point nearest tau [N m] (:func:`torque_code`); the C++ host's bytes."""
+    return _checked(_core.damiao_encode_torque(_in_range(tau, limits), *_ranges(limits)))
 
 
 def decode_mit(data: bytes, limits: MotorLimits) -> MitCommand:
     """A MIT command as the motor reads it (the inverse of encode_mit, on its grid)."""
     if len(data) != 8:
         raise ValueError(f"a MIT command has 8 data bytes, got {len(data)}")
-    d = data
-    u = ((d[0] << 8) | d[1], (d[2] << 4) | (d[3] >> 4), ((d[3] & 0xF) << 8) | d[4],
-         (d[5] << 4) | (d[6] >> 4), ((d[6] & 0xF) << 8) | d[7])  # fmt: skip
-    fields = zip(u, _fields(limits), strict=True)
-    return MitCommand(*(uint_to_float(x, lo, hi, bits) for x, (_, lo, hi, bits, _) in fields))
+    return MitCommand(*_core.damiao_decode_mit(bytes(data), *_ranges(limits)))
 
 
 @dataclass(frozen=True)
@@ -230,11 +232,7 @@ def decode_feedback(data: bytes, limits: MotorLimits) -> Feedback:
     the host must know which it asked for."""
     if len(data) != 8:
         raise ValueError(f"a feedback frame has 8 data bytes, got {len(data)}")
-    d, L = data, limits
-    p = uint_to_float((d[1] << 8) | d[2], -L.p_max, L.p_max, P_BITS)
-    v = uint_to_float((d[3] << 4) | (d[4] >> 4), -L.v_max, L.v_max, V_BITS)
-    tau = uint_to_float(((d[4] & 0xF) << 8) | d[5], -L.t_max, L.t_max, T_BITS)
-    return Feedback(d[0] & 0xF, d[0] >> 4, p, v, tau, d[6], d[7])
+    return Feedback(*_core.damiao_decode_feedback(bytes(data), *_ranges(limits)))
 
 
 def special_frame(name: str) -> bytes:

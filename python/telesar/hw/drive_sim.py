@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import collections
 import os
-import struct
 import threading
 import time
 
 import can
 import numpy as np
 
+from telesar import _core
 from telesar.hw.bus_load import frame_bits
 from telesar.hw.config import RobotConfig
 from telesar.hw.sim_drive import Motor, SimDrive
@@ -109,13 +109,14 @@ class DriveNetwork:
         if ft is None or ft.bus != bus or not self.ft_alive:
             return
         reading = self.plant.read().wrench_S
-        order = "<" if ft.byte_order == "little" else ">"
+        big = ft.byte_order != "little"
         for can_id, values, scale in (
             (ft.force_id, reading[:3], ft.force_scale),
             (ft.torque_id, reading[3:], ft.torque_scale),
         ):
             counts = np.clip(np.round(values / scale), -32768, 32767).astype(int)
-            self.outbox.append((bus, can_id, struct.pack(order + "3h", *counts)))
+            # The sensor's counts in the frame layout the hosts decode (the core's codec).
+            self.outbox.append((bus, can_id, _core.encode_ft_frame(counts.tolist(), big)))
             self.bits[bus] += frame_bits(6)
 
     # Time.
