@@ -67,7 +67,8 @@ add_library(telesar_core STATIC
   cpp/src/link_channel.cpp
   cpp/src/passivity.cpp
   cpp/src/passive_reference.cpp
-  cpp/src/wave.cpp)
+  cpp/src/wave.cpp
+  cpp/src/bilateral_side.cpp)
 target_include_directories(telesar_core PUBLIC cpp/include)
 target_link_libraries(telesar_core PUBLIC Eigen3::Eigen)
 telesar_warnings(telesar_core)
@@ -89,7 +90,7 @@ telesar_unity(telesar_core 14)
 # cpp/sim: the C++ closed loops on MuJoCo, reaching it by function pointers (no MuJoCo headers, no
 # Python): Fig. 5's hand, the sensor model, the teleop, bilateral and live loops.
 add_library(telesar_sim STATIC cpp/sim/pushing_hand.cpp cpp/sim/mujoco_rollout.cpp cpp/sim/sensor_model.cpp
-  cpp/sim/teleop_rollout.cpp cpp/sim/bilateral_rollout.cpp cpp/sim/bilateral_side.cpp cpp/sim/simulated_operator.cpp
+  cpp/sim/teleop_rollout.cpp cpp/sim/bilateral_rollout.cpp cpp/sim/simulated_operator.cpp
   cpp/sim/live_run.cpp)
 target_include_directories(telesar_sim PUBLIC cpp/sim)
 target_link_libraries(telesar_sim PUBLIC telesar_core)

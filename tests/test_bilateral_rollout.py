@@ -3,14 +3,10 @@ bilateral_rollout.hpp) against the Python loop, the reference, on the same input
 and the wall, every architecture, every method, with and without a delayed, jittered, lossy
 network, the ideal and the realistic profiles.
 
-The two loops run the same C++ pieces (controllers, ports, waves, teleop tick, link, channels)
-but not the same arithmetic around them (numpy's matrix products and Eigen's, the contact force
-from ``cfrc_ext`` where the Python loop sums ``mj_contactForce``). Measured on these cases: the
-positions agree to 1e-13 m after 1 s in free space and to 6e-11 m after 3 s at the wall (its press
-begun: the contact force to 1.5e-7 N, the hand's force to 2e-8 N), growing on as the closed loop
-amplifies the last bits (on a full 8.5 s tdpa run at the wall: 1e-10 m at 6 s, then a branch (the
-contact's, a passivity band's) taken a tick apart on release, 3e-5 m). Hence short runs, and
-bounds about a hundred times what was measured.
+Both loops run the same C++ pieces (each side's controller, ports, waves and supervisor, the
+operator, the teleop tick, the link, the channels, the tool's kinematics) and read the same
+MuJoCo arrays (the contact force from the tool body's ``cfrc_ext``), so every logged array is
+the same, bit for bit, however long the run.
 """
 
 from __future__ import annotations
@@ -25,11 +21,10 @@ from telesar.bilateral.channel import Network
 from telesar.bilateral.session import run
 
 NETWORK = Network(rtt=0.1, jitter_rel=0.3, loss=0.1)
-TOLERANCE = {  # the largest differences allowed (measured at most: 6e-11 m, 1.5e-7 N, 2e-11 rad)
-    "xm": 1e-8, "xs": 1e-8, "x_intended": 0.0,  # [m]
-    "fh": 1e-5, "fe": 1e-5,  # [N]; fh's hand inertia: a second difference of xm / dt^2
-    "operator_swivel": 0.0, "estimated_swivel": 1e-8, "slave_swivel": 1e-8,  # [rad]
-}  # fmt: skip
+# Every logged array: one implementation of each piece (the sides, the operator, the supervisors,
+# the kinematics) in both loops, so the same numbers, bit for bit.
+LOGGED = ("xm", "xs", "x_intended", "fh", "fe", "operator_swivel", "estimated_swivel",
+          "slave_swivel")  # fmt: skip
 
 CASES = [  # scenario, profile, architecture, method, network, duration [s]
     ("free", "ideal", "unilateral", "none", None, 1.0),
@@ -48,18 +43,18 @@ CASES = [  # scenario, profile, architecture, method, network, duration [s]
 
 
 @pytest.mark.parametrize("scenario, profile, architecture, method, network, duration", CASES)
-def test_the_cpp_loop_agrees_with_the_python_loop(scenario, profile, architecture, method, network,
-                                                  duration):  # fmt: skip
+def test_the_cpp_loop_is_the_python_loop_bit_for_bit(scenario, profile, architecture, method,
+                                                      network, duration):  # fmt: skip
     kw = {"profile": profile, "method": method, "network": network, "duration": duration}
     reference = run(scenario, architecture, engine="python", **kw)
     fast = run(scenario, architecture, engine="cpp", **kw)
     assert len(fast.t) == len(reference.t) == round(duration * 1000)
     np.testing.assert_array_equal(fast.t, reference.t)
-    for name, tolerance in TOLERANCE.items():
+    for name in LOGGED:
         a, b = getattr(fast, name), getattr(reference, name)
         assert np.all(np.isfinite(a)), name
-        error = float(np.max(np.abs(a - b)))
-        assert error <= tolerance, f"{name}: {error:.3g} > {tolerance:g}"
+        np.testing.assert_array_equal(a, b, err_msg=name)
+    assert fast.safety == reference.safety
     assert (fast.env_stiffness, fast.phases) == (reference.env_stiffness, reference.phases)
     if scenario == "wall":  # the press is in the window: the contact force is compared
         assert np.abs(reference.fe[:, 0]).max() > 1.0

@@ -62,8 +62,8 @@ def test_damiao_mit_against_the_manuals_layout():
         data = _core.damiao_encode_mit(p, v, kp, kd, tau, *L)
         assert data == _mit_layout(*codes)
         back = _core.damiao_decode_mit(data, *L)
-        for x, b, (lo, hi), got in zip(codes, (16, 12, 12, 12, 12), ((-L[0], L[0]), (-L[1], L[1]),
-                                       (0, 500), (0, 5), (-L[2], L[2])), back, strict=True):  # fmt: skip
+        ranges = ((-L[0], L[0]), (-L[1], L[1]), (0, 500), (0, 5), (-L[2], L[2]))
+        for x, b, (lo, hi), got in zip(codes, (16, 12, 12, 12, 12), ranges, back, strict=True):
             assert got == pytest.approx(x / ((1 << b) - 1) * (hi - lo) + lo, abs=1e-12)
         # The pure-torque command: the nearest grid point, half a step at most from tau.
         data = _core.damiao_encode_torque(tau, *L)

@@ -34,10 +34,14 @@ std::vector<double> table(const py::handle& obj, py::ssize_t size, const char* n
 struct Operator {
   std::vector<double> x, v, swivel, noise;
   std::unique_ptr<SimulatedOperator> op;
+
+  OperatorTables tables() const {
+    return {x.data(), v.data(), swivel.data(), static_cast<long>(x.size()), noise.data(),
+            static_cast<long>(noise.size() / 3)};
+  }
 };
 
-Operator make_operator(const cv::Geometry& geometry, const cv::Arm& site, const py::dict& s, const py::handle& x,
-                       const py::handle& v, const py::handle& swivel, const py::handle& noise, const py::dict& state) {
+OperatorSettings operator_settings(const py::dict& s) {
   OperatorSettings o;
   o.dt = s["dt"].cast<double>(), o.period = s["period"].cast<double>();
   o.K = s["K"].cast<double>(), o.B = s["B"].cast<double>();
@@ -46,23 +50,29 @@ Operator make_operator(const cv::Geometry& geometry, const cv::Arm& site, const 
   o.gravity = cv::vector<Vector3d>(s["gravity"], 3, "gravity");
   o.bias = cv::vector<Vector3d>(s["bias"], 3, "bias");
   o.X0 = cv::pose(s["X0"], "X0"), o.X_operator_world = cv::pose(s["X_operator_world"], "X_operator_world");
-  Operator out;
+  return o;
+}
+
+// The operator before its first tick, following the plan (x, v, swivel per tick) from q0.
+std::unique_ptr<Operator> make_operator(const cv::Geometry& geometry, const cv::Arm& site, const py::dict& s,
+                                        const py::handle& x, const py::handle& v, const py::handle& swivel,
+                                        const py::handle& q0) {
+  auto out = std::make_unique<Operator>();
   const py::ssize_t n = cv::as_array(x, "x").size();
-  out.x = table(x, n, "x"), out.v = table(v, n, "v"), out.swivel = table(swivel, n, "swivel");
+  out->x = table(x, n, "x"), out->v = table(v, n, "v"), out->swivel = table(swivel, n, "swivel");
+  OperatorState st;
+  st.q = geometry.q(q0, "q0");
+  out->op = std::make_unique<SimulatedOperator>(geometry.g, site.model, operator_settings(s), out->tables(), st);
+  return out;
+}
+
+// A copy of `o` for the C++ loop, reading its accelerometer's noise from `noise` (samples, 3).
+std::unique_ptr<Operator> with_noise(const Operator& o, const py::handle& noise) {
   const cv::Array a = cv::as_array(noise, "noise");
   if (a.ndim() != 2 || a.shape(1) != 3) throw py::value_error("noise must be (samples, 3)");
-  out.noise = table(noise, a.size(), "noise");
-  OperatorTables t{out.x.data(),         out.v.data(),     out.swivel.data(),
-                   static_cast<long>(n), out.noise.data(), static_cast<long>(a.shape(0))};
-  OperatorState st;
-  st.tick = state["tick"].cast<long>();
-  st.q = geometry.q(state["q"], "q");
-  const py::list X_site = state["X_site"];
-  if (X_site.size() != 3) throw py::value_error("X_site must hold 3 poses (ticks k, k-1, k-2)");
-  for (int i = 0; i < 3; ++i) st.X_site[static_cast<size_t>(i)] = cv::pose(X_site[i], "X_site");
-  st.sampled_at = state["sampled_at"].cast<double>();
-  st.reading = cv::vector<Vector3d>(state["reading"], 3, "reading");
-  out.op = std::make_unique<SimulatedOperator>(geometry.g, site.model, o, t, st);
+  auto out = std::make_unique<Operator>();
+  out->x = o.x, out->v = o.v, out->swivel = o.swivel, out->noise = table(noise, a.size(), "noise");
+  out->op = std::make_unique<SimulatedOperator>(o.op->with_tables(out->tables()));
   return out;
 }
 
@@ -89,6 +99,22 @@ BilateralSide make_side(const cv::Arm& model, const WristSensor& sensor, Impedan
   return BilateralSide(model.model, sensor, controller, b, m);
 }
 
+// A packet (telesar.bilateral.control.Packet: X, V, F, f_elbow, E_in, W, timestamp) as the
+// link's sample; received: it was sent (timestamp not None), not the start packet.
+LinkSample sample(const py::handle& p, bool& received) {
+  LinkSample s;
+  s.X = cv::pose(p.attr("X"), "other.X");
+  s.V = cv::vector<Vector6d>(p.attr("V"), 6, "other.V");
+  s.F = cv::vector<Vector6d>(p.attr("F"), 6, "other.F");
+  s.f_elbow = cv::vector<Vector3d>(p.attr("f_elbow"), 3, "other.f_elbow");
+  s.E_in = cv::vector<Eigen::Vector2d>(p.attr("E_in"), 2, "other.E_in");
+  s.W = cv::vector<Vector6d>(p.attr("W"), 6, "other.W");
+  const py::object stamp = p.attr("timestamp");
+  received = !stamp.is_none();
+  s.timestamp = received ? stamp.cast<double>() : 0.0;
+  return s;
+}
+
 double* rows(const py::dict& out, const char* key, py::ssize_t size) {
   const py::handle obj = out[key];
   if (!cv::Array::check_(obj)) throw py::value_error(std::string(key) + " must be a float64 C-contiguous array");
@@ -97,24 +123,88 @@ double* rows(const py::dict& out, const char* key, py::ssize_t size) {
   return a.mutable_data();
 }
 
+void bind_operator(py::module_& m) {
+  py::class_<Operator>(m, "SimulatedOperator",
+                       "The operator on the master's handle (cpp/sim/simulated_operator.hpp), the one\n"
+                       "implementation: telesar.bilateral.operator.SimulatedOperator wraps it.")
+      .def(py::init(&make_operator), py::arg("geometry"), py::arg("site"), py::arg("settings"), py::arg("x"),
+           py::arg("v"), py::arg("swivel"), py::arg("q0"))
+      .def(
+          "intended",
+          [](const Operator& o, long k) {
+            telesar::Pose X;
+            Vector6d V;
+            o.op->intended(k, X, V);
+            return py::make_tuple(cv::to_numpy_2d(cv::homogeneous(X)), cv::to_numpy(V));
+          },
+          py::arg("k"), "The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k.")
+      .def(
+          "swivel", [](const Operator& o, long k) { return o.op->swivel(k); }, py::arg("k"),
+          "[rad] the intended elbow swivel at tick k.")
+      .def(
+          "wrench",
+          [](const Operator& o, long k, const py::handle& X, const py::handle& V) {
+            return cv::to_numpy(o.op->wrench(k, cv::pose(X, "X_handle"), cv::vector<Vector6d>(V, 6, "V_handle")));
+          },
+          py::arg("k"), py::arg("X_handle"), py::arg("V_handle"),
+          "(6,) [N; N m] the hand's wrench on the handle at tick k (the grasp's less the hand's weight).")
+      .def("sample_due", [](const Operator& o, long k) { return o.op->sample_due(k); }, py::arg("k"))
+      .def(
+          "observe",
+          [](Operator& o, long k, const py::handle& X, const py::handle& noise) {
+            return cv::to_numpy(o.op->observe(k, cv::pose(X, "X_handle"), cv::vector<Vector3d>(noise, 3, "noise")));
+          },
+          py::arg("k"), py::arg("X_handle"), py::arg("noise"),
+          "The arm at tick k (the next) with the hand at X_handle (4, 4); the reading (3,) [m/s^2],\n"
+          "new (with the noise sample (3,)) when sample_due(k), else held.")
+      .def("with_noise", &with_noise, py::arg("noise"), "A copy reading its noise from a (samples, 3) table.")
+      .def_property_readonly("reading", [](const Operator& o) { return cv::to_numpy(o.op->reading()); })
+      .def_property(
+          "q", [](const Operator& o) { return cv::to_numpy(o.op->state().q); },
+          [](Operator& o, const py::handle& q) {
+            o.op->set_posture(cv::vector<VectorXq>(q, o.op->dof(), "q"));  // ValueError if not finite
+          },
+          "(dof,) [rad] the arm's posture (set: the next IK's warm start).")
+      .def_property_readonly("tick", [](const Operator& o) { return o.op->state().tick; });
+}
+
 }  // namespace
 
 void bind_bilateral(py::module_& m) {
-  py::class_<BilateralSide>(m, "_BilateralSide", "Private: one side's controller of the C++ bilateral loop.")
+  py::class_<BilateralSide>(m, "BilateralSide",
+                            "One side's controller of the bilateral loop (telesar/bilateral_side.hpp): the\n"
+                            "one implementation the Python loop (telesar.bilateral.control.Side), the C++ loop\n"
+                            "and the host run; its controller, ports, reference and wave side used in place.")
       .def(py::init(&make_side), py::arg("model"), py::arg("sensor"), py::arg("controller").none(true),
            py::arg("settings"), py::arg("ports").none(true), py::arg("reference").none(true),
            py::arg("wave").none(true), py::keep_alive<1, 4>(), py::keep_alive<1, 6>(), py::keep_alive<1, 7>(),
            py::keep_alive<1, 8>())
+      .def(
+          "torque",
+          [](BilateralSide& s, const py::handle& q, const py::handle& qd, const py::handle& wrench_S,
+             const py::handle& other, double q_joint0, double qd_joint0, double now) {
+            const int n = s.dof();
+            bool received = false;
+            const LinkSample o = sample(other, received);
+            return cv::to_numpy(s.torque(cv::vector<VectorXq>(q, n, "q"), cv::vector<VectorXq>(qd, n, "qd"),
+                                         cv::vector<Vector6d>(wrench_S, 6, "wrench_S"), o, received, q_joint0,
+                                         qd_joint0, now));
+          },
+          py::arg("q"), py::arg("qd"), py::arg("wrench_S"), py::arg("other"), py::arg("q_joint0") = 0.0,
+          py::arg("qd_joint0") = 0.0, py::arg("now") = 0.0,
+          "tau (dof,) [N m] from this side's reading and the other side's last packet `other` (a\n"
+          "telesar.bilateral.control.Packet; its timestamp None: the start packet), the PD joint's\n"
+          "target q_joint0 [rad], qd_joint0 [rad/s], the tick's time now [s].")
       .def_property_readonly("dof", &BilateralSide::dof)
       .def_property_readonly(
           "F_measured", [](const BilateralSide& s) { return cv::to_numpy(s.F_measured()); },
-          "(6,) [N; N m] the wrench the last tick measured (the packet's)");
-  py::class_<Operator>(m, "_SimulatedOperator", "Private: the operator on the handle, for the C++ bilateral loop.")
-      .def(py::init(&make_operator), py::arg("geometry"), py::arg("site"), py::arg("settings"), py::arg("x"),
-           py::arg("v"), py::arg("swivel"), py::arg("noise"), py::arg("state"))
+          "(6,) [N; N m] the wrench the last tick measured (the packet's)")
       .def_property_readonly(
-          "reading", [](const Operator& o) { return cv::to_numpy(o.op->reading()); },
-          "(3,) [m/s^2] the accelerometer's held reading");
+          "E_in", [](const BilateralSide& s) { return cv::to_numpy(s.E_in()); },
+          "(2,) [J] the energy its port (TDPA) or its waves put into the link")
+      .def_property_readonly(
+          "W", [](const BilateralSide& s) { return cv::to_numpy(s.W()); }, "(6,) the integral of the waves it sent");
+  bind_operator(m);
   m.def(
       "_run_bilateral",
       [](MujocoRollout& master, MujocoRollout& slave, BilateralSide& master_side, BilateralSide& slave_side,

@@ -161,6 +161,16 @@ void bind_arm(py::module_& m) {
           },
           py::arg("q"), "J_WT (6, dof): maps qd to [tool-point velocity [m/s]; angular velocity [rad/s]] in W.")
       .def(
+          "tool_twist",
+          [](Arm& a, const py::handle& q, const py::handle& qd) {
+            const VectorXq qdv = a.q(qd, "qd");
+            telesar::forward_kinematics(a.model, a.data, a.q(q));
+            telesar::tool_jacobian(a.model, a.data);
+            return cv::to_numpy(telesar::Vector6d(a.data.J_WT * qdv));
+          },
+          py::arg("q"), py::arg("qd"),
+          "V_WT = J_WT qd (6,) [m/s; rad/s]: the tool's twist in W (the C++ loops' product).")
+      .def(
           "jacobian_dot_qdot",
           [](Arm& a, const py::handle& q, const py::handle& qd) {
             const VectorXq qv = a.q(q), qdv = a.q(qd, "qd");

@@ -13,7 +13,7 @@
 // master's period, the operator's arm at the new state; the row of the log; the slave's period.
 #pragma once
 
-#include "bilateral_side.hpp"
+#include "telesar/bilateral_side.hpp"
 #include "mujoco_rollout.hpp"
 #include "simulated_operator.hpp"
 #include "telesar/link_channel.hpp"

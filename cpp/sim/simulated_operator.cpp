@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "telesar/kinematics.hpp"
 #include "telesar/so3.hpp"
@@ -28,6 +29,12 @@ SimulatedOperator::SimulatedOperator(const SwivelGeometry& geometry, const ArmMo
     throw std::invalid_argument("SimulatedOperator: dt and period must be > 0");
 }
 
+void SimulatedOperator::set_posture(const VectorXq& q) {
+  if (q.size() != geometry_.dof() || !q.allFinite())
+    throw std::invalid_argument("SimulatedOperator: the posture must be finite, one angle per joint");
+  state_.q = q;
+}
+
 void SimulatedOperator::intended(long k, Pose& X, Vector6d& V) const {
   const long i = index(k);
   X = settings_.X0;
@@ -50,8 +57,28 @@ Vector6d SimulatedOperator::wrench(long k, const Pose& X_handle, const Vector6d&
   return out;
 }
 
+SimulatedOperator SimulatedOperator::with_tables(const OperatorTables& tables) const {
+  if (tables.plan != tables_.plan) throw std::invalid_argument("SimulatedOperator: another plan's tables");
+  SimulatedOperator copy = *this;
+  copy.tables_ = tables;
+  copy.state_.samples_used = 0;
+  return copy;
+}
+
 const Vector3d& SimulatedOperator::observe(long k, const Pose& X_handle) {
-  if (k != state_.tick + 1) throw std::invalid_argument("SimulatedOperator: ticks are observed in order");
+  Vector3d noise = Vector3d::Zero();
+  if (sample_due(k) && k == state_.tick + 1) {
+    if (state_.samples_used >= tables_.samples) throw std::runtime_error("the accelerometer's noise table is used up");
+    const double* row = tables_.noise + 3 * state_.samples_used++;
+    noise = Vector3d(row[0], row[1], row[2]);
+  }
+  return observe(k, X_handle, noise);
+}
+
+const Vector3d& SimulatedOperator::observe(long k, const Pose& X_handle, const Vector3d& noise) {
+  if (k != state_.tick + 1)
+    throw std::invalid_argument("ticks are observed in order: " + std::to_string(state_.tick + 1) + " next, got " +
+                                std::to_string(k));
   // The hand at the handle (operator frame), the elbow at the intended swivel.
   const Pose X_hand = settings_.X_operator_world * X_handle;
   if (!solve_swivel_ik(geometry_, swivel_data_, X_hand, swivel(k), state_.q, q_next_)) {
@@ -62,24 +89,22 @@ const Vector3d& SimulatedOperator::observe(long k, const Pose& X_handle) {
                   X_hand.p[0], X_hand.p[1], X_hand.p[2], swivel(k) * 57.29577951308232, k * settings_.dt);
     throw std::runtime_error(message);
   }
+  const bool due = sample_due(k);
   state_.q = q_next_, state_.tick = k;
-  // The site's poses, newest first.
+  // The site's poses, newest first; at rest before the first tick.
   forward_kinematics(site_, site_data_, state_.q);
-  state_.X_site[2] = state_.X_site[1], state_.X_site[1] = state_.X_site[0], state_.X_site[0] = site_data_.X_WT;
-  const double t = k * settings_.dt;
-  if (t >= state_.sampled_at + settings_.period - 1e-9) {
+  if (k == 0) state_.X_site = {site_data_.X_WT, site_data_.X_WT, site_data_.X_WT};
+  else state_.X_site[2] = state_.X_site[1], state_.X_site[1] = state_.X_site[0], state_.X_site[0] = site_data_.X_WT;
+  if (due) {
     // The specific force at the middle tick (k - 1), where the difference is central.
-    if (state_.samples_used >= tables_.samples) throw std::runtime_error("the accelerometer's noise table is used up");
     const Vector3d& p0 = state_.X_site[0].p;
     const Vector3d& p1 = state_.X_site[1].p;
     const Vector3d& p2 = state_.X_site[2].p;
     const double dt2 = settings_.dt * settings_.dt;
     const Vector3d accel = (p0 - 2.0 * p1 + p2) / dt2;
     const Vector3d f_S = state_.X_site[1].R.transpose() * (accel - settings_.gravity);
-    const double* noise = tables_.noise + 3 * state_.samples_used;
-    ++state_.samples_used;
-    state_.sampled_at = t;
-    state_.reading = f_S + settings_.bias + Vector3d(noise[0], noise[1], noise[2]);
+    state_.sampled_at = k * settings_.dt;
+    state_.reading = f_S + settings_.bias + noise;
   }
   return state_.reading;
 }

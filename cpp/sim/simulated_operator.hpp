@@ -3,10 +3,11 @@
 // swivel IK with the hand at the handle and the elbow at the intended swivel, and the elbow
 // accelerometer from the backward second difference of its site's positions.
 //
-// The plan (the intended x offset [m] along the world's x, its rate [m/s] and the swivel [rad]
-// per tick, the last held after its end) and the accelerometer's noise (one (3,) row per
-// sample, numpy's stream) come precomputed; the state at tick 0 is the Python operator's
-// (observe(0) ran there). No allocation in wrench() or observe().
+// The one implementation: telesar.bilateral.operator.SimulatedOperator wraps it (its noise
+// drawn sample by sample from numpy's generator); the C++ loop runs a copy of it with the rest
+// of that stream as a table (one (3,) row per sample). The plan (the intended x offset [m]
+// along the world's x, its rate [m/s] and the swivel [rad] per tick, the last held after its
+// end) comes precomputed. No allocation in wrench() or observe().
 #pragma once
 
 #include <array>
@@ -40,10 +41,10 @@ struct OperatorTables {
 // The operator's state after observe(0) (or any tick): its posture, the site's poses at
 // ticks k, k-1, k-2, the last sample's time and the held reading.
 struct OperatorState {
-  long tick = 0;
+  long tick = -1;                        // the last tick observed (-1: none yet)
   VectorXq q;
   std::array<Pose, 3> X_site;
-  double sampled_at = 0.0;               // [s]
+  double sampled_at = -1e300;            // [s] (none yet)
   Vector3d reading = Vector3d::Zero();   // [m/s^2]
   long samples_used = 0;                 // noise rows used
 };
@@ -62,9 +63,18 @@ class SimulatedOperator {
   // handle's true pose and twist: the grasp's, less the hand's weight.
   Vector6d wrench(long k, const Pose& X_handle, const Vector6d& V_handle) const;
   // The arm at tick k (the next one) with its hand at the handle's true pose; the reading
-  // (new at the sensor's rate, else held). Throws std::runtime_error if the IK fails or the
-  // noise table is used up.
+  // (new at the sensor's rate, with the noise sample given, else held). Throws
+  // std::runtime_error if the IK fails, std::invalid_argument out of order.
+  const Vector3d& observe(long k, const Pose& X_handle, const Vector3d& noise);
+  // The same with the noise table's next row (std::runtime_error once it is used up).
   const Vector3d& observe(long k, const Pose& X_handle);
+  // A new sample is taken at tick k.
+  bool sample_due(long k) const { return k * settings_.dt >= state_.sampled_at + settings_.period - 1e-9; }
+  // A copy on other tables (the same plan, copied; the noise read from its first row on).
+  SimulatedOperator with_tables(const OperatorTables& tables) const;
+  const OperatorState& state() const { return state_; }
+  // The posture the next IK starts from (dof,) [rad] (std::invalid_argument if not finite).
+  void set_posture(const VectorXq& q);
   const Vector3d& reading() const { return state_.reading; }
   const OperatorSettings& settings() const { return settings_; }
   int dof() const { return geometry_.dof(); }

@@ -17,6 +17,7 @@ import numpy.typing
 
 __all__: list[str] = [
     "ArmModel",
+    "BilateralSide",
     "CanHost",
     "Channel",
     "ControlTick",
@@ -37,6 +38,7 @@ __all__: list[str] = [
     "SafetyLimits",
     "SafetySupervisor",
     "SensorModel",
+    "SimulatedOperator",
     "SwivelEstimator",
     "SwivelGeometry",
     "SwivelMapping",
@@ -58,6 +60,55 @@ __all__: list[str] = [
     "slerp_blend",
     "swivel_angle",
 ]
+
+class BilateralSide:
+    """
+    One side's controller of the bilateral loop (telesar/bilateral_side.hpp): the
+    one implementation the Python loop (telesar.bilateral.control.Side), the C++ loop
+    and the host run; its controller, ports, reference and wave side used in place.
+    """
+    def __init__(
+        self,
+        model: ArmModel,
+        sensor: WristSensor,
+        controller: ImpedanceController,
+        settings: dict,
+        ports: typing.Any,
+        reference: PassiveReference,
+        wave: WaveSide,
+    ) -> None: ...
+    def torque(
+        self,
+        q: typing.Any,
+        qd: typing.Any,
+        wrench_S: typing.Any,
+        other: typing.Any,
+        q_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        now: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        tau (dof,) [N m] from this side's reading and the other side's last packet `other` (a
+        telesar.bilateral.control.Packet; its timestamp None: the start packet), the PD joint's
+        target q_joint0 [rad], qd_joint0 [rad/s], the tick's time now [s].
+        """
+    @property
+    def E_in(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (2,) [J] the energy its port (TDPA) or its waves put into the link
+        """
+    @property
+    def F_measured(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m] the wrench the last tick measured (the packet's)
+        """
+    @property
+    def W(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) the integral of the waves it sent
+        """
+    @property
+    def dof(self) -> int: ...
 
 def cia402_encode_tpdo1(
     statusword: typing.SupportsInt | typing.SupportsIndex,
@@ -518,6 +569,10 @@ class ArmModel:
         """
         X_WT (4, 4): homogeneous pose of the tool in the world for q (dof,) [rad].
         """
+    def tool_twist(self, q: typing.Any, qd: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        V_WT = J_WT qd (6,) [m/s; rad/s]: the tool's twist in W (the C++ loops' product).
+        """
     @property
     def X_BT(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 4]"]: ...
     @property
@@ -667,6 +722,64 @@ class PassivityPort:
         """
     @property
     def unbounded(self) -> float: ...
+
+class SimulatedOperator:
+    """
+    The operator on the master's handle (cpp/sim/simulated_operator.hpp), the one
+    implementation: telesar.bilateral.operator.SimulatedOperator wraps it.
+    """
+    def __init__(
+        self,
+        geometry: SwivelGeometry,
+        site: ArmModel,
+        settings: dict,
+        x: typing.Any,
+        v: typing.Any,
+        swivel: typing.Any,
+        q0: typing.Any,
+    ) -> None: ...
+    def intended(
+        self, k: typing.SupportsInt | typing.SupportsIndex
+    ) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k.
+        """
+    def observe(
+        self, k: typing.SupportsInt | typing.SupportsIndex, X_handle: typing.Any, noise: typing.Any
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The arm at tick k (the next) with the hand at X_handle (4, 4); the reading (3,) [m/s^2],
+        new (with the noise sample (3,)) when sample_due(k), else held.
+        """
+    def sample_due(self, k: typing.SupportsInt | typing.SupportsIndex) -> bool: ...
+    def swivel(self, k: typing.SupportsInt | typing.SupportsIndex) -> float:
+        """
+        [rad] the intended elbow swivel at tick k.
+        """
+    def with_noise(self, noise: typing.Any) -> SimulatedOperator:
+        """
+        A copy reading its noise from a (samples, 3) table.
+        """
+    def wrench(
+        self,
+        k: typing.SupportsInt | typing.SupportsIndex,
+        X_handle: typing.Any,
+        V_handle: typing.Any,
+    ) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (6,) [N; N m] the hand's wrench on the handle at tick k (the grasp's less the hand's weight).
+        """
+    @property
+    def q(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        (dof,) [rad] the arm's posture (set: the next IK's warm start).
+        """
+    @q.setter
+    def q(self, arg1: typing.Any) -> None: ...
+    @property
+    def reading(self) -> numpy.typing.NDArray[numpy.float64]: ...
+    @property
+    def tick(self) -> int: ...
 
 class TickResult:
     """
@@ -2047,57 +2160,14 @@ def _run_live(rollout: _MujocoRollout, tick: ControlTick, channel: _LiveChannel)
     Runs the live loop until a command says stop (the GIL released); returns the ticks run.
     """
 
-class _BilateralSide:
-    """
-    Private: one side's controller of the C++ bilateral loop.
-    """
-    def __init__(
-        self,
-        model: ArmModel,
-        sensor: WristSensor,
-        controller: ImpedanceController | None,
-        settings: dict,
-        ports: tuple[PassivityPort, PassivityPort] | None,
-        reference: PassiveReference | None,
-        wave: WaveSide | None,
-    ) -> None: ...
-    @property
-    def F_measured(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        (6,) [N; N m] the wrench the last tick measured (the packet's)
-        """
-    @property
-    def dof(self) -> int: ...
-
-class _SimulatedOperator:
-    """
-    Private: the operator on the handle, for the C++ bilateral loop.
-    """
-    def __init__(
-        self,
-        geometry: SwivelGeometry,
-        site: ArmModel,
-        settings: dict,
-        x: typing.Any,
-        v: typing.Any,
-        swivel: typing.Any,
-        noise: typing.Any,
-        state: dict,
-    ) -> None: ...
-    @property
-    def reading(self) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        (3,) [m/s^2] the accelerometer's held reading
-        """
-
 def _run_bilateral(
     master: _MujocoRollout,
     slave: _MujocoRollout,
-    master_side: _BilateralSide,
-    slave_side: _BilateralSide,
+    master_side: BilateralSide,
+    slave_side: BilateralSide,
     master_tick: ControlTick,
     slave_tick: ControlTick,
-    operator: _SimulatedOperator,
+    operator: SimulatedOperator,
     teleop: TeleopTick,
     slave_geometry: SwivelGeometry,
     to_slave: Channel,

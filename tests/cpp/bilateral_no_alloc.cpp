@@ -104,6 +104,7 @@ int main(int, char** argv) {
     OperatorState state;
     ArmData de(elbow);
     forward_kinematics(elbow, de, q0);
+    state.tick = 0, state.sampled_at = 0.0;  // as after observe(0)
     state.q = q0, state.X_site = {de.X_WT, de.X_WT, de.X_WT};
     SimulatedOperator op(g, elbow, os, {zeros.data(), zeros.data(), swivels.data(), kTicks, noise.data(), kTicks + 1},
                          state);

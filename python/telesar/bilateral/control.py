@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from telesar import _core
 from telesar.bilateral.passivity import METHODS, Tdpa
 from telesar.bilateral.wave import Wave
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController
@@ -157,7 +158,6 @@ class Side:
         self.twist_gain, self.wrench_gain = slave_link_gains(architecture, coupling)
         if observer_gain and not self.renders:
             self.controller.set_disturbance_observer(observer_gain, dt, delay_ticks)
-        self.F_measured = np.zeros(6)  # [N; N m] the last tick's estimate of the external wrench
         # TDPA: a side that follows the other's pose modulates its reference by its Kd.
         follows = None if self.renders else self.gains["Kd"]
         self.tdpa = Tdpa(dt, stiffness=follows) if method == "tdpa" else None
@@ -166,79 +166,58 @@ class Side:
         self.friction = modelled if friction is None else np.asarray(friction, dtype=float)
         if self.friction.shape != modelled.shape or not np.all(np.isfinite(self.friction)):
             raise ValueError(f"friction must be finite with shape {modelled.shape}")
+        self.core = self._core_side()  # what each tick runs
 
     def torque(self, q, qd, wrench_S, other: Packet, q_joint0: float = 0.0,
                qd_joint0: float = 0.0, now: float | None = None) -> np.ndarray:  # fmt: skip
         """tau (dof,) [N m] from this side's reading (q, qd (dof,) [rad, rad/s], the raw
-        sensor wrench_S (6,)) and the other side's last packet; ``q_joint0`` [rad] and
-        ``qd_joint0`` [rad/s]: the PD joint's target and its rate (the slave's redundant joint,
-        from the elbow sensor); ``now`` [s] the tick's time (the wave method's playout needs
-        it); the wrench it measured in :attr:`F_measured`."""
+        sensor wrench_S (6,)) and the other side's last packet (its timestamp None: the start
+        packet); ``q_joint0`` [rad] and ``qd_joint0`` [rad/s]: the PD joint's target and its
+        rate (the slave's redundant joint, from the elbow sensor); ``now`` [s] the tick's time
+        (the wave method's playout needs it); the wrench it measured in :attr:`F_measured`.
+        The C++ side (:class:`telesar._core.BilateralSide`) computes it."""
         if self.wave is not None and now is None:
             raise ValueError("the wave method needs the tick's time: torque(..., now=t)")
-        extra = self._passivity(q, qd, other)
-        if self.renders:
-            return self._render(q, qd, wrench_S, other, extra, now)
-        target = {"X_WT0": other.X, "q_joint0": q_joint0, "qd_joint0": qd_joint0}
-        # The other side's twist and wrench as the slave's host takes them (slave_link_gains).
-        target["V_WT0"] = self.twist_gain * other.V
-        if self.wave is not None:
-            # The target moved by the master's wave, its start the master's first pose.
-            q, qd = np.asarray(q, float), np.asarray(qd, float)
-            K = np.array([self.gains["Kd"], self.gains["Kd_rot"]])
-            B = np.array([self.gains["Bd"], self.gains["Bd_rot"]])
-            X, V = self.model.tool_pose(q), self.model.jacobian(q) @ qd
-            target["X_WT0"], target["V_WT0"] = self.wave.slave_target(X, V, K, B, other, now)
-        if self.tdpa is not None:
-            # The reference moved into a contact only as far as the port's budget pays.
-            p = self.model.tool_pose(np.asarray(q, float))[:3, 3]
-            target["X_WT0"], target["V_WT0"] = self.tdpa.reference(
-                other.X, target["V_WT0"], self.F_measured, p
-            )
-        if self.wrench_gain or self.tdpa:
-            target["F_WT0"] = self.wrench_gain * other.F + extra
-        tau = self.controller.step_from_sensor(q, qd, wrench_S, **target)
-        self.F_measured = self.controller.last.F_ext_WT.copy()
-        return tau
+        return self.core.torque(q, qd, wrench_S, other, q_joint0, qd_joint0,
+                                0.0 if now is None else now)  # fmt: skip
+
+    @property
+    def F_measured(self) -> np.ndarray:
+        """(6,) [N; N m] the last tick's estimate of the external wrench (the packet's)."""
+        return self.core.F_measured
 
     @property
     def E_in(self) -> np.ndarray:
         """(2,) [J] the energy that has entered at this side's port (TDPA), or that of the waves
         it has sent (wave); zeros without either."""
-        method = self.tdpa or self.wave
-        return np.zeros(2) if method is None else method.E_in
+        return self.core.E_in
 
     @property
     def W(self) -> np.ndarray:
         """(6,) the integral of the waves this side has sent (zeros without wave variables)."""
-        return np.zeros(6) if self.wave is None else self.wave.W
+        return self.core.W
 
-    def _passivity(self, q, qd, other: Packet) -> np.ndarray:
-        """The passivity controller's extra wrench (6,) [N; N m], world (zeros without TDPA), on
-        the last tick's measured wrench and this tick's twist."""
-        if self.tdpa is None:
-            return np.zeros(6)
-        V = self.model.jacobian(np.asarray(q, float)) @ np.asarray(qd, float)
-        return self.tdpa.damping(self.F_measured, V, other.E_in)
-
-    def _render(self, q, qd, wrench_S, other: Packet, extra: np.ndarray,
-                now: float | None) -> np.ndarray:  # fmt: skip
-        """The master's gravity and friction compensation, J^T of the passivity controller's
-        ``extra`` wrench and, force reflecting, J^T (force_scale F_e) or J^T of the wave's."""
-        arm = self.model
-        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        tau = arm.gravity_torques(q) + self.friction * np.tanh(qd / FRICTION_SPEED)
-        wrench = extra.copy()
-        if self.wave is not None:
-            wrench += self.wave.master_wrench(arm.jacobian(q) @ qd, other, now)
-        elif self.architecture == "force_reflecting":
-            reflected = self.force_scale * np.asarray(other.F, dtype=float)
-            if self.tdpa is not None:  # faded as the port's budget runs out
-                reflected = self.tdpa.scaled(reflected, arm.jacobian(q) @ qd)
-            wrench += reflected
-        if np.any(wrench):
-            tau = tau + arm.jacobian(q).T @ wrench
-        # The operator's wrench for the packet: the handle sensor less the handle's own mass.
-        self.F_measured = self.sensor.external_wrench(arm, q, qd, np.zeros(arm.dof), wrench_S)
-        limits = arm.torque_limits
-        return np.clip(tau, -limits, limits)
+    def _core_side(self) -> _core.BilateralSide:
+        """The C++ side over this side's controller (None where it renders), settings, TDPA
+        ports and reference or wave side."""
+        g = self.gains
+        settings = {
+            "reflects": self.architecture == "force_reflecting",
+            "force_scale": self.force_scale,
+            "friction": self.friction,
+            "friction_speed": FRICTION_SPEED,
+            "twist_gain": np.asarray(self.twist_gain, dtype=float),
+            "wrench_gain": float(self.wrench_gain),
+            "wave_K": np.array([g["Kd"], g["Kd_rot"]]),
+            "wave_B": np.array([g["Bd"], g["Bd_rot"]]),
+        }
+        tdpa, wave = self.tdpa, self.wave
+        return _core.BilateralSide(
+            self.model,
+            self.sensor,
+            None if self.renders else self.controller,
+            settings,
+            None if tdpa is None else tuple(tdpa.ports),
+            None if tdpa is None else tdpa.follower,
+            None if wave is None else wave.side,
+        )

@@ -80,7 +80,7 @@ class SimulatedMaster:
         """The handle's true pose (4, 4) and twist (6,) [m/s; rad/s], world (the simulation's
         truth, not a reading)."""
         q, qd = self.plant.data.qpos.copy(), self.plant.data.qvel.copy()
-        return self.arm.tool_pose(q), self.arm.jacobian(q) @ qd
+        return self.arm.tool_pose(q), self.arm.tool_twist(q, qd)
 
     def read(self) -> ArmReading:
         return self.plant.read()

@@ -22,7 +22,7 @@ import numpy as np
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Side
 from telesar.bilateral.device import SimulatedMaster
-from telesar.bilateral.environment import contact_force
+from telesar.bilateral.environment import TOOL_GEOM
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.link import SLAVE_TO_MASTER, UdpLink
 from telesar.bilateral.master_end import LINK_LIMITS, MasterEnd, start_packet
@@ -52,6 +52,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
     Kd (None: the paper's). RuntimeError if the host latches a fault."""
     grasp = HandGrasp()
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp)
+    tool_body = int(slave.model.geom(TOOL_GEOM).bodyid[0]) if names else -1  # fe: its cfrc_ext
     calibration = ROBOT.master_calibration(slave)
     device = SimulatedMaster(profile, 1.0 / slave.dt, plan, grasp, calibration, ROBOT.side)
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
@@ -106,7 +107,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
             log["xm"][k], log["xs"][k] = device.handle[:3, 3], slave.tool_position()
             log["fh"][k] = device.wrench[:3] + device.operator.hand_weight
             log["xi"][k] = device.operator.intended(k)[0][:3, 3]
-            log["fe"][k] = contact_force(slave.model, slave.data, names[0]) if names else 0.0
+            log["fe"][k] = slave.data.cfrc_ext[tool_body, 3:] if names else 0.0
             swivel["operator"][k] = device.operator.swivel(k)
             swivel["estimated"][k] = record["swivel_estimate"]
             swivel["slave"][k] = geometry.swivel(slave.data.qpos)

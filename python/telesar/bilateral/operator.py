@@ -28,12 +28,12 @@ import inspect
 
 import numpy as np
 
+from telesar import _core
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.scenarios import Intention
 from telesar.models import keyframe
 from telesar.teleop.elbow_sensor import ElbowAccelerometer
 from telesar.teleop.operator import OPERATOR_XML, operator_geometry, operator_model
-from telesar.teleop.swivel import solve_ik
 
 # The unilateral sensor's rate [Hz], noise [m/s^2], bias (3,) [m/s^2] and seed: one source.
 ACCELEROMETER = {
@@ -74,59 +74,56 @@ class SimulatedOperator:
         self.gravity = self.site.gravity  # (3,) [m/s^2] the operator's world's
         self.hand_weight = grasp.hand_mass * self.gravity  # (3,) [N], carried by the operator
         self._rng = np.random.default_rng(seed)
-        self.q = keyframe("fig4", OPERATOR_XML)  # (7,) [rad] the arm's posture (IK warm start)
-        self.tick = -1  # the last tick observed
-        self._X: tuple[np.ndarray, ...] = ()  # (4, 4) the site's poses at ticks k, k-1, k-2
-        self._sampled_at, self.reading = -np.inf, np.zeros(3)  # [s], (3,) [m/s^2] held
+        # The arm's posture starts at the Fig. 4 keyframe (the IK's warm start); each tick runs
+        # in C++ (cpp/sim/simulated_operator.hpp), its noise drawn here sample by sample.
+        settings = {
+            "dt": self.dt, "period": self.period, "K": grasp.K, "B": grasp.B,
+            "K_rot": grasp.K_rot, "B_rot": grasp.B_rot, "hand_weight": self.hand_weight,
+            "gravity": self.gravity, "bias": self.bias, "X0": X0,
+            "X_operator_world": self.X_operator_world,
+        }  # fmt: skip
+        plan_tables = (np.asarray(a, dtype=float) for a in (plan.x, plan.v, plan.swivel))
+        self.core = _core.SimulatedOperator(self.geometry.core, self.site, settings, *plan_tables,
+                                            keyframe("fig4", OPERATOR_XML))  # fmt: skip
 
-    def _index(self, k: int) -> int:
-        return min(k, len(self.plan.t) - 1)
+    @property
+    def q(self) -> np.ndarray:
+        """(7,) [rad] the arm's posture at the last tick observed (set: the IK's warm start)."""
+        return self.core.q
+
+    @q.setter
+    def q(self, q: np.ndarray) -> None:
+        self.core.q = q
+
+    @property
+    def tick(self) -> int:
+        """The last tick observed (-1: none yet)."""
+        return self.core.tick
+
+    @property
+    def reading(self) -> np.ndarray:
+        """(3,) [m/s^2] the accelerometer's held reading, sensor frame."""
+        return self.core.reading
 
     def intended(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k, world."""
-        i = self._index(k)
-        X_i = self.X0.copy()
-        X_i[0, 3] += self.plan.x[i]
-        V_i = np.zeros(6)
-        V_i[0] = self.plan.v[i]
-        return X_i, V_i
+        return self.core.intended(k)
 
     def swivel(self, k: int) -> float:
         """[rad] the intended (and held) elbow swivel at tick k."""
-        return float(self.plan.swivel[self._index(k)])
+        return self.core.swivel(k)
 
     def wrench(self, k: int, X_handle: np.ndarray, V_handle: np.ndarray) -> np.ndarray:
         """(6,) [N; N m about the handle point] the hand's wrench on the handle at tick k, world
         frame, from the handle's true pose X_handle (4, 4) and twist V_handle (6,) [m/s; rad/s]:
         the grasp's, less the hand's weight (which the operator carries)."""
-        wrench = self.grasp.wrench(*self.intended(k), X_handle, V_handle)
-        wrench[:3] -= self.hand_weight
-        return wrench
+        return self.core.wrench(k, X_handle, V_handle)
 
     def observe(self, k: int, X_handle: np.ndarray) -> np.ndarray:
         """The arm at tick k with its hand at the handle's true pose X_handle (4, 4, slave
-        world) and the intended swivel; ticks in order from 0. The accelerometer's reading
-        (3,) [m/s^2], sensor frame (new at the sensor's rate, else the held one)."""
-        if k != self.tick + 1:
-            raise ValueError(f"ticks are observed in order: {self.tick + 1} next, got {k}")
-        X_hand = self.X_operator_world @ np.asarray(X_handle, dtype=float)
-        q, ok = solve_ik(self.geometry, X_hand, self.swivel(k), self.q)
-        if not ok:
-            raise RuntimeError(
-                f"the operator's {self.side} arm cannot hold the handle at "
-                f"{np.round(X_hand[:3, 3], 4)} m (operator frame) with swivel "
-                f"{np.degrees(self.swivel(k)):.1f} deg at t = {k * self.dt:.3f} s"
-            )
-        self.q, self.tick = q, k
-        # The site's poses, newest first; at rest before the first tick.
-        X = self.site.tool_pose(q)
-        self._X = (X, X, X) if k == 0 else (X, *self._X[:2])
-        t = k * self.dt
-        if t >= self._sampled_at + self.period - 1e-9:
-            # The specific force at the middle tick (k - 1), where the difference is central.
-            p0, p1, p2 = (X[:3, 3] for X in self._X)
-            accel = (p0 - 2 * p1 + p2) / self.dt**2
-            f_S = self._X[1][:3, :3].T @ (accel - self.gravity)
-            noise = self._rng.normal(0.0, self.noise, 3)
-            self._sampled_at, self.reading = t, f_S + self.bias + noise
-        return self.reading
+        world) and the intended swivel; ticks in order from 0 (ValueError otherwise; RuntimeError
+        if the arm cannot hold the handle). The accelerometer's reading (3,) [m/s^2], sensor
+        frame (new at the sensor's rate, else the held one)."""
+        due = self.core.sample_due(k) and k == self.tick + 1
+        noise = self._rng.normal(0.0, self.noise, 3) if due else np.zeros(3)
+        return self.core.observe(k, X_handle, noise)

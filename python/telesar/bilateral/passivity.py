@@ -53,8 +53,9 @@ class Tdpa:
     hand's 0.45 kg, so that the damping itself stays stable). The ports are admittance-type: the
     side measures the wrench and its damping acts through the arm's dynamics, a tick late.
     ``stiffness`` [N/m]: a side that follows the other's pose with this Kd modulates its
-    reference (:meth:`reference`); None: a side that renders the other's force
-    (:meth:`scaled`)."""
+    reference (``follower``, a :class:`telesar._core.PassiveReference`); None: a side that
+    renders the other's force, scaled by its ports. Each tick runs in C++
+    (:class:`telesar._core.BilateralSide`); this holds the parts and their settings."""
 
     def __init__(self, dt: float, alpha_max: tuple[float, float] = ALPHA_MAX,
                  stiffness: float | None = None) -> None:  # fmt: skip
@@ -66,41 +67,6 @@ class Tdpa:
         self.follower = None
         if stiffness is not None:
             self.follower = _core.PassiveReference(dt, stiffness, REFERENCE_ENERGY, DRIFT_GAIN)
-
-    def reference(self, X: np.ndarray, V: np.ndarray, F: np.ndarray,
-                  p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """The impedance target (X (4, 4), V (6,)) for the other side's pose X and twist V as
-        received, this side's measured wrench F (6,) [N; N m] and tool position p (3,) [m]: the
-        position moved into a contact only as far as the translation port's budget pays (the
-        rotation followed as received, its port damped)."""
-        if self.follower is None:
-            raise ValueError("reference() is a following side's: Tdpa(..., stiffness=Kd)")
-        ref = self.follower
-        ref.step(X[:3, 3], V[:3], F[:3], p, self.ports[0].budget)
-        X, V = X.copy(), np.array(V, dtype=float)
-        X[:3, 3], V[:3] = ref.position, ref.velocity
-        return X, V
-
-    def scaled(self, wrench: np.ndarray, V: np.ndarray) -> np.ndarray:
-        """The rendered ``wrench`` (6,) [N; N m] at this side's twist V (6,), once per tick: each
-        part scaled down by its port (``PassivityPort.scale_force``) as its budget runs out where
-        it works along the motion, as it is elsewhere."""
-        out = np.zeros(6)
-        for k, port in enumerate(self.ports):
-            part = slice(3 * k, 3 * k + 3)
-            out[part] = port.scale_force(wrench[part], V[part])
-        return out
-
-    def damping(self, F: np.ndarray, V: np.ndarray, E_in_other: np.ndarray) -> np.ndarray:
-        """The extra wrench (6,) [N; N m] for this tick: F (6,) the external wrench measured on
-        this side's tool, V (6,) its twist, E_in_other (2,) [J] the other side's as received."""
-        out = np.zeros(6)
-        for k, port in enumerate(self.ports):
-            part = slice(3 * k, 3 * k + 3)
-            # The link's output here is the work this side does on what it touches: -F . V.
-            port.step(-F[part], V[part], float(E_in_other[k]))
-            out[part] = -port.alpha * V[part]
-        return out
 
     @property
     def E_in(self) -> np.ndarray:

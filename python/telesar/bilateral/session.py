@@ -46,7 +46,7 @@ from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.device import SimulatedMaster
 from telesar.bilateral.environment import (
     APPROACH_GAP,
-    contact_force,
+    TOOL_GEOM,
     environment_names,
     slave_scene,
     stated,
@@ -92,14 +92,10 @@ class BilateralLog:
     safety: dict = field(default_factory=dict)
 
 
-def _twist(arm, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    return arm.jacobian(q) @ qd
-
-
 def _packet(arm, reading, side: Side, f_elbow: np.ndarray | None = None) -> Packet:
     """What a side sends: its tool's pose and twist from its encoders, the wrench it measured
     (and, from the master, the operator's elbow reading)."""
-    X, V = arm.tool_pose(reading.q), _twist(arm, reading.q, reading.qd)
+    X, V = arm.tool_pose(reading.q), arm.tool_twist(reading.q, reading.qd)
     elbow = np.zeros(3) if f_elbow is None else f_elbow
     return Packet(X, V, side.F_measured, elbow, side.E_in, side.W)
 
@@ -160,6 +156,7 @@ class Parts:
     names: list
     X0: np.ndarray
     ticks: tuple[_core.ControlTick, _core.ControlTick]  # each side's supervision (master, slave)
+    tool_body: int  # the slave tool's body (the environment's force on it); -1: no environment
 
 
 def run(scenario: str, architecture: str, profile: str = "ideal",
@@ -205,7 +202,9 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     # Each arm's torque passes its supervisor (the core's limits for its model).
     supervisors = (_core.SafetySupervisor(master.arm, dt), _core.SafetySupervisor(slave.arm, dt))
     ticks = tuple(_core.ControlTick(s) for s in supervisors)
-    parts = Parts(to_slave, to_master, master, slave, sides, tick, geometry, names, X0, ticks)
+    tool_body = int(slave.model.geom(TOOL_GEOM).bodyid[0]) if names else -1
+    parts = Parts(to_slave, to_master, master, slave, sides, tick, geometry, names, X0, ticks,
+                  tool_body)  # fmt: skip
     if engine == "cpp":
         from telesar.bilateral.cpp_loop import run_loop
 
@@ -257,7 +256,8 @@ def _run_loop(parts: Parts, n: int) -> tuple[dict, dict]:
         log["xm"][k], log["xs"][k] = master.handle[:3, 3], slave.tool_position()
         log["fh"][k] = master.wrench[:3] + master.operator.hand_weight
         log["xi"][k] = master.operator.intended(k)[0][:3, 3]
-        log["fe"][k] = contact_force(slave.model, slave.data, names[0]) if names else 0.0
+        # The environment's force on the tool: its body's (read by the slave's mj_forward).
+        log["fe"][k] = slave.data.cfrc_ext[parts.tool_body, 3:] if names else 0.0
         swivel["operator"][k], swivel["estimated"][k] = master.operator.swivel(k), psi
         swivel["slave"][k] = parts.geometry.swivel(slave.data.qpos)
         if tau_s is None:

@@ -16,14 +16,9 @@ takes out toward the master's pose as received, paid from that held-back energy.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from telesar import _core
-
-if TYPE_CHECKING:
-    from telesar.bilateral.control import Packet
 
 # [N s/m], [N m s/rad]: the wave impedances. b sets the trade: the channel's stiffness in
 # contact b / T against the damping felt in free space (about b at the master's handle); 60 N s/m
@@ -49,32 +44,6 @@ class Wave:
                  energy_limit: bool = True, playout: float = 0.0) -> None:  # fmt: skip
         self.side = _core.WaveSide(dt, float(b[0]), float(b[1]), energy_limit, DRIFT_GAIN,
                                    float(playout))  # fmt: skip
-        self._started = False
-
-    def _receive(self, other: Packet, now: float) -> None:
-        """This tick's playout of the other side's waves (its packet as last received)."""
-        if other.timestamp is None:  # nothing received yet
-            self.side.play(now)
-        else:
-            self.side.receive(other.timestamp, other.W, other.E_in, now)
-
-    def master_wrench(self, V: np.ndarray, other: Packet, now: float) -> np.ndarray:
-        """(6,) [N; N m] the link's wrench on the master's handle (world) at its twist V (6,),
-        from the slave's last packet ``other`` at the tick's time ``now`` [s]."""
-        self._receive(other, now)
-        return self.side.master(V)
-
-    def slave_target(self, X: np.ndarray, V: np.ndarray, K: np.ndarray, B: np.ndarray,
-                     other: Packet, now: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """The slave's impedance target (X_WT0 (4, 4), V_WT0 (6,)) moved by the master's wave:
-        its tool's pose X (4, 4) and twist V (6,), its impedance K (2,) [N/m, N m/rad] and B (2,)
-        [N s/m, N m s/rad], the master's last packet ``other`` (its pose the target's start on
-        the first call, the drift's reference after) at the tick's time ``now`` [s]."""
-        if not self._started:
-            self.side.start(other.X)
-            self._started = True
-        self._receive(other, now)
-        return self.side.slave(X, V, K, B, other.X)
 
     @property
     def E_in(self) -> np.ndarray:

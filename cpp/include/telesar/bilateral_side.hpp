@@ -1,4 +1,5 @@
-// One side's controller of the bilateral loop (telesar.bilateral.control.Side) in C++.
+// One side's controller of the bilateral loop: the one implementation, which the C++ loop,
+// the Python loop (telesar.bilateral.control.Side wraps it) and the real-time host run.
 //
 // Each period the side computes its torque from its own reading (q, qd, the raw wrist or
 // handle sensor wrench_S) and the other side's last packet (a LinkSample):
@@ -20,7 +21,7 @@
 #include "telesar/passivity.hpp"
 #include "telesar/wave.hpp"
 
-namespace telesar::sim {
+namespace telesar {
 
 struct BilateralSideSettings {
   bool reflects = false;                     // a rendering master reflects the other side's wrench
@@ -84,4 +85,4 @@ class BilateralSide {
   VectorXq tau_;
 };
 
-}  // namespace telesar::sim
+}  // namespace telesar

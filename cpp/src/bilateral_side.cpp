@@ -1,4 +1,4 @@
-#include "bilateral_side.hpp"
+#include "telesar/bilateral_side.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
 
-namespace telesar::sim {
+namespace telesar {
 
 BilateralSide::BilateralSide(const ArmModel& model, const WristSensor& sensor, ImpedanceController* controller,
                              const BilateralSideSettings& settings, const BilateralMethod& method)
@@ -129,4 +129,4 @@ const VectorXq& BilateralSide::torque(const VectorXq& q, const VectorXq& qd, con
   return tau_;
 }
 
-}  // namespace telesar::sim
+}  // namespace telesar
