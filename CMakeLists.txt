@@ -82,10 +82,17 @@ target_sources(telesar_core PRIVATE cpp/src/swivel.cpp cpp/src/swivel_ik.cpp cpp
   cpp/src/swivel_mapping.cpp cpp/src/teleop.cpp)
 # What impedance control promises (the live loop's theory).
 target_sources(telesar_core PRIVATE cpp/src/target_impedance.cpp)
-# The real-time CAN host (telesar/host): frame I/O, the tick, its thread.
-target_sources(telesar_core PRIVATE cpp/src/host/can_port.cpp cpp/src/host/host_config.cpp cpp/src/host/can_host.cpp
-  cpp/src/host/host_teleop.cpp)
 telesar_unity(telesar_core 14)
+
+# The real-time CAN host (telesar/host) on the core: the ports (SocketCAN, socketpairs, UDP),
+# the drives' frames, the tick, its thread. The core holds no thread and no socket.
+find_package(Threads REQUIRED)
+add_library(telesar_host STATIC cpp/src/host/can_port.cpp cpp/src/host/datagram_port.cpp cpp/src/host/host_config.cpp
+  cpp/src/host/can_host.cpp cpp/src/host/can_host_frames.cpp cpp/src/host/can_host_thread.cpp
+  cpp/src/host/host_teleop.cpp)
+target_link_libraries(telesar_host PUBLIC telesar_core Threads::Threads)
+telesar_warnings(telesar_host)
+telesar_unity(telesar_host 7)
 
 # cpp/sim: the C++ closed loops on MuJoCo, reaching it by function pointers (no MuJoCo headers, no
 # Python): Fig. 5's hand, the sensor model, the teleop, bilateral and live loops.
@@ -103,7 +110,7 @@ if(TELESAR_PYTHON)
   python_add_library(_core MODULE WITH_SOABI cpp/bindings/core.cpp cpp/bindings/bind_control.cpp
     cpp/bindings/bind_safety.cpp cpp/bindings/bind_tick.cpp cpp/bindings/bind_protocol.cpp cpp/bindings/bind_master.cpp cpp/bindings/bind_link.cpp cpp/bindings/bind_sim.cpp
     cpp/bindings/bind_teleop.cpp cpp/bindings/bind_bilateral.cpp cpp/bindings/bind_host.cpp cpp/bindings/bind_live.cpp)
-  target_link_libraries(_core PRIVATE telesar_sim pybind11::headers)
+  target_link_libraries(_core PRIVATE telesar_sim telesar_host pybind11::headers)
   # Only PyInit__core exported: smaller, and no clash with another module's inline symbols.
   set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   telesar_warnings(_core)
@@ -121,7 +128,7 @@ if(TELESAR_BUILD_BENCHMARKS)
   target_link_libraries(telesar_timer_floor PRIVATE pthread)
   # The C++ host's tick over a socketpair, heap allocations counted (`telesar hw bench`, tests).
   add_executable(telesar_host_alloc cpp/bench/host_alloc.cpp)
-  target_link_libraries(telesar_host_alloc PRIVATE telesar_core pthread)
+  target_link_libraries(telesar_host_alloc PRIVATE telesar_host)
   set(TELESAR_BENCHMARKS telesar_bench telesar_timer_floor telesar_host_alloc)
   foreach(target ${TELESAR_BENCHMARKS})
     telesar_warnings(${target})
@@ -161,7 +168,7 @@ endif()
 # Headers, static core and benchmark sources in the wheel: C++ programs (and the
 # Pinocchio comparison that `telesar bench` compiles) link the same core.
 if(SKBUILD)
-  install(TARGETS telesar_core ARCHIVE DESTINATION telesar/lib)
+  install(TARGETS telesar_core telesar_host ARCHIVE DESTINATION telesar/lib)
   install(DIRECTORY cpp/include/telesar DESTINATION telesar/include)
   install(DIRECTORY cpp/bench/ DESTINATION telesar/bench_src)
 endif()

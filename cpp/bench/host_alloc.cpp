@@ -11,6 +11,7 @@
 
 #include "count_allocations.hpp"
 #include "telesar/host/can_host.hpp"
+#include "telesar/protocol/damiao.hpp"
 
 using namespace telesar;
 using namespace telesar::host;
@@ -35,6 +36,29 @@ static void echo(int fd, int dof) {
     f = make_frame(0x1A1, ft, 6);
     ::send(fd, &f, CAN_MTU, 0);
     f = make_frame(0x123, ft, 2);  // unexpected
+    ::send(fd, &f, CAN_MTU, 0);
+  }
+}
+
+// Damiao motors: each MIT command (id 1..7) answered by its feedback (id 0x11..0x17), enabled,
+// at 0.1 id rad, its torque the command's; and an unexpected frame.
+static void echo_damiao(int fd) {
+  Frame in;
+  const damiao::MotorLimits L;
+  while (::recv(fd, &in, sizeof in, MSG_DONTWAIT) > 0) {
+    const std::uint32_t id = in.can_id & CAN_SFF_MASK;
+    if (id < 1 || id > 7) continue;
+    const std::uint32_t p = damiao::float_to_uint(0.1 * id, -L.p_max, L.p_max, damiao::kPBits);
+    const std::uint32_t v = damiao::float_to_uint(0.0, -L.v_max, L.v_max, damiao::kVBits);
+    const std::uint32_t t = damiao::float_to_uint(damiao::decode_mit(in.data, L).tau, -L.t_max, L.t_max, damiao::kTBits);
+    const std::uint8_t fb[8] = {static_cast<std::uint8_t>(damiao::kEnabled << 4 | id), static_cast<std::uint8_t>(p >> 8),
+                                static_cast<std::uint8_t>(p & 0xFF), static_cast<std::uint8_t>(v >> 4),
+                                static_cast<std::uint8_t>((v & 0xF) << 4 | t >> 8), static_cast<std::uint8_t>(t & 0xFF),
+                                30, 35};
+    Frame f = make_frame(0x10 + id, fb, 8);
+    ::send(fd, &f, CAN_MTU, 0);
+    const std::uint8_t junk[2] = {1, 2};
+    f = make_frame(0x123, junk, 2);
     ::send(fd, &f, CAN_MTU, 0);
   }
 }
@@ -100,14 +124,23 @@ int main() {
   const SwivelEstimator estimator(geometry);
   int udp[2] = {-1, -1};
   if (!udp_pair(udp)) return 3;
-  for (int kind = 0; kind < 4; ++kind) {  // gravity, impedance, bilateral TDPA, bilateral wave
-    const bool link = kind >= 2;
+  // gravity, impedance, bilateral TDPA, bilateral wave (CiA 402 drives); impedance on Damiao motors
+  for (int kind = 0; kind < 5; ++kind) {
+    const bool link = kind == 2 || kind == 3, motors = kind == 4;
     int sv[2];
     if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0) return 2;
     HostConfig c;
     c.ports.push_back({sv[0], false});
-    for (int i = 0; i < 7; ++i) c.drives.push_back({0, i + 1, 1e-4, 1e-3, 0.01, 0.0});
-    c.ft = {0, 0x1A0, 0x1A1, 0.01, 0.001, false};
+    for (int i = 0; i < 7; ++i) {
+      DriveConfig d{0, i + 1, 1e-4, 1e-3, 0.01, 0.0};
+      if (motors) {
+        d.protocol = Protocol::kDamiao, d.can_id = static_cast<std::uint32_t>(i + 1);
+        d.master_id = static_cast<std::uint32_t>(0x11 + i), d.p_max = 12.5, d.v_max = 30.0, d.t_max = 10.0;
+      }
+      c.drives.push_back(d);
+    }
+    c.ft = {motors ? -1 : 0, 0x1A0, 0x1A1, 0.01, 0.001, false};  // OpenArm's motors: no F/T sensor
+    if (motors) c.hold_deflection = 0.05;  // [rad] the brakeless motors' hold (their stop)
     c.ring_capacity = 256;  // fills up: drops counted, nothing allocated
     SafetyLimits limits = default_safety_limits(model);
     ImpedanceController controller(model, Redundancy::kJointPd, 2);
@@ -145,7 +178,7 @@ int main() {
     master(0);
     const long before_gains = telesar_bench::allocations();
     host.tick();
-    echo(sv[1], 7);
+    motors ? echo_damiao(sv[1]) : echo(sv[1], 7);
     const long gains_tick = telesar_bench::allocations() - before_gains;
     std::printf("kind=%d gains_tick_allocations=%ld\n", kind, gains_tick);
     total += gains_tick;
@@ -153,7 +186,7 @@ int main() {
     for (int k = 1; k < 1000; ++k) {
       master(k);
       host.tick();
-      echo(sv[1], 7);
+      motors ? echo_damiao(sv[1]) : echo(sv[1], 7);
     }
     const long used = telesar_bench::allocations() - before;
     total += used;

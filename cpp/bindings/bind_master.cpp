@@ -5,6 +5,7 @@
 #include <string>
 
 #include "convert.hpp"
+#include "telesar/host/datagram_port.hpp"
 #include "telesar/master_stream.hpp"
 
 namespace py = pybind11;
@@ -65,8 +66,9 @@ void bind_master(py::module_& m) {
       .def(
           "poll",
           [](MasterReceiver& r, int fd, double now) {
+            thread_local telesar::host::DatagramPort port;  // the host's reads (its buffers a thread's)
             py::gil_scoped_release release;
-            return r.poll(fd, now);
+            return port.poll(fd, r, now);
           },
           py::arg("fd"), py::arg("now"), "Reads at most max_per_poll datagrams from a non-blocking socket.")
       .def("stale", &MasterReceiver::stale, py::arg("now"), py::arg("stale_after"))

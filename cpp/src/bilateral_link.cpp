@@ -1,7 +1,6 @@
 #include "telesar/bilateral_link.hpp"
 #include "telesar/detail/bytes.hpp"
 
-#include <sys/socket.h>
 
 #include <algorithm>
 #include <cmath>
@@ -111,17 +110,6 @@ bool LinkReceiver::consider(const std::uint8_t* p, int size, double now) {
   has_ = true;
   ++accepted_;
   return true;
-}
-
-int LinkReceiver::poll(int fd, double now) {
-  int read = 0;
-  while (read < limits_.max_per_poll) {
-    const ssize_t got = recv(fd, buffer_.data(), buffer_.size(), MSG_DONTWAIT);
-    if (got < 0) break;  // EAGAIN: nothing more (other errors, e.g. a refused send's: nothing to read)
-    consider(buffer_.data(), static_cast<int>(got), now);
-    ++read;
-  }
-  return read;
 }
 
 }  // namespace telesar

@@ -1,7 +1,6 @@
 #include "telesar/master_stream.hpp"
 #include "telesar/detail/bytes.hpp"
 
-#include <sys/socket.h>
 
 #include <algorithm>
 #include <cmath>
@@ -129,24 +128,6 @@ bool MasterReceiver::consider(const std::uint8_t* p, int size, double now) {
   has_ = true;
   ++accepted_;
   return true;
-}
-
-int MasterReceiver::poll(int fd, double now) {
-  int read = 0;
-  while (read < limits_.max_per_poll) {
-    const int want = std::min(kPollBatch, limits_.max_per_poll - read);
-    for (int k = 0; k < want; ++k) {
-      iov_[k] = {buffers_[k].data(), buffers_[k].size()};
-      msgs_[k].msg_hdr.msg_iov = &iov_[k];
-      msgs_[k].msg_hdr.msg_iovlen = 1;
-    }
-    const int got = recvmmsg(fd, msgs_.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
-    if (got <= 0) break;  // EAGAIN: nothing more (other errors: nothing to read either)
-    for (int k = 0; k < got; ++k) consider(buffers_[k].data(), static_cast<int>(msgs_[k].msg_len), now);
-    read += got;
-    if (got < want) break;  // drained
-  }
-  return read;
 }
 
 }  // namespace telesar

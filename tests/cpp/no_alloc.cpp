@@ -6,10 +6,13 @@
 #include <cstdlib>
 
 #include "../../cpp/bench/count_allocations.hpp"
+#include "telesar/control_tick.hpp"
 #include "telesar/crba.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
+#include "telesar/protocol/cia402.hpp"
+#include "telesar/protocol/damiao.hpp"
 #include "telesar/rnea.hpp"
 #include "telesar/safety.hpp"
 
@@ -52,6 +55,16 @@ int main() {
   VectorXq tau_nan = VectorXq::Zero(7);
   tau_nan[2] = std::nan("");
   long events = 0;
+  // The one control tick over each controller, each with its own supervisor.
+  ImpedanceController ticked(limited_model, Redundancy::kJointPd, 2);
+  ticked.set_wrist_sensor(sensor);
+  GravityCompensation gravity(limited_model, 0.5);
+  gravity.set_wrist_sensor(sensor);
+  SafetySupervisor tick_supervisor(limited_model, default_safety_limits(limited_model), 1e-3);
+  SafetySupervisor gravity_supervisor(limited_model, default_safety_limits(limited_model), 1e-3);
+  ControlTick tick(ticked, tick_supervisor), gravity_tick(gravity, gravity_supervisor);
+  std::uint8_t frame[8];
+  const damiao::MotorLimits motor;
   ImpedanceTarget target;
   forward_kinematics(model, data, q);
   target.X_WT0 = data.X_WT;
@@ -80,6 +93,19 @@ int main() {
     checksum += supervisor.check(q, qd, tau_command, F, external, feedback_age, sensor_age).sum();
     events += supervisor.event_count();
     if (phase == 50) supervisor.reset();
+    // The tick (a stop and its restart each 100 ticks), and the drives' bytes both ways.
+    const std::uint32_t stop = phase == 30 ? kStopRequested : 0u;
+    checksum += tick.step(q, qd, F, target, stop, 0, 0).tau.sum() + gravity_tick.step(q, qd, F, target, 0u, 0, -1).tau.sum();
+    if (phase == 99) tick.restart(q, qd, F, 0u, 0, 0);
+    double q_i = 0.0, qd_i = 0.0, tau_i = 0.0;
+    std::uint16_t status = 0;
+    cia402::encode_rpdo1(0x0F, tick.last().tau[k % 7], 0.01, frame);
+    cia402::decode_tpdo1(frame, 0.01, status, tau_i);
+    cia402::decode_tpdo2(frame, cia402::Units{1e-5, 1e-4, 0.01, 0.1}, q_i, qd_i);
+    checksum += tau_i + q_i + qd_i + cia402::decode_ft(frame, 0.01, k % 2 == 0).sum();
+    damiao::encode_torque(tick.last().tau[k % 7], motor, frame);
+    damiao::encode_mit(q[0], qd[0], 20.0, 1.0, 0.5, motor, frame);
+    checksum += damiao::decode_feedback(frame, motor).p + damiao::decode_mit(frame, motor).tau;
   }
   const long allocations = telesar_bench::allocations() - before;
   std::printf("allocations=%ld checksum=%.6f events=%ld\n", allocations, checksum, events);
@@ -97,5 +123,7 @@ int main() {
   const bool needs_sensor = !no_sensor.step_from_sensor(q, qd, F, target).finite;
   std::printf("failsafe=%d failsafe_f=%d recovers=%d needs_sensor=%d\n", failsafe, failsafe_f, recovers, needs_sensor);
   const bool recorded = events > 0 && supervisor.event_count() > 0;
-  return allocations == 0 && recorded && failsafe && failsafe_f && recovers && needs_sensor ? 0 : 1;
+  const bool ticked_through = tick.ticks() == 1000 && gravity_tick.ticks() == 1000 && tick.supervisor().ticks() > 1000;
+  std::printf("ticked=%d\n", ticked_through);
+  return allocations == 0 && recorded && failsafe && failsafe_f && recovers && needs_sensor && ticked_through ? 0 : 1;
 }

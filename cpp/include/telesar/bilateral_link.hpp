@@ -81,8 +81,7 @@ class LinkReceiver {
   // Considers one datagram received at `now` [s]; true if it was accepted (then latest()
   // is its sample).
   bool consider(const std::uint8_t* packet, int size, double now = 0.0);
-  // Reads at most max_per_poll datagrams from the non-blocking socket fd; returns how many.
-  int poll(int fd, double now);
+  // (The host reads the socket: telesar/host/datagram_port.hpp.)
   // No valid packet for stale_after [s] at `now` (or none yet).
   bool stale(double now, double stale_after) const { return !has_ || now - latest_.received > stale_after; }
   bool has_sample() const { return has_; }
@@ -101,7 +100,6 @@ class LinkReceiver {
   bool has_ = false;
   long accepted_ = 0, resyncs_ = 0;
   std::array<long, kLinkRejectCount> rejected_{};
-  std::array<std::uint8_t, 2048> buffer_{};  // poll()'s (larger than a packet: an oversized one is seen)
 };
 
 }  // namespace telesar

@@ -9,7 +9,6 @@
 // and reads at most `max_per_poll` datagrams per poll. No allocation.
 #pragma once
 
-#include <sys/socket.h>
 
 #include <array>
 #include <cstdint>
@@ -82,11 +81,7 @@ class MasterReceiver {
   // Considers one datagram received at `now` [s]; true if it was accepted.
   bool consider(const std::uint8_t* packet, int size, double now);
 
-  // Reads at most max_per_poll datagrams from the non-blocking socket fd, kPollBatch per
-  // recvmmsg (one system call when one datagram waits); returns how many.
-  int poll(int fd, double now);
-  static constexpr int kPollBatch = 8;
-
+  // (The host reads the socket: telesar/host/datagram_port.hpp.)
   bool has_sample() const { return has_; }
   const MasterSample& latest() const { return latest_; }
   // No valid packet for stale_after [s] at `now` (or none yet).
@@ -105,10 +100,6 @@ class MasterReceiver {
   bool has_ = false;
   long accepted_ = 0, resyncs_ = 0;
   std::array<long, kMasterRejectCount> rejected_{};
-  // poll()'s datagram buffers (larger than a packet: an oversized datagram is seen as such).
-  std::array<std::array<std::uint8_t, 2048>, kPollBatch> buffers_{};
-  std::array<mmsghdr, kPollBatch> msgs_{};  // no name, no control: zeroed once
-  std::array<iovec, kPollBatch> iov_{};
 };
 
 }  // namespace telesar

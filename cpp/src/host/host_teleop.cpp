@@ -100,7 +100,7 @@ std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, Imp
   if (bilateral_) return step_link(t, t_teleop, q, target, has_target);
   timespec a;
   clock_gettime(CLOCK_MONOTONIC, &a);
-  master_.poll(fd_, t);
+  port_.poll(fd_, master_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
   if (!fresh(master_.stale(t, stale_after_), t_teleop, target, faults)) return faults;
@@ -121,7 +121,7 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
                                     bool& has_target) {
   timespec a;
   clock_gettime(CLOCK_MONOTONIC, &a);
-  link_.poll(fd_, t);
+  port_.poll(fd_, link_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
   if (!fresh(link_.stale(t, stale_after_), t_teleop, target, faults)) return faults;

@@ -146,6 +146,11 @@ class CanHost {
   CanHost(const HostConfig& config, const ArmModel& model, const SafetyLimits& limits);
   void run(std::int64_t period_ns);
   void step(double t, double lateness, std::uint32_t loop_faults);
+  void take_commands();
+  void update_ages();
+  void actuate();
+  void disable_by_sdo();
+  void record(double t, double lateness, double work, double io);
   void drain();
   void handle(int port, const Frame& f);
   std::uint32_t bus_faults() const;

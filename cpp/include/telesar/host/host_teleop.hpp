@@ -16,6 +16,7 @@
 #include <memory>
 
 #include "telesar/bilateral_link.hpp"
+#include "telesar/host/datagram_port.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/master_stream.hpp"
 #include "telesar/passive_reference.hpp"
@@ -89,6 +90,7 @@ class HostTeleop {
   bool fresh(bool stale, double t_teleop, ImpedanceTarget& target, std::uint32_t& faults);
 
   int fd_;
+  DatagramPort port_;  // the socket's reads
   bool bilateral_ = false;
   MasterReceiver master_;
   LinkReceiver link_{LinkSide::kMasterToSlave};
