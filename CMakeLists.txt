@@ -24,8 +24,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # Warnings on for every target; errors with -DTELESAR_WERROR=ON (CI).
 option(TELESAR_WERROR "Treat compiler warnings as errors" OFF)
+# No fused multiply-adds the source does not write (aarch64 has them by default): the same
+# arithmetic on every machine, and the C++ loops' numbers the Python loops' bit for bit.
 function(telesar_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TELESAR_WERROR}>:-Werror>)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -ffp-contract=off
+    $<$<BOOL:${TELESAR_WERROR}>:-Werror>)
 endfunction()
 
 # ccache where present: a rebuild of unchanged sources in the same build tree is a cache hit.

@@ -27,16 +27,13 @@ def test_cpp_loop_reproduces_the_python_loop(axis, Bd, profile, observer):
     python = run_case(axis, Bd, profile, observer_gain=observer, engine="python")
     cpp = run_case(axis, Bd, profile, observer_gain=observer, engine="cpp")
     assert cpp.metrics["backend"] == "mujoco_cpp" and python.metrics["backend"] == "mujoco"
-    # The same MuJoCo calls, sensor model and noise in the same order: the same numbers. With
-    # encoders, the hand's tool velocity (numpy's matmul there, a C++ sum here, 1e-17 apart)
-    # can flip one encoder count, a 1e-5 rad reading step that the loop damps to < 1e-9 m.
-    tolerance = 1e-12 if profile == "ideal" else 1e-8  # [m]
+    # The same MuJoCo calls, sensor model, noise, tick and arithmetic in the same order: the
+    # same numbers, bit for bit, encoders and all.
     np.testing.assert_array_equal(cpp.t, python.t)
-    np.testing.assert_allclose(cpp.x_measured, python.x_measured, rtol=0, atol=tolerance)
-    np.testing.assert_allclose(cpp.off_axis, python.off_axis, rtol=0, atol=tolerance)
-    assert cpp.metrics["overshoot_measured"] == pytest.approx(
-        python.metrics["overshoot_measured"], abs=1e-6
-    )
+    np.testing.assert_array_equal(cpp.x_measured, python.x_measured)
+    np.testing.assert_array_equal(cpp.off_axis, python.off_axis)
+    for name in ("overshoot_measured", "rms_error_vs_theory", "safety"):
+        assert cpp.metrics[name] == python.metrics[name], name
     assert cpp.saturated_ticks == python.saturated_ticks
 
 
@@ -166,6 +163,7 @@ def test_cpp_teleop_loop_reproduces_the_python_loop(scenario, profile, variant, 
         np.testing.assert_array_equal(b[key], a[key], err_msg=key)
     assert cpp_loop.ticks == python_loop.ticks == len(a["t"])
     assert cpp_loop.saturated_ticks == python_loop.saturated_ticks
+    assert cpp_loop.safety == python_loop.safety  # one supervisor's tick, the same counts
     assert cpp_loop.real_time_factor > 0
 
 

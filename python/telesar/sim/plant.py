@@ -313,11 +313,15 @@ class MujocoArm:
             return self._data.site_xmat[self._tool].reshape(3, 3).copy()
 
     def tool_velocity(self) -> np.ndarray:
-        """(3,) [m/s] true tool velocity."""
+        """(3,) [m/s] true tool velocity: MuJoCo's site Jacobian times qvel, summed joint by joint
+        in the order the C++ loop sums it (the same bits, where a matrix product might not be)."""
         jacp = np.zeros((3, self.model.nv))
         with Turn(self, "tool_velocity"):
             mujoco.mj_jacSite(self.model, self._data, jacp, None, self._tool)
-            return jacp @ self._data.qvel
+            v = np.zeros(3)
+            for c, qd in enumerate(self._data.qvel):
+                v += jacp[:, c] * qd
+            return v
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
