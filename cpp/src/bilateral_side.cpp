@@ -7,6 +7,7 @@
 #include "telesar/jacobian.hpp"
 #include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
+#include "telesar/so3.hpp"
 
 namespace telesar {
 
@@ -101,32 +102,44 @@ const VectorXq& BilateralSide::torque(const VectorXq& q, const VectorXq& qd, con
                                       const LinkSample& other, bool received, double q_joint0, double qd_joint0,
                                       double now) {
   if (!controller_) return render(q, qd, wrench_S, other, received, now);
+  const ImpedanceTarget& t = target(q, qd, other, received, other.X, 1.0, q_joint0, qd_joint0, now);
+  const ImpedanceStep& step = controller_->step_from_sensor(q, qd, wrench_S, t);
+  measured(step.F_ext_WT);
+  tau_ = step.tau;
+  return tau_;
+}
+
+const ImpedanceTarget& BilateralSide::target(const VectorXq& q, const VectorXq& qd, const LinkSample& other,
+                                             bool received, const Pose& X_follow, double blend, double q_joint0,
+                                             double qd_joint0, double now) {
   kinematics(q, qd, X_, V_);
-  const Pose& X = X_;
-  const Vector6d& V = V_;
-  const Vector6d extra = damping(V, other);
-  ImpedanceTarget target;
-  target.X_WT0 = other.X, target.q_joint0 = q_joint0, target.qd_joint0 = qd_joint0;
-  target.V_WT0 = settings_.twist_gain.cwiseProduct(other.V);
+  const Vector6d extra = damping(V_, other);
+  ImpedanceTarget& target = target_;
+  target = ImpedanceTarget{};
+  target.X_WT0 = X_follow, target.q_joint0 = q_joint0, target.qd_joint0 = qd_joint0;
+  target.V_WT0 = blend * settings_.twist_gain.cwiseProduct(other.V);
+  const bool engaged = blend >= 1.0;
   if (method_.wave) {
-    // The target moved by the master's wave, its start the master's first pose.
-    if (!wave_started_) method_.wave->start(other.X), wave_started_ = true;
+    // Once engaged, the target moved by the master's wave, its start where the blend left it
+    // (a pose that is not one is refused by start(): checked first, nothing throws in a tick).
+    const bool startable = X_follow.p.allFinite() && is_rotation(X_follow.R);
+    if (engaged && !wave_started_ && startable) method_.wave->start(X_follow), wave_started_ = true;
     receive_wave(other, received, now);
-    target.X_WT0 = method_.wave->slave(X, V, settings_.wave_K, settings_.wave_B, other.X);
-    target.V_WT0 = method_.wave->target_twist();
+    if (wave_started_) {
+      target.X_WT0 = method_.wave->slave(X_, V_, settings_.wave_K, settings_.wave_B, other.X);
+      target.V_WT0 = method_.wave->target_twist();
+      return target;  // no target wrench: the wave's force is in its target
+    }
   }
-  if (method_.reference) {
+  if (method_.reference && engaged) {
     // The reference moved into a contact only as far as the port's budget pays.
     PassiveReference& ref = *method_.reference;
-    ref.step(other.X.p, target.V_WT0.head<3>(), F_measured_.head<3>(), X.p, method_.port_v->observed());
+    ref.step(X_follow.p, target.V_WT0.head<3>(), F_measured_.head<3>(), X_.p, method_.port_v->observed());
     target.X_WT0.p = ref.position();
     target.V_WT0.head<3>() = ref.velocity();
   }
-  if (settings_.wrench_gain != 0.0 || method_.port_v) target.F_WT0 = settings_.wrench_gain * other.F + extra;
-  const ImpedanceStep& step = controller_->step_from_sensor(q, qd, wrench_S, target);
-  F_measured_ = step.F_ext_WT;
-  tau_ = step.tau;
-  return tau_;
+  if (settings_.wrench_gain != 0.0 || method_.port_v) target.F_WT0 = blend * settings_.wrench_gain * other.F + extra;
+  return target;
 }
 
 }  // namespace telesar

@@ -56,6 +56,17 @@ class BilateralSide {
   const VectorXq& torque(const VectorXq& q, const VectorXq& qd, const Vector6d& wrench_S, const LinkSample& other,
                          bool received, double q_joint0, double qd_joint0, double now);
 
+  // An impedance side's target, without the controller (the real-time host's: its ControlTick
+  // runs the controller): from this side's q, qd and the other side's last packet, following
+  // the pose X_follow (the packet's, or the engagement blend's), blend in [0, 1] the
+  // engagement's progress (the other side's twist and wrench scaled by it; the wave and the
+  // passive reference act once it is 1). Then measured() with the wrench the controller measured.
+  const ImpedanceTarget& target(const VectorXq& q, const VectorXq& qd, const LinkSample& other, bool received,
+                                const Pose& X_follow, double blend, double q_joint0, double qd_joint0, double now);
+  // The external wrench [N; N m] (world) this side's controller measured this tick (the packet's;
+  // the next tick's passivity and reference work from it).
+  void measured(const Vector6d& F_ext_WT) { F_measured_ = F_ext_WT; }
+
   // The tool's (handle's) pose and twist J qd at q, qd (the packet's, the true handle's).
   void kinematics(const VectorXq& q, const VectorXq& qd, Pose& X, Vector6d& V);
 
@@ -82,6 +93,7 @@ class BilateralSide {
   Vector6d F_measured_ = Vector6d::Zero();
   Pose X_;
   Vector6d V_ = Vector6d::Zero();
+  ImpedanceTarget target_;
   VectorXq tau_;
 };
 

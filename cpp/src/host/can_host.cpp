@@ -101,6 +101,7 @@ void CanHost::enable_teleop(std::unique_ptr<HostTeleop> teleop) {
   if (running()) throw std::runtime_error("CanHost.enable_teleop: the loop thread is running; stop() it first");
   if (!impedance_) throw std::invalid_argument("CanHost.enable_teleop: teleoperation needs impedance control");
   teleop_ = std::move(teleop);
+  teleop_->attach(model_, *controller_);
   teleop_ticks_ = 0;
 }
 
@@ -132,7 +133,7 @@ void CanHost::step(double t, double lateness, std::uint32_t loop_faults) {
   // Teleoperation: the master's stream sets the target.
   std::uint32_t teleop_faults = 0;
   if (teleop_) {
-    teleop_faults = teleop_->step(t, static_cast<double>(teleop_ticks_++) * config_.dt, q_, target_, has_target_);
+    teleop_faults = teleop_->step(t, static_cast<double>(teleop_ticks_++) * config_.dt, q_, qd_, target_, has_target_);
     io_ns += teleop_->poll_ns();
   }
   const std::uint32_t external = bus_faults() | loop_faults | teleop_faults | (stop_requested_ ? kStopRequested : 0u);

@@ -8,7 +8,6 @@
 #include <stdexcept>
 
 #include "telesar/safety.hpp"
-#include "telesar/so3.hpp"
 
 namespace telesar::host {
 namespace {
@@ -95,9 +94,20 @@ bool HostTeleop::fresh(bool stale, double t_teleop, ImpedanceTarget& target, std
   return false;
 }
 
-std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
-                               bool& has_target) {
-  if (bilateral_) return step_link(t, t_teleop, q, target, has_target);
+void HostTeleop::attach(const ArmModel& model, ImpedanceController& controller) {
+  if (!bilateral_) return;
+  BilateralSideSettings s;
+  s.twist_gain = coupling_.twist_gain, s.wrench_gain = coupling_.wrench_gain;
+  s.wave_K = coupling_.wave_K, s.wave_B = coupling_.wave_B;
+  BilateralMethod m;
+  if (coupling_.tdpa) m.port_v = &port_v_, m.port_w = &port_w_, m.reference = &reference_;
+  if (coupling_.wave) m.wave = &wave_;
+  side_ = std::make_unique<BilateralSide>(model, WristSensor{}, &controller, s, m);
+}
+
+std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, const VectorXq& qd,
+                               ImpedanceTarget& target, bool& has_target) {
+  if (bilateral_) return step_link(t, t_teleop, q, qd, target, has_target);
   timespec a;
   clock_gettime(CLOCK_MONOTONIC, &a);
   port_.poll(fd_, master_, t);
@@ -117,67 +127,35 @@ std::uint32_t HostTeleop::step(double t, double t_teleop, const VectorXq& q, Imp
   return faults;
 }
 
-std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target,
-                                    bool& has_target) {
+std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q, const VectorXq& qd,
+                                    ImpedanceTarget& target, bool& has_target) {
   timespec a;
   clock_gettime(CLOCK_MONOTONIC, &a);
   port_.poll(fd_, link_, t);
   poll_ns_ = since_ns(a);
   std::uint32_t faults = 0;
   if (!fresh(link_.stale(t, stale_after_), t_teleop, target, faults)) return faults;
-  // The teleop tick on the master's pose (already in the slave's world) and elbow reading;
-  // then the packet's twist and wrench, scaled by the coupling and the engagement blend.
-  if (q.allFinite()) {
+  // The teleop tick on the master's pose (already in the slave's world) and elbow reading: the
+  // blend's pose and the yaw; the rest of the target the slave's side's (as in simulation).
+  if (side_ && q.allFinite() && qd.allFinite()) {
     const LinkSample& s = link_.latest();
     const TeleopCommand& c = tick_->tick(t_teleop, s.X, s.f_elbow, q);
-    target = c.target;
-    target.V_WT0 = c.blend * coupling_.twist_gain.cwiseProduct(s.V);
-    target.A_WT0.setZero();
-    target.F_WT0 = (c.blend * coupling_.wrench_gain) * s.F;
-    if (coupling_.tdpa) {
-      // The link's output here is the work this side does on what it touches: -F . V.
-      port_v_.step(-F_last_.head<3>(), V_last_.head<3>(), s.E_in[0]);
-      port_w_.step(-F_last_.tail<3>(), V_last_.tail<3>(), s.E_in[1]);
-      target.F_WT0.head<3>() -= port_v_.alpha() * V_last_.head<3>();
-      target.F_WT0.tail<3>() -= port_w_.alpha() * V_last_.tail<3>();
-      // Once engaged (and replied: the tool's pose known) the position pushes only as far as
-      // the budget pays, from where the blend left it.
-      if (c.blend >= 1.0 && replied_) {
-        reference_.step(target.X_WT0.p, target.V_WT0.head<3>(), F_last_.head<3>(), X_last_.p, port_v_.observed());
-        target.X_WT0.p = reference_.position();
-        target.V_WT0.head<3>() = reference_.velocity();
-      }
-    }
-    if (coupling_.wave) {
-      // The master's waves played out; once engaged they move the target (from where the
-      // blend left it), the tool's pose and twist the last reply's.
-      wave_.receive(s.timestamp, s.W, s.E_in, t);
-      // (start() refuses a pose that is not one: checked first, nothing throws in the tick)
-      const bool startable = wave_started_ || (target.X_WT0.p.allFinite() && is_rotation(target.X_WT0.R));
-      if (c.blend >= 1.0 && replied_ && startable) {
-        if (!wave_started_) wave_.start(target.X_WT0), wave_started_ = true;
-        target.X_WT0 = wave_.slave(X_last_, V_last_, coupling_.wave_K, coupling_.wave_B, s.X);
-        target.V_WT0 = wave_.target_twist();
-        target.F_WT0.setZero();
-      }
-    }
+    target = side_->target(q, qd, s, true, c.target.X_WT0, c.blend, c.target.q_joint0, c.target.qd_joint0, t);
     has_target = true;
   }
   return faults;
 }
 
 void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const Vector6d& F_ext_WT) {
-  if (!bilateral_) return;
+  if (!bilateral_ || !side_) return;
   if (!(std::isfinite(t) && X_WT.p.allFinite() && X_WT.R.allFinite() && V_WT.allFinite() && F_ext_WT.allFinite())) {
     ++unsent_;
     return;
   }
-  V_last_ = V_WT, F_last_ = F_ext_WT, X_last_ = X_WT, replied_ = true;
+  side_->measured(F_ext_WT);
   // The energy put into the link (TDPA) or the waves' (wave); zeros without either.
-  const Eigen::Vector2d E_in =
-      coupling_.wave ? wave_.sent_energy() : Eigen::Vector2d(port_v_.energy_in(), port_w_.energy_in());
-  const Vector6d W = coupling_.wave ? wave_.sent_integral() : Vector6d::Zero();
-  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), E_in, W, out_.data());
+  encode_link_packet(LinkSide::kSlaveToMaster, ++seq_, t, X_WT, V_WT, F_ext_WT, Vector3d::Zero(), side_->E_in(),
+                     side_->W(), out_.data());
   if (send(fd_, out_.data(), out_.size(), MSG_DONTWAIT) == static_cast<ssize_t>(out_.size())) ++sent_;
   else ++send_failed_;
 }

@@ -5,17 +5,19 @@
 //
 // Bilateral (telesar hw teleop --bilateral; docs/bilateral.md): the master's packets come
 // over the bilateral link instead (telesar/bilateral_link.hpp, pose, twist, wrench and elbow
-// accelerometer in the slave's world); the target pose and the yaw are the teleop tick's
-// (the engagement blend, the elbow sensor), the target twist and wrench the packet's scaled
-// by BilateralCoupling (and by the blend, so nothing jumps at engagement), or with wave
-// variables the target moved by the master's waves once engaged; reply() sends this side's
-// packet back each tick on the same (connected) socket.
+// accelerometer in the slave's world); the yaw and the pose followed are the teleop tick's
+// (the engagement blend, the elbow sensor), the rest of the target the slave's BilateralSide's
+// (telesar/bilateral_side.hpp, the simulation's: the packet's twist and wrench scaled by
+// BilateralCoupling and by the blend, so nothing jumps at engagement, the passivity ports and
+// the passive reference, or the master's waves once engaged); reply() sends this side's packet
+// back each tick on the same (connected) socket.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 
 #include "telesar/bilateral_link.hpp"
+#include "telesar/bilateral_side.hpp"
 #include "telesar/host/datagram_port.hpp"
 #include "telesar/impedance.hpp"
 #include "telesar/master_stream.hpp"
@@ -68,9 +70,14 @@ class HostTeleop {
              const Pose& X_world_master, const TeleopSettings& settings, const SwivelEstimator& estimator,
              const YawMapping* mapping);
 
+  // The slave's model and controller (the host's: before the first step). Bilateral: its
+  // BilateralSide over them.
+  void attach(const ArmModel& model, ImpedanceController& controller);
+
   // One tick at host time t [s], teleop time t_teleop [s] (since the start), the
-  // measured joints q: updates target (when a sample exists) and returns fault bits.
-  std::uint32_t step(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
+  // measured joints q, qd: updates target (when a sample exists) and returns fault bits.
+  std::uint32_t step(double t, double t_teleop, const VectorXq& q, const VectorXq& qd, ImpedanceTarget& target,
+                     bool& has_target);
   // Bilateral: this tick's packet to the master (the tool's pose X_WT, twist V_WT [m/s; rad/s]
   // and measured external wrench F_ext_WT [N; N m], world), stamped t [s]; a non-finite one is
   // not sent (counted: the master sees the link go stale). Nothing without the link.
@@ -86,7 +93,8 @@ class HostTeleop {
   const TeleopTick& teleop() const { return *tick_; }
 
  private:
-  std::uint32_t step_link(double t, double t_teleop, const VectorXq& q, ImpedanceTarget& target, bool& has_target);
+  std::uint32_t step_link(double t, double t_teleop, const VectorXq& q, const VectorXq& qd, ImpedanceTarget& target,
+                          bool& has_target);
   bool fresh(bool stale, double t_teleop, ImpedanceTarget& target, std::uint32_t& faults);
 
   int fd_;
@@ -95,12 +103,11 @@ class HostTeleop {
   MasterReceiver master_;
   LinkReceiver link_{LinkSide::kMasterToSlave};
   BilateralCoupling coupling_;
+  // The slave's side of the link and its method's parts (the BilateralSide's, used in place).
   PassivityPort port_v_{1e-3}, port_w_{1e-3};  // translation, rotation (TDPA)
   PassiveReference reference_{1e-3};            // the target's position under TDPA
-  Vector6d V_last_ = Vector6d::Zero(), F_last_ = Vector6d::Zero();  // the last reply's
-  Pose X_last_;                                                      // and its tool pose
-  bool replied_ = false, wave_started_ = false;
   WaveSide wave_{1e-3, 60.0, 1.0};
+  std::unique_ptr<BilateralSide> side_;
   std::array<std::uint8_t, kLinkPacketSize> out_{};
   std::uint32_t seq_ = 0;
   long sent_ = 0, unsent_ = 0, send_failed_ = 0;
