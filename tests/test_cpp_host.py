@@ -282,3 +282,50 @@ def test_fig7_teleop_through_the_cpp_host_matches_the_direct_run_bit_for_bit_aga
     for name in ("estimated_swivel", "yaw_target"):
         assert np.ptp(direct[name]) > 1e-3
         assert np.abs(hil[name] - direct[name]).max() < 1e-9, name
+
+
+def _frames_on_the_wire(sim) -> dict[str, list]:
+    """Every frame the drives receive from now on, per bus: (cycle, id, data)."""
+    seen, receive = {}, sim.network.receive
+
+    def spy(bus, can_id, data):
+        seen.setdefault(bus, []).append((sim.network.cycles, can_id, bytes(data)))
+        receive(bus, can_id, data)
+
+    sim.network.receive = spy
+    return seen
+
+
+@pytest.mark.parametrize("kind", ["gravity", "impedance"])
+def test_the_python_and_cpp_hosts_send_the_same_frames_byte_for_byte(kind):
+    """The same tick (ControlTick) and codecs (telesar/protocol) in both hosts: on the same
+    lockstep rig every bus carries the same frames in the same order, RPDOs, heartbeats and
+    SYNCs, for 300 ticks (the buses' interleaving aside: each bus is a wire of its own)."""
+    ticks, push = 300, np.array([0.0, 0.0, -15.0])  # [N] on the hand from tick 100: torques vary
+    with rig() as (plant, sim, arm, fds):
+        host = _host(plant, arm, fds, kind)
+        cpp = _frames_on_the_wire(sim)
+        _run(host, sim, 100)
+        plant.push(push)
+        _run(host, sim, ticks - 100)
+    with rig() as (plant, sim, arm, fds):
+        if kind == "gravity":
+            controller = GravityCompensation(plant.arm, DAMPING, plant.wrist_sensor)
+        else:
+            controller = telesar.ImpedanceController(plant.arm)
+        supervisor = telesar.SafetySupervisor(
+            plant.arm, plant.dt, arm.config.safety_limits(plant.arm)
+        )
+        supervisor.set_reference(plant.arm.gravity_torques(FIG4_Q))
+        loop = ClosedLoop(arm, controller, supervisor)
+        python = _frames_on_the_wire(sim)
+        X0 = plant.arm.tool_pose(FIG4_Q)
+        for k in range(ticks):
+            if k == 100:
+                plant.push(push)
+            loop.tick(X0, q_joint0=_pd_joint(plant))
+    assert sorted(cpp) == sorted(python) == sorted(arm.config.buses)
+    rpdos = [f for frames in cpp.values() for f in frames if 0x200 < f[1] < 0x280]
+    assert len(rpdos) == 7 * ticks and len({f[2] for f in rpdos}) > 50  # the torques vary
+    for bus in cpp:
+        assert cpp[bus] == python[bus], bus

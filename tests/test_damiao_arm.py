@@ -243,3 +243,44 @@ def test_wallclock_motors_answer_on_the_wall_clock(config, plant):
         arm.set_up()
         assert np.all(arm.status == dm.DISABLED) and arm.q[3] == pytest.approx(np.pi / 2, abs=1e-3)
         assert r.network.motors[0].registers[dm.TIMEOUT] == 200
+
+
+def test_the_python_and_cpp_hosts_send_the_motors_the_same_frames(rig, config):
+    """The same tick (ControlTick) and MIT codec (telesar/protocol/damiao.hpp) in both hosts:
+    on the same lockstep rig, gravity compensation under a push, every motor receives the
+    same commands byte for byte, tick after tick."""
+    from telesar.hw.cpp_host import CppHost
+
+    ticks, push = 300, np.array([0.0, 0.0, -10.0])  # [N] on the hand from tick 100
+
+    def run(host: str) -> list:
+        with rig() as (arm, r, plant):
+            arm.enable()
+            arm.read()
+            controller = GravityCompensation(plant.arm, 0.5, arm.wrist_sensor)
+            frames = recorded(r)
+            start = len(frames)
+            if host == "cpp":
+                cpp = CppHost(arm, r.host_fds, "gravity", damping=0.5)
+                cpp.set_reference(plant.arm.gravity_torques(arm.read().q))
+                for k in range(ticks):
+                    if k == 100:
+                        plant.push(push)
+                    cpp.tick()
+                    r.serve()
+            else:
+                supervisor = _core.SafetySupervisor(
+                    plant.arm, plant.dt, config.safety_limits(plant.arm)
+                )
+                supervisor.set_reference(plant.arm.gravity_torques(arm.read().q))
+                loop = ClosedLoop(arm, controller, supervisor)
+                for k in range(ticks):
+                    if k == 100:
+                        plant.push(push)
+                    loop.tick()
+            return frames[start:]
+
+    cpp, python = run("cpp"), run("python")
+    commands = [f for f in cpp if f[1] < 0x10]
+    assert len(commands) >= 7 * ticks and len({f[2] for f in commands}) > 50  # the torques vary
+    assert cpp == python
