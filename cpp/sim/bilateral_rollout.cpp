@@ -47,13 +47,20 @@ void joints(const MujocoPlant& p, VectorXq& q, VectorXq& qd) {
   for (int i = 0; i < p.nv; ++i) q[i] = p.qpos[i], qd[i] = p.qvel[i];
 }
 
+
+// std::invalid_argument unless every part is there.
+void check(const BilateralParts& p) {
+  const void* parts[] = {p.master, p.slave, p.master_side, p.slave_side, p.master_tick, p.slave_tick, p.op,
+                         p.teleop, p.slave_geometry, p.to_slave, p.to_master};
+  for (const void* part : parts)
+    if (!part) throw std::invalid_argument("run_bilateral: a part is missing");
+  if (p.contact_body >= 0 && !p.cfrc_ext) throw std::invalid_argument("run_bilateral: the contact's forces are missing");
+}
+
 }  // namespace
 
 long run_bilateral(const BilateralParts& parts, long ticks, const BilateralOutputs& out) {
-  if (!parts.master || !parts.slave || !parts.master_side || !parts.slave_side || !parts.master_tick ||
-      !parts.slave_tick || !parts.op || !parts.teleop ||
-      !parts.slave_geometry || !parts.to_slave || !parts.to_master || (parts.contact_body >= 0 && !parts.cfrc_ext))
-    throw std::invalid_argument("run_bilateral: a part is missing");
+  check(parts);
   MujocoRollout& master = *parts.master;
   MujocoRollout& slave = *parts.slave;
   const MujocoRollout::Running master_running(master, "run_bilateral");

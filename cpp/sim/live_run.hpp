@@ -22,6 +22,8 @@
 
 namespace telesar::sim {
 
+class LiveLoop;
+
 struct LiveCommand {
   ImpedanceTarget target;                 // the impedance target (pose, twist, acceleration, PD joint)
   ImpedanceGains gains;                   // applied when gains_version changes (validated before)
@@ -86,7 +88,7 @@ class LiveChannel {
   host::Ring<LiveRecord>& records() { return ring_; }
 
  private:
-  friend long run_live(MujocoRollout& loop, ControlTick& control, LiveChannel& channel, int nbody);
+  friend class LiveLoop;  // run_live's state (live_run.cpp)
   LiveCommand staged_;
   host::Mailbox<LiveCommand> mailbox_;
   mutable std::mutex state_mutex_;

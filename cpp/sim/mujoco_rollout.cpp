@@ -36,6 +36,21 @@ void check_state(const double* x, int n, const char* what, double t) {
   }
 }
 
+// std::invalid_argument unless the functions, then the plant's buffers, are all there.
+void check(const MujocoFunctions& mj) {
+  if (!mj.forward || !mj.jac_site || !mj.forward_skip || !(mj.integrate || mj.runge_kutta))
+    throw std::invalid_argument("MuJoCo functions missing");
+}
+
+void check(const MujocoPlant& plant) {
+  if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
+      !(plant.timestep > 0.0))
+    throw std::invalid_argument("invalid MuJoCo plant");
+  if (!plant.dof_frictionloss || !plant.dof_solref || !plant.dof_solimp ||
+      plant.brakes_engaged.size() != static_cast<size_t>(MujocoPlant::kBrakeRow * plant.nv))
+    throw std::invalid_argument("the MuJoCo plant's brakes are missing");
+}
+
 }  // namespace
 
 MujocoRollout::Running::Running(MujocoRollout& rollout, const char* what) : rollout_(rollout) {
@@ -75,14 +90,8 @@ MujocoRollout::MujocoRollout(const MujocoFunctions& mj, const MujocoPlant& plant
       tau_(plant.nv),
       zeros_(VectorXq::Zero(plant.nv)),
       jacp_(static_cast<size_t>(3 * plant.nv)) {
-  if (!mj.forward || !mj.jac_site || !mj.forward_skip || !(mj.integrate || mj.runge_kutta))
-    throw std::invalid_argument("MuJoCo functions missing");
-  if (!plant.model || !plant.data || plant.nv < 1 || plant.nv > kMaxDof || plant.substeps < 1 ||
-      !(plant.timestep > 0.0))
-    throw std::invalid_argument("invalid MuJoCo plant");
-  if (!plant.dof_frictionloss || !plant.dof_solref || !plant.dof_solimp ||
-      plant.brakes_engaged.size() != static_cast<size_t>(MujocoPlant::kBrakeRow * plant.nv))
-    throw std::invalid_argument("the MuJoCo plant's brakes are missing");
+  check(mj);
+  check(plant);
   if (sensors.settings().dof != plant.nv) throw std::invalid_argument("the sensor model has another dof");
   snapshot_.q.resize(plant.nv), snapshot_.qd.resize(plant.nv);
   publish();

@@ -4,6 +4,21 @@
 
 namespace telesar::sim {
 
+namespace {
+
+// The master's pose at tick k from the table (row-major 4 x 4).
+Pose master_pose(const TeleopInputs& in, long k) {
+  Pose X_M;
+  const double* T = in.X_M + 16 * k;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X_M.R(r, c) = T[4 * r + c];
+    X_M.p[r] = T[4 * r + 3];
+  }
+  return X_M;
+}
+
+}  // namespace
+
 TeleopRunResult run_teleop(MujocoRollout& loop, ControlTick& control, TeleopTick& teleop,
                            const SwivelGeometry& slave, const double* site_xmat, double end,
                            const VectorXq& q_measured0, const TeleopInputs& in, const TeleopOutputs& out) {
@@ -16,7 +31,6 @@ TeleopRunResult run_teleop(MujocoRollout& loop, ControlTick& control, TeleopTick
   TeleopRunResult result;
   const long saturated0 = loop.saturated_ticks();
   VectorXq q_measured = q_measured0, q_true(n);
-  Pose X_M;
   Vector3d f_S = Vector3d::Zero();
   const double* xpos = p.site_xpos + 3 * p.tool_site;
   const double* xmat = site_xmat + 9 * p.tool_site;
@@ -24,11 +38,7 @@ TeleopRunResult run_teleop(MujocoRollout& loop, ControlTick& control, TeleopTick
     if (k >= in.ticks) throw std::runtime_error("the master's table is used up");
     const double t = loop.time();
     // The master's sample and, at the sensor's period, the accelerometer's.
-    const double* T = in.X_M + 16 * k;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) X_M.R(r, c) = T[4 * r + c];
-      X_M.p[r] = T[4 * r + 3];
-    }
+    const Pose X_M = master_pose(in, k);
     if (teleop.sensor_due(t)) {
       if (result.samples_used >= in.samples) throw std::runtime_error("the accelerometer's table is used up");
       for (int i = 0; i < 3; ++i) f_S[i] = in.f_S[3 * result.samples_used + i];

@@ -27,6 +27,8 @@ void CanHost::drain() {
   }
 }
 
+// One received frame: decoded by what its id is on its port, or counted (malformed,
+// unexpected).
 void CanHost::handle(int port, const Frame& f) {
   if (f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) {
     ++unexpected_;
@@ -34,81 +36,98 @@ void CanHost::handle(int port, const Frame& f) {
   }
   const std::uint32_t id = f.can_id & CAN_SFF_MASK;
   const std::int32_t entry = lookup_[static_cast<size_t>(port)][id];
-  const int kind = entry >> 8, i = entry & 0xFF;
+  const bool good = entry == kNone ? unknown(id, f) : decode(entry >> 8, entry & 0xFF, f);
+  if (!good) ++malformed_;
+}
+
+// An id of no drive or sensor: unexpected, or malformed (an EMCY or heartbeat of the wrong
+// length, as in CanArm). False: malformed.
+bool CanHost::unknown(std::uint32_t id, const Frame& f) {
+  const bool emcy_range = (id & 0x780) == kEmcy && id != kSync;
+  if ((emcy_range && f.len != 8) || ((id & 0x780) == kHeartbeat && f.len != 1)) return false;
+  ++unexpected_;
+  return true;
+}
+
+// A frame of joint i (or of the F/T sensor) of this kind; false if its length is wrong.
+bool CanHost::decode(int kind, int i, const Frame& f) {
   const std::uint8_t* d = f.data;
   switch (kind) {
     case kFtForce:
-    case kFtTorque: {
-      if (f.len != cia402::kFtSize) break;
-      const FtConfig& ft = config_.ft;
-      const bool force = kind == kFtForce;
-      wrench_S_.segment<3>(force ? 0 : 3) = cia402::decode_ft(d, force ? ft.force_scale : ft.torque_scale, ft.big_endian);
-      ft_fresh_[force ? 0 : 1] = true;
-      return;
-    }
+    case kFtTorque: return decode_ft(kind == kFtForce, f);
     case kTpdo1Of:
-      if (f.len != cia402::kTpdo1Size) break;
+      if (f.len != cia402::kTpdo1Size) return false;
       cia402::decode_tpdo1(d, config_.drives[i].nm_per_mille, status_[i], tau_measured_[i]);
       fresh1_[i] = true;
-      return;
+      return true;
     case kTpdo2Of:
-      if (f.len != cia402::kTpdo2Size) break;
+      if (f.len != cia402::kTpdo2Size) return false;
       cia402::decode_tpdo2(d, units(config_.drives[i]), q_[i], qd_[i]);
       fresh2_[i] = true;
-      return;
+      return true;
     case kEmcyOf:
-      if (f.len != 8) break;
+      if (f.len != 8) return false;
       // CiA 301: error code 0x00xx is "error reset / no error" (as canopen's consumer).
       emcy_code_[i] = u16(d);
       emcy_[i] = (emcy_code_[i] & 0xFF00) != 0;
-      return;
-    case kDamiaoOf: {
-      const DriveConfig& m = config_.drives[i];
-      if (f.len != damiao::kFrameSize || (d[0] & 0x0F) != static_cast<int>(m.can_id & 0x0F)) break;
-      const damiao::Feedback fb = damiao::decode_feedback(d, motor_limits(m));
-      status_[i] = static_cast<std::uint16_t>(fb.state);  // the motor's state code
-      q_[i] = m.direction * fb.p + m.zero_offset;
-      qd_[i] = m.direction * fb.v;
-      tau_measured_[i] = m.direction * fb.tau;
-      fresh1_[i] = fresh2_[i] = true;
-      return;
-    }
+      return true;
+    case kDamiaoOf: return decode_damiao(i, f);
     case kHeartbeatOf:
-      if (f.len != 1) break;
+      if (f.len != 1) return false;
       nmt_[i] = d[0] & 0x7F;
       since_heartbeat_[i] = 0;
-      return;
-    default: {
-      // Unknown nodes' EMCY and heartbeats of a wrong length are malformed, as in CanArm.
-      const bool emcy_range = (id & 0x780) == kEmcy && id != kSync;
-      if ((emcy_range && f.len != 8) || ((id & 0x780) == kHeartbeat && f.len != 1)) break;
-      ++unexpected_;
-      return;
-    }
+      return true;
+    default: return false;
   }
-  ++malformed_;
+}
+
+bool CanHost::decode_ft(bool force, const Frame& f) {
+  if (f.len != cia402::kFtSize) return false;
+  const FtConfig& ft = config_.ft;
+  wrench_S_.segment<3>(force ? 0 : 3) = cia402::decode_ft(f.data, force ? ft.force_scale : ft.torque_scale, ft.big_endian);
+  ft_fresh_[force ? 0 : 1] = true;
+  return true;
+}
+
+// A Damiao motor's feedback (its own id in the low nibble), the joint's side of its gear.
+bool CanHost::decode_damiao(int i, const Frame& f) {
+  const DriveConfig& m = config_.drives[i];
+  if (f.len != damiao::kFrameSize || (f.data[0] & 0x0F) != static_cast<int>(m.can_id & 0x0F)) return false;
+  const damiao::Feedback fb = damiao::decode_feedback(f.data, motor_limits(m));
+  status_[i] = static_cast<std::uint16_t>(fb.state);  // the motor's state code
+  q_[i] = m.direction * fb.p + m.zero_offset;
+  qd_[i] = m.direction * fb.v;
+  tau_measured_[i] = m.direction * fb.tau;
+  fresh1_[i] = fresh2_[i] = true;
+  return true;
 }
 
 // Faults the bus reports now (CanArm.faults()).
 std::uint32_t CanHost::bus_faults() const {
   std::uint32_t bits = 0;
   const bool answered = cycle_ > enabled_at_ + 1;
-  for (int i = 0; i < dof_; ++i) {
-    if (config_.drives[i].protocol == Protocol::kDamiao) {
-      // A fault code, or not enabled once enabled and answered (no heartbeat, NMT or EMCY).
-      const int state = status_[i];
-      if (state >= kDamiaoFaultMin || (enabled_ && answered && state != kDamiaoEnabled)) bits |= kDriveFault;
-      continue;
-    }
-    if (since_heartbeat_[i] > config_.heartbeat_lost_ticks) bits |= kHeartbeatLost;
-    if (nmt_[i] != kNmtOperational) bits |= kNodeState;
-    if (emcy_[i]) bits |= kEmergency;
-    // Fault bit (FAULT, FAULT REACTION ACTIVE), or not "operation enabled" (mask 0x6F).
-    const std::uint16_t sw = status_[i];
-    if ((sw & 0x0008) || (enabled_ && answered && (sw & 0x6F) != 0x27)) bits |= kDriveFault;
-  }
+  for (int i = 0; i < dof_; ++i)
+    bits |= config_.drives[i].protocol == Protocol::kDamiao ? damiao_faults(i, answered) : cia402_faults(i, answered);
   for (const CanPort& p : ports_)
     if (p.bus_off()) bits |= kDriveFault;
+  return bits;
+}
+
+// A Damiao motor: a fault code, or not enabled once enabled and answered (no heartbeat, NMT or EMCY).
+std::uint32_t CanHost::damiao_faults(int i, bool answered) const {
+  const int state = status_[i];
+  return state >= kDamiaoFaultMin || (enabled_ && answered && state != kDamiaoEnabled) ? kDriveFault : 0u;
+}
+
+// A CiA 402 drive: its heartbeat, NMT state, EMCY, and its statusword's fault bit (FAULT,
+// FAULT REACTION ACTIVE) or "operation enabled" lost (mask 0x6F) once enabled and answered.
+std::uint32_t CanHost::cia402_faults(int i, bool answered) const {
+  std::uint32_t bits = 0;
+  if (since_heartbeat_[i] > config_.heartbeat_lost_ticks) bits |= kHeartbeatLost;
+  if (nmt_[i] != kNmtOperational) bits |= kNodeState;
+  if (emcy_[i]) bits |= kEmergency;
+  const std::uint16_t sw = status_[i];
+  if ((sw & 0x0008) || (enabled_ && answered && (sw & 0x6F) != 0x27)) bits |= kDriveFault;
   return bits;
 }
 

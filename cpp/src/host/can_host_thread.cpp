@@ -37,26 +37,30 @@ void CanHost::start(double rate_hz, int priority, int cpu, bool lock_memory) {
   std::promise<void> ready;
   std::future<void> applied = ready.get_future();
   thread_ = std::thread([this, period_ns, ready = std::move(ready)]() mutable {
-    // Scheduling of this thread, each only when asked; the outcome reported.
-    if (realtime_.priority > 0) {
-      sched_param sp{};
-      sp.sched_priority = realtime_.priority;
-      const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-      realtime_.priority_granted = e == 0;
-      if (e) realtime_.priority_error = std::strerror(e);
-    }
-    if (realtime_.cpu >= 0) {
-      cpu_set_t set;
-      CPU_ZERO(&set);
-      CPU_SET(realtime_.cpu, &set);
-      const int e = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-      realtime_.cpu_granted = e == 0;
-      if (e) realtime_.cpu_error = std::strerror(e);
-    }
+    schedule();
     ready.set_value();
     run(period_ns);
   });
   applied.wait();
+}
+
+// The scheduling of the calling (loop) thread, each only when asked; the outcome reported.
+void CanHost::schedule() {
+  if (realtime_.priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = realtime_.priority;
+    const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    realtime_.priority_granted = e == 0;
+    if (e) realtime_.priority_error = std::strerror(e);
+  }
+  if (realtime_.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(realtime_.cpu, &set);
+    const int e = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+    realtime_.cpu_granted = e == 0;
+    if (e) realtime_.cpu_error = std::strerror(e);
+  }
 }
 
 void CanHost::stop() {

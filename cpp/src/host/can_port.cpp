@@ -39,32 +39,38 @@ int CanPort::read_all(Frame* out, int capacity) {
     // Keep the good frames, compacted at the front of the batch.
     int kept = 0;
     for (int k = 0; k < got; ++k) {
-      Frame& f = out[n + k];
-      const std::size_t len = msgs[k].msg_len;
-      const bool truncated = msgs[k].msg_hdr.msg_flags & MSG_TRUNC;
-      if (len == 0) {  // an empty message: the peer closed (end of file)
-        ++stats_.read_errors;
-        continue;
-      }
-      const bool classical = !truncated && len == CAN_MTU && f.len <= CAN_MAX_DLEN;
-      const bool fd_frame = !truncated && fd_frames_ && len == CANFD_MTU && f.len <= CANFD_MAX_DLEN;
-      if (!classical && !fd_frame) {
-        ++stats_.malformed;
-        continue;
-      }
-      if (f.can_id & CAN_ERR_FLAG) {
-        ++stats_.error_frames;
-        if (f.can_id & CAN_ERR_BUSOFF) bus_off_ = true;
-        continue;
-      }
-      if (kept != k) out[n + kept] = f;
-      ++stats_.rx;
+      if (!keep(out[n + k], msgs[k])) continue;
+      if (kept != k) out[n + kept] = out[n + k];
       ++kept;
     }
     n += kept;
     if (got < want) break;  // drained
   }
   return n;
+}
+
+// A received message: a data frame to keep (counted), or an empty message (the peer closed),
+// a malformed one or an error frame (each counted; bus-off noted).
+bool CanPort::keep(const Frame& f, const mmsghdr& msg) {
+  const std::size_t len = msg.msg_len;
+  const bool truncated = msg.msg_hdr.msg_flags & MSG_TRUNC;
+  if (len == 0) {  // an empty message: the peer closed (end of file)
+    ++stats_.read_errors;
+    return false;
+  }
+  const bool classical = !truncated && len == CAN_MTU && f.len <= CAN_MAX_DLEN;
+  const bool fd_frame = !truncated && fd_frames_ && len == CANFD_MTU && f.len <= CANFD_MAX_DLEN;
+  if (!classical && !fd_frame) {
+    ++stats_.malformed;
+    return false;
+  }
+  if (f.can_id & CAN_ERR_FLAG) {
+    ++stats_.error_frames;
+    if (f.can_id & CAN_ERR_BUSOFF) bus_off_ = true;
+    return false;
+  }
+  ++stats_.rx;
+  return true;
 }
 
 bool CanPort::sendable(const Frame& frame, std::size_t& size) {

@@ -95,8 +95,12 @@ def run_case(
     q0 = chosen.q0(plant)
     if robot_config is not None and host == "cpp":
         return _push_cpp_host(axis, Bd, Md, Kd, plant, controller, q0, robot_config)
+    # The supervisor's limits: the configuration's [safety] where one is given, else the core's.
+    limits = None if robot_config is None else robot_config.safety_limits(plant.arm)
     with hil_backend(plant, robot_config) as arm:
-        return _push(axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller), q0, engine)
+        return _push(
+            axis, Bd, Md, Kd, plant, ClosedLoop(arm, controller, limits=limits), q0, engine
+        )
 
 
 def _push_cpp_host(axis, Bd, Md, Kd, plant, controller, q0, robot_config) -> Fig5Case:

@@ -175,7 +175,9 @@ def run(
     sensor = ElbowAccelerometer(motion, seed=plant.profile.seed)
     tick = _teleop_tick(plant, master, sensor, estimator, mapper, q0, slave.redundant_joint)
     with hil_backend(plant, robot_config) as arm:
-        loop = ClosedLoop(arm, controller)
+        # The supervisor's limits: the configuration's [safety] where one is given.
+        limits = None if robot_config is None else robot_config.safety_limits(plant.arm)
+        loop = ClosedLoop(arm, controller, limits=limits)
         direct = arm is plant and rollout.supports(plant) and engine != "python"
         if engine == "cpp" and not direct:
             raise ValueError("the C++ loop needs one motor per joint and the drives enabled")

@@ -145,6 +145,7 @@ class CanHost {
  private:
   CanHost(const HostConfig& config, const ArmModel& model, const SafetyLimits& limits);
   void run(std::int64_t period_ns);
+  void schedule();
   void step(double t, double lateness, std::uint32_t loop_faults);
   void take_commands();
   void update_ages();
@@ -153,7 +154,13 @@ class CanHost {
   void record(double t, double lateness, double work, double io);
   void drain();
   void handle(int port, const Frame& f);
+  bool unknown(std::uint32_t id, const Frame& f);
+  bool decode(int kind, int i, const Frame& f);
+  bool decode_ft(bool force, const Frame& f);
+  bool decode_damiao(int i, const Frame& f);
   std::uint32_t bus_faults() const;
+  std::uint32_t damiao_faults(int i, bool answered) const;
+  std::uint32_t cia402_faults(int i, bool answered) const;
   void control(std::uint32_t external);
   void send_cycle(std::uint16_t controlword, const VectorXq& tau);
   void hold_brakeless(bool only_enabled);

@@ -60,6 +60,7 @@ class CanPort {
 
  private:
   bool sendable(const Frame& frame, std::size_t& size);
+  bool keep(const Frame& f, const mmsghdr& msg);  // a data frame (else counted)
 
   int fd_;
   bool fd_frames_;
