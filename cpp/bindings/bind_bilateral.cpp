@@ -166,6 +166,18 @@ void bind_operator(py::module_& m) {
           },
           "(dof,) [rad] the arm's posture (set: the next IK's warm start).")
       .def_property_readonly("tick", [](const Operator& o) { return o.op->state().tick; });
+  m.def(
+      "grasp_wrench",
+      [](double K, double B, double K_rot, double B_rot, const py::handle& X_i, const py::handle& V_i,
+         const py::handle& X_h, const py::handle& V_h) {
+        return cv::to_numpy(grasp_wrench(K, B, K_rot, B_rot, cv::pose(X_i, "X_intended"),
+                                         cv::vector<Vector6d>(V_i, 6, "V_intended"), cv::pose(X_h, "X_handle"),
+                                         cv::vector<Vector6d>(V_h, 6, "V_handle")));
+      },
+      py::arg("K"), py::arg("B"), py::arg("K_rot"), py::arg("B_rot"), py::arg("X_intended"), py::arg("V_intended"),
+      py::arg("X_handle"), py::arg("V_handle"),
+      "(6,) [N; N m about the handle point] the grasp's wrench on the handle, world: a spring K and\n"
+      "damper B toward the intended pose and twist, K_rot, B_rot in rotation (the simulated operator's).");
 }
 
 }  // namespace

@@ -43,16 +43,22 @@ void SimulatedOperator::intended(long k, Pose& X, Vector6d& V) const {
   V[0] = tables_.v[i];
 }
 
+Vector6d grasp_wrench(double K, double B, double K_rot, double B_rot, const Pose& X_i, const Vector6d& V_i,
+                      const Pose& X_h, const Vector6d& V_h) {
+  Vector6d out;
+  out.head<3>() = K * (X_i.p - X_h.p) + B * (V_i.head<3>() - V_h.head<3>());
+  const Matrix3d R_error = X_i.R * X_h.R.transpose();  // rotates the handle onto the intent
+  out.tail<3>() = K_rot * rotation_vector(R_error) + B_rot * (V_i.tail<3>() - V_h.tail<3>());
+  return out;
+}
+
 Vector6d SimulatedOperator::wrench(long k, const Pose& X_handle, const Vector6d& V_handle) const {
-  // The grasp's spring and damper toward the intended pose, the torque about the handle point.
+  // The grasp's spring and damper toward the intended pose, less the hand's weight.
   Pose Xi;
   Vector6d Vi;
   intended(k, Xi, Vi);
   const OperatorSettings& s = settings_;
-  Vector6d out;
-  out.head<3>() = s.K * (Xi.p - X_handle.p) + s.B * (Vi.head<3>() - V_handle.head<3>());
-  const Matrix3d R_error = Xi.R * X_handle.R.transpose();  // rotates the handle onto the intent
-  out.tail<3>() = s.K_rot * rotation_vector(R_error) + s.B_rot * (Vi.tail<3>() - V_handle.tail<3>());
+  Vector6d out = grasp_wrench(s.K, s.B, s.K_rot, s.B_rot, Xi, Vi, X_handle, V_handle);
   out.head<3>() -= s.hand_weight;
   return out;
 }

@@ -28,6 +28,13 @@ struct OperatorSettings {
   Pose X_operator_world;                     // the master calibration's inverse
 };
 
+// The grasp's wrench on the handle (telesar.bilateral.grasp.HandGrasp.wrench wraps it): a
+// spring K [N/m] and damper B [N s/m] toward the intended pose X_i and twist V_i, K_rot
+// [N m/rad], B_rot [N m s/rad] in rotation (the rotation vector of R_i R_h^T), from the
+// handle's X_h, V_h; [N; N m about the handle point], world.
+Vector6d grasp_wrench(double K, double B, double K_rot, double B_rot, const Pose& X_i, const Vector6d& V_i,
+                      const Pose& X_h, const Vector6d& V_h);
+
 // Row-major tables of the caller's.
 struct OperatorTables {
   const double* x = nullptr;       // (plan,) [m]

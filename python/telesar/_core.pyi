@@ -337,6 +337,21 @@ def ft_frame(
     (3,) the frame's 3 int16 counts times scale [N or N m per count].
     """
 
+def grasp_wrench(
+    K: typing.SupportsFloat | typing.SupportsIndex,
+    B: typing.SupportsFloat | typing.SupportsIndex,
+    K_rot: typing.SupportsFloat | typing.SupportsIndex,
+    B_rot: typing.SupportsFloat | typing.SupportsIndex,
+    X_intended: typing.Any,
+    V_intended: typing.Any,
+    X_handle: typing.Any,
+    V_handle: typing.Any,
+) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    (6,) [N; N m about the handle point] the grasp's wrench on the handle, world: a spring K and
+    damper B toward the intended pose and twist, K_rot, B_rot in rotation (the simulated operator's).
+    """
+
 class GravityCompensation:
     """
     Hand guiding: gravity torques less joint damping, clamped to the torque limits;

@@ -51,7 +51,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike
 
-from telesar._core import rotation_vector
+from telesar import _core
 
 # (relaxed, default, stiff) of each parameter; sources in the module docstring.
 _K = (166.9, 744.0, 1353.4)  # [N/m] Takagi et al. 2020; Patel et al. 2014 (mean, largest)
@@ -148,10 +148,8 @@ class HandGrasp:
         [linear; angular], the linear velocity of the handle point)."""
         Xi, Xh = _pose(X_intended, "X_intended"), _pose(X_handle, "X_handle")
         Vi, Vh = _twist(V_intended, "V_intended"), _twist(V_handle, "V_handle")
-        force = self.K * (Xi[:3, 3] - Xh[:3, 3]) + self.B * (Vi[:3] - Vh[:3])
-        angle = rotation_vector(Xi[:3, :3] @ Xh[:3, :3].T)  # rotates the handle onto the intent
-        torque = self.K_rot * angle + self.B_rot * (Vi[3:] - Vh[3:])
-        return np.concatenate([force, torque])
+        # The simulated operator's law (cpp/sim/simulated_operator.hpp), the one implementation.
+        return _core.grasp_wrench(self.K, self.B, self.K_rot, self.B_rot, Xi, Vi, Xh, Vh)
 
     def natural_frequency(self, mass: float) -> float:
         """[rad/s] sqrt(K / m) of the grasp driving a mass [kg] (the hand's plus the handle's)."""
