@@ -123,3 +123,31 @@ def test_bad_frames_and_values_are_refused_by_name():
         dm.encode_mit(0.0, 0.0, 0.0, 0.0, 11.0, limits)
     with pytest.raises(ValueError, match="outside"):
         dm.encode_torque(-10.5, limits)
+
+
+# The CiA 402 state machine's statuswords (CiA 402-2, table 30: the bits under mask 0x6F) and
+# whether each is a fault, and "operation enabled" (canopen's own decoding names them).
+STATES = {0x00: "NOT READY TO SWITCH ON", 0x40: "SWITCH ON DISABLED", 0x21: "READY TO SWITCH ON",
+          0x23: "SWITCHED ON", 0x27: "OPERATION ENABLED", 0x07: "QUICK STOP ACTIVE",
+          0x0F: "FAULT REACTION ACTIVE", 0x08: "FAULT"}  # fmt: skip
+
+
+def test_cia402_drive_faults_against_the_state_table():
+    from canopen.profiles.p402 import State402
+
+    for bits, name in STATES.items():
+        for noise in (0x0000, 0x0010, 0x0200, 0x8000, 0x4410):  # voltage, remote, others
+            sw = bits | noise
+            decoded = next(n for n, (mask, value) in State402.SW_MASK.items() if sw & mask == value)
+            assert decoded == name, (hex(sw), decoded)
+            assert _core.cia402_drive_fault(sw, False) == ("FAULT" in name)
+            assert _core.cia402_drive_fault(sw, True) == (name != "OPERATION ENABLED")
+
+
+def test_damiao_drive_faults_and_the_controlword_sdo():
+    for state in range(16):
+        assert _core.damiao_drive_fault(state, False) == (state >= 0x8)
+        assert _core.damiao_drive_fault(state, True) == (state != 0x1)
+    # An expedited download of 2 bytes to 0x6040:00 (CiA 301), little endian.
+    for cw in (0x0007, 0x000F, 0x0080):
+        assert _core.cia402_controlword_sdo(cw) == struct.pack("<BHBH2x", 0x2B, 0x6040, 0, cw)

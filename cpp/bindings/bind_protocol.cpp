@@ -102,6 +102,23 @@ void bind_cia402(py::module_& m) {
       },
       py::arg("position"), py::arg("velocity"), "A drive's TPDO2: position and velocity actual [counts].");
   m.def(
+      "cia402_controlword_sdo",
+      [](std::int64_t controlword) {
+        std::uint8_t d[co::kSdoSize];
+        co::encode_controlword_sdo(static_cast<std::uint16_t>(field(controlword, 0, 0xFFFF, "controlword")), d);
+        return out(d, co::kSdoSize);
+      },
+      py::arg("controlword"), "The expedited SDO download of the controlword (0x6040:00), 8 bytes.");
+  m.attr("CIA402_ENABLE_OPERATION") = co::kEnableOperation;
+  m.attr("CIA402_DISABLE_OPERATION") = co::kDisableOperation;
+  m.def(
+      "cia402_drive_fault",
+      [](std::int64_t statusword, bool expect_enabled) {
+        return co::drive_fault(static_cast<std::uint16_t>(field(statusword, 0, 0xFFFF, "statusword")), expect_enabled);
+      },
+      py::arg("statusword"), py::arg("expect_enabled"),
+      "A drive fault in the statusword: its fault bit, or, expect_enabled, not 'operation enabled'.");
+  m.def(
       "ft_frame",
       [](const py::bytes& data, double scale, bool big_endian) {
         const std::string s = frame(data, co::kFtSize, "an F/T frame");
@@ -171,6 +188,13 @@ void bind_damiao(py::module_& m) {
       },
       py::arg("data"), py::arg("p_max"), py::arg("v_max"), py::arg("t_max"),
       "(motor_id, state, p [rad], v [rad/s], tau [N m], t_mos, t_rotor [degC]) of a feedback frame.");
+  m.def(
+      "damiao_drive_fault",
+      [](std::int64_t state, bool expect_enabled) {
+        return dm::drive_fault(static_cast<int>(field(state, 0, 15, "state")), expect_enabled);
+      },
+      py::arg("state"), py::arg("expect_enabled"),
+      "A motor fault in its state: a fault code (>= 0x8), or, expect_enabled, not enabled.");
   m.def(
       "damiao_float_to_uint",
       [](double x, double lo, double hi, int bits) {

@@ -110,6 +110,18 @@ class BilateralSide:
     @property
     def dof(self) -> int: ...
 
+def cia402_controlword_sdo(controlword: typing.SupportsInt | typing.SupportsIndex) -> bytes:
+    """
+    The expedited SDO download of the controlword (0x6040:00), 8 bytes.
+    """
+
+def cia402_drive_fault(
+    statusword: typing.SupportsInt | typing.SupportsIndex, expect_enabled: bool
+) -> bool:
+    """
+    A drive fault in the statusword: its fault bit, or, expect_enabled, not 'operation enabled'.
+    """
+
 def cia402_encode_tpdo1(
     statusword: typing.SupportsInt | typing.SupportsIndex,
     per_mille: typing.SupportsInt | typing.SupportsIndex,
@@ -267,6 +279,13 @@ def damiao_decode_mit(
 ) -> tuple[float, float, float, float, float]:
     """
     (p [rad], v [rad/s], kp, kd, tau [N m]) of a MIT command as the motor reads it.
+    """
+
+def damiao_drive_fault(
+    state: typing.SupportsInt | typing.SupportsIndex, expect_enabled: bool
+) -> bool:
+    """
+    A motor fault in its state: a fault code (>= 0x8), or, expect_enabled, not enabled.
     """
 
 def damiao_encode_mit(
@@ -2079,6 +2098,8 @@ def swivel_angle(
     (psi [rad], sin of the shoulder-wrist axis's angle to the vertical) of S, E, W (3,) [m].
     """
 
+CIA402_DISABLE_OPERATION: int = 7
+CIA402_ENABLE_OPERATION: int = 15
 DAMIAO_BITS: tuple = (16, 12, 12, 12, 12)
 DAMIAO_KD_MAX: float = 5.0
 DAMIAO_KP_MAX: float = 500.0

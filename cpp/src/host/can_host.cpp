@@ -207,8 +207,9 @@ void CanHost::disable_by_sdo() {
     const DriveConfig& d = config_.drives[i];
     if (d.protocol != Protocol::kCia402 || nmt_[i] == kNmtOperational || by_sdo_[i]) continue;
     by_sdo_[i] = true;
-    const std::uint8_t sdo[8] = {0x2B, 0x40, 0x60, 0x00, kDisableOperation & 0xFF, 0, 0, 0};
-    send(d.port, kSdoRx + d.node_id, sdo, 8);
+    std::uint8_t sdo[cia402::kSdoSize];
+    cia402::encode_controlword_sdo(kDisableOperation, sdo);
+    send(d.port, kSdoRx + d.node_id, sdo, cia402::kSdoSize);
   }
 }
 

@@ -18,7 +18,7 @@ inline constexpr std::uint32_t kSdoRx = 0x600, kHeartbeat = 0x700;
 inline constexpr int kNmtOperational = 0x05;
 // What an id is on a port (lookup table entries: kind << 8 | index).
 enum Kind : std::int32_t { kNone = 0, kTpdo1Of, kTpdo2Of, kEmcyOf, kHeartbeatOf, kFtForce, kFtTorque, kDamiaoOf };
-inline constexpr int kDamiaoEnabled = damiao::kEnabled, kDamiaoFaultMin = damiao::kFaultMin;
+inline constexpr int kDamiaoEnabled = damiao::kEnabled;
 
 inline damiao::MotorLimits motor_limits(const DriveConfig& d) { return {d.p_max, d.v_max, d.t_max}; }
 inline cia402::Units units(const DriveConfig& d) { return {d.rad_per_count, d.rad_s_per_unit, d.nm_per_mille, d.zero_offset}; }

@@ -115,8 +115,7 @@ std::uint32_t CanHost::bus_faults() const {
 
 // A Damiao motor: a fault code, or not enabled once enabled and answered (no heartbeat, NMT or EMCY).
 std::uint32_t CanHost::damiao_faults(int i, bool answered) const {
-  const int state = status_[i];
-  return state >= kDamiaoFaultMin || (enabled_ && answered && state != kDamiaoEnabled) ? kDriveFault : 0u;
+  return damiao::drive_fault(status_[i], enabled_ && answered) ? kDriveFault : 0u;
 }
 
 // A CiA 402 drive: its heartbeat, NMT state, EMCY, and its statusword's fault bit (FAULT,
@@ -126,8 +125,7 @@ std::uint32_t CanHost::cia402_faults(int i, bool answered) const {
   if (since_heartbeat_[i] > config_.heartbeat_lost_ticks) bits |= kHeartbeatLost;
   if (nmt_[i] != kNmtOperational) bits |= kNodeState;
   if (emcy_[i]) bits |= kEmergency;
-  const std::uint16_t sw = status_[i];
-  if ((sw & 0x0008) || (enabled_ && answered && (sw & 0x6F) != 0x27)) bits |= kDriveFault;
+  if (cia402::drive_fault(status_[i], enabled_ && answered)) bits |= kDriveFault;
   return bits;
 }
 

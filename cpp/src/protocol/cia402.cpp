@@ -46,6 +46,17 @@ void encode_tpdo2(std::int32_t position, std::int32_t velocity, std::uint8_t* ou
   store<std::int32_t>(out + 4, velocity);
 }
 
+bool drive_fault(std::uint16_t statusword, bool expect_enabled) {
+  return (statusword & 0x0008) || (expect_enabled && (statusword & 0x6F) != 0x27);
+}
+
+void encode_controlword_sdo(std::uint16_t controlword, std::uint8_t* out) {
+  const std::uint8_t head[4] = {0x2B, 0x40, 0x60, 0x00};  // download 2 bytes to 0x6040:00
+  for (int k = 0; k < 4; ++k) out[k] = head[k];
+  store<std::uint16_t>(out + 4, controlword);
+  out[6] = out[7] = 0;
+}
+
 Vector3d decode_ft(const std::uint8_t* data, double scale, bool big_endian) {
   Vector3d out;
   for (int k = 0; k < 3; ++k) {

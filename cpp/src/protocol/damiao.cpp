@@ -64,4 +64,8 @@ Feedback decode_feedback(const std::uint8_t* d, const MotorLimits& L) {
   return f;
 }
 
+bool drive_fault(int state, bool expect_enabled) {
+  return state >= kFaultMin || (expect_enabled && state != kEnabled);
+}
+
 }  // namespace telesar::damiao

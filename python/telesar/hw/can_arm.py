@@ -18,7 +18,6 @@ PDOs) and hands heartbeats, EMCY and SDO to canopen's consumers.
 from __future__ import annotations
 
 import contextlib
-import struct
 import time
 
 import can
@@ -264,7 +263,7 @@ class CanArm:
         for i, j in enumerate(self.joints):
             if self._nmt[i] != co.NMT_OPERATIONAL and i not in self._by_sdo:
                 self._by_sdo.add(i)
-                request = struct.pack("<BHBH2x", 0x2B, 0x6040, 0, co.CW_DISABLE_OPERATION)
+                request = _core.cia402_controlword_sdo(co.CW_DISABLE_OPERATION)  # the host's bytes
                 self._send(j.bus, co.SDO_RX_BASE + j.node_id, request)
         self._cycle(co.CW_DISABLE_OPERATION, np.zeros(len(self.joints)))
 
@@ -301,8 +300,9 @@ class CanArm:
                 out.append(("node_state", f"{j.name}: {what}"))
             for e in self.nodes[i].emcy.active:
                 out.append(("emergency", f"{j.name}: EMCY {emcy_text(e.code)}"))
-            state = co.state(int(self.status[i]))
-            if "FAULT" in state or (self.enabled and answered and state != "OPERATION ENABLED"):
+            # The core's rule (telesar/protocol/cia402.hpp), the C++ host's.
+            if _core.cia402_drive_fault(int(self.status[i]), self.enabled and answered):
+                state = co.state(int(self.status[i]))
                 out.append(("drive_fault", f"{j.name}: {state} (0x{int(self.status[i]):04X})"))
         return out
 

@@ -18,6 +18,8 @@ from pathlib import Path
 
 from canopen.profiles.p402 import State402
 
+from telesar import _core
+
 NMT_ID, SYNC_ID, EMCY_BASE, HEARTBEAT_BASE = 0x000, 0x080, 0x080, 0x700
 TPDO1_BASE, RPDO1_BASE, TPDO2_BASE, SDO_RX_BASE = 0x180, 0x200, 0x280, 0x600
 NMT_OPERATIONAL = 0x05
@@ -33,8 +35,11 @@ GENERIC_EDS = Path(__file__).with_name("cia402.eds")
 
 # Controlword commands.
 CW_DISABLE_VOLTAGE, CW_SHUTDOWN, CW_SWITCH_ON = 0x0000, 0x0006, 0x0007
-CW_ENABLE_OPERATION, CW_FAULT_RESET = 0x000F, 0x0080
-CW_DISABLE_OPERATION = CW_SWITCH_ON  # from operation enabled: the drive brakes, then idles
+CW_FAULT_RESET = 0x0080
+# The cycle's two (the core's, telesar/protocol/cia402.hpp, which the C++ host sends): operation
+# enabled; disabled, from operation enabled: the drive brakes, then idles (= switch on).
+CW_ENABLE_OPERATION = _core.CIA402_ENABLE_OPERATION
+CW_DISABLE_OPERATION = _core.CIA402_DISABLE_OPERATION
 
 # (index, subindex, bits) of each mapped object, in frame order.
 MAPPING = {

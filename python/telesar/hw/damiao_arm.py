@@ -282,12 +282,13 @@ class DamiaoArm:
         out = []
         answered = self.cycle > self._enabled_at
         for i, j in enumerate(self.joints):
-            s = int(self.status[i])
+            s, expect = int(self.status[i]), (self.enabled or self.holding) and answered
+            # The core's rule (telesar/protocol/damiao.hpp), the C++ host's; no answer yet: s < 0.
+            if not (expect if s < 0 else _core.damiao_drive_fault(s, expect)):
+                continue
             what = dm.STATES.get(s, f"unknown state {s:#x}")
-            if s >= dm.FAULT_MIN:
-                out.append(("drive_fault", f"{j.name}: {what} (state {s:#x})"))
-            elif (self.enabled or self.holding) and answered and s != dm.ENABLED:
-                out.append(("drive_fault", f"{j.name}: {what}, not enabled (state {s:#x})"))
+            why = "" if s >= dm.FAULT_MIN else ", not enabled"
+            out.append(("drive_fault", f"{j.name}: {what}{why} (state {s:#x})"))
         return out
 
     def state_text(self, i: int, code: int | None = None) -> str:

@@ -37,14 +37,15 @@
 #include "telesar/control_tick.hpp"
 #include "telesar/gravity_compensation.hpp"
 #include "telesar/impedance.hpp"
+#include "telesar/protocol/cia402.hpp"
 #include "telesar/safety.hpp"
 #include "telesar/wrist_sensor.hpp"
 
 namespace telesar::host {
 
-// CiA 402 controlwords the host sends.
-inline constexpr std::uint16_t kEnableOperation = 0x000F;
-inline constexpr std::uint16_t kDisableOperation = 0x0007;
+// CiA 402 controlwords the host sends (telesar/protocol/cia402.hpp).
+inline constexpr std::uint16_t kEnableOperation = cia402::kEnableOperation;
+inline constexpr std::uint16_t kDisableOperation = cia402::kDisableOperation;
 
 // What Python posts; applied at the next tick boundary.
 struct HostCommand {

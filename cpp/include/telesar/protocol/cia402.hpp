@@ -15,7 +15,10 @@
 
 namespace telesar::cia402 {
 
-inline constexpr int kRpdo1Size = 4, kTpdo1Size = 4, kTpdo2Size = 8, kFtSize = 6;
+inline constexpr int kRpdo1Size = 4, kTpdo1Size = 4, kTpdo2Size = 8, kFtSize = 6, kSdoSize = 8;
+// Controlwords: "enable operation" (the torque applies), "disable operation" (switched on: the
+// drive brakes, its power stage off).
+inline constexpr std::uint16_t kEnableOperation = 0x000F, kDisableOperation = 0x0007;
 
 // A joint's units (signs included): [rad] per count, [rad/s] per velocity unit, [N m] per per
 // mille of the rated torque, and the joint angle [rad] at count 0.
@@ -39,6 +42,14 @@ void encode_tpdo1(std::uint16_t statusword, std::int16_t torque_per_mille, std::
 // TPDO2: the joint angle q [rad] and speed qd [rad/s].
 void decode_tpdo2(const std::uint8_t* data, const Units& units, double& q, double& qd);
 void encode_tpdo2(std::int32_t position, std::int32_t velocity, std::uint8_t* out);
+
+// A drive fault in the statusword: its fault bit (FAULT, FAULT REACTION ACTIVE), or, where the
+// drive should be in "operation enabled" (expect_enabled), any other state (mask 0x6F).
+bool drive_fault(std::uint16_t statusword, bool expect_enabled);
+
+// The expedited SDO download of the controlword (0x6040:00): what a drive that is not
+// NMT-operational (and so ignores PDOs) takes.
+void encode_controlword_sdo(std::uint16_t controlword, std::uint8_t* out);
 
 // An F/T frame: 3 counts times scale [N or N m per count].
 Vector3d decode_ft(const std::uint8_t* data, double scale, bool big_endian);

@@ -53,4 +53,8 @@ struct Feedback {
 };
 Feedback decode_feedback(const std::uint8_t* data, const MotorLimits& limits);
 
+// A motor fault in its feedback's state: a fault code, or, where it should be enabled
+// (expect_enabled), any other state.
+bool drive_fault(int state, bool expect_enabled);
+
 }  // namespace telesar::damiao
