@@ -160,6 +160,12 @@ def test_bad_arguments_are_refused_by_name():
         _core.ControlTick(GravityCompensation(one_joint, 1.0), supervisor)
 
 
+def test_a_loop_without_a_controller_is_refused_by_name():
+    plant, _, _ = _fig4()
+    with pytest.raises(TypeError, match="controller must be a telesar.ImpedanceController"):
+        ClosedLoop(plant, None)
+
+
 def test_gravity_compensation_against_mujoco():
     """tau = G(q) - d qd, G from MuJoCo's bias force at rest (an oracle), clamped."""
     plant = MujocoArm("ideal")

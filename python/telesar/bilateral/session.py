@@ -30,8 +30,8 @@ are the slave's less the upper-arm yaw, on the same base (telesar.models.master)
 frame is the robot's master calibration (telesar.models.robots) inverted.
 
 ``run(..., engine="cpp")`` runs the same loop in C++ (telesar.bilateral.cpp_loop, cpp/sim/
-bilateral_rollout.hpp) on the same set-up, the GIL released, about seven times faster; this
-module's Python loop stays the reference (tests/test_bilateral_rollout.py: equal to 1e-8 m).
+bilateral_rollout.hpp) on the same set-up, the GIL released, about seven times faster: the
+same C++ pieces in both loops, every logged array bit-identical (tests/test_bilateral_rollout.py).
 """
 
 from __future__ import annotations

@@ -49,8 +49,8 @@ GRID = {
 QUICK = {"rtt_s": (0.0, 0.1, 0.5), "env_stiffness_n_per_m": (50e3,), "jitter_rel": (0.3,),
          "loss": (0.1,), "method": METHODS}  # fmt: skip
 KEYS = tuple(GRID)
-# The loop's engine (telesar.bilateral.session.ENGINES): the C++ loop, equal to the Python loop
-# to 1e-8 m on 3 s runs (tests/test_bilateral_rollout.py) and about seven times faster.
+# The loop's engine (telesar.bilateral.session.ENGINES): the C++ loop, the Python loop's numbers
+# bit for bit (tests/test_bilateral_rollout.py) and about seven times faster.
 ENGINE = "cpp"
 
 

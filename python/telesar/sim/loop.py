@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from telesar import _core
 from telesar._core import ControlTick, ImpedanceStep, SafetyLimits, SafetySupervisor
 from telesar.arm import Arm
 from telesar.control import GravityCompensation, ImpedanceController
@@ -28,6 +29,11 @@ class ClosedLoop:
         supervisor: SafetySupervisor | None = None,
         limits: SafetyLimits | None = None,
     ) -> None:
+        if not isinstance(controller, (_core.ImpedanceController, _core.GravityCompensation)):
+            raise TypeError(
+                "controller must be a telesar.ImpedanceController or a GravityCompensation, got "
+                f"{type(controller).__name__}"
+            )
         if not controller.has_wrist_sensor and plant.wrist_sensor is not None:
             controller.set_wrist_sensor(plant.wrist_sensor)
         if supervisor is None:
