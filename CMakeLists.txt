@@ -90,7 +90,7 @@ telesar_unity(telesar_core 14)
 # The real-time CAN host (telesar/host) on the core: the ports (SocketCAN, socketpairs, UDP),
 # the drives' frames, the tick, its thread. The core holds no thread and no socket.
 find_package(Threads REQUIRED)
-add_library(telesar_host STATIC cpp/src/host/can_port.cpp cpp/src/host/datagram_port.cpp cpp/src/host/host_config.cpp
+add_library(telesar_host STATIC cpp/src/host/can_port.cpp cpp/src/host/datagram_port.cpp cpp/src/host/drive_protocol.cpp cpp/src/host/host_config.cpp
   cpp/src/host/can_host.cpp cpp/src/host/can_host_frames.cpp cpp/src/host/can_host_thread.cpp
   cpp/src/host/host_teleop.cpp)
 target_link_libraries(telesar_host PUBLIC telesar_core Threads::Threads)

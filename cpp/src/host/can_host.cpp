@@ -38,27 +38,24 @@ CanHost::CanHost(const HostConfig& config, const ArmModel& model, const SafetyLi
   for (const PortConfig& p : config_.ports) ports_.emplace_back(p.fd, p.fd_frames);
   lookup_.assign(ports_.size(), {});
   for (auto& table : lookup_) table.fill(kNone);
-  damiao_port_.assign(ports_.size(), 0);
+  unsynced_port_.assign(ports_.size(), 0);
+  // Each joint's drive, and the ids it answers on routed to it.
   for (int i = 0; i < dof_; ++i) {
     const DriveConfig& d = config_.drives[i];
-    auto& table = lookup_[static_cast<size_t>(d.port)];
-    if (d.protocol == Protocol::kDamiao) {
-      table[d.master_id] = kDamiaoOf << 8 | i;
-      damiao_port_[static_cast<size_t>(d.port)] = 1;
-      damiao_ = true;
-      continue;
-    }
-    table[kTpdo1 + d.node_id] = kTpdo1Of << 8 | i;
-    table[kTpdo2 + d.node_id] = kTpdo2Of << 8 | i;
-    table[kEmcy + d.node_id] = kEmcyOf << 8 | i;
-    table[kHeartbeat + d.node_id] = kHeartbeatOf << 8 | i;
+    drives_.push_back(make_drive(d));
+    const DriveProtocol& drive = *drives_.back();
+    DriveRoute routes[DriveProtocol::kMaxRoutes];
+    const int n = drive.routes(routes);
+    for (int k = 0; k < n; ++k) lookup_[static_cast<size_t>(d.port)][routes[k].id] = (kDriveOf + routes[k].what) << 8 | i;
+    if (!drive.synced()) unsynced_port_[static_cast<size_t>(d.port)] = 1;
+    brakeless_ = brakeless_ || !drive.brakes();
   }
   if (config_.ft.port >= 0) {
     lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.force_id] = kFtForce << 8;
     lookup_[static_cast<size_t>(config_.ft.port)][config_.ft.torque_id] = kFtTorque << 8;
   }
-  q_ = qd_ = tau_measured_ = tau_sent_ = out_ = q_hold_ = VectorXq::Zero(dof_);
-  nmt_.fill(kNmtOperational);  // CanArm.enable() left every drive operational
+  q_ = qd_ = tau_measured_ = tau_sent_ = out_ = q_hold_ = VectorXq::Zero(dof_);  // (fb_: every drive
+  // operational, as CanArm.enable() left it)
   cycle_ = enabled_at_ = config_.first_cycle;
   sensor_age_ = config_.ft.port >= 0 ? 0 : -1;
 }
@@ -95,6 +92,7 @@ void CanHost::seed(const VectorXq& q, const VectorXq& qd) {
     throw std::invalid_argument("seed: q and qd must be finite with dof entries");
   q_ = q;
   qd_ = qd;
+  for (int i = 0; i < dof_; ++i) fb_[i].q = q[i], fb_[i].qd = qd[i];
 }
 
 void CanHost::enable_teleop(std::unique_ptr<HostTeleop> teleop) {
@@ -173,7 +171,7 @@ void CanHost::take_commands() {
 void CanHost::update_ages() {
   feedback_age_ = 0;
   for (int i = 0; i < dof_; ++i) {
-    age_[i] = fresh1_[i] && fresh2_[i] ? 0 : age_[i] + 1;
+    age_[i] = fb_[i].fresh_torque && fb_[i].fresh_position ? 0 : age_[i] + 1;
     feedback_age_ = std::max(feedback_age_, age_[i]);
   }
   ft_age_ = ft_fresh_[0] && ft_fresh_[1] ? 0 : ft_age_ + 1;
@@ -201,15 +199,14 @@ void CanHost::actuate() {
   }
 }
 
-// A CiA 402 drive not operational ignores PDOs: the controlword by SDO (expedited write of 0x6040), once.
+// A drive that ignores the cycle's commands (CiA 402 not NMT-operational) disabled by its own
+// frame (the controlword by SDO), once.
 void CanHost::disable_by_sdo() {
+  Frame frame;
   for (int i = 0; i < dof_; ++i) {
-    const DriveConfig& d = config_.drives[i];
-    if (d.protocol != Protocol::kCia402 || nmt_[i] == kNmtOperational || by_sdo_[i]) continue;
+    if (by_sdo_[i] || !drives_[i]->disable_frame(fb_[i], frame)) continue;
     by_sdo_[i] = true;
-    std::uint8_t sdo[cia402::kSdoSize];
-    cia402::encode_controlword_sdo(kDisableOperation, sdo);
-    send(d.port, kSdoRx + d.node_id, sdo, cia402::kSdoSize);
+    ports_[static_cast<size_t>(config_.drives[i].port)].queue(frame);
   }
 }
 
@@ -224,8 +221,8 @@ void CanHost::record(double t, double lateness, double work, double io) {
     r->io = io;
     for (int i = 0; i < dof_; ++i) {
       r->q[i] = q_[i], r->qd[i] = qd_[i], r->tau_command[i] = tau_sent_[i], r->tau_measured[i] = tau_measured_[i];
-      r->statusword[i] = status_[i], r->emergency_code[i] = emcy_code_[i];
-      r->nmt[i] = nmt_[i], r->emergency[i] = emcy_[i];
+      r->statusword[i] = fb_[i].status, r->emergency_code[i] = fb_[i].emergency_code;
+      r->nmt[i] = fb_[i].nmt, r->emergency[i] = fb_[i].emergency;
     }
     for (int k = 0; k < 6; ++k) r->wrench_S[k] = wrench_S_[k], r->F_ext_WT[k] = F_ext_WT_[k];
     for (int k = 0; k < 3; ++k) r->p_WT0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "telesar/host/can_port.hpp"
+#include "telesar/host/drive_protocol.hpp"
 #include "telesar/host/host_config.hpp"
 #include "telesar/host/host_teleop.hpp"
 #include "telesar/host/mailbox.hpp"
@@ -136,10 +137,10 @@ class CanHost {
   const SafetySupervisor& supervisor() const { return supervisor_; }
   const ImpedanceController* controller() const { return controller_.get(); }
   const ControlTick& control_tick() const { return *tick_; }
-  std::uint16_t statusword(int i) const { return status_[static_cast<size_t>(i)]; }
-  int nmt_state(int i) const { return nmt_[static_cast<size_t>(i)]; }
-  bool emergency(int i) const { return emcy_[static_cast<size_t>(i)]; }
-  std::uint16_t emergency_code(int i) const { return emcy_code_[static_cast<size_t>(i)]; }
+  std::uint16_t statusword(int i) const { return fb_[static_cast<size_t>(i)].status; }
+  int nmt_state(int i) const { return fb_[static_cast<size_t>(i)].nmt; }
+  bool emergency(int i) const { return fb_[static_cast<size_t>(i)].emergency; }
+  std::uint16_t emergency_code(int i) const { return fb_[static_cast<size_t>(i)].emergency_code; }
   bool braked() const { return braked_; }
   std::int64_t cycle() const { return cycle_; }
 
@@ -156,12 +157,8 @@ class CanHost {
   void drain();
   void handle(int port, const Frame& f);
   bool unknown(std::uint32_t id, const Frame& f);
-  bool decode(int kind, int i, const Frame& f);
   bool decode_ft(bool force, const Frame& f);
-  bool decode_damiao(int i, const Frame& f);
   std::uint32_t bus_faults() const;
-  std::uint32_t damiao_faults(int i, bool answered) const;
-  std::uint32_t cia402_faults(int i, bool answered) const;
   void control(std::uint32_t external);
   void send_cycle(std::uint16_t controlword, const VectorXq& tau);
   void hold_brakeless(bool only_enabled);
@@ -179,18 +176,20 @@ class CanHost {
   SafetySupervisor supervisor_;
   std::unique_ptr<ControlTick> tick_;  // over controller_ or gravity_, and supervisor_
   std::vector<CanPort> ports_;
-  // Per port, what each 11-bit id is: kind << 8 | index, or 0 (see can_host.cpp).
+  // Each joint's drive (its protocol) and, per port, what each 11-bit id is: kind << 8 |
+  // index, or 0 (can_host_detail.hpp).
+  std::vector<std::unique_ptr<DriveProtocol>> drives_;
   std::vector<std::array<std::int32_t, 2048>> lookup_;
-  std::vector<char> damiao_port_;  // per port: it carries Damiao motors
-  bool damiao_ = false;            // some joint is a Damiao motor
+  std::vector<char> unsynced_port_;  // per port: no SYNC or heartbeat (its drives are not synced)
+  bool brakeless_ = false;           // some joint's drive has no brakes
 
   // Bus state (SI after decoding).
   VectorXq q_, qd_, tau_measured_, tau_sent_, out_, q_hold_;
   bool holding_ = false;  // brakeless joints held (q_hold_ latched)
   Vector6d wrench_S_ = Vector6d::Zero(), F_ext_WT_ = Vector6d::Zero();
-  std::array<std::uint16_t, kMaxDof> status_{}, emcy_code_{};
-  std::array<int, kMaxDof> nmt_{}, age_{}, since_heartbeat_{};
-  std::array<bool, kMaxDof> fresh1_{}, fresh2_{}, emcy_{}, by_sdo_{};
+  std::array<DriveFeedback, kMaxDof> fb_{};  // what each drive reported
+  std::array<int, kMaxDof> age_{};
+  std::array<bool, kMaxDof> by_sdo_{};
   bool ft_fresh_[2] = {false, false};
   int ft_age_ = 0, feedback_age_ = 0, sensor_age_ = -1, rx_this_tick_ = 0;
   std::int64_t flush_ns_ = 0;  // [ns] the last send_cycle's system calls
