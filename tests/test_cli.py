@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 from importlib import metadata
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -93,6 +94,27 @@ def test_console_entry_point_runs():
     run = subprocess.run([sys.executable, "-m", "telesar", "info"], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert "shoulder_yaw" in run.stdout
+
+
+def test_a_bad_mujoco_gl_is_one_line_not_a_traceback():
+    """MuJoCo's import refuses MUJOCO_GL=foo: the command line says so in one line (exit 2), a
+    program gets an ImportError saying what to set."""
+    env = dict(os.environ, MUJOCO_GL="foo")
+    script = Path(sys.executable).with_name("telesar")
+    if script.exists():  # the console script of this environment
+        run = subprocess.run([str(script), "info"], capture_output=True, text=True, env=env)
+        assert run.returncode == 2 and run.stdout == ""
+        assert run.stderr.splitlines() == [
+            "telesar: MuJoCo could not be imported: invalid value for environment variable "
+            "MUJOCO_GL: foo (set MUJOCO_GL to egl, glfw or osmesa, or unset it)"
+        ]
+    run = subprocess.run([sys.executable, "-c", "import telesar"], capture_output=True, text=True,
+                         env=env)  # fmt: skip
+    assert run.returncode == 1
+    assert run.stderr.splitlines()[-1] == (
+        "ImportError: telesar needs MuJoCo, which could not be imported: invalid value for "
+        "environment variable MUJOCO_GL: foo (set MUJOCO_GL to egl, glfw or osmesa, or unset it)"
+    )
 
 
 def test_export_arm_writes_a_file_the_core_reads(tmp_path, capsys):

@@ -1,15 +1,8 @@
 """telesar: impedance control of a 7-DOF anthropomorphic slave arm for teleexistence."""
 
-import os as _os
-import sys as _sys
 from importlib import metadata as _metadata
 
-# Offscreen pictures on a Linux machine without a display: EGL (MuJoCo reads MUJOCO_GL when it
-# is first imported; a choice made before, by the user or the environment, stands).
-if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
-    if "mujoco" not in _sys.modules:
-        _os.environ.setdefault("MUJOCO_GL", "egl")
-
+from telesar import _mujoco_gl  # noqa: F401  (first: MuJoCo's back end)
 from telesar._core import (
     FAULTS,
     MAX_DOF,
