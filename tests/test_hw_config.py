@@ -329,3 +329,17 @@ def test_two_bus_tables_on_one_channel_are_refused(tmp_path, arm):
     with pytest.raises(ValueError, match=r"buses.can1: channel 'can0' \(socketcan\) is "
                        r"buses.can0's too"):  # fmt: skip
         load_config(path, arm)
+
+
+def test_a_bundled_robot_is_a_configuration_by_name():
+    """`--config openarm`: the bundled robots by name, any TOML file by path, else one line."""
+    import argparse
+
+    from telesar.hw.config import BUNDLED, config_file
+
+    assert sorted(BUNDLED) == ["openarm", "telesar"]
+    assert config_file("openarm") == ROBOT_TOML.parent / "openarm.toml"
+    assert config_file(str(ROBOT_TOML)) == ROBOT_TOML
+    with pytest.raises(argparse.ArgumentTypeError, match=r"a bundled robot \(openarm, telesar\), "
+                       r"got 'openarms' \(does not exist\)"):  # fmt: skip
+        config_file("openarms")

@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from telesar import _core, jsonio
-from telesar.cli_args import cpu, existing_file, new_file, outputs, positive_float, priority
-from telesar.hw.config import ROBOT_TOML, load_config, robot_name
+from telesar.cli_args import cpu, new_file, outputs, positive_float, priority
+from telesar.hw.config import ROBOT_TOML, config_file, load_config, robot_name
 from telesar.hw.runlog import load_log
 
 BIN = Path(_core.__file__).resolve().parent / "bin"
@@ -40,8 +40,8 @@ def add_parser(sub) -> None:
     help_text = "timing of the C++ and Python hosts beside the machine's floor"
     p = sub.add_parser("bench", help=help_text, description=help_text)
     p.add_argument("--sim", action="store_true", required=True, help="simulated drives (needed)")
-    p.add_argument("--config", type=existing_file, default=str(ROBOT_TOML), metavar="TOML",
-                   help="robot configuration")  # fmt: skip
+    p.add_argument("--config", type=config_file, default=str(ROBOT_TOML), metavar="TOML",
+                   help="robot configuration: a TOML file, or a bundled robot's name")  # fmt: skip
     p.add_argument("--duration", type=positive_float, default=5.0, metavar="S", help="[s] per case")
     p.add_argument("--priority", type=priority, default=50, help="SCHED_FIFO priority of the loops")
     p.add_argument("--cpu", type=cpu, default=1 if (os.cpu_count() or 1) > 1 else 0,

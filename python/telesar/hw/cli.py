@@ -26,7 +26,7 @@ from telesar.bilateral.control import ARCHITECTURES, impedance_gains
 from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
-from telesar.hw.config import ROBOT_TOML, robot_name
+from telesar.hw.config import ROBOT_TOML, config_file, robot_name
 from telesar.hw.report import open_run_log, print_check
 from telesar.hw.rig import open_arm
 from telesar.hw.run_cpp import check_cpp, control_cpp, lock_memory, unlock_memory
@@ -119,8 +119,9 @@ def add_network_options(p: argparse.ArgumentParser, what: str) -> None:
 
 def _arm_options(p: argparse.ArgumentParser) -> None:
     """The options of every hw command: which arm, over which buses, by which host."""
-    p.add_argument("--config", type=arg.existing_file, default=str(DEFAULT_CONFIG), metavar="TOML",
-                   help="robot configuration")  # fmt: skip
+    p.add_argument("--config", type=config_file, default=str(DEFAULT_CONFIG), metavar="TOML",
+                   help="robot configuration: a TOML file, or a bundled robot's name (openarm, "
+                   "telesar)")  # fmt: skip
     p.add_argument("--interface", type=arg.can_interface, help="python-can interface for every bus "
                    "[default: the configuration's, socketcan]")  # fmt: skip
     p.add_argument("--channel", help="python-can channel for every bus [default: the "

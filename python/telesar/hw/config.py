@@ -14,6 +14,7 @@ motors, e.g. ``telesar/robots/openarm.toml``); every bus of a robot speaks the s
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -43,6 +44,24 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 ROBOT_TOML = Path(__file__).resolve().parents[1] / "robots" / "telesar.toml"
+# The bundled robots' configurations, by name (`--config openarm`).
+BUNDLED = {path.stem: path for path in sorted(ROBOT_TOML.parent.glob("*.toml"))}
+
+
+def config_file(text: str) -> Path:
+    """A robot configuration: a bundled robot's name (BUNDLED: openarm, telesar) or a TOML file
+    that exists; argparse.ArgumentTypeError otherwise, naming both kinds."""
+    if text in BUNDLED:
+        return BUNDLED[text]
+    path = Path(text)
+    if path.is_file():
+        return path
+    reason = "is a folder" if path.is_dir() else "does not exist"
+    raise argparse.ArgumentTypeError(
+        f"expected a configuration file or a bundled robot ({', '.join(BUNDLED)}), got {text!r} "
+        f"({reason})"
+    )
+
 
 # Defaults of the optional keys.
 HEARTBEAT_PERIOD = 0.1  # [s] the drives' heartbeat producer time (0x1017)
