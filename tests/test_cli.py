@@ -41,7 +41,7 @@ BAD_OPTIONS = [
     (["hw", "gravity", "--sim"], "--cpu", str(os.cpu_count()), "an integer in -1.."),
     (["hw", "gravity", "--sim"], "--priority", "100", "an integer in 0..99"),
     (["hw", "bench", "--sim"], "--priority", "-1", "an integer in 0..99"),
-    (["hw", "gravity", "--sim"], "--config", "/no/robot.toml", "an existing file"),
+    (["hw", "gravity", "--sim"], "--config", "/no/robot.toml", "a configuration file or a bundled"),
     (["info"], "--model", "/no/arm.xml", "an existing file"),
     (["bench", "--native"], "--arm", "/no/arm.txt", "an existing file"),
     (["bench", "--native"], "--repeat", "10", "an integer >= 10000"),
