@@ -8,6 +8,7 @@ Run as a script (``python this_file.py '{"can0": fd, ...}'``), this file is that
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import re
@@ -254,7 +255,11 @@ def test_a_stop_on_the_wall_clock_names_the_drive_and_its_emcy_code(capsys):
 
     plant = MujocoArm("ideal")
     plant.reset(FIG4_Q)
-    config = load_config(ROBOT_TOML, plant.arm)
+    # Nothing is sent between the set-up and the host's start: on a loaded machine that gap may
+    # outlast the drives' RPDO deadline and heartbeat timeout, a fault of its own before the EMCY
+    # this test raises. Both wide here (the EMCY stops the arm whenever it comes).
+    config = dataclasses.replace(load_config(ROBOT_TOML, plant.arm), rpdo_deadline=2.0,
+                                 host_heartbeat_timeout=2.0)  # fmt: skip
     pairs = {n: socket.socketpair(socket.AF_UNIX, socket.SOCK_SEQPACKET) for n in config.buses}
     try:
         with DriveThread(config, plant, {n: p[1].fileno() for n, p in pairs.items()}) as drives:

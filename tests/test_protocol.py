@@ -69,11 +69,8 @@ def test_damiao_mit_against_the_manuals_layout():
         data = _core.damiao_encode_torque(tau, *L)
         tu = int(data[6] & 0xF) << 8 | data[7]
         assert abs(tu / 4095 * 2 * L[2] - L[2] - tau) <= L[2] / 4095 + 1e-12
-        assert data[:6] == _mit_layout(codes_zero(L, 16, 0), codes_zero(L, 12, 1), 0, 0, 0)[:6]
-
-
-def codes_zero(L, bits, k):
-    return int(L[k] / (2 * L[k]) * ((1 << bits) - 1))
+        zero_p, zero_v = (int(0.5 * ((1 << b) - 1)) for b in (16, 12))  # p = v = 0, truncated
+        assert data[:6] == _mit_layout(zero_p, zero_v, 0, 0, 0)[:6]
 
 
 def test_damiao_feedback_against_the_manuals_layout():

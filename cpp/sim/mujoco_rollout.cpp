@@ -175,8 +175,7 @@ const TickResult& MujocoRollout::tick(ControlTick& control, const ImpedanceTarge
   const SensorReading& reading = read();
   // The simulated arm reports no bus faults, and its readings are fresh (ages 0).
   const TickResult& out = control.step(reading.q, reading.qd, reading.wrench_S, target, 0u, 0, 0);
-  if (const ImpedanceController* c = control.impedance()) saturated_ += c->last().saturated != 0;
-  if (const GravityCompensation* c = control.gravity()) saturated_ += c->last().saturated != 0;
+  saturated_ += out.saturated != 0;
   if (out.brake) brake();
   else step(out.tau);
   return out;

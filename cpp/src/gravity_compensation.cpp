@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "telesar/kinematics.hpp"
 #include "telesar/rnea.hpp"
 
 namespace telesar {
@@ -38,11 +37,9 @@ const GravityStep& GravityCompensation::step_from_sensor(const VectorXq& q, cons
     if (std::abs(tau) > limit) out_.saturated |= 1u << i;
     out_.tau[i] = std::clamp(tau, -limit, limit);
   }
-  // The measured wrench, the hand compensated (at rest: qdd = 0).
-  if (has_sensor_) {
-    forward_kinematics(model_, data_, q);
-    out_.F_ext_WT = estimate_external_wrench(model_, sensor_, data_, qd, zeros_, wrench_S);
-  }
+  // The measured wrench, the hand compensated (at rest: qdd = 0), on the kinematics at q that
+  // gravity_torques computed.
+  if (has_sensor_) out_.F_ext_WT = estimate_external_wrench(model_, sensor_, data_, qd, zeros_, wrench_S);
   out_.finite = out_.tau.allFinite() && out_.F_ext_WT.allFinite();
   if (!out_.finite) out_.tau.setZero();
   return out_;

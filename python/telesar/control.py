@@ -92,7 +92,6 @@ class GravityCompensation(LoopHeld, _core.GravityCompensation):
         self, arm: ArmModel, damping: float, wrist_sensor: _core.WristSensor | None = None
     ) -> None:
         super().__init__(arm, damping)
-        self.arm = arm
         if wrist_sensor is not None:
             self.set_wrist_sensor(wrist_sensor)
 

@@ -35,6 +35,7 @@ struct TickResult {
   Vector6d F_ext_WT = Vector6d::Zero();  // [N; N m] world: the wrench the supervisor checked
   bool reading_finite = true;            // the controller ran (q, qd and wrench_S finite)
   bool command_finite = true;            // the controller's torque was finite
+  std::uint32_t saturated = 0;           // bit i: the controller clamped joint i to its torque limit
 };
 
 class ControlTick {
@@ -74,7 +75,10 @@ class ControlTick {
   std::int64_t clamped_ticks() const { return clamped_ticks_; }
 
  private:
+  bool usable(const VectorXq& q, const VectorXq& qd, const Vector6d& wrench_S) const;
   void controller_step(const VectorXq& q, const VectorXq& qd, const Vector6d& wrench_S, const ImpedanceTarget& target);
+  void decide(const VectorXq& q, const VectorXq& qd, const VectorXq& tau_command, const Vector6d& F_ext_WT,
+              std::uint32_t external, int feedback_age, int sensor_age);
   void start_from_gravity(const VectorXq& q);
 
   ImpedanceController* impedance_ = nullptr;

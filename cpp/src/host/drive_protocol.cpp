@@ -29,12 +29,14 @@ class Cia402Drive final : public DriveProtocol {
       case kTpdo1Of:
         if (f.len != cia402::kTpdo1Size) return false;
         cia402::decode_tpdo1(f.data, d_.nm_per_mille, fb.status, fb.tau);
-        return fb.fresh_torque = true;
+        fb.fresh_torque = true;
+        return true;
       case kTpdo2Of:
         if (f.len != cia402::kTpdo2Size) return false;
         cia402::decode_tpdo2(f.data, {d_.rad_per_count, d_.rad_s_per_unit, d_.nm_per_mille, d_.zero_offset}, fb.q,
                              fb.qd);
-        return fb.fresh_position = true;
+        fb.fresh_position = true;
+        return true;
       case kEmcyOf:
         if (f.len != 8) return false;
         // CiA 301: error code 0x00xx is "error reset / no error" (as canopen's consumer).

@@ -117,7 +117,7 @@ class Rollout:
         self.running: str | None = None  # the run under way: "run_until", "push" or "teleop"
         # Every tick passes the supervisor: the given one, else the core's limits for the arm.
         self.supervisor = supervisor or _core.SafetySupervisor(plant.arm, plant.dt)
-        self._ticks: dict[int, tuple[object, _core.ControlTick]] = {}
+        self._tick: tuple[object, _core.ControlTick] | None = None  # (its controller, the tick)
         noise = np.ascontiguousarray(plant.draw_noise(max_ticks))
         self._loop = _core._MujocoRollout(
             plant.model,
@@ -137,16 +137,15 @@ class Rollout:
         """The C++ loop on ``loop``'s plant (a :class:`telesar.sim.ClosedLoop` on a MujocoArm)
         running ``loop``'s own ControlTick: its supervisor, its counters."""
         made = cls(loop.plant, max_ticks, loop.supervisor)
-        made._ticks[id(loop.controller)] = (loop.controller, loop.control_tick)
+        made._tick = (loop.controller, loop.control_tick)
         return made
 
     def control_tick(self, controller) -> _core.ControlTick:
-        """The ControlTick of ``controller`` with this rollout's supervisor (one per controller)."""
-        held = self._ticks.get(id(controller))
-        if held is None or held[0] is not controller:
-            tick = _core.ControlTick(controller, self.supervisor)
-            held = self._ticks[id(controller)] = (controller, tick)
-        return held[1]
+        """The ControlTick of ``controller`` with this rollout's supervisor (a new one for another
+        controller)."""
+        if self._tick is None or self._tick[0] is not controller:
+            self._tick = (controller, _core.ControlTick(controller, self.supervisor))
+        return self._tick[1]
 
     @property
     def time(self) -> float:
