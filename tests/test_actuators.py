@@ -44,9 +44,11 @@ def test_servos_run_as_motors_of_their_force_range_and_say_so(tmp_path):
     position = lambda j, L: f'<position name="{j}" joint="{j}" kp="300" forcerange="-{L} {L}"/>'  # noqa: E731
     with pytest.warns(UserWarning, match="position servo") as record:
         plant = MujocoArm(xml=_scene(tmp_path, position))
-    assert len(plant.actuation) == 7 and len(record) == 7
+    assert len(plant.actuation) == 7 and len(record) == 1  # said once, naming all seven
     line = "actuator 'elbow' (position servo) on joint 'elbow' runs as a torque motor, +-20 N m"
-    assert line in plant.actuation
+    assert line in map(str, plant.actuation)
+    said = "7 position servos (shoulder_pitch +-40, shoulder_roll +-40, shoulder_yaw +-20"
+    assert f"telesar_arm scene: {said}" in str(record[0].message)
     np.testing.assert_array_equal(plant.arm.torque_limits, MujocoArm().arm.torque_limits)
     # The same torques, the same motion, to the bit: the servo's target is never the torque.
     np.testing.assert_array_equal(_run(plant), _run(MujocoArm()))

@@ -4,6 +4,8 @@ base and redundant joint."""
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -61,3 +63,14 @@ def test_a_model_without_what_the_experiment_needs_is_refused(tmp_path, capsys):
     argv = ["fig7", "--model", str(bare), "--redundant-joint", "j", "--out", str(tmp_path / "o")]
     assert main(argv) == 2
     assert "ft_sensor" in capsys.readouterr().err
+
+
+def test_openarms_published_servos_are_said_once_per_run(tmp_path):
+    """A run on OpenArm prints one warning for its seven position servos, not seven."""
+    argv = ["sim", "--robot", "openarm-left", "--duration", "0.02", "--headless", "--lockstep"]
+    run = subprocess.run(
+        [sys.executable, "-m", "telesar", *argv], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert run.returncode == 0, run.stderr
+    warned = [line for line in run.stderr.splitlines() if line.startswith("telesar: warning:")]
+    assert len(warned) == 1 and "7 position servos (left_joint1_ctrl +-40" in warned[0]

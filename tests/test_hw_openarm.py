@@ -17,8 +17,8 @@ from telesar.models.robots import robot
 
 OPENARM = ROBOT_TOML.parent / "openarm.toml"
 TEXT = OPENARM.read_text()
-# The published position servos run as torque motors: the plant says so, each time.
-SERVOS = pytest.mark.filterwarnings("ignore:openarm_v20.*runs as a torque motor:UserWarning")
+# The published position servos run as torque motors: the plant says so, in one line.
+SERVOS = pytest.mark.filterwarnings("ignore:openarm_v20.*run as torque motors:UserWarning")
 
 
 @pytest.fixture(scope="module")

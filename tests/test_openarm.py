@@ -19,7 +19,7 @@ def _plant(side: str, lifter: float | None = None) -> MujocoArm:
     # OpenArm's published actuators are position servos: run as motors of their force range.
     with pytest.warns(UserWarning, match="position servo") as record:
         plant = MujocoArm("ideal", xml=openarm_spec(side, lifter))
-    assert len(record) == 7
+    assert len(record) == 1  # the seven servos, said in one line
     key = plant.model.key("fig4").id
     plant.reset(plant.model.key_qpos[key])
     return plant

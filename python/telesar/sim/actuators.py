@@ -6,15 +6,32 @@ writing a torque into such an actuator's control would make it a position or
 velocity target. :func:`as_torque_motors` makes every arm joint's actuator a
 motor whose control is the joint torque (gear 1, gain 1, no bias), limited to the
 joint's torque bound (a servo's force range is its motor's limit), and says
-which ones it replaced.
+which ones it replaced; :func:`replaced_line` says it in one line.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from telesar.mjcf import JOINT_TRANSMISSIONS, is_motor, name
+
+
+class Replaced(NamedTuple):
+    """An actuator :func:`as_torque_motors` made a torque motor; str() says it in a line."""
+
+    actuator: str
+    kind: str  # "position servo", "velocity servo" or "general actuator"
+    joint: str
+    limit: float  # [N m] the motor's bound, the servo's force range
+
+    def __str__(self) -> str:
+        return (
+            f"actuator '{self.actuator}' ({self.kind}) on joint '{self.joint}' runs as a torque "
+            f"motor, +-{self.limit:g} N m"
+        )
 
 
 def _kind(m: mujoco.MjModel, k: int) -> str | None:
@@ -28,9 +45,9 @@ def _kind(m: mujoco.MjModel, k: int) -> str | None:
     return "general actuator"
 
 
-def as_torque_motors(m: mujoco.MjModel, torque_limits: np.ndarray) -> list[str]:
+def as_torque_motors(m: mujoco.MjModel, torque_limits: np.ndarray) -> list[Replaced]:
     """Makes actuator i of ``m`` a torque motor of joint dof i, ctrl = tau [N m] limited to
-    +-torque_limits[i] (dof,) [N m]; returns a line for each servo replaced (none for motors,
+    +-torque_limits[i] (dof,) [N m]; returns each servo replaced (none for motors,
     which are only normalised to gear 1). Raises ValueError naming the joint or actuator if the
     joints are not each driven by one joint actuator in order, or one has activation state."""
     dof = len(torque_limits)
@@ -54,11 +71,7 @@ def as_torque_motors(m: mujoco.MjModel, torque_limits: np.ndarray) -> list[str]:
         kind = _kind(m, k)
         limit = float(torque_limits[k])
         if kind is not None:
-            joint = name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
-            replaced.append(
-                f"actuator '{actuator}' ({kind}) on joint '{joint}' runs as a torque motor, "
-                f"+-{limit:g} N m"
-            )
+            replaced.append(Replaced(actuator, kind, name(m, mujoco.mjtObj.mjOBJ_JOINT, j), limit))
         # A motor: joint torque = ctrl, within the joint's bound.
         m.actuator_gaintype[k] = mujoco.mjtGain.mjGAIN_FIXED
         m.actuator_biastype[k] = mujoco.mjtBias.mjBIAS_NONE
@@ -72,3 +85,15 @@ def as_torque_motors(m: mujoco.MjModel, torque_limits: np.ndarray) -> list[str]:
         m.actuator_ctrlrange[k] = (-limit, limit) if np.isfinite(limit) else (0.0, 0.0)
         m.actuator_forcelimited[k] = 0
     return replaced
+
+
+def replaced_line(model_name: str, replaced: list[Replaced]) -> str:
+    """The one line a plant warns with for the actuators :func:`as_torque_motors` replaced,
+    grouped by kind (a published arm's seven servos are said once, not seven times)."""
+    kinds = dict.fromkeys(r.kind for r in replaced)
+    groups = []
+    for kind in kinds:
+        of_kind = [r for r in replaced if r.kind == kind]
+        limits = ", ".join(f"{r.actuator} +-{r.limit:g}" for r in of_kind)
+        groups.append(f"{len(of_kind)} {kind}{'s' if len(of_kind) != 1 else ''} ({limits} N m)")
+    return f"{model_name}: {' and '.join(groups)} run as torque motors of their force range"

@@ -27,7 +27,7 @@ from telesar import _core
 from telesar.arm import ArmReading
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML
-from telesar.sim.actuators import as_torque_motors
+from telesar.sim.actuators import as_torque_motors, replaced_line
 from telesar.sim.guard import Snapshot, Turn, diverged_message
 from telesar.sim.pace import Pace
 from telesar.sim.profiles import Profile, apply_profile, get_profile
@@ -83,8 +83,9 @@ class MujocoArm:
         self.model = spec.compile()
         # The controllers command torques: servos become motors (said so), never fed a torque.
         self.actuation = as_torque_motors(self.model, self.arm.torque_limits)
-        for line in self.actuation:
-            warnings.warn(f"{spec.modelname}: {line}", UserWarning, stacklevel=2)
+        if self.actuation:
+            line = replaced_line(spec.modelname, self.actuation)
+            warnings.warn(line, UserWarning, stacklevel=2)
         apply_profile(self.model, self.profile)
         self._data = mujoco.MjData(self.model)
         substeps = round(1.0 / (control_rate * self.model.opt.timestep))
