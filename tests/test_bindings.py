@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import pickle
 import re
 from pathlib import Path
 
@@ -224,6 +225,62 @@ def test_bad_model_arguments_rejected():
         link.X_PB = np.eye(3)
     with pytest.raises(ValueError, match="number of joints"):
         _core.ArmModel([link] * (telesar.MAX_DOF + 1), 0, np.eye(4), [0, 0, -9.81])
+
+
+# An integer argument too large for its C++ type, one per binding file: a one-line ValueError
+# with the value and the range, never pybind11's list of every overload.
+HUGE = {
+    "ArmModel tool_link": lambda arm: _core.ArmModel([_one_link()], 2**40, np.eye(4), [0, 0, 0]),
+    "Redundancy": lambda arm: _core.Redundancy(2**70),
+    "ImpedanceController joint": lambda arm: _core.ImpedanceController(
+        arm, _core.Redundancy.JOINT_PD, 2**31
+    ),
+    "set_disturbance_observer": lambda arm: _core.ImpedanceController(
+        arm, _core.Redundancy.PSEUDO_INVERSE, -1
+    ).set_disturbance_observer(10.0, 0.001, 2**40),
+    "SensorModel dof": lambda arm: _core.SensorModel(2**70, 4096, False, 1.0, 0, 0.001),
+    "LinkReceiver side": lambda arm: _core.LinkReceiver(-(2**63)),
+    "Channel seed": lambda arm: _core.Channel(seed=2**64),
+    "Channel negative seed": lambda arm: _core.Channel(seed=-1),
+    "encode_master_packet seq": lambda arm: _core.encode_master_packet(
+        2**32, 0.0, np.zeros(3), [1, 0, 0, 0], np.zeros(3)
+    ),
+    "cia402_rpdo1": lambda arm: _core.cia402_rpdo1(2**70, 0.0, 1.0),
+    "damiao_float_to_uint": lambda arm: _core.damiao_float_to_uint(0.0, -1.0, 1.0, 2**64),
+    "real_array shape": lambda arm: _core.real_array(np.zeros(3), "x", (2**70,)),
+}
+
+
+@pytest.mark.parametrize("call", HUGE.values(), ids=HUGE.keys())
+def test_an_integer_out_of_its_range_is_one_value_error(arm, call):
+    with pytest.raises(ValueError, match=r"out of range: -?\d+ is not in \[-?\d+, \d+\]") as e:
+        call(arm)
+    assert "incompatible" not in str(e.value)
+
+
+def test_a_named_integer_out_of_range_names_itself():
+    with pytest.raises(ValueError, match=r"resync_after must be an integer in \[-2147483648, "):
+        _core.LinkReceiver(0, {"resync_after": 2**40})
+    with pytest.raises(TypeError, match="max_per_poll must be an integer, got float"):
+        _core.LinkReceiver(0, {"max_per_poll": 1.5})
+
+
+def test_integers_convert_from_numpy_and_floats_do_not(arm):
+    controller = _core.ImpedanceController(arm, _core.Redundancy.JOINT_PD, np.int64(2))
+    assert controller.joint == 2
+    with pytest.raises(TypeError, match="incompatible constructor arguments"):
+        _core.ImpedanceController(arm, _core.Redundancy.JOINT_PD, 2.0)  # as pybind11 refuses
+
+
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_every_pickle_protocol_round_trips_or_refuses(arm, protocol):
+    """Protocols 0 and 1 used to abort the interpreter (pybind11_object(self) in copyreg)."""
+    again = pickle.loads(pickle.dumps(arm, protocol=protocol))
+    assert type(again) is type(arm)
+    np.testing.assert_array_equal(again.gravity_torques(GOOD), arm.gravity_torques(GOOD))
+    assert pickle.loads(pickle.dumps(_one_link(), protocol=protocol)).mass == 1.0
+    with pytest.raises(TypeError, match="cannot pickle 'SafetySupervisor' object"):
+        pickle.dumps(_core.SafetySupervisor(arm, 0.001), protocol=protocol)
 
 
 def test_axis_is_normalised():

@@ -131,7 +131,7 @@ void bind_operator(py::module_& m) {
            py::arg("v"), py::arg("swivel"), py::arg("q0"))
       .def(
           "intended",
-          [](const Operator& o, long k) {
+          [](const Operator& o, cv::Integer<long> k) {
             telesar::Pose X;
             Vector6d V;
             o.op->intended(k, X, V);
@@ -139,19 +139,19 @@ void bind_operator(py::module_& m) {
           },
           py::arg("k"), "The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k.")
       .def(
-          "swivel", [](const Operator& o, long k) { return o.op->swivel(k); }, py::arg("k"),
+          "swivel", [](const Operator& o, cv::Integer<long> k) { return o.op->swivel(k); }, py::arg("k"),
           "[rad] the intended elbow swivel at tick k.")
       .def(
           "wrench",
-          [](const Operator& o, long k, const py::handle& X, const py::handle& V) {
+          [](const Operator& o, cv::Integer<long> k, const py::handle& X, const py::handle& V) {
             return cv::to_numpy(o.op->wrench(k, cv::pose(X, "X_handle"), cv::vector<Vector6d>(V, 6, "V_handle")));
           },
           py::arg("k"), py::arg("X_handle"), py::arg("V_handle"),
           "(6,) [N; N m] the hand's wrench on the handle at tick k (the grasp's less the hand's weight).")
-      .def("sample_due", [](const Operator& o, long k) { return o.op->sample_due(k); }, py::arg("k"))
+      .def("sample_due", [](const Operator& o, cv::Integer<long> k) { return o.op->sample_due(k); }, py::arg("k"))
       .def(
           "observe",
-          [](Operator& o, long k, const py::handle& X, const py::handle& noise) {
+          [](Operator& o, cv::Integer<long> k, const py::handle& X, const py::handle& noise) {
             return cv::to_numpy(o.op->observe(k, cv::pose(X, "X_handle"), cv::vector<Vector3d>(noise, 3, "noise")));
           },
           py::arg("k"), py::arg("X_handle"), py::arg("noise"),
@@ -221,7 +221,7 @@ void bind_bilateral(py::module_& m) {
       "_run_bilateral",
       [](MujocoRollout& master, MujocoRollout& slave, BilateralSide& master_side, BilateralSide& slave_side,
          ControlTick& master_tick, ControlTick& slave_tick, Operator& op, TeleopTick& teleop, const cv::Geometry& slave_geometry, Channel& to_slave, Channel& to_master,
-         const py::handle& X_start, long ticks, int contact_body, const py::handle& cfrc_ext, const py::dict& out) {
+         const py::handle& X_start, cv::Integer<long> ticks, cv::Int contact_body, const py::handle& cfrc_ext, const py::dict& out) {
         if (ticks < 0) throw py::value_error("ticks must be >= 0");
         BilateralParts p{&master,           &slave,
                          &master_side,      &slave_side,

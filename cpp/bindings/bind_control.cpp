@@ -84,7 +84,8 @@ void bind_impedance(py::module_& m) {
   py::enum_<Redundancy>(m, "Redundancy")
       .value("JOINT_PD", Redundancy::kJointPd)
       .value("PSEUDO_INVERSE", Redundancy::kPseudoInverse)
-      .def(py::init([](int value) {
+      .def(py::init([](cv::Int given) {
+             const int value = given;
              if (value != static_cast<int>(Redundancy::kJointPd) &&
                  value != static_cast<int>(Redundancy::kPseudoInverse))
                throw py::value_error("Redundancy value must be 0 (JOINT_PD) or 1 (PSEUDO_INVERSE), got " +
@@ -115,7 +116,7 @@ void bind_impedance(py::module_& m) {
       .def_readonly("finite", &ImpedanceStep::finite);
 
   py::class_<ImpedanceController>(m, "ImpedanceController")
-      .def(py::init([](const Arm& arm, Redundancy redundancy, int joint, double threshold, double max_damping) {
+      .def(py::init([](const Arm& arm, Redundancy redundancy, cv::Int joint, double threshold, double max_damping) {
              if (redundancy != Redundancy::kJointPd && redundancy != Redundancy::kPseudoInverse)
                throw py::value_error("redundancy must be Redundancy.JOINT_PD or Redundancy.PSEUDO_INVERSE");
              return ImpedanceController(arm.model, redundancy, joint, threshold, max_damping);
@@ -152,7 +153,12 @@ void bind_impedance(py::module_& m) {
       .def_property_readonly("joint", &ImpedanceController::joint)
       .def_property_readonly("singular_threshold", [](const ImpedanceController& c) { return c.inverse().threshold(); })
       .def_property_readonly("max_damping", [](const ImpedanceController& c) { return c.inverse().max_damping(); })
-      .def("set_disturbance_observer", &ImpedanceController::set_disturbance_observer, py::arg("gain"), py::arg("dt"),
+      .def(
+          "set_disturbance_observer",
+          [](ImpedanceController& c, double gain, double dt, cv::Int torque_delay) {
+            c.set_disturbance_observer(gain, dt, torque_delay);
+          },
+          py::arg("gain"), py::arg("dt"),
            py::arg("torque_delay") = 0,
            "Compensate friction and model errors with a momentum observer of bandwidth gain [1/s];\n"
            "dt [s]: control period; torque_delay: ticks by which readings lag the torque sent.")

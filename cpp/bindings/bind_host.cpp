@@ -34,14 +34,14 @@ struct PyHost {
   std::uint64_t gains_version = 0;
 };
 
-using DriveTuple = std::tuple<int, int, double, double, double, double>;
-using MotorTuple = std::tuple<int, int, int, int, double, double, double, double, double>;
-using FtTuple = std::tuple<int, int, int, double, double, bool>;
+using DriveTuple = std::tuple<cv::Int, cv::Int, double, double, double, double>;
+using MotorTuple = std::tuple<cv::Int, cv::Int, cv::Int, cv::Int, double, double, double, double, double>;
+using FtTuple = std::tuple<cv::Int, cv::Int, cv::Int, double, double, bool>;
 
-HostConfig host_config(const std::vector<std::pair<int, bool>>& ports, const std::vector<DriveTuple>& drives,
-                       const std::vector<MotorTuple>& motors, const std::optional<FtTuple>& ft, int host_node_id,
-                       int heartbeat_every, int heartbeat_lost_ticks, double dt, std::int64_t first_cycle,
-                       int ring_capacity, double hold_deflection) {
+HostConfig host_config(const std::vector<std::pair<cv::Int, bool>>& ports, const std::vector<DriveTuple>& drives,
+                       const std::vector<MotorTuple>& motors, const std::optional<FtTuple>& ft, cv::Int host_node_id,
+                       cv::Int heartbeat_every, cv::Int heartbeat_lost_ticks, double dt, cv::Integer<std::int64_t> first_cycle,
+                       cv::Int ring_capacity, double hold_deflection) {
   HostConfig c;
   for (const auto& [fd, fd_frames] : ports) c.ports.push_back({fd, fd_frames});
   // The CiA 402 drives in joint order, the Damiao motors at their joints.
@@ -141,9 +141,9 @@ void bind_host(py::module_& m) {
   py::class_<PyHost>(m, "CanHost",
                      "The real-time CAN host (C++): one tick = drain, decode, controller, supervisor,\n"
                      "RPDO1s, heartbeat, SYNC. Built by telesar.hw.cpp_host.CppHost.")
-      .def(py::init([](const std::vector<std::pair<int, bool>>& ports, const std::vector<DriveTuple>& drives,
-                       const std::optional<FtTuple>& ft, int host_node_id, int heartbeat_every,
-                       int heartbeat_lost_ticks, double dt, std::int64_t first_cycle, int ring_capacity,
+      .def(py::init([](const std::vector<std::pair<cv::Int, bool>>& ports, const std::vector<DriveTuple>& drives,
+                       const std::optional<FtTuple>& ft, cv::Int host_node_id, cv::Int heartbeat_every,
+                       cv::Int heartbeat_lost_ticks, double dt, cv::Integer<std::int64_t> first_cycle, cv::Int ring_capacity,
                        const cv::Arm& arm, const telesar::SafetySupervisor& supervisor,
                        const ImpedanceController* controller, const telesar::WristSensor* sensor, double damping,
                        const std::vector<MotorTuple>& motors, double hold_deflection) {
@@ -175,7 +175,7 @@ void bind_host(py::module_& m) {
           "One cycle now (lockstep; the GIL is released). RuntimeError while the thread runs.")
       .def(
           "start",
-          [](PyHost& h, double rate_hz, int priority, int cpu, bool lock_memory) {
+          [](PyHost& h, double rate_hz, cv::Int priority, cv::Int cpu, bool lock_memory) {
             h.host->start(rate_hz, priority, cpu, lock_memory);
           },
           py::arg("rate_hz"), py::arg("priority") = 0, py::arg("cpu") = -1, py::arg("lock_memory") = false,
@@ -184,7 +184,7 @@ void bind_host(py::module_& m) {
           "stop", [](PyHost& h) { h.host->stop(); }, py::call_guard<py::gil_scoped_release>())
       .def(
           "enable_teleop",
-          [](PyHost& h, int udp_fd, double stale_after, double grace, const py::handle& X_world_master,
+          [](PyHost& h, cv::Int udp_fd, double stale_after, double grace, const py::handle& X_world_master,
              double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::dict& limits) {
@@ -198,8 +198,8 @@ void bind_host(py::module_& m) {
               if (k == "workspace_radius") l.workspace_radius = value.cast<double>();
               else if (k == "max_jump") l.max_jump = value.cast<double>();
               else if (k == "max_speed") l.max_speed = value.cast<double>();
-              else if (k == "resync_after") l.resync_after = value.cast<int>();
-              else if (k == "max_per_poll") l.max_per_poll = value.cast<int>();
+              else if (k == "resync_after") l.resync_after = cv::integer<int>(value, "resync_after");
+              else if (k == "max_per_poll") l.max_per_poll = cv::integer<int>(value, "max_per_poll");
               else throw py::value_error("unknown master limit '" + k + "'");
             }
             h.host->enable_teleop(std::make_unique<telesar::host::HostTeleop>(udp_fd, l, stale_after, grace, X_wm, s,
@@ -213,7 +213,7 @@ void bind_host(py::module_& m) {
           "and sets the target through the C++ teleop tick (impedance control only).")
       .def(
           "enable_bilateral",
-          [](PyHost& h, int link_fd, double stale_after, double grace, const py::handle& X_world_master,
+          [](PyHost& h, cv::Int link_fd, double stale_after, double grace, const py::handle& X_world_master,
              double engage_time, double feedforward_hz, double yaw_filter_hz, double sensor_period,
              const py::handle& X_start, double yaw_start, const telesar::SwivelEstimator& estimator,
              const telesar::YawMapping* mapping, const py::handle& twist_gain, double wrench_gain,

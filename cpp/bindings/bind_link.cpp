@@ -36,8 +36,8 @@ telesar::LinkLimits link_limits(const py::dict& limits) {
     else if (k == "workspace_radius") l.workspace_radius = value.cast<double>();
     else if (k == "max_jump") l.max_jump = value.cast<double>();
     else if (k == "max_speed") l.max_speed = value.cast<double>();
-    else if (k == "resync_after") l.resync_after = value.cast<int>();
-    else if (k == "max_per_poll") l.max_per_poll = value.cast<int>();
+    else if (k == "resync_after") l.resync_after = cv::integer<int>(value, "resync_after");
+    else if (k == "max_per_poll") l.max_per_poll = cv::integer<int>(value, "max_per_poll");
     else throw py::value_error("unknown link limit '" + k + "'");
   }
   return l;
@@ -153,7 +153,7 @@ void bind_wave(py::module_& m) {
       .def_property_readonly("sent_energy", [](const telesar::WaveSide& w) { return cv::to_numpy(w.sent_energy()); })
       .def(
           "port",
-          [](const telesar::WaveSide& w, int k) -> const telesar::WavePort& {
+          [](const telesar::WaveSide& w, cv::Int k) -> const telesar::WavePort& {
             if (k != 0 && k != 1) throw py::value_error("k must be 0 (translation) or 1 (rotation)");
             return w.port(k);
           },
@@ -169,7 +169,7 @@ void bind_link_packets(py::module_& m) {
   m.attr("LINK_PACKET_SIZE") = telesar::kLinkPacketSize;
   m.def(
       "encode_link_packet",
-      [](int side, std::uint32_t seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F,
+      [](cv::Int side, cv::Integer<std::uint32_t> seq, double timestamp, const py::handle& X, const py::handle& V, const py::handle& F,
          const py::handle& f_elbow, const py::handle& E_in, const py::handle& W) {
         std::uint8_t out[telesar::kLinkPacketSize];
         const telesar::Vector6d w = W.is_none() ? telesar::Vector6d::Zero() : cv::vector<telesar::Vector6d>(W, 6, "W");
@@ -185,7 +185,7 @@ void bind_link_packets(py::module_& m) {
       "wrench F (6,) [N; N m], elbow accelerometer f_elbow (3,) [m/s^2], energy put into the link\n"
       "E_in (2,) [J] (translation, rotation), the waves' integral W (6,) (None: zeros), finite (checked).");
   py::class_<LinkReceiver>(m, "LinkReceiver", "Decodes and checks the bilateral link's packets (no socket).")
-      .def(py::init([](int side, const py::dict& limits) { return LinkReceiver(side_of(side), link_limits(limits)); }),
+      .def(py::init([](cv::Int side, const py::dict& limits) { return LinkReceiver(side_of(side), link_limits(limits)); }),
            py::arg("side"), py::arg("limits") = py::dict(),
            "side: the direction it receives, 0 (master to slave) or 1 (slave to master); limits: any of\n"
            "workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] (unbounded by\n"
@@ -209,8 +209,8 @@ void bind_link_packets(py::module_& m) {
   py::class_<telesar::Channel>(m, "Channel",
                                "One direction of a network between the link's ends: delay, jitter, loss,\n"
                                "duplication, rate mismatch; seeded (telesar/link_channel.hpp).")
-      .def(py::init([](double delay, double jitter, double loss, double duplicate, double rate, std::uint64_t seed,
-                       int capacity) {
+      .def(py::init([](double delay, double jitter, double loss, double duplicate, double rate, cv::Integer<std::uint64_t> seed,
+                       cv::Int capacity) {
              telesar::ChannelSettings s;
              s.delay = delay, s.jitter = jitter, s.loss = loss, s.duplicate = duplicate, s.rate = rate;
              s.seed = seed, s.capacity = capacity;

@@ -88,7 +88,7 @@ py::dict state_dict(const LiveState& s) {
 
 void bind_live(py::module_& m) {
   py::class_<PyLive>(m, "_LiveChannel", "Commands to and state from a live C++ run (telesar.sim.LiveRun).")
-      .def(py::init([](const ImpedanceController& controller, const py::handle& X_WT0, int nbody, int ring_capacity) {
+      .def(py::init([](const ImpedanceController& controller, const py::handle& X_WT0, cv::Int nbody, cv::Int ring_capacity) {
              if (nbody < 1) throw py::value_error("nbody must be >= 1");
              if (ring_capacity < 2) throw py::value_error("ring_capacity must be >= 2");
              LiveCommand first;
@@ -128,12 +128,12 @@ void bind_live(py::module_& m) {
             }
             if (!observer_gain.is_none()) c.observer_gain = finite(observer_gain, "observer_gain", 0.0);
             if (!observer_delay.is_none()) {
-              const int delay = observer_delay.cast<int>();
+              const int delay = cv::integer<int>(observer_delay, "observer_delay", 0, 5);
               if (delay < 0 || delay > 5) throw py::value_error("observer_delay must be in [0, 5] ticks");
               c.observer_delay = delay;
             }
             if (!perturb_body.is_none()) {
-              const int body = perturb_body.cast<int>();
+              const int body = cv::integer<int>(perturb_body, "perturb_body", -1);
               if (body < -1 || body >= live.nbody)
                 throw py::value_error("perturb_body must be -1 (none) or in [0, nbody = " + std::to_string(live.nbody) +
                                       ")");

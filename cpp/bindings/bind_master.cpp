@@ -31,7 +31,7 @@ void bind_master(py::module_& m) {
 
   m.def(
       "encode_master_packet",
-      [](std::uint32_t seq, double timestamp, const py::handle& position, const py::handle& quaternion,
+      [](cv::Integer<std::uint32_t> seq, double timestamp, const py::handle& position, const py::handle& quaternion,
          const py::handle& elbow_accel) {
         std::uint8_t out[telesar::kMasterPacketSize];
         // Values are sent as given (a sender may be wrong: the receiver checks).
@@ -44,7 +44,7 @@ void bind_master(py::module_& m) {
       "One 104-byte packet: position (3,) [m], quaternion (4,) (w, x, y, z), elbow_accel (3,) [m/s^2].");
 
   py::class_<MasterReceiver>(m, "MasterReceiver", "Decodes and checks the master's UDP packets (no socket).")
-      .def(py::init([](double workspace_radius, double max_jump, double max_speed, int resync_after, int max_per_poll) {
+      .def(py::init([](double workspace_radius, double max_jump, double max_speed, cv::Int resync_after, cv::Int max_per_poll) {
              MasterLimits l;
              l.workspace_radius = workspace_radius;
              l.max_jump = max_jump;
@@ -65,7 +65,7 @@ void bind_master(py::module_& m) {
           py::arg("packet"), py::arg("now"), "One datagram received at now [s]; True if accepted.")
       .def(
           "poll",
-          [](MasterReceiver& r, int fd, double now) {
+          [](MasterReceiver& r, cv::Int fd, double now) {
             thread_local telesar::host::DatagramPort port;  // the host's reads (its buffers a thread's)
             py::gil_scoped_release release;
             return port.poll(fd, r, now);

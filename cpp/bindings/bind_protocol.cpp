@@ -53,7 +53,7 @@ void bind_cia402(py::module_& m) {
   namespace co = telesar::cia402;
   m.def(
       "cia402_rpdo1",
-      [](std::int64_t controlword, double tau, double nm_per_mille) {
+      [](cv::Integer<std::int64_t> controlword, double tau, double nm_per_mille) {
         std::uint8_t d[co::kRpdo1Size];
         co::encode_rpdo1(static_cast<std::uint16_t>(field(controlword, 0, 0xFFFF, "controlword")),
                          finite(tau, "tau"), finite(nm_per_mille, "nm_per_mille"), d);
@@ -84,7 +84,7 @@ void bind_cia402(py::module_& m) {
       "(q [rad], qd [rad/s]) of a TPDO2.");
   m.def(
       "cia402_encode_tpdo1",
-      [](std::int64_t statusword, std::int64_t per_mille) {
+      [](cv::Integer<std::int64_t> statusword, cv::Integer<std::int64_t> per_mille) {
         std::uint8_t d[co::kTpdo1Size];
         co::encode_tpdo1(static_cast<std::uint16_t>(field(statusword, 0, 0xFFFF, "statusword")),
                          static_cast<std::int16_t>(field(per_mille, -32768, 32767, "per_mille")), d);
@@ -93,7 +93,7 @@ void bind_cia402(py::module_& m) {
       py::arg("statusword"), py::arg("per_mille"), "A drive's TPDO1: statusword, torque actual [per mille].");
   m.def(
       "cia402_encode_tpdo2",
-      [](std::int64_t position, std::int64_t velocity) {
+      [](cv::Integer<std::int64_t> position, cv::Integer<std::int64_t> velocity) {
         std::uint8_t d[co::kTpdo2Size];
         const std::int64_t lo = INT32_MIN, hi = INT32_MAX;
         co::encode_tpdo2(static_cast<std::int32_t>(field(position, lo, hi, "position")),
@@ -103,7 +103,7 @@ void bind_cia402(py::module_& m) {
       py::arg("position"), py::arg("velocity"), "A drive's TPDO2: position and velocity actual [counts].");
   m.def(
       "cia402_controlword_sdo",
-      [](std::int64_t controlword) {
+      [](cv::Integer<std::int64_t> controlword) {
         std::uint8_t d[co::kSdoSize];
         co::encode_controlword_sdo(static_cast<std::uint16_t>(field(controlword, 0, 0xFFFF, "controlword")), d);
         return out(d, co::kSdoSize);
@@ -113,7 +113,7 @@ void bind_cia402(py::module_& m) {
   m.attr("CIA402_DISABLE_OPERATION") = co::kDisableOperation;
   m.def(
       "cia402_drive_fault",
-      [](std::int64_t statusword, bool expect_enabled) {
+      [](cv::Integer<std::int64_t> statusword, bool expect_enabled) {
         return co::drive_fault(static_cast<std::uint16_t>(field(statusword, 0, 0xFFFF, "statusword")), expect_enabled);
       },
       py::arg("statusword"), py::arg("expect_enabled"),
@@ -128,7 +128,7 @@ void bind_cia402(py::module_& m) {
       "(3,) the frame's 3 int16 counts times scale [N or N m per count].");
   m.def(
       "encode_ft_frame",
-      [](const std::vector<std::int64_t>& counts, bool big_endian) {
+      [](const std::vector<cv::Integer<std::int64_t>>& counts, bool big_endian) {
         if (counts.size() != 3) throw py::value_error("counts must hold 3 integers");
         std::int16_t c[3];
         for (int k = 0; k < 3; ++k) c[k] = static_cast<std::int16_t>(field(counts[k], -32768, 32767, "counts"));
@@ -190,21 +190,21 @@ void bind_damiao(py::module_& m) {
       "(motor_id, state, p [rad], v [rad/s], tau [N m], t_mos, t_rotor [degC]) of a feedback frame.");
   m.def(
       "damiao_drive_fault",
-      [](std::int64_t state, bool expect_enabled) {
+      [](cv::Integer<std::int64_t> state, bool expect_enabled) {
         return dm::drive_fault(static_cast<int>(field(state, 0, 15, "state")), expect_enabled);
       },
       py::arg("state"), py::arg("expect_enabled"),
       "A motor fault in its state: a fault code (>= 0x8), or, expect_enabled, not enabled.");
   m.def(
       "damiao_float_to_uint",
-      [](double x, double lo, double hi, int bits) {
+      [](double x, double lo, double hi, cv::Int bits) {
         return dm::float_to_uint(finite(x, "x"), lo, hi, static_cast<int>(field(bits, 1, 16, "bits")));
       },
       py::arg("x"), py::arg("x_min"), py::arg("x_max"), py::arg("bits"),
       "The host's map: x clamped to [x_min, x_max], scaled to 2^bits - 1, truncated.");
   m.def(
       "damiao_uint_to_float",
-      [](std::int64_t u, double lo, double hi, int bits) {
+      [](cv::Integer<std::int64_t> u, double lo, double hi, cv::Int bits) {
         const int b = static_cast<int>(field(bits, 1, 16, "bits"));
         return dm::uint_to_float(static_cast<std::uint32_t>(field(u, 0, (1 << b) - 1, "u")), lo, hi, b);
       },

@@ -149,7 +149,7 @@ void bind_safety(py::module_& m) {
       .def(
           "check",
           [](SafetySupervisor& s, const py::handle& q, const py::handle& qd, const py::handle& tau,
-             const py::handle& F_ext_WT, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
+             const py::handle& F_ext_WT, const std::vector<std::string>& external, cv::Int feedback_age, cv::Int sensor_age) {
             // Non-finite values are the supervisor's business here: only shapes and ages are enforced.
             if (feedback_age < 0)
               throw py::value_error("feedback_age must be >= 0 (ticks since the drive feedback arrived), got " +

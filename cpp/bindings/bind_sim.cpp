@@ -78,7 +78,7 @@ F function(const py::dict& table, const char* name) {
 // The rollout on mjData `data` of mjModel `model`, every argument checked: the function table and
 // the views come from the mujoco package itself (telesar.sim.rollout), never from the caller.
 std::unique_ptr<MujocoRollout> make_rollout(const py::object& model, const py::object& data, const py::handle& noise,
-                                            int substeps, int tool_site, int hand_body, int force_adr, int torque_adr,
+                                            cv::Int substeps, cv::Int tool_site, cv::Int hand_body, cv::Int force_adr, cv::Int torque_adr,
                                             SensorModel& sensors, const py::handle& brakes) {
   check_mujoco(model, "MjModel", "model");
   check_mujoco(data, "MjData", "data");
@@ -175,7 +175,7 @@ void bind_sim(py::module_& m) {
       .def_readonly_static("DAMPING", &PushingHand::kDamping);
 
   py::class_<SensorModel>(m, "SensorModel", "Encoders, velocity filter, F/T noise and delay of the simulated arm.")
-      .def(py::init([](int dof, int counts, bool from_encoders, double alpha, int delay, double dt) {
+      .def(py::init([](cv::Int dof, cv::Int counts, bool from_encoders, double alpha, cv::Int delay, double dt) {
              telesar::sim::SensorSettings s;
              s.dof = dof, s.encoder_counts_per_rev = counts, s.velocity_from_encoders = from_encoders;
              s.velocity_alpha = alpha, s.delay_ticks = delay, s.dt = dt;

@@ -113,7 +113,7 @@ void bind_geometry(py::module_& m) {
           py::arg("q"), py::arg("h") = 1e-7, "d psi / dq (dof,) at q (dof,) [rad].")
       .def(
           "solve_ik",
-          [](Geometry& g, const py::handle& X, double psi, const py::handle& q0, double tolerance, int iterations) {
+          [](Geometry& g, const py::handle& X, double psi, const py::handle& q0, double tolerance, cv::Int iterations) {
             if (iterations < 0 || iterations > 100000) throw py::value_error("iterations must be in [0, 100000]");
             VectorXq q;
             const bool ok =
@@ -157,7 +157,7 @@ void bind_estimation(py::module_& m) {
           },
           py::arg("psi"), py::arg("X_target"), py::arg("q"), "Shoulder-yaw target [rad].");
   py::class_<PaperMapping, YawMapping>(m, "PaperMapping", "The paper's one-to-one swivel -> yaw mapping.")
-      .def(py::init([](const Geometry& g, int joint, const py::handle& q_ref, double psi_ref) {
+      .def(py::init([](const Geometry& g, cv::Int joint, const py::handle& q_ref, double psi_ref) {
              return PaperMapping(g.g, joint, g.q(q_ref, "q_ref"), psi_ref);
            }),
            py::arg("geometry"), py::arg("joint"), py::arg("q_ref"), py::arg("psi_ref") = 0.0)
@@ -165,7 +165,7 @@ void bind_estimation(py::module_& m) {
       .def_property_readonly("q_ref", &PaperMapping::q_ref)
       .def_property_readonly("psi_ref", &PaperMapping::psi_ref);
   py::class_<SwivelMapping, YawMapping>(m, "SwivelMapping", "The slave's swivel set to the operator's (IK, limits).")
-      .def(py::init([](const Geometry& g, int joint, double margin, int bisections, int iterations, double tolerance) {
+      .def(py::init([](const Geometry& g, cv::Int joint, double margin, cv::Int bisections, cv::Int iterations, double tolerance) {
              SwivelMappingSettings s;
              s.limit_margin = margin, s.bisections = bisections, s.ik.iterations = iterations,
              s.ik.tolerance = tolerance;

@@ -119,7 +119,7 @@ void bind_control_tick(py::module_& m) {
           "step",
           [](ControlTick& t, const py::handle& q, const py::handle& qd, const py::handle& wrench_S,
              const py::handle& X_WT0, const py::handle& V_WT0, const py::handle& A_WT0, double q_joint0,
-             double qd_joint0, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
+             double qd_joint0, const std::vector<std::string>& external, cv::Int feedback_age, cv::Int sensor_age) {
             if (!t.impedance() && !t.gravity()) throw py::value_error("this ControlTick has no controller: supervise()");
             if (t.impedance() && X_WT0.is_none()) throw py::value_error("impedance control needs the target X_WT0");
             check_ages(feedback_age);
@@ -140,7 +140,7 @@ void bind_control_tick(py::module_& m) {
       .def(
           "supervise",
           [](ControlTick& t, const py::handle& q, const py::handle& qd, const py::handle& tau,
-             const py::handle& F_ext_WT, const std::vector<std::string>& external, int feedback_age, int sensor_age) {
+             const py::handle& F_ext_WT, const std::vector<std::string>& external, cv::Int feedback_age, cv::Int sensor_age) {
             check_ages(feedback_age);
             const int n = t.supervisor().model().dof();
             const VectorXq qv = cv::vector<VectorXq>(q, n, "q", true), qdv = cv::vector<VectorXq>(qd, n, "qd", true),
@@ -155,7 +155,7 @@ void bind_control_tick(py::module_& m) {
       .def(
           "restart",
           [](ControlTick& t, const py::handle& q, const py::handle& qd, const py::handle& wrench_S,
-             const std::vector<std::string>& external, int feedback_age, int sensor_age) {
+             const std::vector<std::string>& external, cv::Int feedback_age, cv::Int sensor_age) {
             check_ages(feedback_age);
             const Reading r = reading(t, q, qd, wrench_S);
             return t.restart(r.q, r.qd, r.wrench_S, cv::bits_of(external), feedback_age, sensor_age);

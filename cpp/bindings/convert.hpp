@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "integer.hpp"
 #include "telesar/types.hpp"
 
 namespace telesar::py_convert {

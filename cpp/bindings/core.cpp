@@ -94,7 +94,7 @@ void bind_arm(py::module_& m) {
   py::class_<Arm>(m, "ArmModel",
                   "A serial arm of hinge joints: the C++ ArmModel (its constants) together with its own\n"
                   "ArmData (the workspace its methods write).")
-      .def(py::init<std::vector<Link>, int, const py::handle&, const py::handle&>(), py::arg("links"),
+      .def(py::init<std::vector<Link>, cv::Int, const py::handle&, const py::handle&>(), py::arg("links"),
            py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
       .def(py::pickle(
           [](const Arm& a) {
@@ -246,6 +246,19 @@ constexpr std::array<void* (*)(std::size_t), sizeof...(I)> refusers(std::index_s
   return {&refuse_uninitialised<I>...};
 }
 
+// pickle's protocols 0 and 1 (copyreg._reduce_ex) call pybind11_object(self), which aborts the
+// interpreter: every class reduces as protocol 2 does, from its __getstate__ if it has
+// __setstate__ (py::pickle), else TypeError "cannot pickle", as Python's own objects say.
+py::object reduce_ex(const py::handle& self, const py::handle& /*protocol*/) {
+  const py::object cls = py::type::of(self);
+  const py::object object = py::module_::import("builtins").attr("object");
+  if (!cls.attr("__reduce__").is(object.attr("__reduce__"))) return self.attr("__reduce__")();
+  if (!py::hasattr(cls, "__setstate__"))
+    throw py::type_error("cannot pickle '" + py::str(cls.attr("__qualname__")).cast<std::string>() + "' object");
+  const py::object newobj = py::module_::import("copyreg").attr("__newobj__");
+  return py::make_tuple(newobj, py::make_tuple(cls), self.attr("__getstate__")());
+}
+
 void guard_uninitialised(py::module_& m) {
   static constexpr auto allocators = refusers(std::make_index_sequence<kMaxClasses>{});
   std::size_t n = 0;
@@ -257,6 +270,8 @@ void guard_uninitialised(py::module_& m) {
     if (n == kMaxClasses) py::pybind11_fail("guard_uninitialised: raise kMaxClasses");
     class_names[n] = type->tp_name;
     info->operator_new = allocators[n++];
+    py::setattr(value, "__reduce_ex__",
+                py::cpp_function(&reduce_ex, py::name("__reduce_ex__"), py::is_method(value), py::arg("protocol")));
   }
 }
 
@@ -288,13 +303,14 @@ PYBIND11_MODULE(_core, m) {
       py::arg("R"), "Rotation vector (3,) [rad] (axis * angle, angle in [0, pi]) of R (3, 3): log of SO(3).");
   m.def(
       "real_array",
-      [](const py::handle& value, const std::string& name, const std::optional<std::vector<py::ssize_t>>& shape,
+      [](const py::handle& value, const std::string& name, const std::optional<std::vector<cv::Integer<py::ssize_t>>>& shape,
          bool finite) {
         const cv::Array a = cv::as_array(value, name.c_str());
         if (shape) {
           const std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
-          if (got != *shape) {
-            cv::Array want(*shape);
+          const std::vector<py::ssize_t> expected(shape->begin(), shape->end());
+          if (got != expected) {
+            cv::Array want(expected);
             throw py::value_error(name + " must have shape " + cv::shape_str(want) + ", got " + cv::shape_str(a));
           }
         }

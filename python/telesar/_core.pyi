@@ -110,36 +110,34 @@ class BilateralSide:
     @property
     def dof(self) -> int: ...
 
-def cia402_controlword_sdo(controlword: typing.SupportsInt | typing.SupportsIndex) -> bytes:
+def cia402_controlword_sdo(controlword: int) -> bytes:
     """
     The expedited SDO download of the controlword (0x6040:00), 8 bytes.
     """
 
-def cia402_drive_fault(
-    statusword: typing.SupportsInt | typing.SupportsIndex, expect_enabled: bool
-) -> bool:
+def cia402_drive_fault(statusword: int, expect_enabled: bool) -> bool:
     """
     A drive fault in the statusword: its fault bit, or, expect_enabled, not 'operation enabled'.
     """
 
 def cia402_encode_tpdo1(
-    statusword: typing.SupportsInt | typing.SupportsIndex,
-    per_mille: typing.SupportsInt | typing.SupportsIndex,
+    statusword: int,
+    per_mille: int,
 ) -> bytes:
     """
     A drive's TPDO1: statusword, torque actual [per mille].
     """
 
 def cia402_encode_tpdo2(
-    position: typing.SupportsInt | typing.SupportsIndex,
-    velocity: typing.SupportsInt | typing.SupportsIndex,
+    position: int,
+    velocity: int,
 ) -> bytes:
     """
     A drive's TPDO2: position and velocity actual [counts].
     """
 
 def cia402_rpdo1(
-    controlword: typing.SupportsInt | typing.SupportsIndex,
+    controlword: int,
     tau: typing.SupportsFloat | typing.SupportsIndex,
     nm_per_mille: typing.SupportsFloat | typing.SupportsIndex,
 ) -> bytes:
@@ -190,8 +188,8 @@ class ControlTick:
         wrench_S: typing.Any,
         *,
         external: collections.abc.Sequence[str] = [],
-        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
-        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        feedback_age: int = 0,
+        sensor_age: int = 0,
     ) -> bool:
         """
         After a stop, the arm enabled again: the reading checked, the supervisor reset if it
@@ -214,8 +212,8 @@ class ControlTick:
         qd_joint0: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         *,
         external: collections.abc.Sequence[str] = [],
-        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
-        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        feedback_age: int = 0,
+        sensor_age: int = 0,
     ) -> numpy.typing.NDArray[numpy.float64] | None:
         """
         One tick from the reading q, qd (dof,) [rad, rad/s], wrench_S (6,) [N; N m] (sensor axes)
@@ -236,8 +234,8 @@ class ControlTick:
         F_ext_WT: typing.Any,
         *,
         external: collections.abc.Sequence[str] = [],
-        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
-        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        feedback_age: int = 0,
+        sensor_age: int = 0,
     ) -> numpy.typing.NDArray[numpy.float64] | None:
         """
         The tick's second half for a torque tau (dof,) [N m] computed elsewhere, with the
@@ -281,9 +279,7 @@ def damiao_decode_mit(
     (p [rad], v [rad/s], kp, kd, tau [N m]) of a MIT command as the motor reads it.
     """
 
-def damiao_drive_fault(
-    state: typing.SupportsInt | typing.SupportsIndex, expect_enabled: bool
-) -> bool:
+def damiao_drive_fault(state: int, expect_enabled: bool) -> bool:
     """
     A motor fault in its state: a fault code (>= 0x8), or, expect_enabled, not enabled.
     """
@@ -316,7 +312,7 @@ def damiao_float_to_uint(
     x: typing.SupportsFloat | typing.SupportsIndex,
     x_min: typing.SupportsFloat | typing.SupportsIndex,
     x_max: typing.SupportsFloat | typing.SupportsIndex,
-    bits: typing.SupportsInt | typing.SupportsIndex,
+    bits: int,
 ) -> int:
     """
     The host's map: x clamped to [x_min, x_max], scaled to 2^bits - 1, truncated.
@@ -333,18 +329,16 @@ def damiao_torque_code(
     """
 
 def damiao_uint_to_float(
-    u: typing.SupportsInt | typing.SupportsIndex,
+    u: int,
     x_min: typing.SupportsFloat | typing.SupportsIndex,
     x_max: typing.SupportsFloat | typing.SupportsIndex,
-    bits: typing.SupportsInt | typing.SupportsIndex,
+    bits: int,
 ) -> float:
     """
     The inverse map: u / (2^bits - 1) of the range.
     """
 
-def encode_ft_frame(
-    counts: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], big_endian: bool
-) -> bytes:
+def encode_ft_frame(counts: collections.abc.Sequence[int], big_endian: bool) -> bytes:
     """
     An F/T frame of 3 int16 counts.
     """
@@ -561,7 +555,7 @@ class ArmModel:
     def __init__(
         self,
         links: collections.abc.Sequence[Link],
-        tool_link: typing.SupportsInt | typing.SupportsIndex,
+        tool_link: int,
         X_BT: typing.Any,
         gravity: typing.Any,
     ) -> None: ...
@@ -773,20 +767,20 @@ class SimulatedOperator:
         q0: typing.Any,
     ) -> None: ...
     def intended(
-        self, k: typing.SupportsInt | typing.SupportsIndex
+        self, k: int
     ) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
         """
         The intended handle pose (4, 4) and twist (6,) [m/s; rad/s] at tick k.
         """
     def observe(
-        self, k: typing.SupportsInt | typing.SupportsIndex, X_handle: typing.Any, noise: typing.Any
+        self, k: int, X_handle: typing.Any, noise: typing.Any
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
         The arm at tick k (the next) with the hand at X_handle (4, 4); the reading (3,) [m/s^2],
         new (with the noise sample (3,)) when sample_due(k), else held.
         """
-    def sample_due(self, k: typing.SupportsInt | typing.SupportsIndex) -> bool: ...
-    def swivel(self, k: typing.SupportsInt | typing.SupportsIndex) -> float:
+    def sample_due(self, k: int) -> bool: ...
+    def swivel(self, k: int) -> float:
         """
         [rad] the intended elbow swivel at tick k.
         """
@@ -796,7 +790,7 @@ class SimulatedOperator:
         """
     def wrench(
         self,
-        k: typing.SupportsInt | typing.SupportsIndex,
+        k: int,
         X_handle: typing.Any,
         V_handle: typing.Any,
     ) -> numpy.typing.NDArray[numpy.float64]:
@@ -923,7 +917,7 @@ class WaveSide:
         """
         This tick's playout at now [s] with no new packet.
         """
-    def port(self, k: typing.SupportsInt | typing.SupportsIndex) -> WavePort:
+    def port(self, k: int) -> WavePort:
         """
         Port 0 (translation) or 1 (rotation).
         """
@@ -1015,14 +1009,14 @@ class Redundancy:
     def __getstate__(self) -> int: ...
     def __hash__(self) -> int: ...
     def __index__(self) -> int: ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __init__(self, value: int) -> None: ...
     def __int__(self) -> int: ...
     @typing.overload
     def __ne__(self, other: Redundancy) -> bool: ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool: ...
     def __repr__(self) -> str: ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    def __setstate__(self, state: int) -> None: ...
     def __str__(self) -> str: ...
     @property
     def name(self) -> str: ...
@@ -1072,7 +1066,7 @@ class ImpedanceController:
         self,
         arm: ArmModel,
         redundancy: Redundancy,
-        joint: typing.SupportsInt | typing.SupportsIndex,
+        joint: int,
         singular_threshold: typing.SupportsFloat | typing.SupportsIndex = 0.02,
         max_damping: typing.SupportsFloat | typing.SupportsIndex = 0.05,
     ) -> None: ...
@@ -1085,7 +1079,7 @@ class ImpedanceController:
         self,
         gain: typing.SupportsFloat | typing.SupportsIndex,
         dt: typing.SupportsFloat | typing.SupportsIndex,
-        torque_delay: typing.SupportsInt | typing.SupportsIndex = 0,
+        torque_delay: int = 0,
     ) -> None:
         """
         Compensate friction and model errors with a momentum observer of bandwidth gain [1/s];
@@ -1280,8 +1274,8 @@ class SafetySupervisor:
         tau: typing.Any,
         F_ext_WT: typing.Any = None,
         external: collections.abc.Sequence[str] = [],
-        feedback_age: typing.SupportsInt | typing.SupportsIndex = 0,
-        sensor_age: typing.SupportsInt | typing.SupportsIndex = 0,
+        feedback_age: int = 0,
+        sensor_age: int = 0,
     ) -> numpy.typing.NDArray[numpy.float64]:
         """
         One tick: the torque (dof,) [N m] that may be sent, from q, qd, tau (dof,) and the
@@ -1361,8 +1355,8 @@ class Channel:
         loss: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         duplicate: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         rate: typing.SupportsFloat | typing.SupportsIndex = 1.0,
-        seed: typing.SupportsInt | typing.SupportsIndex = 0,
-        capacity: typing.SupportsInt | typing.SupportsIndex = 4096,
+        seed: int = 0,
+        capacity: int = 4096,
     ) -> None:
         """
         delay [s] one way, jitter [s] (latency uniform within delay +- jitter, >= 0), loss and
@@ -1388,11 +1382,11 @@ class CanHost:
     """
     def __init__(
         self,
-        ports: collections.abc.Sequence[tuple[typing.SupportsInt | typing.SupportsIndex, bool]],
+        ports: collections.abc.Sequence[tuple[int, bool]],
         drives: collections.abc.Sequence[
             tuple[
-                typing.SupportsInt | typing.SupportsIndex,
-                typing.SupportsInt | typing.SupportsIndex,
+                int,
+                int,
                 typing.SupportsFloat | typing.SupportsIndex,
                 typing.SupportsFloat | typing.SupportsIndex,
                 typing.SupportsFloat | typing.SupportsIndex,
@@ -1400,20 +1394,20 @@ class CanHost:
             ]
         ],
         ft: tuple[
-            typing.SupportsInt | typing.SupportsIndex,
-            typing.SupportsInt | typing.SupportsIndex,
-            typing.SupportsInt | typing.SupportsIndex,
+            int,
+            int,
+            int,
             typing.SupportsFloat | typing.SupportsIndex,
             typing.SupportsFloat | typing.SupportsIndex,
             bool,
         ]
         | None,
-        host_node_id: typing.SupportsInt | typing.SupportsIndex,
-        heartbeat_every: typing.SupportsInt | typing.SupportsIndex,
-        heartbeat_lost_ticks: typing.SupportsInt | typing.SupportsIndex,
+        host_node_id: int,
+        heartbeat_every: int,
+        heartbeat_lost_ticks: int,
         dt: typing.SupportsFloat | typing.SupportsIndex,
-        first_cycle: typing.SupportsInt | typing.SupportsIndex,
-        ring_capacity: typing.SupportsInt | typing.SupportsIndex,
+        first_cycle: int,
+        ring_capacity: int,
         arm: ArmModel,
         supervisor: SafetySupervisor,
         controller: ImpedanceController,
@@ -1421,10 +1415,10 @@ class CanHost:
         damping: typing.SupportsFloat | typing.SupportsIndex,
         motors: collections.abc.Sequence[
             tuple[
-                typing.SupportsInt | typing.SupportsIndex,
-                typing.SupportsInt | typing.SupportsIndex,
-                typing.SupportsInt | typing.SupportsIndex,
-                typing.SupportsInt | typing.SupportsIndex,
+                int,
+                int,
+                int,
+                int,
                 typing.SupportsFloat | typing.SupportsIndex,
                 typing.SupportsFloat | typing.SupportsIndex,
                 typing.SupportsFloat | typing.SupportsIndex,
@@ -1449,7 +1443,7 @@ class CanHost:
         """
     def enable_bilateral(
         self,
-        link_fd: typing.SupportsInt | typing.SupportsIndex,
+        link_fd: int,
         stale_after: typing.SupportsFloat | typing.SupportsIndex,
         grace: typing.SupportsFloat | typing.SupportsIndex,
         X_world_master: typing.Any,
@@ -1477,7 +1471,7 @@ class CanHost:
         """
     def enable_teleop(
         self,
-        udp_fd: typing.SupportsInt | typing.SupportsIndex,
+        udp_fd: int,
         stale_after: typing.SupportsFloat | typing.SupportsIndex,
         grace: typing.SupportsFloat | typing.SupportsIndex,
         X_world_master: typing.Any,
@@ -1535,8 +1529,8 @@ class CanHost:
     def start(
         self,
         rate_hz: typing.SupportsFloat | typing.SupportsIndex,
-        priority: typing.SupportsInt | typing.SupportsIndex = 0,
-        cpu: typing.SupportsInt | typing.SupportsIndex = -1,
+        priority: int = 0,
+        cpu: int = -1,
         lock_memory: bool = False,
     ) -> None: ...
     def stats(self) -> dict: ...
@@ -1617,11 +1611,11 @@ class SensorModel:
     """
     def __init__(
         self,
-        dof: typing.SupportsInt | typing.SupportsIndex,
-        encoder_counts_per_rev: typing.SupportsInt | typing.SupportsIndex,
+        dof: int,
+        encoder_counts_per_rev: int,
         velocity_from_encoders: bool,
         velocity_alpha: typing.SupportsFloat | typing.SupportsIndex,
-        delay_ticks: typing.SupportsInt | typing.SupportsIndex,
+        delay_ticks: int,
         dt: typing.SupportsFloat | typing.SupportsIndex,
     ) -> None: ...
     def reset(self, q: typing.Any, qd: typing.Any) -> None:
@@ -1656,11 +1650,11 @@ class _MujocoRollout:
         model: typing.Any,
         data: typing.Any,
         noise: typing.Any,
-        substeps: typing.SupportsInt | typing.SupportsIndex,
-        tool_site: typing.SupportsInt | typing.SupportsIndex,
-        hand_body: typing.SupportsInt | typing.SupportsIndex,
-        force_adr: typing.SupportsInt | typing.SupportsIndex,
-        torque_adr: typing.SupportsInt | typing.SupportsIndex,
+        substeps: int,
+        tool_site: int,
+        hand_body: int,
+        force_adr: int,
+        torque_adr: int,
         sensors: SensorModel,
         brakes: typing.Any,
     ) -> None: ...
@@ -1710,7 +1704,7 @@ class LinkReceiver:
     """
     Decodes and checks the bilateral link's packets (no socket).
     """
-    def __init__(self, side: typing.SupportsInt | typing.SupportsIndex, limits: dict = {}) -> None:
+    def __init__(self, side: int, limits: dict = {}) -> None:
         """
         side: the direction it receives, 0 (master to slave) or 1 (slave to master); limits: any of
         workspace_centre (3,) [m], workspace_radius [m], max_jump [m], max_speed [m/s] (unbounded by
@@ -1740,8 +1734,8 @@ class MasterReceiver:
         workspace_radius: typing.SupportsFloat | typing.SupportsIndex = 1.0,
         max_jump: typing.SupportsFloat | typing.SupportsIndex = 0.5,
         max_speed: typing.SupportsFloat | typing.SupportsIndex = 3.0,
-        resync_after: typing.SupportsInt | typing.SupportsIndex = 5,
-        max_per_poll: typing.SupportsInt | typing.SupportsIndex = 16,
+        resync_after: int = 5,
+        max_per_poll: int = 16,
     ) -> None: ...
     def consider(self, packet: bytes, now: typing.SupportsFloat | typing.SupportsIndex) -> bool:
         """
@@ -1749,7 +1743,7 @@ class MasterReceiver:
         """
     def poll(
         self,
-        fd: typing.SupportsInt | typing.SupportsIndex,
+        fd: int,
         now: typing.SupportsFloat | typing.SupportsIndex,
     ) -> int:
         """
@@ -1797,7 +1791,7 @@ class SwivelGeometry:
         psi: typing.SupportsFloat | typing.SupportsIndex,
         q0: typing.Any,
         tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10,
-        iterations: typing.SupportsInt | typing.SupportsIndex = 30,
+        iterations: int = 30,
     ) -> tuple[numpy.typing.NDArray[numpy.float64], bool]:
         """
         (q (dof,) [rad], converged): the hand at X_target (4, 4), swivel psi [rad].
@@ -1882,7 +1876,7 @@ class PaperMapping(YawMapping):
     def __init__(
         self,
         geometry: SwivelGeometry,
-        joint: typing.SupportsInt | typing.SupportsIndex,
+        joint: int,
         q_ref: typing.Any,
         psi_ref: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None: ...
@@ -1900,10 +1894,10 @@ class SwivelMapping(YawMapping):
     def __init__(
         self,
         geometry: SwivelGeometry,
-        joint: typing.SupportsInt | typing.SupportsIndex,
+        joint: int,
         limit_margin: typing.SupportsFloat | typing.SupportsIndex = 0.05,
-        bisections: typing.SupportsInt | typing.SupportsIndex = 8,
-        ik_iterations: typing.SupportsInt | typing.SupportsIndex = 30,
+        bisections: int = 8,
+        ik_iterations: int = 30,
         tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10,
     ) -> None: ...
     @property
@@ -1999,8 +1993,8 @@ def elbow_on_circle(
     """
 
 def encode_link_packet(
-    side: typing.SupportsInt | typing.SupportsIndex,
-    seq: typing.SupportsInt | typing.SupportsIndex,
+    side: int,
+    seq: int,
     timestamp: typing.SupportsFloat | typing.SupportsIndex,
     X: typing.Any,
     V: typing.Any,
@@ -2016,7 +2010,7 @@ def encode_link_packet(
     """
 
 def encode_master_packet(
-    seq: typing.SupportsInt | typing.SupportsIndex,
+    seq: int,
     timestamp: typing.SupportsFloat | typing.SupportsIndex,
     position: typing.Any,
     quaternion: typing.Any,
@@ -2040,7 +2034,7 @@ def open_socketcan(ifname: str, fd_frames: bool = False) -> int:
 def real_array(
     value: typing.Any,
     name: str,
-    shape: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] | None = None,
+    shape: collections.abc.Sequence[int] | None = None,
     finite: bool = True,
 ) -> numpy.typing.NDArray[numpy.float64]:
     """
@@ -2153,8 +2147,8 @@ class _LiveChannel:
         self,
         controller: ImpedanceController,
         X_WT0: typing.Any,
-        nbody: typing.SupportsInt | typing.SupportsIndex,
-        ring_capacity: typing.SupportsInt | typing.SupportsIndex,
+        nbody: int,
+        ring_capacity: int,
     ) -> None:
         """
         The first command: target X_WT0 (4, 4), the controller's gains and strategy, no observer,
@@ -2209,8 +2203,8 @@ def _run_bilateral(
     to_slave: Channel,
     to_master: Channel,
     X_start: typing.Any,
-    ticks: typing.SupportsInt | typing.SupportsIndex,
-    contact_body: typing.SupportsInt | typing.SupportsIndex,
+    ticks: int,
+    contact_body: int,
     cfrc_ext: typing.Any,
     out: dict,
 ) -> int:
