@@ -235,10 +235,14 @@ void bind_arm(py::module_& m) {
 constexpr std::size_t kMaxClasses = 64;
 std::array<const char*, kMaxClasses> class_names{};
 
+py::type_error uninitialised(const char* class_name) {
+  return py::type_error(std::string(class_name) + ".__init__ was not called (the object was made by __new__ " +
+                        "alone): it holds no C++ object to use");
+}
+
 template <std::size_t I>
 void* refuse_uninitialised(std::size_t) {
-  throw py::type_error(std::string(class_names[I]) + ".__init__ was not called (the object was made by __new__ " +
-                       "alone): it holds no C++ object to use");
+  throw uninitialised(class_names[I]);
 }
 
 template <std::size_t... I>
@@ -250,6 +254,8 @@ constexpr std::array<void* (*)(std::size_t), sizeof...(I)> refusers(std::index_s
 // interpreter: every class reduces as protocol 2 does, from its __getstate__ if it has
 // __setstate__ (py::pickle), else TypeError "cannot pickle", as Python's own objects say.
 py::object reduce_ex(const py::handle& self, const py::handle& /*protocol*/) {
+  for (auto vh : py::detail::values_and_holders(reinterpret_cast<py::detail::instance*>(self.ptr())))
+    if (!vh.holder_constructed()) throw uninitialised(vh.type->type->tp_name);
   const py::object cls = py::type::of(self);
   const py::object object = py::module_::import("builtins").attr("object");
   if (!cls.attr("__reduce__").is(object.attr("__reduce__"))) return self.attr("__reduce__")();

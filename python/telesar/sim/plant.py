@@ -155,12 +155,21 @@ class MujocoArm:
             return self._sensors
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
-        """Puts the arm at q (dof,) [rad] with velocity qd (default 0), time 0, no force."""
+        """Puts the arm at q (dof,) [rad] with velocity qd (default 0), time 0, no external
+        force, held: the motors apply the torque that keeps this state (gravity, within their
+        bounds) until the first command, as a real arm's brakes hold it before its first tick.
+        The first reading is of that held arm: the F/T sensor reads no force at rest."""
         with Turn(self, "reset"):
             d = self._data
             mujoco.mj_resetData(self.model, d)
             d.qpos[:] = q
             d.qvel[:] = 0.0 if qd is None else qd
+            mujoco.mj_forward(self.model, d)
+            # qacc = 0 without constraints: ctrl = bias - passive, clamped to the motors' range.
+            hold = d.qfrc_bias - d.qfrc_passive
+            lo, hi = self.model.actuator_ctrlrange.T
+            limited = self.model.actuator_ctrllimited.astype(bool)
+            d.ctrl[:] = np.where(limited, np.clip(hold, lo, hi), hold)
             mujoco.mj_forward(self.model, d)
             self._sensors.reset(d.qpos, d.qvel)
             self._diverged = None
