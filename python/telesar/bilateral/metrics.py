@@ -112,7 +112,9 @@ def metrics(log, scenario: str, architecture: str, profile: str) -> dict:
     # puts energy into what it presses (the operator feels nothing) and still rests.
     verdict = stable(log.t, log.xm, log.xs, log.fh, log.fe, segment, window=window,
                      energy_rel=None, axes=axes)  # fmt: skip
-    row["stable"], row["energy_generated_j"] = verdict.stable, verdict.energy_generated_j
+    # A run a supervisor stopped is not stable: its judged segment may hold a braked arm.
+    row["stable"] = verdict.stable and row["stopped_by"] is None
+    row["energy_generated_j"] = verdict.energy_generated_j
     fe, fh = log.fe[:, 0], log.fh[:, 0]
     if scenario == "free":
         row["operator_effort_free_rms_n"] = float(np.sqrt(np.mean(np.sum(log.fh**2, axis=1))))
