@@ -156,6 +156,24 @@ def test_estimated_force_tracks_the_push(profile):
     assert loop.real_time_factor > 1.0 and loop.ticks == round(plant.time / plant.dt)
 
 
+def test_the_arm_is_held_from_its_first_reading():
+    """Reset holds the arm as its brakes would: the first tick reads no wrench at rest (it read
+    the hand's 4.4 N, uncompensated, while a zero torque let the arm fall), and a plant given
+    no torque yet stays where it was put."""
+    plant = MujocoArm("ideal")
+    loop = ClosedLoop(plant, telesar.ImpedanceController(plant.arm))
+    plant.reset(FIG4_Q)
+    X0 = plant.arm.tool_pose(FIG4_Q)
+    first = [loop.tick(X0).F_ext_WT for _ in range(3)]
+    np.testing.assert_allclose(first, 0.0, atol=1e-6)  # [N, N m]
+    np.testing.assert_allclose(plant.data.qacc, 0.0, atol=1e-3)  # [rad/s^2] at rest, held
+    held = MujocoArm("ideal")
+    held.reset(FIG4_Q)
+    for _ in range(3):
+        mujoco.mj_step(held.model, held.data)  # the reset's holding torque alone
+    np.testing.assert_allclose(held.data.qpos, FIG4_Q, atol=1e-9)
+
+
 def test_plant_alone_matches_the_nominal_model_when_ideal():
     # Ideal plant, computed torques for a chosen qdd: MuJoCo produces that qdd.
     plant = MujocoArm(dataclasses.replace(get_profile("ideal"), physics_timestep=0.001))
