@@ -137,7 +137,8 @@ def test_experiment_csvs_are_summarised_and_plotted(tmp_path, capsys):
     assert (tmp_path / "f7" / "tracking.png").is_file()
     # Only a run log has the channels of an MCAP export.
     assert main(["log", "export", str(fig5), "--mcap", str(tmp_path / "x.mcap")]) == 2
-    assert "export needs a run log of `telesar hw --log`, got a fig5 CSV" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "export needs a run log of `telesar hw --log` or a bilateral CSV, got a fig5 CSV" in err
 
 
 def test_unknown_and_torn_files_are_refused(run_log, tmp_path, capsys):
@@ -222,3 +223,39 @@ def test_the_duration_is_the_span_of_the_log_not_rows_times_period(run_log, tmp_
 
     summary = _summary(capsys, _edited_log(run_log, tmp_path, drop_rows))
     assert summary["ticks"] == 250 and summary["duration_s"] == pytest.approx(0.3)
+
+
+def test_a_bilateral_csv_is_a_log_summarised_plotted_and_exported(tmp_path, capsys):
+    """`telesar bilateral`'s CSV: its numbers are the run's metrics, its figures and MCAP
+    channels are written; one of an older layout (no energy, no swivels) is read too."""
+    from telesar.bilateral.metrics import metrics
+    from telesar.bilateral.session import run
+    from telesar.experiments.bilateral import _write_csv
+
+    log = run("wall", "force_reflecting", stiffness=10e3, engine="cpp")
+    path = tmp_path / "bilateral_wall_force_reflecting_ideal.csv"
+    _write_csv(log, path)
+    m = metrics(log, "wall", "force_reflecting", "ideal")
+    s = _summary(capsys, path)
+    assert s["kind"] == "bilateral" and s["samples"] == len(log.t)
+    assert s["tracking_max_mm"] == pytest.approx(1e3 * m["position_error_max_m"], rel=1e-6)
+    assert s["energy_generated_mj"] == pytest.approx(1e3 * m["energy_generated_j"], abs=1e-9)
+    swivel = np.degrees(np.sqrt(np.mean((log.slave_swivel - log.operator_swivel) ** 2)))
+    assert s["swivel_error_rms_deg"] == pytest.approx(swivel, rel=1e-6)  # the whole run's
+    assert s["contact_force_max_n"] == pytest.approx(np.linalg.norm(log.fe, axis=1).max(), rel=1e-6)
+    assert main(["log", "plot", str(path), "--out", str(tmp_path / "png")]) == 0
+    assert {p.name for p in (tmp_path / "png").iterdir()} == {"tracking.png", "forces.png"}
+    mcap = tmp_path / "bilateral.mcap"
+    assert main(["log", "export", str(path), "--mcap", str(mcap)]) == 0
+    with open(mcap, "rb") as f:
+        messages = [(c.topic, json.loads(m.data)) for _, c, m in make_reader(f).iter_messages()]
+    forces = [m for topic, m in messages if topic == "/forces"]
+    assert len(forces) == len(log.t)
+    np.testing.assert_allclose(forces[-1]["F_e"], log.fe[-1], rtol=1e-8, atol=1e-12)
+    # The columns of earlier files only: the energy computed from them, the same.
+    older = tmp_path / "older.csv"
+    lines = path.read_text().splitlines()
+    older.write_text("\n".join(",".join(line.split(",")[:13]) for line in lines) + "\n")
+    again = _summary(capsys, older)
+    assert again["energy_generated_mj"] == pytest.approx(s["energy_generated_mj"], abs=1e-6)
+    assert "swivel_error_rms_deg" not in again

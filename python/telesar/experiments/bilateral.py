@@ -8,7 +8,9 @@ impedance_bilateral; physics profiles ideal and realistic. Outputs in ``out``: a
 scenario, ``bilateral_transparency.png``, ``bilateral_elbow_swivel.png`` (the operator's,
 the estimated and the slave's swivel), ``bilateral_<scenario>_<architecture>_<profile>.csv``
 (t, xm_x..z, xs_x..z, fh_x..z, fe_x..z: master handle and slave tool positions [m], the force
-the operator applies to the handle and the environment to the tool [N], world frame) and
+the operator applies to the handle and the environment to the tool [N], world frame; E_port:
+the energy into the two-port [J]; swivel_operator, swivel_estimated, swivel_slave [rad]: a
+``telesar log`` of kind "bilateral") and
 ``bilateral_metrics.json`` ({"runs": [...]}, telesar.bilateral.metrics).
 """
 
@@ -25,18 +27,26 @@ from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
+from telesar.bilateral.stability import port_energy
 from telesar.bilateral.session import run
 from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 
 WALL_STIFFNESS = 10e3  # [N/m] the issue's wall for the force-error target
 COLUMNS = [f"{q}_{a}" for q in ("xm", "xs", "fh", "fe") for a in "xyz"]
+COLUMNS += ["E_port", "swivel_operator", "swivel_estimated", "swivel_slave"]
 
 
 def _write_csv(log, path: Path) -> None:
+    """One row per tick: the positions and forces, the two-port's energy E_port [J]
+    (telesar.bilateral.stability.port_energy: < 0 where it gave out more than it took in)
+    and the operator's, the estimated and the slave's elbow swivel [rad]."""
+    vm, vs = np.gradient(log.xm, log.t, axis=0), np.gradient(log.xs, log.t, axis=0)
+    energy, _ = port_energy(log.t, vm, log.fh, vs, log.fe)
+    swivels = (log.operator_swivel, log.estimated_swivel, log.slave_swivel)
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["t", *COLUMNS])
-        rows = np.column_stack([log.t, log.xm, log.xs, log.fh, log.fe])
+        rows = np.column_stack([log.t, log.xm, log.xs, log.fh, log.fe, energy, *swivels])
         writer.writerows([[f"{v:.9g}" for v in row] for row in rows])
 
 

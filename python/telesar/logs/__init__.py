@@ -2,8 +2,9 @@
 
 :func:`open_log` reads a file and tells its kind by the header line: ``"run"`` (the
 ``--log`` CSV of a ``telesar hw`` command, :func:`telesar.hw.report.log_columns`),
-``"fig5"`` (t, x_measured, x_theory) or ``"fig7"`` (t, x_master, x_slave, error); any other
-file is refused with a ValueError naming what was expected.
+``"fig5"`` (t, x_measured, x_theory), ``"fig7"`` (t, x_master, x_slave, error) or
+``"bilateral"`` (``telesar bilateral``'s: t, xm_*, xs_*, fh_*, fe_*, then E_port and the
+swivels); any other file is refused with a ValueError naming what was expected.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ RUN_COLUMNS = ("t", "wall", "lateness", "work", "io", "p_WT_x", "p_WT0_x", "stat
 KINDS = {
     "fig5": ("t", "x_measured", "x_theory"),
     "fig7": ("t", "x_master", "x_slave", "error"),
+    # `telesar bilateral`'s CSVs (telesar.experiments.bilateral): these columns first.
+    "bilateral": ("t", *(f"{q}_{a}" for q in ("xm", "xs", "fh", "fe") for a in "xyz")),
 }
 STATES = ("running", "controlled_stop", "disabled")  # the run log's state column 0, 1, 2
 
@@ -88,6 +91,12 @@ def _check_run(path: Path, data: np.ndarray, meta: dict) -> None:
         raise ValueError(f"'{path}': its control_rate comment is {rate!r}: a rate is > 0 Hz")
 
 
+def _is(kind: str, names: tuple[str, ...], columns: tuple[str, ...]) -> bool:
+    """Whether a header is a ``kind``'s: exactly its columns; a bilateral CSV starts with them
+    (the energy and swivel columns after, absent in older files)."""
+    return names[: len(columns)] == columns if kind == "bilateral" else names == columns
+
+
 def open_log(path: Path | str) -> Log:
     """Reads a run log or an experiment CSV; ValueError for a file that is neither (its header
     named), has no header or a broken data line (:func:`telesar.hw.runlog.load_log`)."""
@@ -103,7 +112,7 @@ def open_log(path: Path | str) -> Log:
         raise ValueError(f"'{path}' is not a text CSV (a run log or an experiment's CSV)") from None
     names = data.dtype.names
     kind = "run" if all(c in names for c in RUN_COLUMNS) else None
-    kind = kind or next((k for k, columns in KINDS.items() if names == columns), None)
+    kind = kind or next((k for k, columns in KINDS.items() if _is(k, names, columns)), None)
     if kind is not None and len(data) == 0:
         raise ValueError(f"'{path}' has a header line but no data line")
     if kind == "run":
@@ -116,7 +125,7 @@ def open_log(path: Path | str) -> Log:
     header = header if len(header) <= 80 else header[:77] + "..."
     raise ValueError(
         f"'{path}' is neither a run log of `telesar hw --log` (columns {', '.join(RUN_COLUMNS)}, "
-        f"...) nor a fig5 or fig7 CSV; its header is {header!r}"
+        f"...) nor a fig5, fig7 or bilateral CSV; its header is {header!r}"
     )
 
 

@@ -44,7 +44,7 @@ def add_parser(commands) -> None:
     help_text = "summarise, plot or export a run log (hw --log) or an experiment's CSV"
     parser = commands.add_parser("log", help=help_text, description=help_text)
     sub = parser.add_subparsers(dest="log_command", required=True, metavar="COMMAND")
-    run_help = "a run log of `telesar hw ... --log`, or a fig5 / fig7 CSV"
+    run_help = "a run log of `telesar hw ... --log`, or a fig5, fig7 or bilateral CSV"
     for name, func, text in (
         ("summary", summary, "duration, faults and when, tracking [mm], loop timing [us]"),
         ("plot", plot, "PNGs: tracking, torques, wrench, supervisor state, timing"),

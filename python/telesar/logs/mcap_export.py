@@ -17,6 +17,9 @@ topic          schema       fields (units)
 
 A metadata record ``telesar.run`` holds the comment lines of the log: version, command,
 sim, host, gains, config, control_rate, safety (JSON texts where a value is a dict).
+
+A bilateral CSV (``telesar bilateral``) exports as /master_pose and /slave_pose (p_W [m]),
+/forces (F_h, F_e [N]), /energy (E_port [J]) and /swivel (operator, estimated, slave [rad]).
 """
 
 from __future__ import annotations
@@ -108,16 +111,61 @@ def metadata(log: Log) -> dict[str, str]:
     return record | {"log": log.path.name, "ticks": str(len(log.data)), "log_modified": modified}
 
 
+def bilateral_layout(log: Log) -> dict[str, tuple[str, dict[str, list[str] | str]]]:
+    """A bilateral CSV's topics: topic -> (schema name, field -> its columns or column)."""
+    xyz = lambda p: [f"{p}_{a}" for a in "xyz"]  # noqa: E731
+    layout = {
+        "/master_pose": ("telesar.HandlePosition", {"p_W": xyz("xm")}),
+        "/slave_pose": ("telesar.ToolPosition", {"p_W": xyz("xs")}),
+        "/forces": ("telesar.BilateralForces", {"F_h": xyz("fh"), "F_e": xyz("fe")}),
+    }
+    names = log.data.dtype.names
+    if "E_port" in names:
+        layout["/energy"] = ("telesar.PortEnergy", {"E_port": "E_port"})
+    if "swivel_slave" in names:
+        swivels = {k: f"swivel_{k}" for k in ("operator", "estimated", "slave")}
+        layout["/swivel"] = ("telesar.Swivel", swivels)
+    return layout
+
+
+UNITS = {"p_W": "m", "F_h": "N", "F_e": "N", "E_port": "J"}  # [rad] the swivels
+
+
+def _bilateral(log: Log) -> tuple[dict, object]:
+    """The schemas and the per-tick messages of a bilateral CSV."""
+    layout = bilateral_layout(log)
+    topics = {
+        topic: (name, {f: _array(3, UNITS[f]) if isinstance(c, list) else NUMBER
+                       for f, c in fields.items()})
+        for topic, (name, fields) in layout.items()
+    }  # fmt: skip
+    values = {(topic, f): _values(log, c) for topic, (_, fields) in layout.items()
+              for f, c in fields.items()}  # fmt: skip
+    t = _values(log, "t")
+
+    def messages():
+        for k in range(len(log.data)):
+            yield {topic: {"t": t[k]} | {f: values[(topic, f)][k] for f in fields}
+                   for topic, (_, fields) in layout.items()}  # fmt: skip
+
+    return topics, messages()
+
+
 def export_mcap(log: Log, path: Path | str) -> dict[str, int]:
-    """Writes ``log`` (a run log) to the MCAP file ``path``; returns topic -> messages."""
-    if log.kind != "run":
-        raise ValueError(f"export needs a run log of `telesar hw --log`, got a {log.kind} CSV")
+    """Writes ``log`` (a run log or a bilateral CSV) to the MCAP file ``path``; returns
+    topic -> messages."""
+    if log.kind not in ("run", "bilateral"):
+        raise ValueError(f"export needs a run log of `telesar hw --log` or a bilateral CSV, "
+                         f"got a {log.kind} CSV")  # fmt: skip
     t = log.data["t"]
     bad = np.flatnonzero(~(np.isfinite(t) & (t >= 0)))
     if bad.size:
         k = int(bad[0])
         raise ValueError(f"t must be finite and >= 0 s (an MCAP log time), got {t[k]} at row {k}")
-    topics = schemas(log.dof)
+    if log.kind == "run":
+        topics, messages = schemas(log.dof), _messages(log)
+    else:
+        topics, messages = _bilateral(log)
     counts = dict.fromkeys(topics, 0)
     with open(path, "wb") as f:
         writer = Writer(f)
@@ -128,9 +176,9 @@ def export_mcap(log: Log, path: Path | str) -> dict[str, int]:
             sid = writer.register_schema(name, "jsonschema", json.dumps(schema).encode())
             channels[topic] = writer.register_channel(topic, "json", sid)
         # One message per tick on every channel, stamped with the run's time t.
-        for k, messages in enumerate(_messages(log)):
+        for k, tick in enumerate(messages):
             stamp = int(round(float(t[k]) * 1e9))
-            for topic, message in messages.items():
+            for topic, message in tick.items():
                 data = json.dumps(message, allow_nan=False).encode()
                 writer.add_message(channels[topic], stamp, data, stamp, sequence=k)
                 counts[topic] += 1

@@ -85,12 +85,41 @@ def _run_figures(log: Log, out: Path) -> list[Path]:
     return paths
 
 
+def _bilateral_figures(log: Log, out: Path) -> list[Path]:
+    """A bilateral CSV: master and slave along each axis with their separation; the
+    operator's force beside the environment's (reversed); the two-port's energy."""
+    d, t = log.data, log.data["t"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for a in "xyz":
+        axes[0].plot(t, 1e3 * d[f"xm_{a}"], label=f"master {a}")
+        axes[0].plot(t, 1e3 * d[f"xs_{a}"], "--", label=f"slave {a}")
+        axes[1].plot(t, 1e3 * (d[f"xs_{a}"] - d[f"xm_{a}"]), label=a)
+    axes[0].set_ylabel("position [mm]")
+    axes[1].set_ylabel("slave - master [mm]")
+    for ax in axes:
+        ax.legend(loc="best", fontsize="small")
+    paths = [_save(fig, out, "tracking.png")]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for a in "xyz":
+        axes[0].plot(t, d[f"fh_{a}"], label=f"operator on handle {a}")
+        axes[0].plot(t, -d[f"fe_{a}"], "--", label=f"-(environment on tool) {a}")
+    axes[0].set_ylabel("force [N]")
+    axes[0].legend(loc="best", fontsize="small")
+    if "E_port" in d.dtype.names:
+        axes[1].plot(t, 1e3 * d["E_port"], color="k")
+    axes[1].set_ylabel("energy into the two-port [mJ]")
+    paths.append(_save(fig, out, "forces.png"))
+    return paths
+
+
 def plot_log(log: Log, out: Path | str) -> list[Path]:
     """Writes the figures of ``log`` into the folder ``out`` (created); returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if log.kind == "run":
         return _run_figures(log, out)
+    if log.kind == "bilateral":
+        return _bilateral_figures(log, out)
     d, t = log.data, log.data["t"]
     pairs = {"fig5": ("x_measured", "x_theory"), "fig7": ("x_slave", "x_master")}[log.kind]
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)

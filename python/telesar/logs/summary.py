@@ -12,6 +12,7 @@ import numpy as np
 
 from telesar import jsonio
 from telesar._core import FAULTS
+from telesar.bilateral.stability import port_energy
 from telesar.logs import STATES, Log
 
 
@@ -68,14 +69,38 @@ def _run(log: Log) -> dict:
     return out
 
 
+def _bilateral(log: Log) -> dict:
+    """A bilateral CSV: the slave against the master, the largest forces, the energy the
+    two-port generated (from E_port; computed from the positions and forces in older files)
+    and the swivel tracking where the file has the swivels."""
+    d, t = log.data, log.data["t"]
+    xm, xs = log.stack("xm_", "xyz"), log.stack("xs_", "xyz")
+    fh, fe = log.stack("fh_", "xyz"), log.stack("fe_", "xyz")
+    out = {f"tracking_{k}": v for k, v in _stats_mm(xs - xm).items()}
+    out["operator_force_max_n"] = float(np.linalg.norm(fh, axis=1).max())
+    out["contact_force_max_n"] = float(np.linalg.norm(fe, axis=1).max())
+    if "E_port" in d.dtype.names:
+        energy = d["E_port"]
+    else:
+        vm, vs = np.gradient(xm, t, axis=0), np.gradient(xs, t, axis=0)
+        energy, _ = port_energy(t, vm, fh, vs, fe)
+    out["energy_generated_mj"] = float(1e3 * max(0.0, -np.min(energy)))
+    if "swivel_slave" in d.dtype.names:
+        error = d["swivel_slave"] - d["swivel_operator"]
+        out["swivel_error_rms_deg"] = float(np.degrees(np.sqrt(np.mean(error**2))))
+    return out
+
+
 def summarize(log: Log) -> dict:
     """The summary of a log: duration, ticks or samples, faults and when (run logs), tracking
     (the tool against its target, the slave against the master, the measured against the
-    theory), loop timing (run logs)."""
+    theory), loop timing (run logs); forces, energy and swivel (bilateral CSVs)."""
     d, t = log.data, log.data["t"]
     if log.kind == "run":
         return {"kind": "run"} | _run(log)
     out = {"kind": log.kind, "samples": len(d), "duration_s": float(t[-1] - t[0])}
+    if log.kind == "bilateral":
+        return out | _bilateral(log)
     error = d["x_measured"] - d["x_theory"] if log.kind == "fig5" else d["error"]
     return out | {f"tracking_{k}": v for k, v in _stats_mm(error).items()}
 
@@ -86,6 +111,10 @@ LABELS = {  # key: (label, unit) of the table
     "tracking_max_mm": ("tracking error max", "mm"),
     "tracking_rms_mm": ("tracking error rms", "mm"),
     "late_ticks": ("late ticks (lateness > 1 period)", ""),
+    "operator_force_max_n": ("operator's force max", "N"),
+    "contact_force_max_n": ("contact force max", "N"),
+    "energy_generated_mj": ("energy the two-port generated", "mJ"),
+    "swivel_error_rms_deg": ("swivel error rms", "deg"),
 }  # fmt: skip
 
 
@@ -94,7 +123,8 @@ def print_summary(log: Log, summary: dict, as_json: bool = False) -> None:
     if as_json:
         print(jsonio.dumps(summary | {"path": str(log.path)}), end="")
         return
-    what = {"run": "run log", "fig5": "Fig. 5 case", "fig7": "Fig. 7 run"}[log.kind]
+    what = {"run": "run log", "fig5": "Fig. 5 case", "fig7": "Fig. 7 run",
+            "bilateral": "bilateral run"}[log.kind]  # fmt: skip
     print(f"{log.path}: {what}")
     rows = []
     for key, value in summary.items():
