@@ -256,6 +256,7 @@ def test_a_bilateral_csv_is_a_log_summarised_plotted_and_exported(tmp_path, caps
     older = tmp_path / "older.csv"
     lines = path.read_text().splitlines()
     older.write_text("\n".join(",".join(line.split(",")[:13]) for line in lines) + "\n")
+    capsys.readouterr()
     again = _summary(capsys, older)
     assert again["energy_generated_mj"] == pytest.approx(s["energy_generated_mj"], abs=1e-6)
     assert "swivel_error_rms_deg" not in again

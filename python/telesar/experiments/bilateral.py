@@ -27,8 +27,8 @@ from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
-from telesar.bilateral.stability import port_energy
 from telesar.bilateral.session import run
+from telesar.bilateral.stability import port_energy
 from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 
 WALL_STIFFNESS = 10e3  # [N/m] the wall for the force-error target
