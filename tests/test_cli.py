@@ -26,7 +26,7 @@ BAD_OPTIONS = [
     (["hw", "gravity", "--sim"], "--duration", "-1", "a finite number > 0"),
     (["hw", "impedance", "--sim"], "--duration", "two", "a number"),
     (["hw", "bench", "--sim"], "--duration", "inf", "a finite number > 0"),
-    (["fig5", "--out", "unused"], "--jobs", "0", "an integer >= 1"),
+    (["fig5", "--out", "unused"], "--jobs", "-1", "an integer >= 0"),
     (["fig5", "--out", "unused"], "--scheduler", "nowhere", "a scheduler address"),
     (["bilateral", "--out", "unused"], "--scheduler", "tcp://a", "a scheduler address"),
     (["bilateral", "--out", "unused"], "--slave-stiffness", "0", "a finite number > 0"),
@@ -151,6 +151,8 @@ def test_every_option_says_what_it_is_and_its_default():
     assert len(options) > 60  # every command's
     for path, action in options:
         name = f"{path} {action.option_strings[0]}"
+        if action.help == argparse.SUPPRESS:  # an option's former name (cli_args.renamed)
+            continue
         assert action.help, f"{name} has no help"
         help_text = build_parser().formatter_class("telesar")._expand_help(action)
         if action.default not in (None, False):
@@ -159,6 +161,30 @@ def test_every_option_says_what_it_is_and_its_default():
     units = {f"{p} {a.option_strings[0]}": a.help for p, a in options}
     assert units["telesar hw impedance --Bd"].startswith("[N s/m]")
     assert units["telesar hw gravity --duration"].startswith("[s]")
+
+
+def test_one_name_and_one_meaning_per_idea_across_commands():
+    """Defaults said one way; --jobs the same option wherever a sweep runs; the viewer's pace
+    is --pace on every command that has one."""
+    options = list(_options(build_parser()))
+    for path, action in options:
+        help_text = build_parser().formatter_class("telesar")._expand_help(action)
+        assert "[default" not in help_text, f"{path} {action.option_strings[0]}: {help_text}"
+    jobs = {p: a for p, a in options if "--jobs" in a.option_strings}
+    assert set(jobs) == {f"telesar {c}" for c in ("fig5", "bilateral", "stability-map", "reproduce")}
+    assert len({(a.default, a.type) for a in jobs.values()}) == 1
+    visible = {o for _, a in options if a.help != argparse.SUPPRESS for o in a.option_strings}
+    assert "--pace" in visible and not {"--viewer-pace", "--speed"} & visible
+
+
+def test_an_options_former_name_still_runs_and_says_the_new_one(tmp_path):
+    with pytest.warns(FutureWarning, match="--viewer-pace is now --pace"):
+        args = build_parser().parse_args(["fig5", "--out", "x", "--viewer-pace", "4"])
+    assert args.pace == 4.0
+    with pytest.warns(FutureWarning, match="--speed is now --pace"):
+        run = tmp_path / "run.csv"
+        run.write_text("t\n0\n")
+        assert build_parser().parse_args(["replay", str(run), "--speed", "3"]).pace == 3.0
 
 
 def test_version_is_the_package_metadata(capsys):

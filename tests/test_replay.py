@@ -48,11 +48,11 @@ def test_the_replay_subcommand_and_its_defaults(run_log, tmp_path):
     assert (args.func, args.run, args.speed, args.headless) == (command, run_log, 1.0, False)
     assert args.screenshot is None and args.max_seconds is None and not args.lite
     png = tmp_path / "last.png"
-    argv = ["replay", str(run_log), "--speed", "50", "--headless", "--screenshot", str(png)]
+    argv = ["replay", str(run_log), "--pace", "50", "--headless", "--screenshot", str(png)]
     args = _parse(argv + ["--max-seconds", "2", "--lite"])
     assert (args.speed, args.headless, args.screenshot, args.max_seconds) == (50.0, True, png, 2.0)
     with pytest.raises(SystemExit):
-        _parse(["replay", str(run_log), "--speed", "0"])
+        _parse(["replay", str(run_log), "--pace", "0"])
 
 
 # The command (argv[3:] its extra options) at 1000x, then a replay at 0.01x cut at 0.3 s of
@@ -64,7 +64,7 @@ from telesar.viewer.replay import add_parser, replay
 log, png = sys.argv[1], sys.argv[2]
 parser = argparse.ArgumentParser(prog="telesar")
 add_parser(parser.add_subparsers(dest="command"))
-args = parser.parse_args(["replay", log, "--speed", "1000", "--screenshot", png, *sys.argv[3:]])
+args = parser.parse_args(["replay", log, "--pace", "1000", "--screenshot", png, *sys.argv[3:]])
 code = args.func(args)
 capped = replay(log, speed=0.01, max_seconds=0.3, headless=args.headless or None, lite=True)
 print(json.dumps({"code": code, "capped": {**capped, "screenshot": None}}))

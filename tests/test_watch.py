@@ -20,7 +20,7 @@ TELESAR = "import sys; from telesar.cli import main; sys.exit(main(sys.argv[1:])
 def test_a_watched_experiment_gives_the_same_numbers(tmp_path):
     watched, unwatched = tmp_path / "watched", tmp_path / "unwatched"
     argv = ["elbow", "--profile", "ideal"]
-    done = run_child(TELESAR, *argv, "--out", str(watched), "--viewer", "--viewer-pace", "50")
+    done = run_child(TELESAR, *argv, "--out", str(watched), "--viewer", "--pace", "50")
     assert done.returncode == 0, done.stderr
     line = next(ln for ln in done.stdout.splitlines() if ln.startswith("viewer:"))
     frames = int(line.split()[1])

@@ -150,10 +150,12 @@ def _print_table(kind: str, labels: list[str], rows: list[tuple[list[str], dict]
 
 
 def _executor(args: argparse.Namespace) -> int | str | None:
-    """Where a sweep's runs go: ``--scheduler``'s cluster, else ``--jobs`` processes (1: here)."""
+    """Where a sweep's runs go: ``--scheduler``'s cluster, else ``--jobs`` processes (1: here,
+    0, the default: one per core; here when watched with ``--viewer``)."""
     from telesar.experiments.sweep import from_jobs
 
-    return args.scheduler or from_jobs(args.jobs)
+    jobs = 1 if args.jobs == 0 and getattr(args, "viewer", False) else args.jobs
+    return args.scheduler or from_jobs(jobs or None)
 
 
 def fig5(args: argparse.Namespace) -> int:
@@ -242,7 +244,7 @@ def reproduce(args: argparse.Namespace) -> int:
     """Every experiment in both profiles, the figures and summary.md."""
     from telesar.experiments.reproduce import reproduce as run_all
 
-    path = run_all(args.out, progress, args.scheduler or 0)
+    path = run_all(args.out, progress, _executor(args))
     print(path.read_text())
     print(f"wrote {path}")
     return 0
@@ -270,11 +272,11 @@ def _lock_pair(text: str) -> tuple[str, float]:
 
 def _model_options(sub: argparse.ArgumentParser) -> None:
     sub.add_argument("--model", type=existing_file, default=ARM_XML, metavar="PATH",
-                     help="MJCF file of the arm [default: the bundled arm]")  # fmt: skip
+                     help="MJCF file of the arm (default: the bundled arm)")  # fmt: skip
     sub.add_argument("--tool-site", default="tool", metavar="NAME", help="site of the tool")
     sub.add_argument("--base", metavar="BODY",
                      help="body the chain starts below; every joint off the path to the tool "
-                     "is locked [default: the world, one serial chain]")  # fmt: skip
+                     "is locked (default: the world, one serial chain)")  # fmt: skip
     sub.add_argument("--lock", type=_lock_pair, action="append", default=[], metavar="JOINT=Q",
                      help="lock a joint at Q [rad or m] (the other joints off the chain: at "
                      "their reference positions)")  # fmt: skip
@@ -296,7 +298,7 @@ def stability_map(args: argparse.Namespace) -> int:
     """The bilateral stability map (telesar.experiments.stability_map): JSON, heat maps, table."""
     from telesar.experiments.stability_map import GRID, QUICK, run_map
 
-    executor = args.scheduler or (None if args.jobs == 1 else args.jobs)
+    executor = _executor(args)
     grid = QUICK if args.quick else GRID
     rows = run_map(args.out, grid, args.architecture, executor, progress, args.engine)
     failed = [r for r in rows if "error" in r]
@@ -322,9 +324,9 @@ def _short(value) -> str:
 def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
     """--jobs N or --scheduler ADDRESS: where a sweep's ``what`` run (telesar.experiments.sweep)."""
     where = sub.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=positive_int, default=1, metavar="N",
-                       help=f"{what} run in parallel: 1 in this process, N > 1 in N local "
-                       "processes")  # fmt: skip
+    where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
+                       help=f"{what} in parallel: 0 one local process per core (in this "
+                       "process with --viewer), 1 in this process, N > 1 in N processes")  # fmt: skip
     where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                        help=f"run the {what} on the Dask cluster of this scheduler "
                        "(tcp://host:8786; dask scheduler, dask worker; "
@@ -403,10 +405,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub.add_argument("--slave-stiffness", type=positive_float, metavar="N_PER_M",
                      help="[N/m] a following slave's Kd (unilateral, force_reflecting) "
-                     "[default: the paper's 300]")  # fmt: skip
+                     "(default: the paper's 300)")  # fmt: skip
     sub.add_argument("--engine", choices=("python", "cpp"), default="python",
                      help="the loop: python (the reference) or cpp (the same loop in C++) "
-                     "[default: %(default)s]")  # fmt: skip
+                     "(default: %(default)s)")  # fmt: skip
     sub.set_defaults(func=bilateral)
     help_text = "bilateral stability over delay, stiffness, jitter, loss and passivity method"
     sub = commands.add_parser("stability-map", help=help_text, description=help_text)
@@ -418,17 +420,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_argument("--quick", action="store_true", help="a small grid (9 cells) for a check")
     sub.add_argument("--engine", choices=ENGINES, default=ENGINE,
                      help="the loop of each cell: cpp (the bilateral loop in C++) or python (the "
-                     "reference) [default: %(default)s]")  # fmt: skip
+                     "reference) (default: %(default)s)")  # fmt: skip
     sub.add_argument("--architecture", choices=ARCHITECTURES, default=ARCHITECTURE,
-                     help="the bilateral architecture mapped [default: force_reflecting with a "
-                     "stiff following slave]")  # fmt: skip
-    where = sub.add_mutually_exclusive_group()
-    where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
-                       help="cells in parallel in N local processes (0: one per core; 1: in "
-                       "this process)")  # fmt: skip
-    where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
-                       help="run the cells on the Dask cluster of this scheduler "
-                       "(tcp://host:8786)")  # fmt: skip
+                     help="the bilateral architecture mapped (default: force_reflecting with a "
+                     "stiff following slave)")  # fmt: skip
+    _sweep_options(sub, "cells")
     sub.set_defaults(func=stability_map)
     from telesar.bench.cli import add_parser as add_bench
     from telesar.hw.cli import add_parser as add_hw
@@ -445,9 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = commands.add_parser("reproduce", help=help_text, description=help_text)
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     outputs(sub, folders=("out",))
-    sub.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
-                     help="run the sweeps on the Dask cluster of this scheduler (tcp://host:8786) "
-                     "[default: one local process per core]")  # fmt: skip
+    _sweep_options(sub, "runs")
     sub.set_defaults(func=reproduce)
     return parser
 

@@ -26,6 +26,38 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
+class _Renamed(argparse.Action):
+    """An option's former name: stores into the new option's dest and warns (one line) that
+    the name changed, so yesterday's command lines still run."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kwargs) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        import warnings
+
+        warnings.warn(f"{option_string} is now {self.new}: {option_string} will go",
+                      FutureWarning, stacklevel=2)  # fmt: skip
+        setattr(namespace, self.dest, values)
+
+
+def renamed(p: argparse.ArgumentParser, old: str, new: str, dest: str, type_) -> None:
+    """Keeps ``old`` (hidden from --help) as a deprecated spelling of the option ``new``."""
+    p.add_argument(old, dest=dest, type=type_, action=_Renamed, new=new, help=argparse.SUPPRESS,
+                   default=argparse.SUPPRESS)  # fmt: skip
+
+
+def pace_option(p: argparse.ArgumentParser, what: str, default: float | None = 1.0,
+                help_tail: str = "", old: str | None = None) -> None:
+    """``--pace X``: the one name of "how many simulated (or logged) seconds per wall second"
+    on every command that shows a run in the viewer; ``old`` its former name there."""
+    p.add_argument("--pace", type=positive_float, default=default, metavar="X",
+                   help=f"{what} s per wall s{help_tail}")  # fmt: skip
+    if old:
+        renamed(p, old, "--pace", "pace", positive_float)
+
+
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose help gives the defaults; its subparsers are Parsers too."""
 
@@ -154,7 +186,7 @@ def outputs(p: argparse.ArgumentParser, files: tuple[str, ...] = (),
     every command: an existing file, or a folder with something in it, is refused unless
     ``--overwrite`` (which this adds) is given, and an input is never written onto."""
     p.add_argument("--overwrite", action="store_true",
-                   help="replace existing outputs [default: refuse them]")  # fmt: skip
+                   help="replace existing outputs (default: refuse them)")  # fmt: skip
     p.set_defaults(output_files=files, output_folders=folders, input_files=inputs)
 
 

@@ -16,14 +16,14 @@ def add_robot_options(p: argparse.ArgumentParser) -> None:
                    help="the bundled arm or an arm of OpenArm (its published model)")  # fmt: skip
     p.add_argument("--model", type=existing_file, metavar="PATH",
                    help="MJCF of another arm instead (a wrist F/T sensor at site ft_sensor, a "
-                   "keyframe fig4 to start from) [default: the --robot's]")  # fmt: skip
-    p.add_argument("--tool-site", metavar="NAME", help="--model's tool site [default: tool]")
+                   "keyframe fig4 to start from) (default: the --robot's)")  # fmt: skip
+    p.add_argument("--tool-site", metavar="NAME", help="--model's tool site (default: tool)")
     p.add_argument("--base", metavar="BODY",
                    help="--model's body the arm starts below; every joint off the path to the "
-                   "tool is locked [default: the world, one serial chain]")  # fmt: skip
+                   "tool is locked (default: the world, one serial chain)")  # fmt: skip
     p.add_argument("--redundant-joint", metavar="JOINT",
-                   help="the joint the elbow drives (the PD joint) [default: the robot's, or "
-                   "--model's <text name=telesar_redundant_joint>]")  # fmt: skip
+                   help="the joint the elbow drives (the PD joint) (default: the robot's, or "
+                   "--model's <text name=telesar_redundant_joint>)")  # fmt: skip
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:

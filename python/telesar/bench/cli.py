@@ -93,8 +93,8 @@ def add_parser(commands) -> None:
         "parts, median and p99.9 [ns], allocations",
     )
     sub.add_argument("--arm", type=existing_file, metavar="FILE", help="with --native: arm "
-                     "file (telesar export-arm) [default: the bundled arm]")  # fmt: skip
+                     "file (telesar export-arm) (default: the bundled arm)")  # fmt: skip
     sub.add_argument("--repeat", type=int_range(10000), metavar="N",
-                     help=f"with --native: calls per case [default: {NATIVE_REPEAT}, "
-                     f"{QUICK_REPEAT} with --quick]")  # fmt: skip
+                     help=f"with --native: calls per case (default: {NATIVE_REPEAT}, "
+                     f"{QUICK_REPEAT} with --quick)")  # fmt: skip
     sub.set_defaults(func=bench)

@@ -77,8 +77,8 @@ def add_parser(commands) -> None:
             p.add_argument("--master", type=arg.address, metavar="HOST:PORT",
                            help="the force-feedback master's link address (--bilateral): a "
                            "master arm, or `telesar hw master --sim` in another process (with "
-                           "--sim wallclock) [default with --sim: a simulated master in this "
-                           "process]")  # fmt: skip
+                           "--sim wallclock) (default with --sim: a simulated master in this "
+                           "process)")  # fmt: skip
             add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
             p.add_argument(
                 "--method",
@@ -92,12 +92,12 @@ def add_parser(commands) -> None:
                 type=arg.nonnegative_float,
                 metavar="S",
                 help="[s] --method wave: the jitter margin of the waves' playout "
-                "[default: 3 ms, plus the emulated network's spread with --sim]",
+                "(default: 3 ms, plus the emulated network's spread with --sim)",
             )
             p.add_argument("--grace", type=arg.nonnegative_float, metavar="S",
-                           help="[s] the master may be silent at the start [default: 0.1, with "
+                           help="[s] the master may be silent at the start (default: 0.1, with "
                            "--sim plus --delay; a delayed real master: give its round trip "
-                           "more]")  # fmt: skip
+                           "more)")  # fmt: skip
         p.set_defaults(func=run)
     from telesar.hw.bench import add_parser as add_bench
     from telesar.hw.cli_master import add_parser as add_master
@@ -123,16 +123,16 @@ def _arm_options(p: argparse.ArgumentParser) -> None:
                    help="robot configuration: a TOML file, or a bundled robot's name (openarm, "
                    "telesar)")  # fmt: skip
     p.add_argument("--interface", type=arg.can_interface, help="python-can interface for every bus "
-                   "[default: the configuration's, socketcan]")  # fmt: skip
-    p.add_argument("--channel", help="python-can channel for every bus [default: the "
-                   "configuration's, can0..can3]")  # fmt: skip
+                   "(default: the configuration's, socketcan)")  # fmt: skip
+    p.add_argument("--channel", help="python-can channel for every bus (default: the "
+                   "configuration's, can0..can3)")  # fmt: skip
     p.add_argument(
         "--sim",
         nargs="?",
         const="lockstep",
         choices=("lockstep", "wallclock"),
         help="simulated drives: lockstep (simulated time, repeatable; what --sim alone means) "
-        "or wallclock (a thread on virtual buses, for timing work) [default: none, the real arm]",
+        "or wallclock (a thread on virtual buses, for timing work) (default: none, the real arm)",
     )
     add_viewer_options(p)
     p.add_argument(

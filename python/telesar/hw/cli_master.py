@@ -49,8 +49,8 @@ def add_parser(sub) -> None:
         help="the delay's control at the master's port (the slave's --method's)",
     )
     p.add_argument("--playout", type=arg.nonnegative_float, metavar="S",
-                   help="[s] --method wave: the jitter margin of the waves' playout [default: "
-                   "3 ms plus the emulated network's spread]")  # fmt: skip
+                   help="[s] --method wave: the jitter margin of the waves' playout (default: "
+                   "3 ms plus the emulated network's spread)")  # fmt: skip
     p.set_defaults(func=run)
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar._core import FAULTS
-from telesar.cli_args import existing_file, new_file, outputs, positive_float
+from telesar.cli_args import existing_file, new_file, outputs, pace_option, positive_float
 from telesar.logs import STATES, open_log
 from telesar.viewer.scene import ArmScene
 from telesar.viewer.window import open_view
@@ -123,7 +123,7 @@ def command(args: argparse.Namespace) -> int:
     """``telesar replay``: plays the log, prints what was shown."""
     done = replay(
         args.run,
-        speed=args.speed,
+        speed=args.pace,
         headless=True if args.headless else None,
         screenshot=args.screenshot,
         max_seconds=args.max_seconds,
@@ -142,7 +142,7 @@ def add_parser(commands) -> None:
     help_text = "play a run log (hw --log) back in MuJoCo's viewer"
     parser = commands.add_parser("replay", help=help_text, description=help_text)
     parser.add_argument("run", type=existing_file, metavar="RUN", help="run log of hw --log")
-    parser.add_argument("--speed", type=positive_float, default=1.0, help="log s per wall s")
+    pace_option(parser, "log", old="--speed")
     parser.add_argument(
         "--headless", action="store_true", help="render offscreen (no window; MUJOCO_GL=egl)"
     )

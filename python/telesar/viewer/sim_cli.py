@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 import telesar
-from telesar.cli_args import finite_float, new_file, outputs, positive_float
+from telesar.cli_args import finite_float, new_file, outputs, pace_option, positive_float
 from telesar.cli_robot import add_robot_options, robot_from_args
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, STRATEGIES, ImpedanceController
 from telesar.hw.report import log_columns
@@ -169,9 +169,8 @@ def add_parser(commands) -> None:
         p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
                        help=f"[{unit}] target {gain} (translation)")  # fmt: skip
     p.add_argument("--observer", action="store_true", help="the momentum observer on")
-    p.add_argument("--pace", type=positive_float, metavar="X",
-                   help="simulated s per wall s, on the wall clock [default: 1; --lockstep runs "
-                   "as fast as it can]")  # fmt: skip
+    pace_option(p, "simulated", default=None,
+                help_tail=", on the wall clock (default: 1; --lockstep runs as fast as it can)")
     p.add_argument("--lockstep", action="store_true",
                    help="each frame exactly 1/60 s of simulation (reproducible runs)")  # fmt: skip
     p.add_argument("--duration", type=finite_float, metavar="S", help="[s] simulated, then stop")
@@ -182,7 +181,7 @@ def add_parser(commands) -> None:
     p.add_argument("--headless", action="store_true", help="render offscreen (MUJOCO_GL=egl)")
     p.add_argument("--screenshot", type=new_file, metavar="PNG", help="a frame as a picture")
     p.add_argument("--screenshot-at", type=finite_float, default=math.inf, metavar="S",
-                   help="[s] simulated time of that frame [default: the last]")  # fmt: skip
+                   help="[s] simulated time of that frame (default: the last)")  # fmt: skip
     p.add_argument("--log", type=new_file, metavar="CSV", help="run log of every tick")
     outputs(p, files=("log", "screenshot"))
     p.add_argument("--lite", action="store_true", help="no shadows nor reflections")

@@ -91,13 +91,13 @@ class Watch:
 
 
 def add_options(parser) -> None:
-    """``--viewer`` and ``--viewer-pace`` of a command that runs a simulation."""
-    from telesar.cli_args import positive_float
+    """``--viewer`` and ``--pace`` (formerly ``--viewer-pace``) of a command that runs a
+    simulation."""
+    from telesar.cli_args import pace_option
 
     help_text = "watch it run in MuJoCo's viewer (paced; offscreen frames without a display)"
     parser.add_argument("--viewer", action="store_true", help=help_text)
-    parser.add_argument("--viewer-pace", type=positive_float, default=1.0, metavar="X",
-                        help="with --viewer: simulated s per wall s")  # fmt: skip
+    pace_option(parser, "with --viewer: simulated", old="--viewer-pace")
 
 
 @contextlib.contextmanager
@@ -110,7 +110,7 @@ def watching(args, title: str) -> Iterator[Watch | None]:
     if getattr(args, "jobs", 1) > 1 or getattr(args, "scheduler", None):
         raise ValueError("--viewer watches one run at a time in this process: drop --jobs "
                          "and --scheduler")  # fmt: skip
-    with Watch(title, args.viewer_pace) as watch:
+    with Watch(title, args.pace) as watch:
         yield watch
     if watch.error is not None:
         print(f"viewer: {watch.error}; the run went on unwatched")
