@@ -171,7 +171,8 @@ def test_one_name_and_one_meaning_per_idea_across_commands():
         help_text = build_parser().formatter_class("telesar")._expand_help(action)
         assert "[default" not in help_text, f"{path} {action.option_strings[0]}: {help_text}"
     jobs = {p: a for p, a in options if "--jobs" in a.option_strings}
-    assert set(jobs) == {f"telesar {c}" for c in ("fig5", "bilateral", "stability-map", "reproduce")}
+    sweeps = ("fig5", "bilateral", "stability-map", "reproduce")
+    assert set(jobs) == {f"telesar {c}" for c in sweeps}
     assert len({(a.default, a.type) for a in jobs.values()}) == 1
     visible = {o for _, a in options if a.help != argparse.SUPPRESS for o in a.option_strings}
     assert "--pace" in visible and not {"--viewer-pace", "--speed"} & visible

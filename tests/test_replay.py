@@ -45,12 +45,12 @@ def test_an_experiment_csv_is_refused_naming_what_it_lacks(tmp_path):
 
 def test_the_replay_subcommand_and_its_defaults(run_log, tmp_path):
     args = _parse(["replay", str(run_log)])
-    assert (args.func, args.run, args.speed, args.headless) == (command, run_log, 1.0, False)
+    assert (args.func, args.run, args.pace, args.headless) == (command, run_log, 1.0, False)
     assert args.screenshot is None and args.max_seconds is None and not args.lite
     png = tmp_path / "last.png"
     argv = ["replay", str(run_log), "--pace", "50", "--headless", "--screenshot", str(png)]
     args = _parse(argv + ["--max-seconds", "2", "--lite"])
-    assert (args.speed, args.headless, args.screenshot, args.max_seconds) == (50.0, True, png, 2.0)
+    assert (args.pace, args.headless, args.screenshot, args.max_seconds) == (50.0, True, png, 2.0)
     with pytest.raises(SystemExit):
         _parse(["replay", str(run_log), "--pace", "0"])
 

@@ -326,7 +326,8 @@ def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
     where = sub.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=nonnegative_int, default=0, metavar="N",
                        help=f"{what} in parallel: 0 one local process per core (in this "
-                       "process with --viewer), 1 in this process, N > 1 in N processes")  # fmt: skip
+                       "process with --viewer), 1 in this process, N > 1 in N "
+                       "processes")  # fmt: skip
     where.add_argument("--scheduler", type=scheduler_address, metavar="ADDRESS",
                        help=f"run the {what} on the Dask cluster of this scheduler "
                        "(tcp://host:8786; dask scheduler, dask worker; "

@@ -48,8 +48,13 @@ def renamed(p: argparse.ArgumentParser, old: str, new: str, dest: str, type_) ->
                    default=argparse.SUPPRESS)  # fmt: skip
 
 
-def pace_option(p: argparse.ArgumentParser, what: str, default: float | None = 1.0,
-                help_tail: str = "", old: str | None = None) -> None:
+def pace_option(
+    p: argparse.ArgumentParser,
+    what: str,
+    default: float | None = 1.0,
+    help_tail: str = "",
+    old: str | None = None,
+) -> None:
     """``--pace X``: the one name of "how many simulated (or logged) seconds per wall second"
     on every command that shows a run in the viewer; ``old`` its former name there."""
     p.add_argument("--pace", type=positive_float, default=default, metavar="X",

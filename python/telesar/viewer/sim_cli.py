@@ -169,8 +169,12 @@ def add_parser(commands) -> None:
         p.add_argument(f"--{gain}", type=positive_float, default=DEFAULT_GAINS[gain],
                        help=f"[{unit}] target {gain} (translation)")  # fmt: skip
     p.add_argument("--observer", action="store_true", help="the momentum observer on")
-    pace_option(p, "simulated", default=None,
-                help_tail=", on the wall clock (default: 1; --lockstep runs as fast as it can)")
+    pace_option(
+        p,
+        "simulated",
+        default=None,
+        help_tail=", on the wall clock (default: 1; --lockstep runs as fast as it can)",
+    )
     p.add_argument("--lockstep", action="store_true",
                    help="each frame exactly 1/60 s of simulation (reproducible runs)")  # fmt: skip
     p.add_argument("--duration", type=finite_float, metavar="S", help="[s] simulated, then stop")
