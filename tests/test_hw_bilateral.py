@@ -42,6 +42,34 @@ def test_the_slave_follows_a_master_over_the_link_and_answers_every_tick(tmp_pat
     assert np.abs(log["p_WT_y"] - log["p_WT_y"][0]).max() < 1e-3
 
 
+@pytest.mark.parametrize("host", ["cpp", "python"])
+def test_a_teleop_run_log_carries_the_link(tmp_path, host):
+    """The master's hand (the target once engaged: ENGAGE_TIME), the packets counted one per
+    tick; bilateral adds the master's measured force and the energies put into the link, and
+    `telesar log` reads them (summary, MCAP)."""
+    from telesar.teleop.session import ENGAGE_TIME
+
+    assert main([*_teleop(tmp_path, "--duration", "1.5", "--host", host)]) == 0
+    log = load_log(tmp_path / "run.csv")
+    xyz = lambda p: np.column_stack([log[f"{p}_{a}"] for a in "xyz"])  # noqa: E731
+    engaged = log["t"] > ENGAGE_TIME + 0.01
+    np.testing.assert_allclose(xyz("p_master")[engaged], xyz("p_WT0")[engaged], atol=1e-9)
+    np.testing.assert_array_equal(log["link_accepted"], np.arange(1, len(log) + 1))
+    assert not np.any(log["link_rejected"]) and "F_master_x" not in log.dtype.names
+    if host == "python":
+        return  # the bilateral link is the C++ host's
+    assert main([*_teleop(tmp_path, "--duration", "2", "--bilateral", "--method", "tdpa",
+                          "--overwrite")]) == 0  # fmt: skip
+    log = load_log(tmp_path / "run.csv")
+    assert np.all(np.isfinite(xyz("F_master"))) and log["link_accepted"][-1] == len(log)
+    # TDPA: what each side put into the link never decreases; the master's arrives later.
+    for column in ("E_in_t", "E_in_master_t"):
+        assert np.all(np.diff(log[column]) >= -1e-12) and log[column][-1] > 0
+    assert log["E_in_master_t"][-1] <= log["E_in_t"][-1] + 0.1  # [J] the same order
+    mcap = tmp_path / "run.mcap"
+    assert main(["log", "export", str(tmp_path / "run.csv"), "--mcap", str(mcap)]) == 0
+
+
 def test_bad_bilateral_options_are_refused_with_what_to_do(tmp_path, capsys):
     base = ["hw", "teleop", "--config", CONFIG, "--port", "0", "--bilateral"]
     assert main(base) == 2

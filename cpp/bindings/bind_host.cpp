@@ -96,6 +96,12 @@ py::dict pop_records(CanHost& host) {
   c.rows("p_WT0", [](const Record& r) { return r.p_WT0; }, 3);
   c.column("yaw_target", [](const Record& r) { return r.yaw_target; });
   c.column("swivel_estimate", [](const Record& r) { return r.swivel_estimate; });
+  c.rows("p_master", [](const Record& r) { return r.p_master; }, 3);
+  c.rows("F_master", [](const Record& r) { return r.F_master; }, 3);
+  c.rows("E_in", [](const Record& r) { return r.E_in; }, 2);
+  c.rows("E_in_master", [](const Record& r) { return r.E_in_master; }, 2);
+  c.column("link_accepted", [](const Record& r) { return r.link_accepted; });
+  c.column("link_rejected", [](const Record& r) { return r.link_rejected; });
   c.column("state", [](const Record& r) { return r.state; });
   c.column("active", [](const Record& r) { return r.active; });
   c.column("latched", [](const Record& r) { return r.latched; });

@@ -210,6 +210,14 @@ void CanHost::disable_by_sdo() {
   }
 }
 
+// The link's channels of the tick's record (NaN and 0 without teleop).
+void CanHost::record_link(Record& r) const {
+  const HostTeleop::Channels c = teleop_ ? teleop_->channels() : HostTeleop::Channels{};
+  for (int k = 0; k < 3; ++k) r.p_master[k] = c.p_master[k], r.F_master[k] = c.F_master[k];
+  for (int k = 0; k < 2; ++k) r.E_in[k] = c.E_in[k], r.E_in_master[k] = c.E_in_master[k];
+  r.link_accepted = c.accepted, r.link_rejected = c.rejected;
+}
+
 // The tick's record into the ring (dropped, counted, when the reader lags).
 void CanHost::record(double t, double lateness, double work, double io) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -228,6 +236,7 @@ void CanHost::record(double t, double lateness, double work, double io) {
     for (int k = 0; k < 3; ++k) r->p_WT0[k] = impedance_ ? target_.X_WT0.p[k] : 0.0;
     r->yaw_target = impedance_ ? target_.q_joint0 : nan;
     r->swivel_estimate = teleop_ ? teleop_->teleop().last().estimate.psi : nan;
+    record_link(*r);
     r->state = static_cast<std::int32_t>(supervisor_.state());
     r->active = supervisor_.active();
     r->latched = supervisor_.latched();

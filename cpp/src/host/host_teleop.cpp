@@ -146,6 +146,23 @@ std::uint32_t HostTeleop::step_link(double t, double t_teleop, const VectorXq& q
   return faults;
 }
 
+HostTeleop::Channels HostTeleop::channels() const {
+  Channels c;
+  if (bilateral_) {
+    c.accepted = link_.accepted();
+    for (long n : link_.rejected()) c.rejected += n;
+    if (side_) c.E_in = side_->E_in();
+    if (!link_.has_sample()) return c;
+    const LinkSample& s = link_.latest();  // already in the slave's world
+    c.p_master = s.X.p, c.F_master = s.F.head<3>(), c.E_in_master = s.E_in;
+    return c;
+  }
+  c.accepted = master_.accepted();
+  for (long n : master_.rejected()) c.rejected += n;
+  if (master_.has_sample()) c.p_master = X_world_master_.R * master_.latest().position + X_world_master_.p;
+  return c;
+}
+
 void HostTeleop::reply(double t, const Pose& X_WT, const Vector6d& V_WT, const Vector6d& F_ext_WT) {
   if (!bilateral_ || !side_) return;
   if (!(std::isfinite(t) && X_WT.p.allFinite() && X_WT.R.allFinite() && V_WT.allFinite() && F_ext_WT.allFinite())) {

@@ -37,6 +37,8 @@ def record_dtype(dof: int) -> np.dtype:
         ("q", "f8", (dof,)), ("qd", "f8", (dof,)), ("tau_command", "f8", (dof,)),
         ("tau_measured", "f8", (dof,)), ("wrench_S", "f8", (6,)), ("F_ext_WT", "f8", (6,)),
         ("p_WT0", "f8", (3,)), ("yaw_target", "f8"), ("swivel_estimate", "f8"),
+        ("p_master", "f8", (3,)), ("F_master", "f8", (3,)), ("E_in", "f8", (2,)),
+        ("E_in_master", "f8", (2,)), ("link_accepted", "i8"), ("link_rejected", "i8"),
         ("state", "i4"), ("active", "u4"), ("latched", "u4"), ("feedback_age", "i4"),
         ("sensor_age", "i4"), ("rx_frames", "i4"), ("malformed", "i8"),
         ("statusword", "u2", (dof,)), ("emergency_code", "u2", (dof,)), ("nmt", "i4", (dof,)),

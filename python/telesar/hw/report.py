@@ -19,18 +19,28 @@ LIMIT_NAMES = ("force_transient", "force_quasi_static", "quasi_static_time", "to
                "stale_time", "ft_stale_time", "stop_time", "overrun_time")  # fmt: skip
 
 
-def log_columns(dof: int) -> list[str]:
+# Teleop's channels, after the common columns: the master's hand in the slave's world [m] and
+# the packets accepted and rejected since the start; bilateral's add the wrench the master
+# measured (the operator's hand on it) [N] and the energy each side put into the link [J]
+# (translation, rotation: the passivity budget of TDPA and the waves).
+TELEOP_COLUMNS = ["p_master_x", "p_master_y", "p_master_z", "link_accepted", "link_rejected"]
+BILATERAL_COLUMNS = ["F_master_x", "F_master_y", "F_master_z", "E_in_t", "E_in_r",
+                     "E_in_master_t", "E_in_master_r"]  # fmt: skip
+
+
+def log_columns(dof: int, teleop: bool = False, bilateral: bool = False) -> list[str]:
     """The run log's columns: times [s] (io: the part of the work in frame and datagram
     system calls, C++ host; NaN for the Python host), the tool's position p_WT_x/y/z and the
     target's p_WT0_x/y/z [m] (world), joints [rad, rad/s, N m], the external wrench
     F_ext_WT_fx..tz [N, N m] (world, about the tool), the supervisor (state, fault bits) and the
-    ages [ticks]."""
+    ages [ticks]; then TELEOP_COLUMNS (``teleop``) and BILATERAL_COLUMNS (``bilateral``)."""
     columns = ["t", "wall", "lateness", "work", "io"]
     columns += [f"{p}_{axis}" for p in ("p_WT", "p_WT0") for axis in "xyz"]
     for name in ("q", "qd", "tau", "tau_measured"):
         columns += [f"{name}{i}" for i in range(dof)]
     columns += [f"F_ext_WT_{c}" for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
-    return columns + ["state", "active", "latched", "feedback_age", "sensor_age"]
+    columns += ["state", "active", "latched", "feedback_age", "sensor_age"]
+    return columns + TELEOP_COLUMNS * teleop + BILATERAL_COLUMNS * bilateral
 
 
 def open_run_log(args, model, config, gains: str) -> RunLog | None:
@@ -46,7 +56,10 @@ def open_run_log(args, model, config, gains: str) -> RunLog | None:
         f"safety {' '.join(f'{k}={getattr(limits, k):g}' for k in LIMIT_NAMES)}\n"
         f"start {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='milliseconds')}"
     )
-    return RunLog(args.log, log_columns(model.dof), comment=comment, overwrite=args.overwrite)
+    teleop = args.hw_command == "teleop"
+    bilateral = teleop and getattr(args, "bilateral", None) is not None
+    columns = log_columns(model.dof, teleop, bilateral)
+    return RunLog(args.log, columns, comment=comment, overwrite=args.overwrite)
 
 
 def print_fault(tick: int, t: float, fault: str, detail: str = "", lines=()) -> None:

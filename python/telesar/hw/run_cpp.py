@@ -47,17 +47,23 @@ class _Watch:
                     print_fault(int(r["tick"]), float(r["t"]), name, lines=lines)
                     lines = ()
             if self.log is not None:
-                q = r["q"]
-                self.log.append(
-                    r["t"], r["t"], r["lateness"], r["work"], r["io"], *model.tool_pose(q)[:3, 3],
-                    *r["p_WT0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"],
-                    *r["F_ext_WT"], r["state"], r["active"], r["latched"], r["feedback_age"],
-                    r["sensor_age"],
-                )  # fmt: skip
+                self._log(r, model)
         if len(records):
             self.last = records[-1]
             self.all_lateness.append(records["lateness"])
             self.all_work.append(records["work"])
+
+    def _log(self, r, model) -> None:
+        """One record as a row of the run log (its link channels where the log has them)."""
+        q, width = r["q"], len(self.log.columns)
+        link = (*r["p_master"], r["link_accepted"], r["link_rejected"], *r["F_master"],
+                *r["E_in"], *r["E_in_master"])  # fmt: skip
+        common = (
+            r["t"], r["t"], r["lateness"], r["work"], r["io"], *model.tool_pose(q)[:3, 3],
+            *r["p_WT0"], *q, *r["qd"], *r["tau_command"], *r["tau_measured"], *r["F_ext_WT"],
+            r["state"], r["active"], r["latched"], r["feedback_age"], r["sensor_age"],
+        )  # fmt: skip
+        self.log.append(*common, *link[: width - len(common)])
 
     def _details(self, record) -> list[str]:
         """What each drive reported at ``record``'s tick (an EMCY, a fault state, a node not

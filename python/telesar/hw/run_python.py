@@ -43,6 +43,7 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
     rate = RateLoop(config.control_rate, clock=lambda: rig.time, sleep=lambda s: None) if (
         lockstep) else RateLoop(config.control_rate)  # fmt: skip
     grace = config.ticks(teleop["grace"]) if teleop is not None else 0
+    p_master = np.full(3, np.nan)  # [m] the master's hand in the world, NaN before a sample
     stop = {"asked": 0}
     previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
     reported = 0
@@ -60,6 +61,8 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
                 if receiver.stale and k > grace:
                     external.add("master_stale")
                 last = loop.last_reading or reading
+                if sample is not None:
+                    p_master = (teleop["X_world_master"] @ _pose(sample))[:3, 3]
                 if sample is not None and np.all(np.isfinite(last.q)):
                     X_M = teleop["X_world_master"] @ _pose(sample)
                     X_WT0, V_WT0, A_WT0, yaw, yaw_rate, _, _ = tick.tick(
@@ -70,7 +73,9 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
             work = time.perf_counter() - start
             reported = _report(supervisor, arm, reported)
             if log is not None:
-                _log_row(log, loop, model, X_WT0, rate, supervisor, work)
+                link = () if tick is None else (
+                    *p_master, receiver.accepted, sum(receiver.rejected.values()))  # fmt: skip
+                _log_row(log, loop, model, X_WT0, rate, supervisor, work, link)
             if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
                 break
     finally:
@@ -113,7 +118,8 @@ def _report(supervisor, arm, reported: int) -> int:
     return len(events)
 
 
-def _log_row(log, loop, model, X_WT0, rate, supervisor, work: float) -> None:
+def _log_row(log, loop, model, X_WT0, rate, supervisor, work: float, link=()) -> None:
+    """One tick as a row of the run log; ``link``: its teleop channels (report.TELEOP_COLUMNS)."""
     r = loop.last_reading
     sent = np.zeros(model.dof) if loop.last_command is None else loop.last_command
     bits = lambda names: sum(FAULTS[f] for f in names)  # noqa: E731
@@ -122,7 +128,7 @@ def _log_row(log, loop, model, X_WT0, rate, supervisor, work: float) -> None:
         *model.tool_pose(r.q)[:3, 3], *X_WT0[:3, 3], *r.q, *r.qd, *sent,
         *(r.tau if r.tau is not None else np.zeros(model.dof)),
         *loop.controller.last.F_ext_WT, STATES.index(supervisor.state), bits(supervisor.active),
-        bits(supervisor.latched), r.feedback_age, r.sensor_age,
+        bits(supervisor.latched), r.feedback_age, r.sensor_age, *link,
     )  # fmt: skip
 
 

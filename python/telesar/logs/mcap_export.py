@@ -13,6 +13,8 @@ topic          schema       fields (units)
 /command       Command      t, tau [N m] (dof,), p_WT0 [m] (3,): what the loop commanded
 /faults        Faults       t, state, active, latched (fault names), feedback/sensor age
 /timing        Timing       t, lateness, work, io [s]
+/link          Link         teleop: t, p_master [m] (3,) in W, link_accepted, link_rejected;
+                            bilateral: F_master [N] (3,), E_in, E_in_master [J] (2,)
 =============  ===========  ==========================================================
 
 A metadata record ``telesar.run`` holds the comment lines of the log: version, command,
@@ -44,8 +46,22 @@ def _array(n: int | None = None, unit: str = "") -> dict:
     return schema | ({"minItems": n, "maxItems": n} if n else {})
 
 
-def schemas(dof: int) -> dict[str, tuple[str, dict]]:
-    """topic -> (schema name, properties) of the exported channels."""
+def _link_schema(names: tuple[str, ...]) -> dict:
+    """The /link topic's properties: what a teleop run log's link columns hold."""
+    out = {"p_master": _array(3, "m"), "link_accepted": NUMBER, "link_rejected": NUMBER}
+    if "F_master_x" in names:
+        out |= {"F_master": _array(3, "N"), "E_in": _array(2, "J"), "E_in_master": _array(2, "J")}
+    return out
+
+
+def schemas(dof: int, names: tuple[str, ...] = ()) -> dict[str, tuple[str, dict]]:
+    """topic -> (schema name, properties) of the exported channels; a teleop run log's
+    columns (``names``) add /link."""
+    link = {"/link": ("telesar.Link", _link_schema(names))} if "p_master_x" in names else {}
+    return _schemas(dof) | link
+
+
+def _schemas(dof: int) -> dict[str, tuple[str, dict]]:
     names = {"type": "array", "items": {"type": "string"}}
     return {
         "/joint_state": ("telesar.JointState", {
@@ -59,6 +75,13 @@ def schemas(dof: int) -> dict[str, tuple[str, dict]]:
             "latched": names, "feedback_age": NUMBER, "sensor_age": NUMBER}),
         "/timing": ("telesar.Timing", {"lateness": NUMBER, "work": NUMBER, "io": NUMBER}),
     }  # fmt: skip
+
+
+LINK_FIELDS = {
+    "p_master": [f"p_master_{a}" for a in "xyz"], "link_accepted": "link_accepted",
+    "link_rejected": "link_rejected", "F_master": [f"F_master_{a}" for a in "xyz"],
+    "E_in": ["E_in_t", "E_in_r"], "E_in_master": ["E_in_master_t", "E_in_master_r"],
+}  # fmt: skip
 
 
 def _columns(dof: int) -> dict[str, list[str]]:
@@ -89,6 +112,10 @@ def _messages(log: Log):
         "/faults": ("feedback_age", "sensor_age"), "/timing": ("lateness", "work", "io"),
     }  # fmt: skip
     d = log.data
+    link = tuple(_link_schema(d.dtype.names)) if "p_master_x" in d.dtype.names else ()
+    fields |= {f: _values(log, LINK_FIELDS[f]) for f in link}
+    if link:
+        topics["/link"] = link
     for k in range(len(d)):
         messages = {
             topic: {"t": fields["t"][k]} | {f: fields[f][k] for f in names}
@@ -163,7 +190,7 @@ def export_mcap(log: Log, path: Path | str) -> dict[str, int]:
         k = int(bad[0])
         raise ValueError(f"t must be finite and >= 0 s (an MCAP log time), got {t[k]} at row {k}")
     if log.kind == "run":
-        topics, messages = schemas(log.dof), _messages(log)
+        topics, messages = schemas(log.dof, log.data.dtype.names), _messages(log)
     else:
         topics, messages = _bilateral(log)
     counts = dict.fromkeys(topics, 0)

@@ -66,6 +66,9 @@ def _run(log: Log) -> dict:
     out |= _percentiles_us(d["lateness"], "lateness") | _percentiles_us(d["work"], "work")
     out |= _percentiles_us(d["io"], "io")
     out["late_ticks"] = int(np.sum(d["lateness"] > period))  # started a period or more late
+    if "link_accepted" in d.dtype.names:  # teleop: the master's packets over the run
+        out |= {"link_accepted": int(d["link_accepted"][-1]),
+                "link_rejected": int(d["link_rejected"][-1])}  # fmt: skip
     return out
 
 
@@ -111,6 +114,8 @@ LABELS = {  # key: (label, unit) of the table
     "tracking_max_mm": ("tracking error max", "mm"),
     "tracking_rms_mm": ("tracking error rms", "mm"),
     "late_ticks": ("late ticks (lateness > 1 period)", ""),
+    "link_accepted": ("master packets accepted", ""),
+    "link_rejected": ("master packets rejected", ""),
     "operator_force_max_n": ("operator's force max", "N"),
     "contact_force_max_n": ("contact force max", "N"),
     "energy_generated_mj": ("energy the two-port generated", "mJ"),

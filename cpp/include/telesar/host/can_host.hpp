@@ -154,6 +154,7 @@ class CanHost {
   void actuate();
   void disable_by_sdo();
   void record(double t, double lateness, double work, double io);
+  void record_link(Record& r) const;
   void drain();
   void handle(int port, const Frame& f);
   bool unknown(std::uint32_t id, const Frame& f);

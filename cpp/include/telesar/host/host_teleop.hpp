@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "telesar/bilateral_link.hpp"
@@ -82,6 +83,19 @@ class HostTeleop {
   // and measured external wrench F_ext_WT [N; N m], world), stamped t [s]; a non-finite one is
   // not sent (counted: the master sees the link go stale). Nothing without the link.
   void reply(double t, const Pose& X_WT, const Vector6d& V_WT, const Vector6d& F_ext_WT);
+
+  // What the run log records of the link at this tick (no allocation): the master's hand in
+  // the slave's world [m] (NaN before its first sample), the wrench the master measured [N]
+  // (bilateral: the operator's hand on it; else NaN), the energy this side and the master put
+  // into the link [J] (translation, rotation; NaN without the link's method) and the packets
+  // accepted and rejected since the start.
+  struct Channels {
+    static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    Vector3d p_master = Vector3d::Constant(kNaN), F_master = Vector3d::Constant(kNaN);
+    Eigen::Vector2d E_in = Eigen::Vector2d::Constant(kNaN), E_in_master = Eigen::Vector2d::Constant(kNaN);
+    long accepted = 0, rejected = 0;
+  };
+  Channels channels() const;
 
   bool bilateral() const { return bilateral_; }
   const MasterReceiver& master() const { return master_; }

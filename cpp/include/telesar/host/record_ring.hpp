@@ -27,6 +27,12 @@ struct Record {
   std::array<double, 3> p_WT0{};     // [m] the impedance target's position, world (0 for gravity)
   double yaw_target = 0.0;           // [rad] the impedance target's q_joint0 (NaN for gravity)
   double swivel_estimate = 0.0;      // [rad] teleop: the elbow sensor's latest estimate (else NaN)
+  // Teleop (HostTeleop::channels; NaN and 0 otherwise): the master's hand in the world [m],
+  // the wrench it measured [N] (bilateral), the energy each side put into the link [J]
+  // (translation, rotation), the packets accepted and rejected since the start.
+  std::array<double, 3> p_master{}, F_master{};
+  std::array<double, 2> E_in{}, E_in_master{};
+  std::int64_t link_accepted = 0, link_rejected = 0;
   std::int32_t state = 0;            // supervisor: 0 running, 1 controlled stop, 2 disabled
   std::uint32_t active = 0, latched = 0;  // fault bits (safety.hpp)
   std::int32_t feedback_age = 0, sensor_age = 0;  // [ticks]
