@@ -174,6 +174,10 @@ def test_one_name_and_one_meaning_per_idea_across_commands():
     sweeps = ("fig5", "bilateral", "stability-map", "reproduce")
     assert set(jobs) == {f"telesar {c}" for c in sweeps}
     assert len({(a.default, a.type) for a in jobs.values()}) == 1
+    # --json: to stdout alone without a file, into the file with one, on every command.
+    jsons = [a for _, a in options if "--json" in a.option_strings]
+    assert len(jsons) == 3 and all(a.nargs == "?" and a.const == "-" for a in jsons)
+    assert len({(a.type, a.metavar) for a in jsons}) == 1
     visible = {o for _, a in options if a.help != argparse.SUPPRESS for o in a.option_strings}
     assert "--pace" in visible and not {"--viewer-pace", "--speed"} & visible
 

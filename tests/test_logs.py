@@ -51,6 +51,17 @@ def test_summary_of_a_run_log(run_log, capsys):
     assert "lateness p99.9" in table and " us" in table and " mm" in table
 
 
+def test_summary_json_goes_to_stdout_alone_or_into_a_file(run_log, tmp_path, capsys):
+    s = _summary(capsys, run_log)  # --json alone: the object alone on stdout
+    into = tmp_path / "summary.json"
+    assert main(["log", "summary", str(run_log), "--json", str(into)]) == 0
+    out = capsys.readouterr().out
+    assert "run log" in out and f"wrote {into}" in out  # the table, then where the JSON went
+    assert json.loads(into.read_text()) == s
+    assert main(["log", "summary", str(run_log), "--json", str(into)]) == 2  # never replaced
+    assert "exists: choose another or --overwrite" in capsys.readouterr().err
+
+
 def test_summary_names_when_a_fault_latched(tmp_path, capsys):
     path = tmp_path / "stop.csv"
     argv = ["hw", "impedance", "--sim", "--duration", "0.3", "--log", str(path)]

@@ -184,6 +184,30 @@ def new_file(text: str) -> Path:
     return path
 
 
+STDOUT = "-"  # --json without a file: the JSON alone on stdout
+
+
+def json_target(text: str) -> Path | str:
+    """``-`` (stdout) or a file to write (:func:`new_file`)."""
+    return STDOUT if text == STDOUT else new_file(text)
+
+
+def json_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--json [FILE]``, one option on every command that reports JSON: ``what`` into FILE
+    (the table still printed), or alone on stdout without one (``-`` too)."""
+    p.add_argument("--json", nargs="?", const=STDOUT, type=json_target, metavar="FILE",
+                   help=f"{what} as JSON: into FILE, or alone on stdout without one")  # fmt: skip
+
+
+def write_json(target: Path | str, text: str) -> None:
+    """JSON ``text`` to ``--json``'s target: stdout, or the file (then says where)."""
+    if target == STDOUT:
+        print(text, end="")
+        return
+    Path(target).write_text(text)
+    print(f"wrote {target}")
+
+
 def outputs(p: argparse.ArgumentParser, files: tuple[str, ...] = (),
             folders: tuple[str, ...] = (), inputs: tuple[str, ...] = ()) -> None:  # fmt: skip
     """Declares the options of ``p`` (by dest) that name what the command writes: ``files``
@@ -199,7 +223,7 @@ def check_outputs(args: argparse.Namespace) -> None:
     """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule."""
     written = {}
     for dest in getattr(args, "output_files", ()):
-        if (path := getattr(args, dest, None)) is not None:
+        if (path := getattr(args, dest, None)) not in (None, STDOUT):
             written[_option(dest)] = Path(path)
             if Path(path).exists() and not args.overwrite:
                 raise ValueError(f"{_option(dest)} {path} exists: choose another or --overwrite")

@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 from telesar import jsonio
-from telesar.cli_args import existing_file, int_range, new_file, outputs
+from telesar.cli_args import STDOUT, existing_file, int_range, json_option, outputs, write_json
 
 NATIVE_REPEAT = 200000  # calls per case of `telesar bench --native` (the program's default)
 QUICK_REPEAT = 20000  # with --quick (the program needs at least 10000)
@@ -43,8 +43,7 @@ def native(args: argparse.Namespace) -> int:
     if not args.json:
         print(run.stdout, end="")
         return 0
-    args.json.write_text(run.stdout)
-    print(f"wrote {args.json}")
+    write_json(args.json, run.stdout)
     return 0
 
 
@@ -59,10 +58,10 @@ def bench(args: argparse.Namespace) -> int:
     result = run(
         quick=args.quick, pinocchio=not args.no_pinocchio, log=lambda s: print(s, file=sys.stderr)
     )
-    print(format_table(result))
+    if args.json != STDOUT:
+        print(format_table(result))
     if args.json:
-        jsonio.write(args.json, result)
-        print(f"wrote {args.json}")
+        write_json(args.json, jsonio.dumps(result))
     return 0
 
 
@@ -77,7 +76,7 @@ def add_parser(commands) -> None:
         "sim_real_time_factor_elbow (the teleoperation experiments), allocations_per_tick, "
         "machine, and every C++ part under 'cpp'. With --native: the C++ program's own report.",
     )
-    sub.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
+    json_option(sub, "the results")
     outputs(sub, files=("json",), inputs=("arm",))
     sub.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     sub.add_argument(

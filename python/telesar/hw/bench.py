@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar import _core, jsonio
-from telesar.cli_args import cpu, new_file, outputs, positive_float, priority
+from telesar.cli_args import STDOUT, cpu, json_option, outputs, positive_float, priority, write_json
 from telesar.hw.config import ROBOT_TOML, config_file, load_config, robot_name
 from telesar.hw.runlog import load_log
 
@@ -43,10 +43,15 @@ def add_parser(sub) -> None:
     p.add_argument("--config", type=config_file, default=str(ROBOT_TOML), metavar="TOML",
                    help="robot configuration: a TOML file, or a bundled robot's name")  # fmt: skip
     p.add_argument("--duration", type=positive_float, default=5.0, metavar="S", help="[s] per case")
-    p.add_argument("--priority", type=priority, default=50, help="SCHED_FIFO priority of the loops")
+    # The same options as every hw command's; their defaults real time, as a benchmark of the
+    # real-time hosts measures them (the other hw commands default to no priority, no pinning).
+    p.add_argument("--priority", type=priority, default=50,
+                   help="SCHED_FIFO priority of the loops (here real time by default; 0 on "
+                   "the other hw commands)")  # fmt: skip
     p.add_argument("--cpu", type=cpu, default=1 if (os.cpu_count() or 1) > 1 else 0,
-                   help="CPU of the loops (the drives get another)")  # fmt: skip
-    p.add_argument("--json", type=new_file, metavar="FILE", help="write the results as JSON")
+                   help="CPU of the loops, the drives get another (here pinned by default; -1, "
+                   "none, on the other hw commands)")  # fmt: skip
+    json_option(p, "the results")
     outputs(p, files=("json",), inputs=("config",))
     p.set_defaults(func=run)
 
@@ -135,9 +140,10 @@ def run(args: argparse.Namespace) -> int:
     out["cpp_tick_work_us_p999"] = out["cpp_teleop_work_us_p999"]
     out["ring_drops"] = drops
     out["allocations_in_loop"] = _allocations()
-    _print(out)
+    if args.json != STDOUT:
+        _print(out)
     if args.json:
-        jsonio.write(args.json, out)
+        write_json(args.json, jsonio.dumps(out))
     return 0
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from telesar.cli_args import existing_file, new_file, outputs
+from telesar import jsonio
+from telesar.cli_args import STDOUT, existing_file, json_option, new_file, outputs, write_json
 
 
 def summary(args: argparse.Namespace) -> int:
@@ -14,7 +15,10 @@ def summary(args: argparse.Namespace) -> int:
     from telesar.logs.summary import print_summary, summarize
 
     log = open_log(args.run)
-    print_summary(log, summarize(log), as_json=args.json)
+    numbers = summarize(log)
+    print_summary(log, numbers, as_json=args.json == STDOUT)
+    if args.json not in (None, STDOUT):
+        write_json(args.json, jsonio.dumps(numbers | {"path": str(log.path)}))
     return 0
 
 
@@ -53,9 +57,8 @@ def add_parser(commands) -> None:
         p = sub.add_parser(name, help=text, description=text)
         p.add_argument("run", type=existing_file, metavar="RUN", help=run_help)
         p.set_defaults(func=func)
-    sub.choices["summary"].add_argument(
-        "--json", action="store_true", help="one JSON object (keys carry units: _s, _mm, _us)"
-    )
+    json_option(sub.choices["summary"], "one object (keys carry units: _s, _mm, _us)")
+    outputs(sub.choices["summary"], files=("json",), inputs=("run",))
     sub.choices["plot"].add_argument(
         "--out", required=True, type=Path, metavar="DIR", help="folder of the PNGs (created)"
     )
