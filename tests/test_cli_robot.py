@@ -74,3 +74,15 @@ def test_openarms_published_servos_are_said_once_per_run(tmp_path):
     assert run.returncode == 0, run.stderr
     warned = [line for line in run.stderr.splitlines() if line.startswith("telesar: warning:")]
     assert len(warned) == 1 and "7 position servos (left_joint1_ctrl +-40" in warned[0]
+
+
+def test_the_model_commands_take_a_robot_as_the_experiments_do(capsys, tmp_path):
+    """info, validate and export-arm: --robot as on the experiments, or --model, not both."""
+    assert main(["info", "--robot", "openarm-left"]) == 0
+    assert capsys.readouterr().out.startswith("openarm-left: 7 hinge joints, tool site 'tool'")
+    assert main(["validate", "--robot", "openarm-right", "--states", "20"]) == 0
+    assert "FAIL" not in capsys.readouterr().out
+    out = tmp_path / "openarm.txt"
+    assert main(["export-arm", "--robot", "openarm-left", "--out", str(out)]) == 0
+    assert main(["info", "--robot", "telesar", "--model", str(SCENE_XML)]) == 2
+    assert "--robot and --model both name the arm" in capsys.readouterr().err

@@ -53,8 +53,29 @@ def _locked(args: argparse.Namespace) -> dict | None:
     return dict(args.lock)
 
 
+def _resolve_model(args: argparse.Namespace) -> mujoco.MjModel:
+    """The MjModel of --model, or of --robot's scene (neither: the bundled arm's MJCF); sets
+    args.model (its name in what is printed) and args.tool_site (the robot's by default)."""
+    from telesar.models.robots import robot
+
+    if args.robot is not None and args.model is not None:
+        raise ValueError("--robot and --model both name the arm: give one")
+    if args.model is None and args.robot is None:
+        args.model = ARM_XML  # the bundled arm's own file (the scene holds it on a floor)
+    if args.model is None:
+        chosen = robot(args.robot)
+        args.tool_site = args.tool_site or chosen.tool_site
+        scene = chosen.scene
+        args.model = scene if isinstance(scene, str) else chosen.name
+        if isinstance(scene, str):
+            return mujoco.MjModel.from_xml_path(scene)
+        return scene().compile()
+    args.tool_site = args.tool_site or "tool"
+    return mujoco.MjModel.from_xml_path(str(args.model))
+
+
 def _load(args: argparse.Namespace) -> tuple[mujoco.MjModel, ArmModel]:
-    model = mujoco.MjModel.from_xml_path(str(args.model))
+    model = _resolve_model(args)
     return model, ArmModel.from_mujoco(model, args.tool_site, args.base, _locked(args))
 
 
@@ -271,9 +292,15 @@ def _lock_pair(text: str) -> tuple[str, float]:
 
 
 def _model_options(sub: argparse.ArgumentParser) -> None:
-    sub.add_argument("--model", type=existing_file, default=ARM_XML, metavar="PATH",
-                     help="MJCF file of the arm (default: the bundled arm)")  # fmt: skip
-    sub.add_argument("--tool-site", default="tool", metavar="NAME", help="site of the tool")
+    from telesar.models.robots import ROBOTS
+
+    sub.add_argument("--robot", choices=ROBOTS,
+                     help="a bundled robot's arm, as the experiments' --robot (default: the "
+                     "bundled arm's MJCF)")  # fmt: skip
+    sub.add_argument("--model", type=existing_file, metavar="PATH",
+                     help="MJCF file of another arm (default: the --robot's)")  # fmt: skip
+    sub.add_argument("--tool-site", metavar="NAME",
+                     help="site of the tool (default: the robot's, tool for --model)")  # fmt: skip
     sub.add_argument("--base", metavar="BODY",
                      help="body the chain starts below; every joint off the path to the tool "
                      "is locked (default: the world, one serial chain)")  # fmt: skip
