@@ -4,6 +4,7 @@ in it, is refused unless --overwrite is given, and an input is never written ont
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import pytest
 
@@ -65,11 +66,32 @@ def test_an_input_is_never_written_onto_even_with_overwrite(tmp_path, capsys):
         (["export-arm", "--model", str(model), "--out", str(model)], "--out", "--model"),
         (["hw", "impedance", "--sim", "--config", str(config), "--log", str(config)], "--log",
          "--config"),
+        (["sim", "--model", str(model), "--log", str(model)], "--log", "--model"),
+        (["replay", str(run), "--screenshot", str(run)], "--screenshot", "RUN"),
     ]:  # fmt: skip
         assert main([*argv, "--overwrite"]) == 2, argv
         err = capsys.readouterr().err
         assert f"{option} " in err and f"is the input {source}: never written onto" in err
     assert run.read_text() == "t\n0\n" and model.read_text() == ARM_XML.read_text()
+
+
+def test_a_link_to_an_input_and_the_bundled_files_are_never_written(tmp_path, capsys):
+    """An input under another name (a hard link) is the input; a bundled file of the package
+    (the default arm export-arm reads, a robot's configuration) is never an output."""
+    run = tmp_path / "run.csv"
+    run.write_text("t\n0\n")
+    (tmp_path / "h.mcap").hardlink_to(run)
+    assert main(["log", "export", str(run), "--mcap", str(tmp_path / "h.mcap"), "--overwrite"]) == 2
+    assert "is the input RUN: never written onto" in capsys.readouterr().err
+    for argv in (["export-arm", "--out", str(ARM_XML)],
+                 ["hw", "gravity", "--sim", "--log", str(ROBOT_TOML)]):  # fmt: skip
+        text = Path(argv[-1]).read_text()
+        assert main([*argv, "--overwrite"]) == 2
+        assert "is inside the telesar package" in capsys.readouterr().err
+        assert Path(argv[-1]).read_text() == text
+    (tmp_path / "afile").write_text("x")
+    assert main(["fig5", "--out", str(tmp_path / "afile")]) == 2
+    assert "is a file: an output folder is a folder" in capsys.readouterr().err
 
 
 def test_every_command_that_writes_declares_its_outputs():

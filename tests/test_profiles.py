@@ -49,6 +49,7 @@ def _edited(tmp_path, old: str, new: str):
         ("physics_timestep = 0.0005", 'physics_timestep = "fast"', "must be a float, got 'fast'"),
         ("friction = true", "friction = 1", "friction must be a bool, got 1"),
         ("seed = 1", "seed = -1", "seed must be finite and >= 0, got -1"),
+        ("seed = 1", "seed = 1180591620717411303424", "seed must be in [0, 2**63), got 1180"),
         (
             "encoder_counts_per_rev = 524288",
             "encoder_counts_per_rev = 4294967296",

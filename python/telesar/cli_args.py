@@ -219,8 +219,23 @@ def outputs(p: argparse.ArgumentParser, files: tuple[str, ...] = (),
     p.set_defaults(output_files=files, output_folders=folders, input_files=inputs)
 
 
+PACKAGE = Path(__file__).resolve().parent  # the installed package: its bundled files
+
+
+def _same(a: Path, b: Path) -> bool:
+    """One file under two names: the same path, or a hard or symbolic link to it."""
+    if a.resolve() == b.resolve():
+        return True
+    return a.exists() and b.exists() and os.path.samefile(a, b)
+
+
+def _inside_package(path: Path) -> bool:
+    return path.resolve() == PACKAGE or PACKAGE in path.resolve().parents
+
+
 def check_outputs(args: argparse.Namespace) -> None:
-    """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule."""
+    """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule; the
+    bundled files of the package (its models, robots, profiles) are never written either."""
     written = {}
     for dest in getattr(args, "output_files", ()):
         if (path := getattr(args, dest, None)) not in (None, STDOUT):
@@ -229,14 +244,22 @@ def check_outputs(args: argparse.Namespace) -> None:
                 raise ValueError(f"{_option(dest)} {path} exists: choose another or --overwrite")
     for dest in getattr(args, "output_folders", ()):
         path = getattr(args, dest, None)
+        if path is not None and Path(path).exists() and not Path(path).is_dir():
+            raise ValueError(f"{_option(dest)} {path} is a file: an output folder is a folder")
         if path is not None and Path(path).is_dir() and any(Path(path).iterdir()):
             if not args.overwrite:
                 raise ValueError(f"{_option(dest)} {path} holds files already: choose an "
                                  "empty or new folder, or --overwrite")  # fmt: skip
+        if path is not None:
+            written[_option(dest)] = Path(path)
+    for option, path in written.items():
+        if _inside_package(path):
+            raise ValueError(f"{option} {path} is inside the telesar package ({PACKAGE}): its "
+                             "bundled files are never written, even with --overwrite")  # fmt: skip
     for dest in getattr(args, "input_files", ()):
         source = getattr(args, dest, None)
         for option, path in written.items():
-            if source is not None and path.resolve() == Path(source).resolve():
+            if source is not None and _same(path, Path(source)):
                 raise ValueError(f"{option} {path} is the input {_option(dest)}: never written "
                                  "onto, even with --overwrite")  # fmt: skip
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -64,7 +65,8 @@ class Profile:
             if not ok:
                 article = "an" if f.type == "int" else "a"
                 raise ValueError(f"{where} must be {article} {f.type}, got {value!r}")
-            if f.type in ("int", "float") and not (np.isfinite(value) and value >= 0):
+            # math.isfinite: an int of any size (np.isfinite refuses those beyond 64 bits).
+            if f.type in ("int", "float") and not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{where} must be finite and >= 0, got {value!r}")
             if f.name in _RANGES and not _RANGES[f.name][0](value):
                 raise ValueError(f"{where} must be {_RANGES[f.name][1]}, got {value!r}")

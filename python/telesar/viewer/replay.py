@@ -147,7 +147,7 @@ def add_parser(commands) -> None:
         "--headless", action="store_true", help="render offscreen (no window; MUJOCO_GL=egl)"
     )
     parser.add_argument("--screenshot", type=new_file, metavar="PNG", help="last frame to write")
-    outputs(parser, files=("screenshot",))
+    outputs(parser, files=("screenshot",), inputs=("run",))
     parser.add_argument("--max-seconds", type=positive_float, metavar="S", help="wall time cap")
     parser.add_argument("--lite", action="store_true", help="no shadows nor reflections")
     parser.set_defaults(func=command)

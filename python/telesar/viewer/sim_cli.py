@@ -187,6 +187,6 @@ def add_parser(commands) -> None:
     p.add_argument("--screenshot-at", type=finite_float, default=math.inf, metavar="S",
                    help="[s] simulated time of that frame (default: the last)")  # fmt: skip
     p.add_argument("--log", type=new_file, metavar="CSV", help="run log of every tick")
-    outputs(p, files=("log", "screenshot"))
+    outputs(p, files=("log", "screenshot"), inputs=("model",))
     p.add_argument("--lite", action="store_true", help="no shadows nor reflections")
     p.set_defaults(func=command)
