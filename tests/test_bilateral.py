@@ -145,3 +145,16 @@ def test_every_run_rests_and_only_the_unilateral_system_is_active(realistic):
     soft = {a: realistic["soft", a]["energy_generated_j"] for a in ARCHITECTURES}
     assert soft["unilateral"] > 1e-3  # [J]
     assert soft["impedance_bilateral"] < 1e-4 and soft["force_reflecting"] < 1e-4
+
+
+def test_runs_a_supervisor_stopped_are_said_in_one_warning(tmp_path):
+    """A following slave too stiff for its wall: every run stops (as the arm would), and the
+    experiment says so once, naming each run and what stopped it; the rows say it too."""
+    from telesar.analysis import SupervisorStopWarning
+    from telesar.experiments.bilateral import run_experiment
+
+    with pytest.warns(SupervisorStopWarning, match=r"1 of 1 bilateral runs were stopped .*"
+                      r"wall force_reflecting ideal: .*slave: force_transient"):  # fmt: skip
+        rows = run_experiment(tmp_path, ["ideal"], ("force_reflecting",), ("wall",),
+                              slave_stiffness=1e9, engine="cpp")  # fmt: skip
+    assert rows[0]["stopped_by"] and rows[0]["stable"] is False

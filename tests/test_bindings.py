@@ -253,7 +253,9 @@ HUGE = {
 
 @pytest.mark.parametrize("call", HUGE.values(), ids=HUGE.keys())
 def test_an_integer_out_of_its_range_is_one_value_error(arm, call):
-    with pytest.raises(ValueError, match=r"out of range: -?\d+ is not in \[-?\d+, \d+\]") as e:
+    with pytest.raises(
+        ValueError, match=r"(out of range: -?\d+ is not|integer) in \[-?\d+, \d+\]"
+    ) as e:
         call(arm)
     assert "incompatible" not in str(e.value)
 

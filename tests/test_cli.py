@@ -33,6 +33,7 @@ BAD_OPTIONS = [
     (["hw", "teleop", "--sim"], "--playout", "-1", "a number >= 0"),
     (["reproduce", "--out", "unused"], "--scheduler", "a b:1", "a scheduler address"),
     (["validate"], "--states", "0", "an integer >= 1"),
+    (["sim"], "--pace", "1e-9", "a pace in [0.001, 1e+06]"),
     (["validate"], "--seed", "-1", "an integer >= 0"),
     (["hw", "impedance", "--sim"], "--Md", "nan", "a finite number > 0"),
     (["hw", "impedance", "--sim"], "--Bd", "inf", "a finite number > 0"),

@@ -203,6 +203,11 @@ def test_the_link_api_refuses_by_name_and_takes_any_bytes_like():
         with pytest.raises(ValueError, match=r"seq must be an integer in \[0, 2\*\*32\)"):
             encode(MASTER_TO_SLAVE, seq, 0.0, _packet())
     end = LinkEnd(MASTER_TO_SLAVE, _packet())
+    assert encode(MASTER_TO_SLAVE, np.int64(7), 0.0, _packet()) == encode(
+        MASTER_TO_SLAVE, 7, 0.0, _packet()
+    )  # any integer type
+    with pytest.raises(ValueError, match="now must be a finite time"):
+        end.receive(encode(MASTER_TO_SLAVE, 1, 0.0, _packet(1)), float("nan"))
     assert end.receive(memoryview(encode(MASTER_TO_SLAVE, 1, 0.0, _packet(1))))
     assert end.receive(bytearray(encode(MASTER_TO_SLAVE, 2, 0.001, _packet(2))), 0.001)
     with pytest.raises(TypeError, match="datagram must be bytes-like, got int"):

@@ -194,6 +194,21 @@ def test_a_device_or_a_pipe_is_refused_not_read_without_end(tmp_path):
         open_log(fifo)  # opening a FIFO for reading would block until a writer came
     with pytest.raises(ValueError, match="does not exist"):
         open_log(tmp_path / "none.csv")
+    # The command line says so too; a huge file without a line is refused at its first MiB.
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["log", "summary", "/dev/zero"])
+    big = tmp_path / "zeros.csv"
+    with open(big, "wb") as f:
+        f.truncate(64 * 2**20)  # sparse: 64 MiB of zeros, no newline
+    with pytest.raises(ValueError, match="has no header line in its first 1 MiB"):
+        open_log(big)
+
+
+def test_a_log_naming_no_rate_is_refused_by_name(run_log, tmp_path):
+    text = run_log.read_text().replace(" control_rate 1000 Hz", " control_rate fast Hz", 1)
+    (tmp_path / "fast.csv").write_text(text)
+    with pytest.raises(ValueError, match="its control_rate comment is 'fast': a rate is > 0 Hz"):
+        open_log(tmp_path / "fast.csv")
 
 
 def _edited_log(run_log, tmp_path, edit) -> str:

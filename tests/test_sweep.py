@@ -112,6 +112,13 @@ def test_a_failed_cell_is_reported_with_its_parameters_and_loses_no_other(execut
     with pytest.raises(SweepError, match=r"1 of 3 cells failed:\n-1.0: ValueError") as raised:
         values(results)
     assert raised.value.results == results
+    # With the sweep's label, a failure is named by it, not by the cell's repr.
+    named = run_cells(math.sqrt, [{"x": -1.0}], executor, label=lambda c: f"sqrt of {c['x']:g}")
+    with pytest.raises(SweepError) as raised:
+        values(run_cells(lambda c: math.sqrt(c["x"]), [{"x": -1.0}, {"x": 4.0}], None,
+                         label=lambda c: f"sqrt of {c['x']:g}"))  # fmt: skip
+    assert str(raised.value) == "1 of 2 cells failed:\nsqrt of -1: ValueError: math domain error"
+    assert named[0].label == "sqrt of -1"
 
 
 def test_progress_counts_every_cell_up_to_the_total(executor):

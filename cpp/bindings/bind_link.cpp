@@ -193,6 +193,7 @@ void bind_link_packets(py::module_& m) {
       .def(
           "consider",
           [](LinkReceiver& r, const py::bytes& packet, double now) {
+            if (!std::isfinite(now)) throw py::value_error("now must be a finite time [s], got " + std::to_string(now));
             const std::string s = packet;
             return r.consider(reinterpret_cast<const std::uint8_t*>(s.data()), static_cast<int>(s.size()), now);
           },

@@ -2,6 +2,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <string>
 
 #include "convert.hpp"
@@ -59,6 +60,7 @@ void bind_master(py::module_& m) {
       .def(
           "consider",
           [](MasterReceiver& r, const py::bytes& packet, double now) {
+            if (!std::isfinite(now)) throw py::value_error("now must be a finite time [s], got " + std::to_string(now));
             const std::string s = packet;
             return r.consider(reinterpret_cast<const std::uint8_t*>(s.data()), static_cast<int>(s.size()), now);
           },

@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -94,8 +95,11 @@ void bind_arm(py::module_& m) {
   py::class_<Arm>(m, "ArmModel",
                   "A serial arm of hinge joints: the C++ ArmModel (its constants) together with its own\n"
                   "ArmData (the workspace its methods write).")
-      .def(py::init<std::vector<Link>, cv::Int, const py::handle&, const py::handle&>(), py::arg("links"),
-           py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
+      .def(py::init([](std::vector<Link> links, const py::handle& tool_link, const py::handle& X_BT,
+                       const py::handle& gravity) {
+             return std::make_unique<Arm>(std::move(links), cv::integer<int>(tool_link, "tool_link"), X_BT, gravity);
+           }),
+           py::arg("links"), py::arg("tool_link"), py::arg("X_BT"), py::arg("gravity"))
       .def(py::pickle(
           [](const Arm& a) {
             return py::make_tuple(a.model.links(), a.model.tool_link(), cv::homogeneous(a.model.X_BT()),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -23,6 +24,20 @@ class DivergedRunWarning(UserWarning):
 class SupervisorStopWarning(UserWarning):
     """The safety supervisor stopped a run (as it stops the real arm): its metrics compare a
     stopped, then braked, arm with the theory."""
+
+
+def warn_stopped(runs: list[tuple[str, str | None]], what: str) -> None:
+    """One SupervisorStopWarning for the runs of an experiment a supervisor stopped: ``runs``
+    (label, stopped_by or None) in order; nothing if none was stopped."""
+    stopped = [f"{label}: {why}" for label, why in runs if why]
+    if stopped:
+        warnings.warn(
+            f"{len(stopped)} of {len(runs)} {what} runs were stopped by a safety supervisor, as "
+            f"it stops the real arm ({'; '.join(stopped)}): their metrics compare a stopped, "
+            "then braked, arm",
+            SupervisorStopWarning,
+            stacklevel=3,
+        )
 
 
 @dataclass(frozen=True)

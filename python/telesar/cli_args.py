@@ -48,6 +48,18 @@ def renamed(p: argparse.ArgumentParser, old: str, new: str, dest: str, type_) ->
                    default=argparse.SUPPRESS)  # fmt: skip
 
 
+PACE_RANGE = (1e-3, 1e6)  # simulated s per wall s: slower would seem to hang, faster is none
+
+
+def pace(text: str) -> float:
+    """A pace in PACE_RANGE (simulated or logged s per wall s)."""
+    value = positive_float(text)
+    lo, hi = PACE_RANGE
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"expected a pace in [{lo:g}, {hi:g}], got {text!r}")
+    return value
+
+
 def pace_option(
     p: argparse.ArgumentParser,
     what: str,
@@ -57,10 +69,10 @@ def pace_option(
 ) -> None:
     """``--pace X``: the one name of "how many simulated (or logged) seconds per wall second"
     on every command that shows a run in the viewer; ``old`` its former name there."""
-    p.add_argument("--pace", type=positive_float, default=default, metavar="X",
+    p.add_argument("--pace", type=pace, default=default, metavar="X",
                    help=f"{what} s per wall s{help_tail}")  # fmt: skip
     if old:
-        renamed(p, old, "--pace", "pace", positive_float)
+        renamed(p, old, "--pace", "pace", pace)
 
 
 class Parser(argparse.ArgumentParser):
@@ -167,7 +179,8 @@ def existing_file(text: str) -> Path:
     """The path of a file that exists."""
     path = Path(text)
     if not path.is_file():
-        reason = "is a folder" if path.is_dir() else "does not exist"
+        reason = ("is a folder" if path.is_dir() else
+                  "is not a regular file" if path.exists() else "does not exist")  # fmt: skip
         raise argparse.ArgumentTypeError(f"expected an existing file, got {text!r} ({reason})")
     return path
 

@@ -38,6 +38,8 @@ path) each packet is one datagram.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from telesar import _core
@@ -54,9 +56,9 @@ def encode(side: int, seq: int, timestamp: float, packet: Packet) -> bytes:
     sequence number ``seq`` in [0, 2**32) (ValueError otherwise, naming it)."""
     if side not in (MASTER_TO_SLAVE, SLAVE_TO_MASTER):
         raise ValueError(f"side must be {MASTER_TO_SLAVE} or {SLAVE_TO_MASTER}, got {side!r}")
-    if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq < 2**32:
+    if isinstance(seq, bool) or not isinstance(seq, numbers.Integral) or not 0 <= seq < 2**32:
         raise ValueError(f"seq must be an integer in [0, 2**32), got {seq!r}")
-    return _core.encode_link_packet(side, seq, timestamp, packet.X, packet.V, packet.F,
+    return _core.encode_link_packet(side, int(seq), timestamp, packet.X, packet.V, packet.F,
                                     packet.f_elbow, packet.E_in, packet.W)  # fmt: skip
 
 

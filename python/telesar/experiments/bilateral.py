@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar import jsonio
+from telesar.analysis import warn_stopped
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
@@ -165,6 +166,7 @@ def run_experiment(
         _plot_swivel(runs, out / "bilateral_elbow_swivel.png")
     rows = [r[4] for r in runs]
     jsonio.write(out / "bilateral_metrics.json", {"runs": rows})
+    warn_stopped([(" ".join(r[:3]), r[4]["stopped_by"]) for r in runs], "bilateral")
     return rows
 
 

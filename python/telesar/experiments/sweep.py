@@ -32,7 +32,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, TypeAlias
 
 from telesar.optional import require
@@ -64,6 +64,7 @@ class CellResult:
     cell: Any
     value: Any = None
     error: CellError | None = None
+    label: str = ""  # what the sweep calls the cell (run_cells' label), for its messages
 
     @property
     def ok(self) -> bool:
@@ -82,7 +83,7 @@ class SweepError(RuntimeError):
             ((kind, message),) = errors
             super().__init__(f"{head}, every one with {kind}: {message}")
             return
-        lines = [f"{r.cell!r}: {r.error.type}: {r.error.message}" for r in failed]
+        lines = [f"{r.label or repr(r.cell)}: {r.error.type}: {r.error.message}" for r in failed]
         super().__init__(f"{head}:\n" + "\n".join(lines))
 
 
@@ -248,7 +249,7 @@ def run_cells(
         if pool is None:
             results = []
             for cell in cells:
-                results.append(guarded(cell))
+                results.append(replace(guarded(cell), label=label(cell)))
                 if progress:
                     progress(len(results), total, label(cell))
             return results
@@ -259,9 +260,10 @@ def run_cells(
         for done, future in enumerate(as_completed(futures), start=1):
             i = futures[future]
             try:
-                results[i] = future.result()
+                results[i] = replace(future.result(), label=label(cells[i]))
             except Exception as error:  # the worker itself was lost, or the cell not picklable
-                results[i] = CellResult(cells[i], error=_error(error, traceback.format_exc()))
+                results[i] = CellResult(cells[i], error=_error(error, traceback.format_exc()),
+                                        label=label(cells[i]))  # fmt: skip
             if progress:
                 progress(done, total, label(cells[i]))
         return results

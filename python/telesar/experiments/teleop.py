@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from telesar import jsonio
+from telesar.analysis import warn_stopped
 from telesar.control import OBSERVER_GAIN
 from telesar.models.robots import Robot, resolve
 from telesar.sim.loop import stopped
@@ -182,6 +183,8 @@ def run_experiment(
         progress(len(todo), len(todo), "done")
     (plot_fig7 if kind == "fig7" else plot_elbow)(runs, out / f"{kind}.png")
     (out / f"{kind}_metrics.json").write_text(jsonio.dumps({"runs": [r.metrics for r in runs]}))
+    labels = [f"{kind} {profile} {variant}" for variant, profile in todo]
+    warn_stopped([(k, r.metrics["stopped_by"]) for k, r in zip(labels, runs, strict=True)], kind)
     return runs
 
 

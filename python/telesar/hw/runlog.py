@@ -104,11 +104,20 @@ class RunLog:
         self.close()
 
 
+HEADER_LIMIT = 2**20  # [bytes] within which a log's first line must end
+
+
 def load_log(path: Path | str) -> np.ndarray:
     """A run log as a structured array (one field per column); comment lines are skipped and
     a torn last line (one without its newline: the writer was killed inside it) is dropped."""
     with open(path) as f:
-        text = f.read()
+        # The header within its first MiB (a run log's is a few kB): a huge file of anything
+        # else is refused before it is read whole.
+        head = f.read(HEADER_LIMIT)
+        if "\n" not in head and len(head) == HEADER_LIMIT:
+            raise ValueError(f"run log '{path}' has no header line in its first "
+                             f"{HEADER_LIMIT // 2**20} MiB")  # fmt: skip
+        text = head + f.read()
     # Every line a writer finished ends with a newline; what follows the last one is torn.
     lines = [ln for ln in text[: text.rfind("\n") + 1].split("\n") if not ln.startswith("#")]
     if not lines or not lines[0]:

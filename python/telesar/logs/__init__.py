@@ -48,6 +48,15 @@ class Log:
         return np.column_stack([self.data[f"{prefix}{s}"] for s in suffixes])
 
 
+def _rate(word: str) -> float | str:
+    """The control rate a comment gives [Hz]; the word itself where it is no number (then
+    refused by name with the log, :func:`_check_run`)."""
+    try:
+        return float(word)
+    except ValueError:
+        return word
+
+
 def parse_comments(lines: list[str]) -> dict:
     """The comment lines of a run log (without their ``# ``) as a dict: version, command,
     sim, host, gains {name: value}, config (path), control_rate [Hz], safety {limit: value},
@@ -65,7 +74,7 @@ def parse_comments(lines: list[str]) -> dict:
             meta["gains"] = {k: float(v) for k, v in pairs.items()}
         # "config PATH control_rate 1000 Hz"
         elif len(words) == 5 and words[0] == "config" and words[2] == "control_rate":
-            meta["config"], meta["control_rate"] = words[1], float(words[3])
+            meta["config"], meta["control_rate"] = words[1], _rate(words[3])
         # "safety force_transient=280 ..."
         elif words and words[0] == "safety":
             meta["safety"] = {k: float(v) for k, v in (w.split("=", 1) for w in words[1:])}
