@@ -45,12 +45,16 @@ def local():
 
 
 @pytest.fixture(scope="module")
-def cluster():
+def cluster(tmp_path_factory):
     """A Client of a running Dask cluster of two workers (as ``dask scheduler`` and two
-    ``dask worker`` would be), quiet: no dashboard, no log lines."""
+    ``dask worker`` would be), quiet: no dashboard, no log lines; its workers' scratch space in
+    pytest's temporary folder (not a dask-scratch-space left in the system's)."""
     distributed = pytest.importorskip("distributed")
+    scratch = str(tmp_path_factory.mktemp("dask"))
     with (
+        pytest.importorskip("dask").config.set({"temporary-directory": scratch}),
         distributed.LocalCluster(
+            local_directory=scratch,
             n_workers=2,
             threads_per_worker=1,
             processes=True,
