@@ -139,5 +139,5 @@ def test_a_pull_on_a_body_it_cannot_move_is_refused_by_name(capsys, body, why):
 def test_lockstep_is_never_paced_and_refuses_a_pace(capsys):
     from telesar.cli import main
 
-    assert main(["sim", "--headless", "--lockstep", "--pace", "1e-9", "--duration", "0.1"]) == 2
+    assert main(["sim", "--headless", "--lockstep", "--pace", "0.01", "--duration", "0.1"]) == 2
     assert "--pace paces a run on the wall clock; --lockstep gates it" in capsys.readouterr().err
