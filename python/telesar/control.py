@@ -9,7 +9,7 @@ R_WT R_WT0^T in world axes.
 
 from __future__ import annotations
 
-from telesar import _core
+import telesar._core as _core
 from telesar.in_use import LoopHeld
 from telesar.model import ArmModel
 from telesar.models import REDUNDANT_JOINT

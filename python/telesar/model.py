@@ -16,7 +16,7 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.chain import Chain, find_chain, owner, world_poses
 from telesar.mjcf import (
     JOINT_TRANSMISSIONS,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.mjcf import (
     Inertia,
     body_inertia,

@@ -10,7 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar.cli_args import STDOUT, existing_file, int_range, json_option, outputs, write_json
 
 NATIVE_REPEAT = 200000  # calls per case of `telesar bench --native` (the program's default)
@@ -19,8 +19,8 @@ QUICK_REPEAT = 20000  # with --quick (the program needs at least 10000)
 
 def native(args: argparse.Namespace) -> int:
     """Runs the installed C++ benchmark program; prints its table, or writes its JSON."""
-    from telesar import load_arm
     from telesar.bench.native import PROGRAM
+    from telesar.model import load_arm
 
     if not PROGRAM.is_file():
         raise OSError(

@@ -17,7 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from telesar import _core
+import telesar._core as _core
 from telesar.optional import require
 
 PACKAGE = Path(_core.__file__).resolve().parent  # where the wheel put _core, bin/, include/, lib/

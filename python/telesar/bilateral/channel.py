@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 
 SEED_STRIDE = 1  # the slave-to-master direction's seed is the network's seed + this
 

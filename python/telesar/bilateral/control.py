@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.passivity import METHODS, Tdpa
 from telesar.bilateral.wave import Wave
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.operator import SimulatedOperator
 from telesar.sim.rollout import Rollout, supports, without_profiling_timer
 

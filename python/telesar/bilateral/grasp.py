@@ -51,7 +51,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike
 
-from telesar import _core
+import telesar._core as _core
 
 # (relaxed, default, stiff) of each parameter; sources in the module docstring.
 _K = (166.9, 744.0, 1353.4)  # [N/m] Takagi et al. 2020; Patel et al. 2014 (mean, largest)

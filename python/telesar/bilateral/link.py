@@ -42,7 +42,7 @@ import numbers
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.channel import deliver
 from telesar.bilateral.control import Packet
 

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.link import MASTER_TO_SLAVE, UdpLink

@@ -28,7 +28,7 @@ import inspect
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.scenarios import Intention
 from telesar.models import keyframe

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 
 METHODS = ("none", "tdpa", "wave")  # the delay's control: none, this module, bilateral.wave
 

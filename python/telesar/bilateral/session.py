@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.channel import Network, deliver
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.device import SimulatedMaster

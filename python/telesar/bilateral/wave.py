@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 
 # [N s/m], [N m s/rad]: the wave impedances. b sets the trade: the channel's stiffness in
 # contact b / T against the damping felt in free space (about b at the master's handle); 60 N s/m

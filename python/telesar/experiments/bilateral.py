@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar.analysis import warn_stopped
 from telesar.bilateral.channel import Network
 from telesar.bilateral.control import ARCHITECTURES

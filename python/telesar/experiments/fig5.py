@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import analysis, jsonio
+import telesar.analysis as analysis
+import telesar.jsonio as jsonio
 from telesar.control import DEFAULT_GAINS, ImpedanceController
 from telesar.experiments.sweep import ExecutorSpec, run_cells, values
 from telesar.hw.rig import hil_backend

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar.bilateral.channel import Network
 from telesar.bilateral.metrics import metrics
 from telesar.bilateral.passivity import METHODS

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar.analysis import warn_stopped
 from telesar.control import OBSERVER_GAIN
 from telesar.models.robots import Robot, resolve

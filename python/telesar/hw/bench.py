@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from telesar import _core, jsonio
+import telesar._core as _core
+import telesar.jsonio as jsonio
 from telesar.cli_args import STDOUT, cpu, json_option, outputs, positive_float, priority, write_json
 from telesar.hw.config import ROBOT_TOML, config_file, load_config, robot_name
 from telesar.hw.runlog import load_log

@@ -24,7 +24,7 @@ import can
 import canopen
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.arm import ArmReading
 from telesar.hw import cia402 as co
 from telesar.hw.config import RobotConfig

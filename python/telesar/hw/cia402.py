@@ -18,7 +18,7 @@ from pathlib import Path
 
 from canopen.profiles.p402 import State402
 
-from telesar import _core
+import telesar._core as _core
 
 NMT_ID, SYNC_ID, EMCY_BASE, HEARTBEAT_BASE = 0x000, 0x080, 0x080, 0x700
 TPDO1_BASE, RPDO1_BASE, TPDO2_BASE, SDO_RX_BASE = 0x180, 0x200, 0x280, 0x600

@@ -21,7 +21,7 @@ import os
 
 import numpy as np
 
-from telesar import cli_args as arg
+import telesar.cli_args as arg
 from telesar.bilateral.control import ARCHITECTURES, impedance_gains
 from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController

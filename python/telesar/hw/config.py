@@ -19,7 +19,7 @@ import sys
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from telesar import _core
+import telesar._core as _core
 from telesar.hw.bus_load import MAX_LOAD, advice, bus_load
 from telesar.hw.config_damiao import (
     DAMIAO_BUS_KEYS,
@@ -34,6 +34,7 @@ from telesar.hw.config_damiao import (
 )
 from telesar.hw.config_safety import SAFETY_KEYS, SafetyConfig, core_limits, parse_safety
 from telesar.hw.config_schema import NUMBER, check_keys, get, get_eds, get_ms, get_table
+from telesar.hw.config_types import BusConfig, FTConfig, JointConfig
 from telesar.hw.config_wire import RATED_TORQUE_MAX, RATED_TORQUE_MIN, check_ft, check_joint
 from telesar.model import ArmModel
 from telesar.models.robots import ROBOTS
@@ -80,46 +81,6 @@ RPDO_DEADLINE_PERIODS = 2.0  # rpdo_deadline >= this many control periods
 TOLERANCE = 1e-9  # relative, on comparisons of periods
 VELOCITY_UNITS = ("rpm", "rev/s", "increments/s", "rad/s")  # of 0x606C without 0x60A9
 SI_UNIT_VELOCITY = 0x60A9  # the drive's own statement of the unit of 0x606C
-
-
-@dataclass(frozen=True)
-class BusConfig:
-    name: str
-    interface: str  # python-can interface ("socketcan", "pcan", "virtual", ...)
-    channel: str
-    bitrate: int  # [bit/s]
-    max_load: float
-    load: float  # worst-case fraction, computed
-    protocol: str = "cia402"  # or "damiao"
-    fd: bool = False  # CAN FD (damiao buses)
-    data_bitrate: int | None = None  # [bit/s] CAN FD data phase
-
-
-@dataclass(frozen=True)
-class JointConfig:
-    name: str
-    node_id: int  # CANopen node 1..127
-    bus: str
-    gear_ratio: float  # motor turns per joint turn
-    encoder_counts_per_rev: int  # of the motor
-    rated_torque: float  # [N m] motor rated torque (0x6076); target torque in per mille of it
-    direction: int  # +1 or -1: joint sense against the motor's
-    zero_offset: float  # [rad] joint angle at encoder count 0
-    lower: float  # [rad]
-    upper: float  # [rad]
-    velocity_limit: float  # [rad/s]
-    eds: Path | None = None  # absolute path of the drive's EDS/DCF file
-    velocity_unit: str | None = None  # unit of 0x606C; None: read 0x60A9 from the drive
-
-
-@dataclass(frozen=True)
-class FTConfig:
-    bus: str
-    force_id: int  # CAN id of the force frame (3 x int16, fx fy fz)
-    torque_id: int  # CAN id of the torque frame (3 x int16, tx ty tz)
-    force_scale: float  # [N per count]
-    torque_scale: float  # [N m per count]
-    byte_order: str  # "little" or "big"
 
 
 @dataclass(frozen=True)

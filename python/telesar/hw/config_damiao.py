@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from telesar.hw import damiao as dm
+import telesar.hw.damiao as dm
 from telesar.hw.config_schema import NUMBER, get
 from telesar.model import ArmModel
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.hw.config_schema import NUMBER, get
 from telesar.model import ArmModel
 

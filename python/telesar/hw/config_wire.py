@@ -10,10 +10,9 @@ LSS and the host's own heartbeat.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from telesar.hw.config import FTConfig, JointConfig, SafetyConfig
+from telesar.hw.config_safety import SafetyConfig
+from telesar.hw.config_types import FTConfig, JointConfig
 
 INT16_MAX = 0x7FFF  # largest int16 count (0x6071 per mille, F/T counts)
 INT32_MAX = 0x7FFF_FFFF  # largest int32 count (0x6064 [counts], 0x606C [counts/s])

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.bilateral.wave import WAVE_PLAYOUT
 from telesar.control import ImpedanceController
 from telesar.hw.can_arm import HEARTBEAT_LOST_AFTER, CanArm

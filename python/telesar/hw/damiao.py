@@ -25,7 +25,7 @@ import numbers
 import struct
 from dataclasses import dataclass
 
-from telesar import _core
+import telesar._core as _core
 from telesar.hw.bus_load import frame_bits
 
 # MIT command ranges and bit widths: p 16 bits, v/kp/kd/tau 12 bits, kp [0, 500], kd [0, 5]

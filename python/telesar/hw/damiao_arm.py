@@ -34,7 +34,7 @@ import time
 import can
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.arm import ArmReading
 from telesar.hw import damiao as dm
 from telesar.hw.can_arm import open_buses

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from telesar.hw import damiao as dm
-from telesar.hw.config import BusConfig
 from telesar.hw.config_damiao import DamiaoJointConfig
+from telesar.hw.config_types import BusConfig
 
 ZERO_MARGIN = 0.05  # [rad] the first position may lie this far beyond a limit (the stops)
 REGISTER_TOLERANCE = 1e-4  # relative: float32 registers against the catalogue's ranges

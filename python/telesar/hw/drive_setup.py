@@ -29,7 +29,8 @@ import canopen
 from canopen.sdo.exceptions import SdoAbortedError, SdoCommunicationError
 
 from telesar.hw import cia402 as co
-from telesar.hw.config import JointConfig, RobotConfig
+from telesar.hw.config import RobotConfig
+from telesar.hw.config_types import JointConfig
 
 NO_OBJECT = 0x06020000  # SDO abort: object does not exist
 

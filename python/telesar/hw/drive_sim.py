@@ -28,7 +28,7 @@ import time
 import can
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.hw.bus_load import frame_bits
 from telesar.hw.config import RobotConfig
 from telesar.hw.sim_drive import Motor, SimDrive

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 
 PACKET_SIZE = _core.MASTER_PACKET_SIZE
 REASONS = _core.MASTER_REJECTS

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.hw.cpp_host import STATES, CppHost, fault_names
 from telesar.hw.report import print_check, print_fault, print_link, print_master
 from telesar.models.robots import robot

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar._core import FAULTS
 from telesar.hw.cpp_host import STATES
 from telesar.hw.rate import RateLoop

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar.cli_args import STDOUT, existing_file, json_option, new_file, outputs, write_json
 
 

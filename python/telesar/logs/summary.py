@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from telesar import jsonio
+import telesar.jsonio as jsonio
 from telesar._core import FAULTS
 from telesar.bilateral.stability import port_energy
 from telesar.logs import STATES, Log

@@ -5,12 +5,18 @@ meanwhile (a copy, from any thread)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from telesar.sim.plant import MujocoArm
+
+class Guarded(Protocol):
+    """What a :class:`Turn` needs of its plant (a MujocoArm): the lock of its methods, the C++
+    loop running on it (None: none) and why its simulation diverged (None: it did not)."""
+
+    _lock: Any
+    _loop: Any
+    _diverged: str | None
 
 
 def diverged_message(t: float, warning: str) -> str:
@@ -39,7 +45,7 @@ class Turn:
 
     __slots__ = ("plant", "what")
 
-    def __init__(self, plant: MujocoArm, what: str) -> None:
+    def __init__(self, plant: Guarded, what: str) -> None:
         self.plant, self.what = plant, what
 
     def __enter__(self) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy.typing as npt
 
-from telesar import _core
+import telesar._core as _core
 from telesar.in_use import LoopHeld
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.control import OBSERVER_GAIN, STRATEGIES, ImpedanceController
 from telesar.sim.plant import MujocoArm
 from telesar.sim.rollout import Rollout

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 
-from telesar import _core
+import telesar._core as _core
 from telesar._core import ControlTick, ImpedanceStep, SafetyLimits, SafetySupervisor
 from telesar.arm import Arm
 from telesar.control import GravityCompensation, ImpedanceController

@@ -23,7 +23,7 @@ import warnings
 import mujoco
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.arm import ArmReading
 from telesar.model import ArmModel
 from telesar.models import SCENE_XML

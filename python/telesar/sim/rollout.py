@@ -25,7 +25,7 @@ from typing import TypeVar
 import mujoco
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.in_use import held as hold
 from telesar.sim.guard import Snapshot
 from telesar.sim.plant import MujocoArm

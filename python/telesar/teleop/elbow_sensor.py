@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.teleop.operator import OperatorMotion, operator_model
 from telesar.teleop.swivel import ArmGeometry
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.models import ARM_XML, REDUNDANT_JOINT
 from telesar.teleop.swivel import ArmGeometry
 

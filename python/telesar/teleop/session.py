@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.control import DEFAULT_GAINS, ImpedanceController
 from telesar.hw.rig import hil_backend
 from telesar.models.robots import Robot

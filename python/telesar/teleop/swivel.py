@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesar import _core
+import telesar._core as _core
 from telesar.model import ArmModel
 
 DOWN = np.array([0.0, 0.0, -1.0])
