@@ -173,7 +173,7 @@ def _print_table(kind: str, labels: list[str], rows: list[tuple[list[str], dict]
 def _executor(args: argparse.Namespace) -> int | str | None:
     """Where a sweep's runs go: ``--scheduler``'s cluster, else ``--jobs`` processes (1: here,
     0, the default: one per core; here when watched with ``--viewer``)."""
-    from telesar.experiments.sweep import from_jobs
+    from telesar.experiments.cells import from_jobs
 
     jobs = 1 if args.jobs == 0 and getattr(args, "viewer", False) else args.jobs
     return args.scheduler or from_jobs(jobs or None)

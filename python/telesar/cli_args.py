@@ -157,7 +157,7 @@ def address(text: str) -> tuple[str, int]:
 
 def scheduler_address(text: str) -> str:
     """A Dask scheduler's address, [scheme://]host:port (telesar.experiments.sweep)."""
-    from telesar.experiments.sweep import check_address
+    from telesar.experiments.cells import check_address
 
     try:
         return check_address(text)

@@ -30,7 +30,7 @@ from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
 from telesar.bilateral.session import run
 from telesar.bilateral.stability import port_energy
-from telesar.experiments.sweep import ExecutorSpec, run_cells, values
+from telesar.experiments.cells import ExecutorSpec, run_cells, values
 
 WALL_STIFFNESS = 10e3  # [N/m] the wall for the force-error target
 COLUMNS = [f"{q}_{a}" for q in ("xm", "xs", "fh", "fe") for a in "xyz"]

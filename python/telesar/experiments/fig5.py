@@ -23,7 +23,7 @@ import numpy as np
 import telesar.analysis as analysis
 import telesar.jsonio as jsonio
 from telesar.control import DEFAULT_GAINS, ImpedanceController
-from telesar.experiments.sweep import ExecutorSpec, run_cells, values
+from telesar.experiments.cells import ExecutorSpec, run_cells, values
 from telesar.hw.rig import hil_backend
 from telesar.models import robots
 from telesar.sim import ClosedLoop, PushingHand, rollout

@@ -10,8 +10,8 @@ import numpy as np
 from telesar.analysis import SETTLING_BAND
 from telesar.control import OBSERVER_GAIN
 from telesar.experiments.bilateral import run_experiment as run_bilateral
+from telesar.experiments.cells import ExecutorSpec, open_executor
 from telesar.experiments.fig5 import KD, MD, RECORD, run_fig5
-from telesar.experiments.sweep import ExecutorSpec, open_executor
 from telesar.experiments.teleop import STEADY_WINDOW, VARIANTS, run_experiment
 from telesar.render import render_strip
 from telesar.teleop.operator import scripted

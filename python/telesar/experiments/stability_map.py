@@ -34,7 +34,7 @@ from telesar.bilateral.channel import Network
 from telesar.bilateral.metrics import metrics
 from telesar.bilateral.passivity import METHODS
 from telesar.bilateral.session import run
-from telesar.experiments.sweep import ExecutorSpec, run_cells
+from telesar.experiments.cells import ExecutorSpec, run_cells
 
 PROFILE, SCENARIO = "realistic", "wall"
 ARCHITECTURE = "force_reflecting"
