@@ -286,4 +286,12 @@ void bind_teleop(py::module_& m) {
   bind_estimation(m);
   bind_tick(m);
   bind_run(m);
+  // The teleop tick's defaults, from TeleopSettings (written nowhere else): the engagement's
+  // blend [s], the target's feed-forward filter [Hz], the shoulder-yaw filter [Hz].
+  const telesar::TeleopSettings settings;
+  py::dict defaults;
+  defaults["engage_time"] = settings.engage_time;
+  defaults["feedforward_hz"] = settings.feedforward_hz;
+  defaults["yaw_filter_hz"] = settings.yaw_filter_hz;
+  m.attr("TELEOP_DEFAULTS") = defaults;
 }

@@ -2211,3 +2211,5 @@ def _run_bilateral(
     """
     Private: the bilateral loop in C++ for `ticks` periods; rows into `out` (telesar.bilateral.cpp_loop).
     """
+
+TELEOP_DEFAULTS: dict = {"engage_time": 1.0, "feedforward_hz": 15.0, "yaw_filter_hz": 10.0}

@@ -15,7 +15,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from telesar.bench import native
+import telesar.bench.native as native
 from telesar.bench.references import MujocoTick, PinocchioTick
 from telesar.control import ImpedanceController
 from telesar.model import load_arm

@@ -205,7 +205,7 @@ class CppHost:
         tool's pose and yaw_start [rad] the shoulder yaw at the start, ``estimator`` and
         ``mapping`` (telesar.teleop SwivelEstimator / SwivelMapping or PaperMapping, or None),
         the elbow sensor's period [s], and ``grace`` [s] before a silent stream is a fault."""
-        from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+        ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ = teleop_defaults()
 
         self._host.enable_teleop(
             receiver._socket.fileno(), receiver.stale_after, grace, X_world_master,
@@ -246,7 +246,8 @@ class CppHost:
         impedance; ``playout`` [s] the jitter margin); ``gains`` the controller's impedance
         {Kd, Kd_rot, Bd, Bd_rot} (tdpa, wave) (telesar/host/host_teleop.hpp)."""
         from telesar.bilateral.control import slave_link_gains
-        from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+
+        ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ = teleop_defaults()
 
         twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
         wave = tdpa = None
@@ -368,3 +369,9 @@ class LockstepLoop:
 
 
 __all__ = ["STATES", "CppHost", "LockstepLoop", "fault_names", "record_dtype"]
+
+
+def teleop_defaults() -> tuple[float, float, float]:
+    """The C++ TeleopTick's engagement time [s], feed-forward and yaw filters [Hz]."""
+    d = _core.TELEOP_DEFAULTS
+    return d["engage_time"], d["feedforward_hz"], d["yaw_filter_hz"]

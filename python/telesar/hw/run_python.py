@@ -18,7 +18,7 @@ import numpy as np
 
 import telesar._core as _core
 from telesar._core import FAULTS
-from telesar.hw.cpp_host import STATES
+from telesar.hw.cpp_host import STATES, teleop_defaults
 from telesar.hw.rate import RateLoop
 from telesar.hw.report import print_fault, print_master
 from telesar.models.robots import robot
@@ -87,7 +87,7 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
 
 def _teleop_tick(arm, X_start: np.ndarray, yaw_start: float, teleop: dict) -> _core.TeleopTick:
     """The C++ slave side of a teleop tick, built as the C++ host builds its own."""
-    from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+    ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ = teleop_defaults()
 
     mapping = teleop["mapping"]
     return _core.TeleopTick(

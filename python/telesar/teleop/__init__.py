@@ -4,7 +4,8 @@ from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimate, Swiv
 from telesar.teleop.mapping import PaperMapping, SwivelMapping, slave_geometry
 from telesar.teleop.master import MasterArm
 from telesar.teleop.operator import OperatorMotion, from_csv, scripted
-from telesar.teleop.session import TeleopLog, run
+from telesar.teleop.records import TeleopLog
+from telesar.teleop.session import run
 from telesar.teleop.swivel import ArmGeometry, solve_ik, swivel_angle
 
 __all__ = [

@@ -26,7 +26,7 @@ from telesar.sim import MujocoArm
 from telesar.teleop.master import MasterArm
 from telesar.teleop.master_side import master_side
 from telesar.teleop.operator import OperatorMotion
-from telesar.teleop.session import TeleopLog
+from telesar.teleop.records import TeleopLog
 
 GRACE = 0.1  # [s] after the start before a silent master stream is a fault
 DATAGRAM_TIMEOUT = 1.0  # [s] a loopback datagram not queued by then: an error, not a wait

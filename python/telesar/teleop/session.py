@@ -21,7 +21,6 @@ sent to it as UDP datagrams (:mod:`telesar.teleop.host_run`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,13 +36,15 @@ from telesar.teleop.mapping import PaperMapping, SwivelMapping
 from telesar.teleop.master import MasterArm
 from telesar.teleop.master_side import master_side
 from telesar.teleop.operator import OperatorMotion, operator_geometry
+from telesar.teleop.records import TeleopLog
 
 if TYPE_CHECKING:
     from telesar.hw.cpp_host import LockstepLoop
 
-ENGAGE_TIME = 1.0  # [s] blend from the slave's pose to the master's
-FEEDFORWARD_HZ = 15.0  # [Hz] bandwidth of the target's velocity/acceleration filter
-YAW_FILTER_HZ = 10.0  # [Hz] bandwidth of the shoulder-yaw target filter
+# The C++ TeleopTick's defaults (one source: telesar/teleop.hpp's TeleopSettings).
+ENGAGE_TIME = _core.TELEOP_DEFAULTS["engage_time"]  # [s] the slave's pose blended to the master's
+FEEDFORWARD_HZ = _core.TELEOP_DEFAULTS["feedforward_hz"]  # [Hz] the target's feed-forward filter
+YAW_FILTER_HZ = _core.TELEOP_DEFAULTS["yaw_filter_hz"]  # [Hz] the shoulder-yaw target filter
 MD, KD = DEFAULT_GAINS["Md"], DEFAULT_GAINS["Kd"]  # [kg], [N/m] the slave's (the paper's)
 BD = DEFAULT_GAINS["Bd"]  # [N s/m] damping ratio 0.71, no visible overshoot (Fig. 5)
 
@@ -78,27 +79,6 @@ class TrackingFilter:
     @property
     def acceleration(self) -> np.ndarray:
         return self._core.acceleration.reshape(self._shape)
-
-
-@dataclass
-class TeleopLog:
-    """Time series of one run, one row per slave tick (lists from the Python loop, arrays
-    from the C++ loop)."""
-
-    t: list = field(default_factory=list)  # [s]
-    master: list = field(default_factory=list)  # (3,) [m] master's hand position, slave frame
-    target: list = field(default_factory=list)  # (3,) [m] p_WT0 given to the controller
-    slave: list = field(default_factory=list)  # (3,) [m] slave's true tool position
-    slave_R: list = field(default_factory=list)  # (3, 3) slave's true tool orientation
-    operator_swivel: list = field(default_factory=list)  # [rad]
-    estimated_swivel: list = field(default_factory=list)  # [rad]
-    slave_swivel: list = field(default_factory=list)  # [rad]
-    yaw_target: list = field(default_factory=list)  # [rad]
-    tau: list = field(default_factory=list)  # (7,) [N m]
-    q: list = field(default_factory=list)  # (7,) [rad] slave's true joints
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.asarray(v) for k, v in self.__dict__.items()}
 
 
 def run(
