@@ -455,12 +455,16 @@ def build_parser() -> argparse.ArgumentParser:
     _sweep_options(sub, "cells")
     sub.set_defaults(func=stability_map)
     from telesar.bench.cli import add_parser as add_bench
+    from telesar.hw.bench import add_parser as add_hw_bench
     from telesar.hw.cli import add_parser as add_hw
+    from telesar.hw.cli_master import add_parser as add_hw_master
     from telesar.logs.cli import add_parser as add_log
     from telesar.viewer.replay import add_parser as add_replay
     from telesar.viewer.sim_cli import add_parser as add_sim
 
-    add_hw(commands)
+    hw = add_hw(commands)  # its subcommands, then the hosts' timing and the master's end
+    add_hw_bench(hw)
+    add_hw_master(hw)
     add_bench(commands)
     add_log(commands)
     add_sim(commands)

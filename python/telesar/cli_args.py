@@ -280,3 +280,14 @@ def check_outputs(args: argparse.Namespace) -> None:
 def _option(dest: str) -> str:
     """How the user wrote the option of ``dest`` ("--json"; a positional as its name)."""
     return dest.upper() if dest == "run" else "--" + dest.replace("_", "-")
+
+
+def network_options(p: argparse.ArgumentParser, what: str) -> None:
+    """--delay, --jitter, --loss: a network emulated at the master's end (telesar.bilateral.
+    channel.Network)."""
+    p.add_argument("--delay", type=nonnegative_float, default=0.0, metavar="S",
+                   help=f"[s] round-trip delay ({what})")  # fmt: skip
+    p.add_argument("--jitter", type=nonnegative_float, default=0.0, metavar="R",
+                   help="each way's latency spread, a fraction of its delay")  # fmt: skip
+    p.add_argument("--loss", type=probability, default=0.0, metavar="P",
+                   help="fraction of packets lost, each way")  # fmt: skip

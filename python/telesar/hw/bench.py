@@ -28,7 +28,16 @@ import numpy as np
 
 import telesar._core as _core
 import telesar.jsonio as jsonio
-from telesar.cli_args import STDOUT, cpu, json_option, outputs, positive_float, priority, write_json
+from telesar.cli_args import (
+    STDOUT,
+    Parser,
+    cpu,
+    json_option,
+    outputs,
+    positive_float,
+    priority,
+    write_json,
+)
 from telesar.hw.config import ROBOT_TOML, config_file, load_config, robot_name
 from telesar.hw.runlog import load_log
 
@@ -81,7 +90,7 @@ def _floor(rate: float, duration: float, priority: int, cpu: int) -> tuple[dict 
 
 def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
     """Runs one case as its hw command; (its run log's timing, the command's result)."""
-    from telesar.cli import build_parser
+    from telesar.hw.cli import add_parser as add_hw
     from telesar.hw.cli import run as run_hw
 
     host, command = case.split("_")
@@ -92,7 +101,9 @@ def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
         argv += ["--priority", str(args.priority), "--cpu", str(args.cpu), "--lock-memory"]
     if command == "teleop":
         argv += ["--port", "0"]
-    hw_args = build_parser().parse_args(argv)
+    parser = Parser(prog="telesar")  # the hw commands alone, as `telesar hw` parses them
+    add_hw(parser.add_subparsers(dest="command", required=True))
+    hw_args = parser.parse_args(argv)
     with contextlib.redirect_stdout(io.StringIO()):
         run_hw(hw_args)
     data = load_log(log)

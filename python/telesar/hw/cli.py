@@ -46,8 +46,9 @@ NO_ADAPTER = (
 DEFAULTS = {k: DEFAULT_GAINS[k] for k in ("Md", "Bd", "Kd")}  # [kg], [N s/m], [N/m] hw impedance
 
 
-def add_parser(commands) -> None:
-    """Adds ``hw`` and its commands to the ``telesar`` command line."""
+def add_parser(commands) -> argparse._SubParsersAction:
+    """Adds ``hw`` and its commands to the ``telesar`` command line; returns its subcommands
+    (where ``telesar.cli`` adds ``hw bench`` and ``hw master``)."""
     hw = commands.add_parser("hw", help="the real arm over CAN (or --sim drives)")
     sub = hw.add_subparsers(dest="hw_command", required=True, metavar="COMMAND")
     for name, help_text in (
@@ -79,7 +80,7 @@ def add_parser(commands) -> None:
                            "master arm, or `telesar hw master --sim` in another process (with "
                            "--sim wallclock) (default with --sim: a simulated master in this "
                            "process)")  # fmt: skip
-            add_network_options(p, "--sim --bilateral: the network the simulated master emulates")
+            arg.network_options(p, "--sim --bilateral: the network the simulated master emulates")
             p.add_argument(
                 "--method",
                 choices=METHODS,
@@ -99,22 +100,7 @@ def add_parser(commands) -> None:
                            "--sim plus --delay; a delayed real master: give its round trip "
                            "more)")  # fmt: skip
         p.set_defaults(func=run)
-    from telesar.hw.bench import add_parser as add_bench
-    from telesar.hw.cli_master import add_parser as add_master
-
-    add_bench(sub)
-    add_master(sub)
-
-
-def add_network_options(p: argparse.ArgumentParser, what: str) -> None:
-    """--delay, --jitter, --loss: a network emulated at the master's end (telesar.bilateral.
-    channel.Network)."""
-    p.add_argument("--delay", type=arg.nonnegative_float, default=0.0, metavar="S",
-                   help=f"[s] round-trip delay ({what})")  # fmt: skip
-    p.add_argument("--jitter", type=arg.nonnegative_float, default=0.0, metavar="R",
-                   help="each way's latency spread, a fraction of its delay")  # fmt: skip
-    p.add_argument("--loss", type=arg.probability, default=0.0, metavar="P",
-                   help="fraction of packets lost, each way")  # fmt: skip
+    return sub
 
 
 def _arm_options(p: argparse.ArgumentParser) -> None:

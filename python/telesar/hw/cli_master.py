@@ -37,9 +37,7 @@ def add_parser(sub) -> None:
     device.add_argument("--sim", action="store_true", help="the simulated master")
     p.add_argument("--scenario", choices=SCENARIOS, default="free",
                    help="--sim: the operator's intended motion (in free space)")  # fmt: skip
-    from telesar.hw.cli import add_network_options
-
-    add_network_options(p, "emulated at this end, both ways")
+    arg.network_options(p, "emulated at this end, both ways")
     from telesar.bilateral.passivity import METHODS
 
     p.add_argument(
