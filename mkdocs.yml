@@ -103,6 +103,7 @@ nav:
       - cli.md
       - conventions.md
       - cpp.md
+      - architecture.md
       - models.md
   - Notebooks:
       - notebooks/01_step_response.ipynb
@@ -127,4 +128,5 @@ nav:
       - api/viewer.md
       - api/models.md
       - api/bench.md
+      - api/commands.md
       - api/tools.md

@@ -1,4 +1,4 @@
-"""Which arm a command runs on (telesar.cli_robot): --robot, or --model with its tool site,
+"""Which arm a command runs on (telesar.commands.robot): --robot, or --model with its tool site,
 base and redundant joint."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from telesar.cli import build_parser, main
-from telesar.cli_robot import robot_from_args
+from telesar.commands.robot import robot_from_args
 from telesar.models import SCENE_XML
 from telesar.models.robots import Robot, robot
 

@@ -9,8 +9,8 @@ import signal
 import numpy as np
 import pytest
 
+import telesar.commands.hw as cli
 from telesar.cli import build_parser, main
-from telesar.hw import cli
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.runlog import load_log
 

@@ -174,8 +174,8 @@ def test_both_hosts_hold_the_openarm_alike(tmp_path, capsys, command, drift, hos
 def test_a_cpp_host_stop_holds_the_brakeless_openarm(tmp_path, capsys):
     """A controlled stop on the C++ host: the motors stay enabled and hold where the stop
     began (gravity, spring, damping) to the end of the run; nothing falls."""
+    import telesar.commands.hw as cli
     from telesar.cli import build_parser
-    from telesar.hw import cli
 
     log = tmp_path / "stop.csv"
     argv = ["hw", "impedance", *CLI, "--duration", "3", "--log", str(log)]

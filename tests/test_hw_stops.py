@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import telesar
+import telesar.commands.hw as cli
 from telesar import _core
 from telesar.cli import build_parser
-from telesar.hw import cli
 from telesar.hw.config import ROBOT_TOML
 from telesar.hw.cpp_host import CppHost
 

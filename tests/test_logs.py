@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+import telesar.commands.hw as hw_cli
 from telesar.cli import build_parser, main
-from telesar.hw import cli as hw_cli
 from telesar.hw.runlog import load_log
 from telesar.logs import open_log
 

@@ -4,11 +4,11 @@ in it, is refused unless --overwrite is given, and an input is never written ont
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import pytest
 
 from telesar.cli import build_parser, main
+from telesar.commands.args import check_outputs
 from telesar.hw.config import ROBOT_TOML
 from telesar.models import ARM_XML
 
@@ -85,10 +85,10 @@ def test_a_link_to_an_input_and_the_bundled_files_are_never_written(tmp_path, ca
     assert "is the input RUN: never written onto" in capsys.readouterr().err
     for argv in (["export-arm", "--out", str(ARM_XML)],
                  ["hw", "gravity", "--sim", "--log", str(ROBOT_TOML)]):  # fmt: skip
-        text = Path(argv[-1]).read_text()
-        assert main([*argv, "--overwrite"]) == 2
-        assert "is inside the telesar package" in capsys.readouterr().err
-        assert Path(argv[-1]).read_text() == text
+        # The rule alone (check_outputs): were it broken, nothing bundled is written here.
+        args = build_parser().parse_args([*argv, "--overwrite"])
+        with pytest.raises(ValueError, match="is inside the telesar package"):
+            check_outputs(args)
     (tmp_path / "afile").write_text("x")
     assert main(["fig5", "--out", str(tmp_path / "afile")]) == 2
     assert "is a file: an output folder is a folder" in capsys.readouterr().err

@@ -14,7 +14,8 @@ import pytest
 from display import run_child, virtual_display  # noqa: F401 (the fixture)
 from PIL import Image
 
-from telesar.viewer.replay import add_parser, command, replay
+from telesar.commands.replay import add_parser, command
+from telesar.viewer.replay import replay
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,8 @@ def test_the_replay_subcommand_and_its_defaults(run_log, tmp_path):
 # wall time; the report of each as one JSON line. argv: log, PNG.
 REPLAY = """
 import argparse, json, sys
-from telesar.viewer.replay import add_parser, replay
+from telesar.commands.replay import add_parser
+from telesar.viewer.replay import replay
 
 log, png = sys.argv[1], sys.argv[2]
 parser = argparse.ArgumentParser(prog="telesar")

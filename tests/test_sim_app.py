@@ -15,9 +15,9 @@ import pytest
 from display import run_child, virtual_display  # noqa: F401 (the fixture)
 from PIL import Image
 
+from telesar.commands.sim import add_parser
 from telesar.logs import open_log
 from telesar.logs.summary import summarize
-from telesar.viewer.sim_cli import add_parser
 
 SIM = "import sys; from telesar.cli import main; sys.exit(main(['sim', *sys.argv[1:]]))"
 PULL_MM = 50  # [mm] the hand's grab point dragged along +x from 0.3 s to 1.2 s

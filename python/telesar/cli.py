@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from telesar.chain import find_chain
-from telesar.cli_args import (
+from telesar.commands.args import (
     Parser,
     check_outputs,
     existing_file,
@@ -34,8 +34,9 @@ from telesar.cli_args import (
     positive_int,
     probability,
     scheduler_address,
+    viewer_options,
 )
-from telesar.cli_robot import add_robot_options, robot_from_args
+from telesar.commands.robot import add_robot_options, robot_from_args
 from telesar.mjcf import site_id
 from telesar.model import ArmModel
 from telesar.models import ARM_XML
@@ -312,13 +313,11 @@ def _model_options(sub: argparse.ArgumentParser) -> None:
 
 
 def _experiment_options(sub: argparse.ArgumentParser) -> None:
-    from telesar.viewer.watch import add_options
-
     sub.add_argument("--out", required=True, metavar="FOLDER", help="output folder (created)")
     outputs(sub, folders=("out",))
     sub.add_argument("--profile", choices=["ideal", "realistic", "all"], default="all",
                      help="physics profile(s) to run")  # fmt: skip
-    add_options(sub)
+    viewer_options(sub)
 
 
 def stability_map(args: argparse.Namespace) -> int:
@@ -363,7 +362,7 @@ def _sweep_options(sub: argparse.ArgumentParser, what: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``telesar`` command line: every subcommand, its options typed and validated
-    (:mod:`telesar.cli_args`), their units and defaults in the help."""
+    (:mod:`telesar.commands.args`), their units and defaults in the help."""
     parser = Parser(
         prog="telesar", description="telesar: impedance control of a teleexistence slave arm"
     )
@@ -454,13 +453,13 @@ def build_parser() -> argparse.ArgumentParser:
                      "stiff following slave)")  # fmt: skip
     _sweep_options(sub, "cells")
     sub.set_defaults(func=stability_map)
-    from telesar.bench.cli import add_parser as add_bench
-    from telesar.hw.bench import add_parser as add_hw_bench
-    from telesar.hw.cli import add_parser as add_hw
-    from telesar.hw.cli_master import add_parser as add_hw_master
-    from telesar.logs.cli import add_parser as add_log
-    from telesar.viewer.replay import add_parser as add_replay
-    from telesar.viewer.sim_cli import add_parser as add_sim
+    from telesar.commands.bench import add_parser as add_bench
+    from telesar.commands.hw import add_parser as add_hw
+    from telesar.commands.hw_bench import add_parser as add_hw_bench
+    from telesar.commands.hw_master import add_parser as add_hw_master
+    from telesar.commands.log import add_parser as add_log
+    from telesar.commands.replay import add_parser as add_replay
+    from telesar.commands.sim import add_parser as add_sim
 
     hw = add_hw(commands)  # its subcommands, then the hosts' timing and the master's end
     add_hw_bench(hw)

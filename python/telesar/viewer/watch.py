@@ -90,16 +90,6 @@ class Watch:
         self._thread.join(CLOSE_TIMEOUT)
 
 
-def add_options(parser) -> None:
-    """``--viewer`` and ``--pace`` (formerly ``--viewer-pace``) of a command that runs a
-    simulation."""
-    from telesar.cli_args import pace_option
-
-    help_text = "watch it run in MuJoCo's viewer (paced; offscreen frames without a display)"
-    parser.add_argument("--viewer", action="store_true", help=help_text)
-    pace_option(parser, "with --viewer: simulated", old="--viewer-pace")
-
-
 @contextlib.contextmanager
 def watching(args, title: str) -> Iterator[Watch | None]:
     """The Watch of a command's ``--viewer`` (nothing without it); says afterwards what was

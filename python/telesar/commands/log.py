@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 import telesar.jsonio as jsonio
-from telesar.cli_args import STDOUT, existing_file, json_option, new_file, outputs, write_json
+from telesar.commands.args import STDOUT, existing_file, json_option, new_file, outputs, write_json
 
 
 def summary(args: argparse.Namespace) -> int:

@@ -232,7 +232,7 @@ def outputs(p: argparse.ArgumentParser, files: tuple[str, ...] = (),
     p.set_defaults(output_files=files, output_folders=folders, input_files=inputs)
 
 
-PACKAGE = Path(__file__).resolve().parent  # the installed package: its bundled files
+PACKAGE = Path(__file__).resolve().parents[1]  # the installed package (telesar): its bundled files
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -291,3 +291,11 @@ def network_options(p: argparse.ArgumentParser, what: str) -> None:
                    help="each way's latency spread, a fraction of its delay")  # fmt: skip
     p.add_argument("--loss", type=probability, default=0.0, metavar="P",
                    help="fraction of packets lost, each way")  # fmt: skip
+
+
+def viewer_options(p: argparse.ArgumentParser) -> None:
+    """``--viewer`` and ``--pace`` (formerly ``--viewer-pace``) of a command that runs a
+    simulation (:func:`telesar.viewer.watch.watching` shows it)."""
+    help_text = "watch it run in MuJoCo's viewer (paced; offscreen frames without a display)"
+    p.add_argument("--viewer", action="store_true", help=help_text)
+    pace_option(p, "with --viewer: simulated", old="--viewer-pace")

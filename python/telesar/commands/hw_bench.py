@@ -28,7 +28,7 @@ import numpy as np
 
 import telesar._core as _core
 import telesar.jsonio as jsonio
-from telesar.cli_args import (
+from telesar.commands.args import (
     STDOUT,
     Parser,
     cpu,
@@ -90,8 +90,8 @@ def _floor(rate: float, duration: float, priority: int, cpu: int) -> tuple[dict 
 
 def _case(case: str, args, folder: Path) -> tuple[dict, dict]:
     """Runs one case as its hw command; (its run log's timing, the command's result)."""
-    from telesar.hw.cli import add_parser as add_hw
-    from telesar.hw.cli import run as run_hw
+    from telesar.commands.hw import add_parser as add_hw
+    from telesar.commands.hw import run as run_hw
 
     host, command = case.split("_")
     log = folder / f"{case}.csv"

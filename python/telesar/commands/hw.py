@@ -21,7 +21,7 @@ import os
 
 import numpy as np
 
-import telesar.cli_args as arg
+import telesar.commands.args as arg
 from telesar.bilateral.control import ARCHITECTURES, impedance_gains
 from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
@@ -32,7 +32,6 @@ from telesar.hw.rig import open_arm
 from telesar.hw.run_cpp import check_cpp, control_cpp, lock_memory, unlock_memory
 from telesar.hw.run_python import control_python
 from telesar.models.robots import robot
-from telesar.viewer.watch import add_options as add_viewer_options
 from telesar.viewer.watch import watching
 
 DEFAULT_CONFIG = ROBOT_TOML
@@ -120,7 +119,7 @@ def _arm_options(p: argparse.ArgumentParser) -> None:
         help="simulated drives: lockstep (simulated time, repeatable; what --sim alone means) "
         "or wallclock (a thread on virtual buses, for timing work) (default: none, the real arm)",
     )
-    add_viewer_options(p)
+    arg.viewer_options(p)
     p.add_argument(
         "--host",
         choices=("cpp", "python"),

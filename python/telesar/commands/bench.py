@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 import telesar.jsonio as jsonio
-from telesar.cli_args import STDOUT, existing_file, int_range, json_option, outputs, write_json
+from telesar.commands.args import STDOUT, existing_file, int_range, json_option, outputs, write_json
 
 NATIVE_REPEAT = 200000  # calls per case of `telesar bench --native` (the program's default)
 QUICK_REPEAT = 20000  # with --quick (the program needs at least 10000)

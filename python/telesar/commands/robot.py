@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from telesar.cli_args import existing_file
+from telesar.commands.args import existing_file
 from telesar.models.robots import ROBOTS, Robot, robot
 
 

@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 import telesar
-from telesar.cli_args import finite_float, new_file, outputs, pace_option, positive_float
-from telesar.cli_robot import add_robot_options, robot_from_args
+from telesar.commands.args import finite_float, new_file, outputs, pace_option, positive_float
+from telesar.commands.robot import add_robot_options, robot_from_args
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, STRATEGIES, ImpedanceController
 from telesar.hw.report import log_columns
 from telesar.hw.runlog import RunLog

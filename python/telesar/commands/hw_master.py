@@ -14,7 +14,7 @@ import argparse
 import importlib
 import math
 
-import telesar.cli_args as arg
+import telesar.commands.args as arg
 from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.scenarios import SCENARIOS
 
