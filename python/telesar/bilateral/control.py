@@ -25,7 +25,7 @@ import numpy as np
 
 import telesar._core as _core
 from telesar.bilateral.passivity import METHODS, Tdpa
-from telesar.bilateral.wave import Wave
+from telesar.bilateral.wave import WAVE_PLAYOUT, Wave
 from telesar.control import DEFAULT_GAINS, OBSERVER_GAIN, ImpedanceController
 
 ARCHITECTURES = ("unilateral", "force_reflecting", "impedance_bilateral")
@@ -104,6 +104,41 @@ def slave_link_gains(architecture: str, coupling: Coupling | None = None) -> tup
     g, c = GAINS, coupling or Coupling()
     trans, rot = c.Bc / (c.Bc + g["Bd"]), c.Bc_rot / (c.Bc_rot + g["Bd_rot"])
     return np.array([trans] * 3 + [rot] * 3), 1.0
+
+
+def host_link_settings(
+    architecture: str,
+    coupling: Coupling | None = None,
+    method: str = "none",
+    gains: dict | None = None,
+    playout: float = WAVE_PLAYOUT,
+) -> dict:
+    """What the C++ host's slave side of the link takes (:meth:`telesar.hw.cpp_host.CppHost.
+    enable_bilateral`; telesar/host/host_teleop.hpp): {twist_gain (6,), wrench_gain} of
+    :func:`slave_link_gains`, and the delay's method: ``tdpa`` (the passivity approach's
+    settings, the reference modulated by the controller's Kd) or ``wave`` (force_reflecting: the
+    wave impedance, the local coupling the controller's impedance, ``playout`` [s] the jitter
+    margin), None otherwise; ``gains``: the controller's {Kd, Kd_rot, Bd, Bd_rot} (tdpa, wave)."""
+    from telesar.bilateral import passivity as p
+    from telesar.bilateral.wave import DRIFT_GAIN, WAVE_IMPEDANCE
+
+    twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
+    if method in ("tdpa", "wave") and gains is None:
+        raise ValueError(
+            f"method {method!r} needs the controller's gains {{Kd, Kd_rot, Bd, Bd_rot}}"
+        )
+    tdpa = wave = None
+    if method == "tdpa":
+        tdpa = {"alpha_max": p.ALPHA_MAX, "band": p.BAND, "reserve": p.RESERVE,
+                "stiffness": gains["Kd"], "reference_energy": p.REFERENCE_ENERGY,
+                "drift_gain": p.DRIFT_GAIN}  # fmt: skip
+    if method == "wave":
+        if architecture != "force_reflecting":
+            raise ValueError("method 'wave' needs architecture force_reflecting")
+        g = gains
+        wave = {"b": WAVE_IMPEDANCE, "K": (g["Kd"], g["Kd_rot"]), "B": (g["Bd"], g["Bd_rot"]),
+                "drift_gain": DRIFT_GAIN, "playout": playout}  # fmt: skip
+    return {"twist_gain": twist_gain, "wrench_gain": wrench_gain, "tdpa": tdpa, "wave": wave}
 
 
 class Side:

@@ -20,7 +20,7 @@ import contextlib
 import numpy as np
 
 from telesar.bilateral.channel import Network
-from telesar.bilateral.control import Side
+from telesar.bilateral.control import Side, host_link_settings
 from telesar.bilateral.device import SimulatedMaster
 from telesar.bilateral.environment import TOOL_GEOM
 from telesar.bilateral.grasp import HandGrasp
@@ -90,11 +90,12 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
         X_start, yaw_start = slave.arm.tool_pose(q0), float(q0[slave.arm.joint_names.index(joint)])
         host.set_reference(slave.arm.gravity_torques(q0))
         host.post(X_WT0=X_start, q_joint0=yaw_start)
+        settings = host_link_settings(architecture, method=method, gains=side.gains,
+                                      playout=playout(network))  # fmt: skip
         host.enable_bilateral(
-            link, architecture, calibration, X_start, yaw_start,
+            link, settings, calibration, X_start, yaw_start,
             SwivelEstimator(operator_geometry(ROBOT.side)), SwivelMapping(geometry, joint),
             device.operator.period, GRACE + (network.rtt if network else 0.0), LINK_STALE,
-            method=method, gains=side.gains, playout=playout(network),
         )  # fmt: skip
         loop, send = LockstepLoop(host, drives, controller), master.sender(lockstep=True)
         for k in range(n):

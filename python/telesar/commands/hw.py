@@ -22,7 +22,7 @@ import os
 import numpy as np
 
 import telesar.commands.args as arg
-from telesar.bilateral.control import ARCHITECTURES, impedance_gains
+from telesar.bilateral.control import ARCHITECTURES, host_link_settings, impedance_gains
 from telesar.bilateral.passivity import METHODS
 from telesar.control import DEFAULT_GAINS, GravityCompensation, ImpedanceController
 from telesar.hw.can_arm import BusUnavailable
@@ -193,8 +193,11 @@ def run(args: argparse.Namespace, drill=None) -> int:
         log = open_run_log(args, arm.arm, arm.config, gains)
         if pieces is not None:
             pieces |= {"sensor_period": ELBOW_PERIOD, "grace": _grace(args)}
-        if bilateral and args.method in ("tdpa", "wave"):  # the controller's impedance
-            pieces |= {"gains": _gains(args), "playout": _playout(args)}
+        if bilateral:  # how the slave takes the master's packets, the delay's method
+            gains = _gains(args) if args.method in ("tdpa", "wave") else None
+            pieces["settings"] = host_link_settings(
+                args.bilateral, method=args.method, gains=gains, playout=_playout(args)
+            )
         if args.host == "python":
             arm.enable()
             return control_python(args, arm, rig, controller, receiver, sender, pieces, log, drill)

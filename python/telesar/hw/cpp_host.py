@@ -23,7 +23,6 @@ from __future__ import annotations
 import numpy as np
 
 import telesar._core as _core
-from telesar.bilateral.wave import WAVE_PLAYOUT
 from telesar.control import ImpedanceController
 from telesar.hw.can_arm import HEARTBEAT_LOST_AFTER, CanArm
 
@@ -216,7 +215,7 @@ class CppHost:
     def enable_bilateral(
         self,
         link,
-        architecture: str,
+        settings: dict,
         X_world_master: np.ndarray,
         X_start: np.ndarray,
         yaw_start: float,
@@ -225,54 +224,23 @@ class CppHost:
         sensor_period: float,
         grace: float,
         stale_after: float,
-        coupling=None,
-        method: str = "none",
-        gains: dict | None = None,
-        playout: float = WAVE_PLAYOUT,
     ) -> None:
         """Bilateral teleoperation in the loop (impedance only; docs/bilateral.md): each tick
         reads the master's link packets on ``link``'s socket (a
         :class:`telesar.bilateral.link.UdpLink` of the slave side, connected to the master;
         Python then no longer polls it, its limits apply), runs the C++ teleop tick on them
         (the engagement blend, the elbow sensor's yaw: as :meth:`enable_teleop`) and sends the
-        slave's packet back. ``architecture``: impedance_bilateral (the packet's twist times
-        Bc / (Bd + Bc), its wrench as the target wrench: the controller must have the virtual
-        tool's gains, :func:`telesar.bilateral.control.impedance_gains`) or one whose slave
-        follows the master (the packet's twist, no wrench); ``stale_after`` [s] without a
-        valid packet (after ``grace``) is the master_stale fault; ``method``: "tdpa" runs the
-        passivity approach at the slave's port (telesar.bilateral.passivity's settings, the
-        reference modulated by the controller's Kd), "wave" wave variables (force_reflecting:
-        the master's waves move the target once engaged, the local coupling the controller's
-        impedance; ``playout`` [s] the jitter margin); ``gains`` the controller's impedance
-        {Kd, Kd_rot, Bd, Bd_rot} (tdpa, wave) (telesar/host/host_teleop.hpp)."""
-        from telesar.bilateral.control import slave_link_gains
-
+        slave's packet back. ``settings``: how the slave takes the master's packets and the
+        delay's method, {twist_gain, wrench_gain, tdpa, wave}
+        (:func:`telesar.bilateral.control.host_link_settings` makes them: the host holds no
+        bilateral parameter of its own); ``stale_after`` [s] without a valid packet (after
+        ``grace``) is the master_stale fault (telesar/host/host_teleop.hpp)."""
         ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ = teleop_defaults()
-
-        twist_gain, wrench_gain = slave_link_gains(architecture, coupling)
-        wave = tdpa = None
-        if method in ("tdpa", "wave") and gains is None:
-            raise ValueError(f"method {method!r} needs the controller's gains "
-                             "{Kd, Kd_rot, Bd, Bd_rot}")  # fmt: skip
-        if method == "tdpa":
-            from telesar.bilateral import passivity as p
-
-            tdpa = {"alpha_max": p.ALPHA_MAX, "band": p.BAND, "reserve": p.RESERVE,
-                    "stiffness": gains["Kd"], "reference_energy": p.REFERENCE_ENERGY,
-                    "drift_gain": p.DRIFT_GAIN}  # fmt: skip
-        if method == "wave":
-            from telesar.bilateral.wave import DRIFT_GAIN, WAVE_IMPEDANCE
-
-            if architecture != "force_reflecting":
-                raise ValueError("method 'wave' needs architecture force_reflecting")
-            g = gains
-            wave = {"b": WAVE_IMPEDANCE, "K": (g["Kd"], g["Kd_rot"]), "B": (g["Bd"], g["Bd_rot"]),
-                    "drift_gain": DRIFT_GAIN, "playout": playout}  # fmt: skip
         self._host.enable_bilateral(
             link.fileno(), stale_after, grace, X_world_master, ENGAGE_TIME, FEEDFORWARD_HZ,
             YAW_FILTER_HZ, sensor_period, X_start, yaw_start, estimator.core,
-            None if mapping is None else mapping.core, twist_gain, wrench_gain, link.limits,
-            tdpa, wave,
+            None if mapping is None else mapping.core, settings["twist_gain"],
+            settings["wrench_gain"], link.limits, settings["tdpa"], settings["wave"],
         )  # fmt: skip
 
     @property

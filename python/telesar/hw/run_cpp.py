@@ -153,8 +153,7 @@ def control_cpp(args, arm, rig, fds, controller, receiver, sender, teleop, log, 
     if teleop is not None:
         start = {"X_start": model.tool_pose(q0), "yaw_start": yaw}
         if getattr(args, "bilateral", None):
-            host.enable_bilateral(receiver, args.bilateral, stale_after=LINK_STALE, **start,
-                                  **teleop, method=args.method)  # fmt: skip
+            host.enable_bilateral(receiver, stale_after=LINK_STALE, **start, **teleop)
         else:
             host.enable_teleop(receiver, **start, **teleop)
     lockstep = _lockstep(rig)
