@@ -15,6 +15,7 @@ from telesar.hw.damiao_checks import ZERO_MARGIN, MotorError
 from telesar.hw.rig import simulated_damiao
 from telesar.models.robots import robot
 from telesar.sim.loop import ClosedLoop
+from telesar.sim.robot import robot_plant
 
 CONFIG = ROBOT_TOML.parent / "openarm.toml"
 
@@ -23,7 +24,7 @@ def openarm(q: np.ndarray | None = None):
     """The MuJoCo OpenArm (left) at Fig. 4, or at q (dof,) [rad] (its published position
     servos run as torque motors: the plant warns)."""
     with pytest.warns(UserWarning, match="position servo"):
-        plant = robot("openarm-left").plant()
+        plant = robot_plant(robot("openarm-left"))
     if q is not None:
         plant.reset(q)
     return plant

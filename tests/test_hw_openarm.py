@@ -14,6 +14,7 @@ from telesar.hw.config import ROBOT_TOML, load_config, robot_name
 from telesar.hw.fdbus import FdBus, pack_fd_frame, pack_frame, unpack_fd_frame
 from telesar.hw.runlog import load_log
 from telesar.models.robots import robot
+from telesar.sim.robot import robot_plant
 
 OPENARM = ROBOT_TOML.parent / "openarm.toml"
 TEXT = OPENARM.read_text()
@@ -24,7 +25,7 @@ SERVOS = pytest.mark.filterwarnings("ignore:openarm_v20.*run as torque motors:Us
 @pytest.fixture(scope="module")
 def arm():
     with pytest.warns(UserWarning, match="position servo"):
-        return robot("openarm-left").plant().arm
+        return robot_plant(robot("openarm-left")).arm
 
 
 def load(tmp_path, arm, text: str):
@@ -44,7 +45,7 @@ def test_the_openarm_configuration(arm):
     ] * 3
     assert [(j.can_id, j.master_id) for j in config.joints] == [(k, 0x10 + k) for k in range(1, 8)]
     assert all(j.timeout == 0.01 for j in config.joints)
-    assert load_config(ROBOT_TOML, robot("telesar").plant().arm).protocol == "cia402"
+    assert load_config(ROBOT_TOML, robot_plant(robot("telesar")).arm).protocol == "cia402"
 
 
 JOINT1 = 'motor = "DM-J8009-2EC"\ncan_id = 0x01\nmaster_id = 0x11'
@@ -88,7 +89,7 @@ def test_bad_damiao_configurations_are_refused_with_what_to_change(tmp_path, arm
 
 
 def test_protocol_keys_stay_on_their_own_buses(tmp_path):
-    telesar_arm = robot("telesar").plant().arm
+    telesar_arm = robot_plant(robot("telesar")).arm
     cia = ROBOT_TOML.read_text()
     for old, new, error in [
         ("node_id = 1\n", "node_id = 1\nmotor = \"DM-J4310-2EC\"\n", "joints[0] (shoulder_pitch)"

@@ -74,6 +74,25 @@ def test_no_cycle_between_modules():
     assert _cycles(graph) == []
 
 
+def test_no_cycle_between_the_first_level_parts():
+    """The parts: telesar.hw, telesar.sim, ... (a top-level module a part of its own); the
+    command line (telesar.cli, telesar.commands, __main__) sits on top and is left out."""
+    part = lambda m: m.split(".")[1] if m.count(".") else None  # noqa: E731
+    top = {"cli", "commands", "__main__"}
+    parts: dict[str, set[str]] = {}
+    for m, targets in _graph().items():
+        a = part(m)
+        if a is None or a in top:
+            continue
+        parts.setdefault(a, set())
+        parts[a] |= {b for t in targets if (b := part(t)) not in (None, a) and b not in top}
+    for targets in list(parts.values()):
+        for b in targets:
+            parts.setdefault(b, set())
+    assert len(parts) > 20
+    assert _cycles(parts) == []
+
+
 def test_nothing_below_the_front_end_imports_the_command_line():
     front = lambda m: m in (FRONT[0], "telesar.__main__") or m.startswith(FRONT[1])  # noqa: E731
     wrong = sorted(f"{m} -> {t}" for m, targets in _graph().items() if not front(m)

@@ -12,19 +12,21 @@ from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.scenarios import intention
 from telesar.models.robots import robot
 from telesar.sim import MujocoArm
+from telesar.sim.robot import robot_plant
+from telesar.teleop.master import master_calibration
 
 ROBOT = robot("telesar")
 
 
 @pytest.fixture(scope="module")
 def slave() -> MujocoArm:
-    return ROBOT.plant("ideal")
+    return robot_plant(ROBOT, "ideal")
 
 
 def _master(slave: MujocoArm, scenario: str = "free") -> SimulatedMaster:
     plan = intention(scenario, slave.dt)
     return SimulatedMaster(
-        "ideal", 1.0 / slave.dt, plan, HandGrasp(), ROBOT.master_calibration(slave)
+        "ideal", 1.0 / slave.dt, plan, HandGrasp(), master_calibration(ROBOT, slave)
     )
 
 

@@ -13,8 +13,8 @@ from telesar._core import (
     WristSensor,
 )
 from telesar.control import STRATEGIES, ImpedanceController
+from telesar.data import ARM_XML, SCENE_XML, keyframe
 from telesar.model import ArmModel, load_arm
-from telesar.models import ARM_XML, SCENE_XML, keyframe
 from telesar.wrist_sensor import load_wrist_sensor, wrist_sensor_from_mujoco
 
 __all__ = [

@@ -37,9 +37,9 @@ from telesar.commands.args import (
     viewer_options,
 )
 from telesar.commands.robot import add_robot_options, robot_from_args
+from telesar.data import ARM_XML
 from telesar.mjcf import site_id
 from telesar.model import ArmModel
-from telesar.models import ARM_XML
 from telesar.optional import MissingDependency
 from telesar.validate import compare_with_mujoco
 from telesar.viewer.watch import watching

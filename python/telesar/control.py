@@ -10,9 +10,9 @@ R_WT R_WT0^T in world axes.
 from __future__ import annotations
 
 import telesar._core as _core
+from telesar.data import REDUNDANT_JOINT
 from telesar.in_use import LoopHeld
 from telesar.model import ArmModel
-from telesar.models import REDUNDANT_JOINT
 
 DEFAULT_GAINS = dict(_core.IMPEDANCE_DEFAULTS)  # the C++ ImpedanceGains' defaults (units there)
 OBSERVER_GAIN = 50.0  # [1/s] default bandwidth of the friction/model-error momentum observer

@@ -18,6 +18,7 @@ import numpy as np
 
 import telesar._core as _core
 from telesar.chain import Chain, find_chain, owner, world_poses
+from telesar.data import ARM_XML
 from telesar.mjcf import (
     JOINT_TRANSMISSIONS,
     Inertia,
@@ -27,7 +28,6 @@ from telesar.mjcf import (
     name,
     site_id,
 )
-from telesar.models import ARM_XML
 
 # Tendon wraps that name an object: joint (fixed tendons), site, geom (spatial tendons).
 _WRAP_OBJ = {

@@ -26,7 +26,7 @@ def _render(qpos: np.ndarray, labels: list[str], out: Path) -> None:
     import matplotlib.pyplot as plt
     import mujoco
 
-    from telesar.models import SCENE_XML
+    from telesar.data import SCENE_XML
 
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     data = mujoco.MjData(model)

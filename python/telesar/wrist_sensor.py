@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 import telesar._core as _core
+from telesar.data import ARM_XML
 from telesar.mjcf import (
     Inertia,
     body_inertia,
@@ -21,7 +22,6 @@ from telesar.mjcf import (
     site_id,
     site_pose,
 )
-from telesar.models import ARM_XML
 
 
 def _subtree(m: mujoco.MjModel, root: int) -> list[int]:

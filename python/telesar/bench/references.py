@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from telesar.control import ImpedanceController
-from telesar.models import ARM_XML
+from telesar.data import ARM_XML
 
 
 def _gains(controller: ImpedanceController) -> tuple:

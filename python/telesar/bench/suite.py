@@ -18,8 +18,8 @@ import numpy as np
 import telesar.bench.native as native
 from telesar.bench.references import MujocoTick, PinocchioTick
 from telesar.control import ImpedanceController
+from telesar.data import keyframe
 from telesar.model import load_arm
-from telesar.models import keyframe
 from telesar.optional import require
 
 # Targets of the performance issue [ns, ratios ours/theirs, x real time].

@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from telesar.models import SCENE_XML
+from telesar.data import SCENE_XML
 
 TOOL_GEOM = "tool_contact"  # the sphere at the tool site that touches the environment
 # [m] our choice: the bundled hand box's half-thickness (models/telesar_arm.xml), so the sphere's

@@ -34,7 +34,9 @@ from telesar.hw.rig import simulated_sockets
 from telesar.hw.run_cpp import LINK_STALE
 from telesar.teleop.elbow_sensor import SwivelEstimator
 from telesar.teleop.mapping import SwivelMapping
+from telesar.teleop.master import master_calibration
 from telesar.teleop.operator import operator_geometry
+from telesar.teleop.swivel import plant_geometry
 
 GRACE = 0.1  # [s] after the start before a silent link is a fault
 DATAGRAM_TIMEOUT = 1.0  # [s] a loopback datagram not queued by then: an error, not a wait
@@ -53,7 +55,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
     grasp = HandGrasp()
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp)
     tool_body = int(slave.model.geom(TOOL_GEOM).bodyid[0]) if names else -1  # fe: its cfrc_ext
-    calibration = ROBOT.master_calibration(slave)
+    calibration = master_calibration(ROBOT, slave)
     device = SimulatedMaster(profile, 1.0 / slave.dt, plan, grasp, calibration, ROBOT.side)
     friction = None if device.plant.profile.friction else np.zeros(device.arm.dof)
     delay, joint = slave.profile.delay_ticks, ROBOT.redundant_joint
@@ -70,7 +72,7 @@ def run_host(scenario: str, architecture: str, profile: str = "ideal",
         slave_stiffness=slave_stiffness,
     )
     controller = side.controller
-    geometry = ROBOT.geometry(slave)
+    geometry = plant_geometry(slave)
     end_time = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end_time / slave.dt))
     log = {k: np.zeros((n, 3)) for k in ("xm", "xs", "fh", "fe", "xi")}

@@ -28,6 +28,8 @@ from telesar.bilateral.channel import Network
 from telesar.bilateral.control import Coupling, Packet, Side
 from telesar.bilateral.link import MASTER_TO_SLAVE, UdpLink
 from telesar.bilateral.wave import playout as wave_playout
+from telesar.sim.robot import robot_plant
+from telesar.teleop.master import master_calibration
 from telesar.teleop.operator import minimum_jerk
 from telesar.teleop.session import ENGAGE_TIME
 
@@ -177,7 +179,7 @@ def simulated_master(
     from telesar.models.robots import robot
 
     bundled = robot("telesar")
-    calibration = bundled.master_calibration(bundled.plant(profile, control_rate))
+    calibration = master_calibration(bundled, robot_plant(bundled, profile, control_rate))
     plan = intention(scenario, 1.0 / control_rate)
     device = SimulatedMaster(profile, control_rate, plan, HandGrasp(), calibration)
     # The ideal profile's plant has no joint friction: its compensation would be active.

@@ -31,7 +31,7 @@ import numpy as np
 import telesar._core as _core
 from telesar.bilateral.grasp import HandGrasp
 from telesar.bilateral.scenarios import Intention
-from telesar.models import keyframe
+from telesar.data import keyframe
 from telesar.teleop.elbow_sensor import ElbowAccelerometer
 from telesar.teleop.operator import OPERATOR_XML, operator_geometry, operator_model
 

@@ -60,8 +60,10 @@ from telesar.models.robots import robot
 from telesar.sim import MujocoArm
 from telesar.teleop.elbow_sensor import SwivelEstimator
 from telesar.teleop.mapping import SwivelMapping
+from telesar.teleop.master import master_calibration
 from telesar.teleop.operator import operator_geometry
 from telesar.teleop.session import ENGAGE_TIME, FEEDFORWARD_HZ, YAW_FILTER_HZ
+from telesar.teleop.swivel import plant_geometry
 
 ROBOT = robot("telesar")  # the slave: its redundant joint, swivel geometry, master calibration
 ENVIRONMENT = {"free": "free", "wall": "wall", "soft": "soft", "chirp": "soft", "elbow": "free"}
@@ -179,7 +181,7 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
     coupling = Coupling() if coupling is None else coupling
     slave, plan, names, k_env, b_env = scene(scenario, profile, stiffness, grasp, control_rate)
     dt = slave.dt
-    calibration = ROBOT.master_calibration(slave)
+    calibration = master_calibration(ROBOT, slave)
     master = SimulatedMaster(profile, control_rate, plan, grasp, calibration, ROBOT.side,
                              seed=slave.profile.seed)  # fmt: skip
     delay = slave.profile.delay_ticks
@@ -194,7 +196,7 @@ def run(scenario: str, architecture: str, profile: str = "ideal",
              slave_stiffness=slave_stiffness, playout=margin),
     )  # fmt: skip
     # The slave's 7th DOF from the operator's elbow, from the slave's start as it reads it.
-    geometry = ROBOT.geometry(slave)
+    geometry = plant_geometry(slave)
     tick = _teleop_tick(slave, geometry, slave.read().q, calibration, master.operator)
     end = plan.duration if duration is None else min(duration, plan.duration)
     n = int(round(end / dt))

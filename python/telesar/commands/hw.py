@@ -32,6 +32,9 @@ from telesar.hw.rig import open_arm
 from telesar.hw.run_cpp import check_cpp, control_cpp, lock_memory, unlock_memory
 from telesar.hw.run_python import control_python
 from telesar.models.robots import robot
+from telesar.sim.robot import robot_plant
+from telesar.teleop.master import master_calibration
+from telesar.teleop.swivel import plant_geometry
 from telesar.viewer.watch import watching
 
 DEFAULT_CONFIG = ROBOT_TOML
@@ -222,11 +225,11 @@ def _teleop_pieces(chosen) -> dict:
     from telesar.teleop.mapping import SwivelMapping
     from telesar.teleop.operator import operator_geometry
 
-    plant = chosen.plant()  # the robot's model, at its Fig. 4 posture
+    plant = robot_plant(chosen)  # the robot's model, at its Fig. 4 posture
     return {
         "estimator": SwivelEstimator(operator_geometry(chosen.side)),
-        "mapping": SwivelMapping(chosen.geometry(plant), chosen.redundant_joint),
-        "X_world_master": chosen.master_calibration(plant),
+        "mapping": SwivelMapping(plant_geometry(plant), chosen.redundant_joint),
+        "X_world_master": master_calibration(chosen, plant),
     }
 
 

@@ -40,6 +40,7 @@ from telesar.commands.args import (
 )
 from telesar.hw.config import ROBOT_TOML, config_file, load_config, robot_name
 from telesar.hw.runlog import load_log
+from telesar.sim.robot import robot_plant
 
 BIN = Path(_core.__file__).resolve().parent / "bin"
 CASES = ("cpp_gravity", "cpp_teleop", "python_gravity", "python_teleop")
@@ -120,7 +121,7 @@ def _config(path):
 
     with warnings.catch_warnings():  # a published model's servos run as motors: said by hw runs
         warnings.simplefilter("ignore", UserWarning)
-        arm = robot(robot_name(path)).plant().arm
+        arm = robot_plant(robot(robot_name(path))).arm
     return load_config(path, arm)
 
 

@@ -27,6 +27,7 @@ from telesar.hw.report import log_columns
 from telesar.hw.runlog import RunLog
 from telesar.sim import MujocoArm
 from telesar.sim.live import LiveRun
+from telesar.sim.robot import robot_plant
 from telesar.viewer.scene import ArmScene
 from telesar.viewer.sim_app import FRAME_RATE, KEY_CODES, KEYS, Pull, SimApp
 from telesar.viewer.window import open_view
@@ -107,7 +108,7 @@ def command(args: argparse.Namespace) -> int:
         raise ValueError("--pace paces a run on the wall clock; --lockstep gates it frame by "
                          "frame, as fast as it can: give one of them")  # fmt: skip
     chosen = robot_from_args(args)
-    plant = chosen.plant(args.profile)
+    plant = robot_plant(chosen, args.profile)
     controller = ImpedanceController(plant.arm, args.strategy, chosen.redundant_joint)
     controller.set_impedance(Md=args.Md, Bd=args.Bd, Kd=args.Kd)
     scene = ArmScene(plant.xml, chosen.tool_site, lite=args.lite)

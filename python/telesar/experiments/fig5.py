@@ -28,6 +28,7 @@ from telesar.hw.rig import hil_backend
 from telesar.models import robots
 from telesar.sim import ClosedLoop, PushingHand, rollout
 from telesar.sim.loop import stopped
+from telesar.sim.robot import robot_plant
 
 # The paper's cases [SI units].
 MD = DEFAULT_GAINS["Md"]  # [kg] the paper's (the core's default)
@@ -88,7 +89,7 @@ def run_case(
     if axis not in AXES:
         raise ValueError(f"unknown axis '{axis}'; choose one of {list(AXES)}")
     chosen = robots.resolve(robot)
-    plant = chosen.plant(profile, control_rate)
+    plant = robot_plant(chosen, profile, control_rate)
     controller = ImpedanceController(plant.arm, "shoulder_yaw_pd", chosen.redundant_joint)
     controller.set_impedance(Md=Md, Bd=Bd, Kd=Kd)
     if observer_gain:
@@ -309,7 +310,7 @@ def run_fig5(
     chosen = robots.resolve(robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        arm = chosen.plant(profiles[0]).arm
+        arm = robot_plant(chosen, profiles[0]).arm
     ImpedanceController(arm, "shoulder_yaw_pd", chosen.redundant_joint)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -37,6 +37,7 @@ import select
 import struct
 from collections.abc import Callable, Mapping, Sequence
 
+from telesar.data import GEAR_RATIOS
 from telesar.hw import damiao as dm
 from telesar.hw.fdbus import CAN_SFF_MASK, pack_frame, unpack_frame
 
@@ -44,7 +45,6 @@ TWO_PI = 2.0 * math.pi
 TIME_TOLERANCE = 1e-9  # [s] a command exactly TIMEOUT after the last one is still in time
 ZERO = dm.MitCommand(0.0, 0.0, 0.0, 0.0, 0.0)
 # Gear ratio (register 20, read-only) [FW app_profile.h; SE].
-GEAR_RATIOS = {"DM-J4310-2EC": 10.0, "DM-J4340-2EC": 40.0, "DM-J8009-2EC": 9.0}
 # Factory registers [FW app_config.c app_config_load_defaults]; a DM4340P reads back the same UV,
 # OT, OC, ACC, DEC, MAX_SPD and TIMEOUT [OA #146's register dump].
 FACTORY = {dm.UV_VALUE: 15.0, 1: 0.0, dm.OT_VALUE: 100.0, dm.OC_VALUE: 0.8, dm.ACC: 2.0,

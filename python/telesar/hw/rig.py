@@ -14,6 +14,7 @@ from telesar.hw.can_arm import CanArm
 from telesar.hw.config import RobotConfig, load_config, robot_name
 from telesar.models.robots import robot
 from telesar.sim.plant import MujocoArm
+from telesar.sim.robot import robot_plant
 
 
 @contextlib.contextmanager
@@ -138,7 +139,7 @@ def open_arm(
     for ``host="cpp"``). ``enable=False``: the caller enables (after its slow set-up: the
     drives' watchdogs run from the first cycle). On the way out the drives are braked, never
     left with zero torque (Damiao motors hold the arm: they have no brakes)."""
-    plant = robot(robot_name(config_path)).plant(profile)  # at the Fig. 4 posture
+    plant = robot_plant(robot(robot_name(config_path)), profile)  # at the Fig. 4 posture
     config = load_config(config_path, plant.arm)
     with contextlib.ExitStack() as stack:
         fds = None

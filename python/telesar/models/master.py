@@ -6,7 +6,7 @@ slave's bodies, joints, ranges and the sites ``elbow``, ``wrist``, ``ft_sensor``
 are kept; what the device is made of replaces the slave's mass, drives and geoms. Those numbers
 live in ``master_device.toml`` alone (their sources in README.md, "The force-feedback master"):
 the motors (Damiao DM-J4340-2EC at the shoulder and elbow, DM-J4310-2EC at the wrist, gear ratios
-from :data:`telesar.hw.damiao_sim.GEAR_RATIOS`), each joint's friction and damping, the
+from :data:`telesar.data.GEAR_RATIOS`), each joint's friction and damping, the
 encoder, and the construction (motor housings, aluminium tubes, the F/T sensor, the handle)
 from which each body's mass, centre of mass and inertia are computed here.
 
@@ -25,10 +25,9 @@ import mujoco
 import numpy as np
 
 from telesar.chain import find_chain, locked_spec, world_poses
-from telesar.hw.damiao_sim import GEAR_RATIOS
+from telesar.data import ARM_XML, GEAR_RATIOS, MODELS_DIR, REDUNDANT_JOINT
 from telesar.mjcf import site_id
 from telesar.model import ArmModel
-from telesar.models import ARM_XML, MODELS_DIR, REDUNDANT_JOINT
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -1,7 +1,10 @@
 """The arms telesar's experiments run on: the bundled TELESAR-layout arm, each arm of OpenArm
 (:mod:`telesar.models.openarm`) and any MJCF arm a user brings (:meth:`Robot.from_model`). A
-:class:`Robot` gives the plant, the redundant joint (the paper's PD joint), the Fig. 4 posture,
-the swivel geometry and where the master's frame sits in its world."""
+:class:`Robot` is a description: its scene, the redundant joint (the paper's PD joint), the Fig. 4
+posture and the rule of the master's frame. What is built of it lives with what builds it: the
+plant (:func:`telesar.sim.robot_plant`), the swivel geometry
+(:func:`telesar.teleop.swivel.plant_geometry`), the master's calibration
+(:func:`telesar.teleop.master.master_calibration`)."""
 
 from __future__ import annotations
 
@@ -13,7 +16,7 @@ from functools import partial
 import mujoco
 import numpy as np
 
-from telesar.models import REDUNDANT_JOINT, SCENE_XML
+from telesar.data import REDUNDANT_JOINT, SCENE_XML
 from telesar.optional import require
 
 
@@ -47,27 +50,12 @@ class Robot:
         joint locked at its reference), the redundant joint given or the MJCF's
         ``<text name="telesar_redundant_joint">``; it needs the keyframe ``posture`` and a
         wrist F/T sensor at site ``ft_sensor``."""
-        from telesar.models import redundant_joint as named_joint
+        from telesar.data import redundant_joint as named_joint
 
         path = os.fspath(path)
         joint = redundant_joint if redundant_joint is not None else named_joint(path)
         scene = path if base_body is None else partial(_below_base, path, tool_site, base_body)
         return cls(path, scene, joint, tool_site, posture, side)
-
-    def plant(self, profile: str = "ideal", control_rate: float = 1000.0):
-        """A :class:`telesar.sim.MujocoArm` of the arm at its Fig. 4 posture (published servo
-        actuators run as motors of their force range: the plant's UserWarning says so)."""
-        from telesar.sim import MujocoArm
-
-        scene = self.scene if isinstance(self.scene, str) else self.scene()
-        plant = MujocoArm(profile, control_rate, xml=scene, tool_site=self.tool_site)
-        if self.redundant_joint not in plant.arm.joint_names:
-            raise ValueError(
-                f"{self.name}: the redundant joint '{self.redundant_joint}' is not a joint of "
-                f"the arm {plant.arm.joint_names}"
-            )
-        plant.reset(self.q0(plant))
-        return plant
 
     def q0(self, plant) -> np.ndarray:
         """(dof,) [rad] the Fig. 4 posture (the keyframe ``posture`` of the plant's model)."""
@@ -75,34 +63,6 @@ class Robot:
         if key < 0:
             raise ValueError(f"{self.name}: no keyframe '{self.posture}' (the start posture)")
         return plant.model.key_qpos[key].copy()
-
-    def geometry(self, plant):
-        """The swivel geometry (:class:`telesar.teleop.swivel.ArmGeometry`) of the plant's arm:
-        the model's ``elbow`` and ``wrist`` sites where it has both, else from the joint axes."""
-        from telesar.model import ArmModel
-        from telesar.teleop.swivel import ArmGeometry
-
-        sites = [
-            mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, s) for s in ("elbow", "wrist")
-        ]
-        if min(sites) >= 0:
-            points = (ArmModel.from_mujoco(plant.model, s) for s in ("elbow", "wrist"))
-            return ArmGeometry(plant.arm, *points)
-        return ArmGeometry.from_axes(plant.arm)
-
-    def master_calibration(self, plant) -> np.ndarray:
-        """(4, 4) the master's frame (origin at the operator's shoulder) in the slave's world:
-        :attr:`master_frame`'s rule at the Fig. 4 postures of both arms."""
-        from telesar.teleop.master import shoulder_frame
-        from telesar.teleop.operator import operator_hand
-
-        if self.master_frame == "shoulder":
-            return shoulder_frame(plant.arm)
-        X_slave, X_operator = plant.arm.tool_pose(self.q0(plant)), operator_hand(self.side)
-        C = np.eye(4)
-        C[:3, :3] = X_slave[:3, :3] @ X_operator[:3, :3].T
-        C[:3, 3] = X_slave[:3, 3] - C[:3, :3] @ X_operator[:3, 3]
-        return C
 
 
 def _below_base(path: str, tool_site: str, base_body: str) -> mujoco.MjSpec:

@@ -8,8 +8,10 @@ from telesar.sim.human import PushingHand
 from telesar.sim.loop import ClosedLoop
 from telesar.sim.plant import MujocoArm
 from telesar.sim.profiles import Profile, apply_profile, get_profile, load_profiles
+from telesar.sim.robot import robot_plant
 
 __all__ = [
+    "robot_plant",
     "ArmReading",
     "ClosedLoop",
     "MujocoArm",

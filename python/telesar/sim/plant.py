@@ -25,8 +25,8 @@ import numpy as np
 
 import telesar._core as _core
 from telesar.arm import ArmReading
+from telesar.data import SCENE_XML
 from telesar.model import ArmModel
-from telesar.models import SCENE_XML
 from telesar.sim.actuators import as_torque_motors, replaced_line
 from telesar.sim.guard import Snapshot, Turn, diverged_message
 from telesar.sim.pace import Pace

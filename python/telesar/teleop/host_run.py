@@ -18,10 +18,10 @@ import contextlib
 import numpy as np
 
 from telesar.control import ImpedanceController
+from telesar.data import REDUNDANT_JOINT
 from telesar.hw.cpp_host import CppHost, LockstepLoop, fault_names, record_dtype
 from telesar.hw.master_stream import MasterReceiver, MasterSender
 from telesar.hw.rig import simulated_sockets
-from telesar.models import REDUNDANT_JOINT
 from telesar.sim import MujocoArm
 from telesar.teleop.master import MasterArm
 from telesar.teleop.master_side import master_side

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 import telesar._core as _core
-from telesar.models import ARM_XML, REDUNDANT_JOINT
+from telesar.data import ARM_XML, REDUNDANT_JOINT
 from telesar.teleop.swivel import ArmGeometry
 
 YAW = REDUNDANT_JOINT  # the joint the mappings drive by default (the bundled MJCF's)

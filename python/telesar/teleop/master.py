@@ -13,9 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from telesar._core import rotation_vector
+from telesar.data import ARM_XML, REDUNDANT_JOINT, keyframe
 from telesar.mirror import check_side, mirror_arm
 from telesar.model import ArmModel
-from telesar.models import ARM_XML, REDUNDANT_JOINT, keyframe
+from telesar.models.robots import Robot
+from telesar.teleop.operator import operator_hand
 
 LOCKED_JOINT = REDUNDANT_JOINT  # the 6-DOF master has no upper-arm rotation
 
@@ -95,3 +97,16 @@ class MasterArm:
         X_M[:3, 3] *= self.scale
         self._last_time, self._last = t, self.calibration @ X_M
         return self._last
+
+
+def master_calibration(robot: Robot, plant) -> np.ndarray:
+    """(4, 4) the master's frame (origin at the operator's shoulder) in the world of ``robot``'s
+    ``plant``: the robot's ``master_frame`` rule at the Fig. 4 postures of both arms (the
+    shoulder frame for equal arms, else the operator's hand put onto the slave's)."""
+    if robot.master_frame == "shoulder":
+        return shoulder_frame(plant.arm)
+    X_slave, X_operator = plant.arm.tool_pose(robot.q0(plant)), operator_hand(robot.side)
+    C = np.eye(4)
+    C[:3, :3] = X_slave[:3, :3] @ X_operator[:3, :3].T
+    C[:3, 3] = X_slave[:3, 3] - C[:3, :3] @ X_operator[:3, 3]
+    return C

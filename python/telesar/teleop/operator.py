@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from telesar.data import MODELS_DIR, keyframe
 from telesar.mirror import check_side, mirror_arm, mirror_pose
 from telesar.mjcf import rotation
 from telesar.model import ArmModel
-from telesar.models import MODELS_DIR, keyframe
 from telesar.teleop.swivel import ArmGeometry, solve_ik
 
 OPERATOR_XML = MODELS_DIR / "operator_arm.xml"

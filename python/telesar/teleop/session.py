@@ -31,12 +31,14 @@ from telesar.hw.rig import hil_backend
 from telesar.models.robots import Robot
 from telesar.models.robots import robot as robot_named
 from telesar.sim import ClosedLoop, rollout
+from telesar.sim.robot import robot_plant
 from telesar.teleop.elbow_sensor import ElbowAccelerometer, SwivelEstimator
 from telesar.teleop.mapping import PaperMapping, SwivelMapping
-from telesar.teleop.master import MasterArm
+from telesar.teleop.master import MasterArm, master_calibration
 from telesar.teleop.master_side import master_side
 from telesar.teleop.operator import OperatorMotion, operator_geometry
 from telesar.teleop.records import TeleopLog
+from telesar.teleop.swivel import plant_geometry
 
 if TYPE_CHECKING:
     from telesar.hw.cpp_host import LockstepLoop
@@ -125,7 +127,7 @@ def run(
             f"arm's: give the {slave.side} arm's (scripted(..., side='{slave.side}'), "
             "motion.mirrored())"
         )
-    plant = slave.plant(profile, control_rate)
+    plant = robot_plant(slave, profile, control_rate)
     controller = ImpedanceController(plant.arm, strategy, slave.redundant_joint)
     controller.set_impedance(Md=MD, Bd=Bd, Kd=KD)
     if observer_gain:
@@ -133,7 +135,7 @@ def run(
     q0 = slave.q0(plant)
     # The operator side is built before the (possibly CAN) arm is enabled: once it is,
     # the drives' watchdogs expect a SYNC every cycle.
-    geometry = slave.geometry(plant)
+    geometry = plant_geometry(plant)
     estimator = SwivelEstimator(operator_geometry(motion.side))
     if strategy == "pseudo_inverse":
         mapper = None
@@ -143,7 +145,7 @@ def run(
         mapper = SwivelMapping(geometry, slave.redundant_joint)
     if mapper is not None:
         mapper(geometry.swivel(q0), plant.arm.tool_pose(q0), q0)  # warm start, before enabling
-    calibration = slave.master_calibration(plant)
+    calibration = master_calibration(slave, plant)
     master = MasterArm(1.0 / plant.dt, seed=plant.profile.seed, calibration=calibration,
                        side=slave.side)  # fmt: skip
     end = motion.t[-1] if duration is None else min(duration, motion.t[-1])

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 import telesar._core as _core
@@ -189,3 +190,15 @@ def solve_ik(
     steps (C++: telesar/swivel_ik.hpp); returns (q, converged).
     """
     return geometry.core.solve_ik(X_target, psi, q0, tolerance, iterations)
+
+
+def plant_geometry(plant) -> ArmGeometry:
+    """The swivel geometry of a plant's arm (a :class:`telesar.sim.MujocoArm`): the model's
+    ``elbow`` and ``wrist`` sites where it has both, else from the joint axes."""
+    sites = [
+        mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, s) for s in ("elbow", "wrist")
+    ]
+    if min(sites) >= 0:
+        points = (ArmModel.from_mujoco(plant.model, s) for s in ("elbow", "wrist"))
+        return ArmGeometry(plant.arm, *points)
+    return ArmGeometry.from_axes(plant.arm)

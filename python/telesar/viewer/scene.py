@@ -18,7 +18,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from telesar.models import SCENE_XML
+from telesar.data import SCENE_XML
 
 TARGET_BODY = "telesar_target"  # the mocap body of the draggable target marker
 FORCE_SCALE = 0.02  # [m/N] arrow length per newton of the external force
