@@ -246,33 +246,45 @@ def _inside_package(path: Path) -> bool:
     return path.resolve() == PACKAGE or PACKAGE in path.resolve().parents
 
 
-def check_outputs(args: argparse.Namespace) -> None:
-    """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule; the
-    bundled files of the package (its models, robots, profiles) are never written either."""
+def _output_files(args: argparse.Namespace) -> dict[str, Path]:
+    """option -> the file it writes; ValueError for one that exists, without --overwrite."""
     written = {}
     for dest in getattr(args, "output_files", ()):
         if (path := getattr(args, dest, None)) not in (None, STDOUT):
             written[_option(dest)] = Path(path)
             if Path(path).exists() and not args.overwrite:
                 raise ValueError(f"{_option(dest)} {path} exists: choose another or --overwrite")
+    return written
+
+
+def _output_folders(args: argparse.Namespace) -> dict[str, Path]:
+    """option -> the folder it writes into; ValueError for a file, or for a folder with files
+    in it without --overwrite."""
+    written = {}
     for dest in getattr(args, "output_folders", ()):
-        path = getattr(args, dest, None)
-        if path is not None and Path(path).exists() and not Path(path).is_dir():
+        if (path := getattr(args, dest, None)) is None:
+            continue
+        folder = written[_option(dest)] = Path(path)
+        if folder.exists() and not folder.is_dir():
             raise ValueError(f"{_option(dest)} {path} is a file: an output folder is a folder")
-        if path is not None and Path(path).is_dir() and any(Path(path).iterdir()):
-            if not args.overwrite:
-                raise ValueError(f"{_option(dest)} {path} holds files already: choose an "
-                                 "empty or new folder, or --overwrite")  # fmt: skip
-        if path is not None:
-            written[_option(dest)] = Path(path)
+        if folder.is_dir() and any(folder.iterdir()) and not args.overwrite:
+            raise ValueError(f"{_option(dest)} {path} holds files already: choose an "
+                             "empty or new folder, or --overwrite")  # fmt: skip
+    return written
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """ValueError (one line) where a command's outputs (:func:`outputs`) break the rule; the
+    bundled files of the package (its models, robots, profiles) are never written either."""
+    written = _output_files(args) | _output_folders(args)
     for option, path in written.items():
         if _inside_package(path):
             raise ValueError(f"{option} {path} is inside the telesar package ({PACKAGE}): its "
                              "bundled files are never written, even with --overwrite")  # fmt: skip
-    for dest in getattr(args, "input_files", ()):
-        source = getattr(args, dest, None)
+    sources = [(d, getattr(args, d, None)) for d in getattr(args, "input_files", ())]
+    for dest, source in (s for s in sources if s[1] is not None):
         for option, path in written.items():
-            if source is not None and _same(path, Path(source)):
+            if _same(path, Path(source)):
                 raise ValueError(f"{option} {path} is the input {_option(dest)}: never written "
                                  "onto, even with --overwrite")  # fmt: skip
 

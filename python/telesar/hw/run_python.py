@@ -36,14 +36,11 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
     loop = ClosedLoop(arm, controller, supervisor)
     X_WT0 = model.tool_pose(reading.q)
     yaw = float(reading.q[model.joint_names.index(robot(config.robot).redundant_joint)])
-    V_WT0 = A_WT0 = np.zeros(6)
-    yaw_rate = 0.0
-    tick = _teleop_tick(arm, X_WT0, yaw, teleop) if teleop is not None else None
+    target = _Target(X_WT0, yaw)  # the impedance target: the pose held, or the master's
+    follow = _Follow(arm, target, teleop, receiver, sender) if teleop is not None else None
     lockstep = rig is not None and rig.mode == "lockstep"
     rate = RateLoop(config.control_rate, clock=lambda: rig.time, sleep=lambda s: None) if (
         lockstep) else RateLoop(config.control_rate)  # fmt: skip
-    grace = config.ticks(teleop["grace"]) if teleop is not None else 0
-    p_master = np.full(3, np.nan)  # [m] the master's hand in the world, NaN before a sample
     stop = {"asked": 0}
     previous = signal.signal(signal.SIGINT, lambda *_: stop.update(asked=stop["asked"] + 1))
     reported = 0
@@ -54,35 +51,68 @@ def control_python(args, arm, rig, controller, receiver, sender, teleop, log, dr
                 external.add("stop_requested")
             if drill is not None:
                 external |= set(drill(k, arm, rig, loop) or ())
-            if tick is not None:
-                if sender is not None:
-                    sender(k * arm.dt)
-                sample = receiver.poll()
-                if receiver.stale and k > grace:
-                    external.add("master_stale")
-                last = loop.last_reading or reading
-                if sample is not None:
-                    p_master = (teleop["X_world_master"] @ _pose(sample))[:3, 3]
-                if sample is not None and np.all(np.isfinite(last.q)):
-                    X_M = teleop["X_world_master"] @ _pose(sample)
-                    X_WT0, V_WT0, A_WT0, yaw, yaw_rate, _, _ = tick.tick(
-                        k * arm.dt, X_M, sample.elbow_accel, last.q
-                    )
+            if follow is not None:
+                external |= follow.step(k, (loop.last_reading or reading).q)
             start = time.perf_counter()
-            loop.tick(X_WT0, V_WT0, A_WT0, yaw, yaw_rate, external=tuple(sorted(external)))
+            loop.tick(*target.args(), external=tuple(sorted(external)))
             work = time.perf_counter() - start
             reported = _report(supervisor, arm, reported)
             if log is not None:
-                link = () if tick is None else (
-                    *p_master, receiver.accepted, sum(receiver.rejected.values()))  # fmt: skip
-                _log_row(log, loop, model, X_WT0, rate, supervisor, work, link)
+                link = () if follow is None else follow.link()
+                _log_row(log, loop, model, target.X_WT0, rate, supervisor, work, link)
             if stop["asked"] > 1 or (stop["asked"] and supervisor.state == "disabled"):
                 break
     finally:
         signal.signal(signal.SIGINT, previous)
         if log is not None:
             log.close()
-    return _summary(args, rate, supervisor, receiver if tick is not None else None)
+    return _summary(args, rate, supervisor, receiver if follow is not None else None)
+
+
+class _Target:
+    """The impedance target of each tick: pose X_WT0 (4, 4), twist and acceleration (6,), the
+    redundant joint's q and rate [rad, rad/s]."""
+
+    def __init__(self, X_WT0: np.ndarray, yaw: float) -> None:
+        self.X_WT0, self.V_WT0, self.A_WT0 = X_WT0, np.zeros(6), np.zeros(6)
+        self.yaw, self.yaw_rate = yaw, 0.0
+
+    def args(self) -> tuple:
+        return self.X_WT0, self.V_WT0, self.A_WT0, self.yaw, self.yaw_rate
+
+
+class _Follow:
+    """Teleop on the Python host: each tick the master stream's latest sample through the C++
+    teleop tick into ``target``; the master's hand in the world for the log."""
+
+    def __init__(self, arm, target: _Target, teleop: dict, receiver, sender) -> None:
+        self.arm, self.target, self.teleop = arm, target, teleop
+        self.receiver, self.sender = receiver, sender
+        self.tick = _teleop_tick(arm, target.X_WT0, target.yaw, teleop)
+        self.grace = arm.config.ticks(teleop["grace"])
+        self.p_master = np.full(3, np.nan)  # [m] NaN before a sample
+
+    def step(self, k: int, q: np.ndarray) -> set[str]:
+        """Tick k with the measured joints q (dof,) [rad]; the faults it saw (master_stale)."""
+        if self.sender is not None:
+            self.sender(k * self.arm.dt)
+        sample = self.receiver.poll()
+        faults = {"master_stale"} if self.receiver.stale and k > self.grace else set()
+        if sample is None:
+            return faults
+        X_M = self.teleop["X_world_master"] @ _pose(sample)
+        self.p_master = X_M[:3, 3]
+        if np.all(np.isfinite(q)):
+            t = self.target
+            t.X_WT0, t.V_WT0, t.A_WT0, t.yaw, t.yaw_rate, _, _ = self.tick.tick(
+                k * self.arm.dt, X_M, sample.elbow_accel, q
+            )
+        return faults
+
+    def link(self) -> tuple:
+        """The log's teleop channels (report.TELEOP_COLUMNS)."""
+        r = self.receiver
+        return (*self.p_master, r.accepted, sum(r.rejected.values()))
 
 
 def _teleop_tick(arm, X_start: np.ndarray, yaw_start: float, teleop: dict) -> _core.TeleopTick:
