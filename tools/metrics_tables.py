@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import subprocess
 import sys
@@ -38,6 +39,11 @@ def _runs(root: Path, name: str, kind: str) -> list[dict]:
     return data["cases"] if kind == "fig5" else data["runs"]
 
 
+def _row(*cells: str) -> str:
+    """One Markdown table row of the cells' texts."""
+    return "| " + " | ".join(cells) + " |"
+
+
 def fig5_rows(root: Path) -> list[str]:
     """Fig. 5 along x without compensation: x(0), overshoot (theory), rms error / x(0)."""
     rows = []
@@ -45,10 +51,10 @@ def fig5_rows(root: Path) -> list[str]:
         cases = [c for c in _runs(root, name, "fig5") if c["axis"] == "x"
                  and c["compensation"] == "none"]  # fmt: skip
         for c in sorted(cases, key=lambda c: (c["profile"] != "ideal", c["Bd"])):
-            rows.append(f"| {arm} | {c['profile']} | {c['Bd']:g} | "
-                        f"{1e3 * c['initial_displacement_m']:.2f} | "
-                        f"{c['overshoot_measured']:.3f} ({c['overshoot_theory']:.3f}) | "
-                        f"{c['rms_error_vs_theory']:.4f} |")  # fmt: skip
+            rows.append(_row(arm, c["profile"], f"{c['Bd']:g}",
+                             f"{1e3 * c['initial_displacement_m']:.2f}",
+                             f"{c['overshoot_measured']:.3f} ({c['overshoot_theory']:.3f})",
+                             f"{c['rms_error_vs_theory']:.4f}"))  # fmt: skip
     return rows
 
 
@@ -63,10 +69,11 @@ def teleop_rows(root: Path) -> list[str]:
             if r["profile"] == "ideal" and r["variant"] != "ours":
                 continue
             e = swings[(r["profile"], r["variant"])]
-            rows.append(f"| {arm} | {r['profile']} | {VARIANTS[r['variant']]} | "
-                        f"{1e3 * r['max_error_m']:.2f} | {1e3 * r['steady_state_error_m']:.2f} | "
-                        f"{1e3 * e['hand_position_drift_m']:.2f} | "
-                        f"{57.29577951308232 * e['swivel_tracking_rms_rad']:.2f} |")  # fmt: skip
+            rows.append(_row(arm, r["profile"], VARIANTS[r["variant"]],
+                             f"{1e3 * r['max_error_m']:.2f}",
+                             f"{1e3 * r['steady_state_error_m']:.2f}",
+                             f"{1e3 * e['hand_position_drift_m']:.2f}",
+                             f"{math.degrees(e['swivel_tracking_rms_rad']):.2f}"))  # fmt: skip
     return rows
 
 
@@ -80,11 +87,12 @@ def bilateral_rows(root: Path) -> list[str]:
         felt = r["perceived_stiffness_n_per_m"]
         stiffness = "" if felt is None else f"{felt:.0f} ({r['env_stiffness_n_per_m']:.0f})"
         z, force = r["transparency_db_max_dev"], r["force_error_steady_rel"]
-        rows.append(f"| {key[0]} | {key[1]} | {1e3 * r['position_error_max_m']:.2f} | "
-                    f"{'' if force is None else f'{force:.3f}'} | "
-                    f"{stiffness} | {'' if z is None else f'max {z:.2f} (0.1-5 Hz)'} | "
-                    f"{r['swivel_error_rms_deg']:.2f} | {1e3 * r['energy_generated_j']:.3f} | "
-                    f"{'yes' if r['stable'] else 'no'} |")  # fmt: skip
+        rows.append(_row(key[0], key[1], f"{1e3 * r['position_error_max_m']:.2f}",
+                         "" if force is None else f"{force:.3f}", stiffness,
+                         "" if z is None else f"max {z:.2f} (0.1-5 Hz)",
+                         f"{r['swivel_error_rms_deg']:.2f}",
+                         f"{1e3 * r['energy_generated_j']:.3f}",
+                         "yes" if r["stable"] else "no"))  # fmt: skip
     return rows
 
 

@@ -63,6 +63,14 @@ def port_energy(t: np.ndarray, v_h: np.ndarray, f_h: np.ndarray, v_e: np.ndarray
     return E, float(np.max(-E))
 
 
+def run_energy(t: np.ndarray, xm: np.ndarray, fh: np.ndarray, xs: np.ndarray,
+               fe: np.ndarray) -> tuple[np.ndarray, float]:  # fmt: skip
+    """:func:`port_energy` of a run's positions: the handle's ``xm`` and the tool's ``xs`` (n, 3)
+    [m], their velocities np.gradient of them over ``t`` (n,) [s]."""
+    vm, vs = np.gradient(xm, t, axis=0), np.gradient(xs, t, axis=0)
+    return port_energy(t, vm, fh, vs, fe)
+
+
 @dataclass(frozen=True)
 class Oscillation:
     """The envelope ``amplitude`` (w,) [x's unit] of w windows ending at ``centre`` (w,) [s],

@@ -29,7 +29,7 @@ from telesar.bilateral.control import ARCHITECTURES
 from telesar.bilateral.metrics import metrics, transparency
 from telesar.bilateral.scenarios import SCENARIOS
 from telesar.bilateral.session import run
-from telesar.bilateral.stability import port_energy
+from telesar.bilateral.stability import run_energy
 from telesar.experiments.cells import ExecutorSpec, run_cells, values
 
 WALL_STIFFNESS = 10e3  # [N/m] the issue's wall for the force-error target
@@ -39,10 +39,9 @@ COLUMNS += ["E_port", "swivel_operator", "swivel_estimated", "swivel_slave"]
 
 def _write_csv(log, path: Path) -> None:
     """One row per tick: the positions and forces, the two-port's energy E_port [J]
-    (telesar.bilateral.stability.port_energy: < 0 where it gave out more than it took in)
+    (telesar.bilateral.stability.run_energy: < 0 where it gave out more than it took in)
     and the operator's, the estimated and the slave's elbow swivel [rad]."""
-    vm, vs = np.gradient(log.xm, log.t, axis=0), np.gradient(log.xs, log.t, axis=0)
-    energy, _ = port_energy(log.t, vm, log.fh, vs, log.fe)
+    energy, _ = run_energy(log.t, log.xm, log.fh, log.xs, log.fe)
     swivels = (log.operator_swivel, log.estimated_swivel, log.slave_swivel)
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)

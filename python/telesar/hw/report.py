@@ -40,7 +40,7 @@ def log_columns(dof: int, teleop: bool = False, bilateral: bool = False) -> list
         columns += [f"{name}{i}" for i in range(dof)]
     columns += [f"F_ext_WT_{c}" for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
     columns += ["state", "active", "latched", "feedback_age", "sensor_age"]
-    return columns + TELEOP_COLUMNS * teleop + BILATERAL_COLUMNS * bilateral
+    return columns + (TELEOP_COLUMNS if teleop else []) + (BILATERAL_COLUMNS if bilateral else [])
 
 
 def open_run_log(args, model, config, gains: str) -> RunLog | None:

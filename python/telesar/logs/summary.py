@@ -12,7 +12,7 @@ import numpy as np
 
 import telesar.jsonio as jsonio
 from telesar._core import FAULTS
-from telesar.bilateral.stability import port_energy
+from telesar.bilateral.stability import run_energy
 from telesar.logs import STATES, Log
 
 
@@ -85,8 +85,7 @@ def _bilateral(log: Log) -> dict:
     if "E_port" in d.dtype.names:
         energy = d["E_port"]
     else:
-        vm, vs = np.gradient(xm, t, axis=0), np.gradient(xs, t, axis=0)
-        energy, _ = port_energy(t, vm, fh, vs, fe)
+        energy, _ = run_energy(t, xm, fh, xs, fe)
     out["energy_generated_mj"] = float(1e3 * max(0.0, -np.min(energy)))
     if "swivel_slave" in d.dtype.names:
         error = d["swivel_slave"] - d["swivel_operator"]
